@@ -1,0 +1,165 @@
+"""`Robot`: a kinematic model, its collision geometry and its configuration bounds."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import ConfigurationError
+from .kinematics import ChainKinematics
+
+#: Configurations this far outside the bounds (rounding in user code) are still accepted.
+BOUNDS_TOLERANCE = 1e-9
+
+
+@dataclass(eq=False)
+class Robot:
+    """A robot whose configuration is one real number per degree of freedom.
+
+    Configurations are float64 arrays of shape ``(dof,)`` or ``(n, dof)``, in the order of
+    :attr:`joint_names`. Continuous joints are given as angles (Pinocchio stores them as
+    cosine and sine; :meth:`to_pinocchio` converts).
+
+    Attributes:
+        name: short name, e.g. ``"panda"``.
+        model: the Pinocchio kinematic model (locked joints already removed).
+        collision_model: the Pinocchio geometry model with Coal shapes, and the
+            self-collision pairs that remain after the SRDF's pruning.
+        joint_names: one name per degree of freedom.
+        lower: lower bounds, shape (dof,).
+        upper: upper bounds, shape (dof,).
+        source: where the description came from (a path, or ``"built-in"``).
+    """
+
+    name: str
+    model: pin.Model
+    collision_model: pin.GeometryModel
+    joint_names: tuple[str, ...]
+    lower: np.ndarray
+    upper: np.ndarray
+    source: str = "built-in"
+    _kinematics: ChainKinematics = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self.lower = np.asarray(self.lower, dtype=np.float64).copy()
+        self.upper = np.asarray(self.upper, dtype=np.float64).copy()
+        self.lower.flags.writeable = False
+        self.upper.flags.writeable = False
+        self._kinematics = ChainKinematics(self.model)
+        geoms = self.collision_model.geometryObjects
+        self._geom_joint = np.array([g.parentJoint for g in geoms], dtype=np.intp)
+        self._geom_rot = np.array([np.array(g.placement.rotation) for g in geoms]).reshape(-1, 3, 3)
+        self._geom_pos = np.array([np.array(g.placement.translation) for g in geoms]).reshape(-1, 3)
+
+    @property
+    def dof(self) -> int:
+        """Number of degrees of freedom."""
+        return len(self.joint_names)
+
+    def __repr__(self) -> str:
+        return f"Robot({self.name!r}, dof={self.dof}, geometries={self.collision_model.ngeoms})"
+
+    def check_configurations(self, q, what: str = "q") -> np.ndarray:
+        """Validate configurations and return them as a float64 array of shape (n, dof).
+
+        Args:
+            q: one configuration ``(dof,)`` or many ``(n, dof)``.
+            what: the argument's name, for error messages.
+
+        Raises:
+            ConfigurationError: wrong shape, non-finite values, or values outside
+                ``[lower, upper]``.
+        """
+        try:
+            arr = np.asarray(q, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise ConfigurationError(f"{what} must be numeric, got {q!r}") from exc
+        if arr.ndim == 1:
+            arr = arr[None, :]
+        if arr.ndim != 2 or arr.shape[1] != self.dof:
+            raise ConfigurationError(
+                f"{what} must have shape ({self.dof},) or (n, {self.dof}) for {self.name}, "
+                f"got {np.shape(q)}"
+            )
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            row, col = np.argwhere(bad)[0]
+            raise ConfigurationError(
+                f"{what}[{row}, {col}] = {arr[row, col]} is not finite "
+                f"({self.joint_names[col]} of {self.name})"
+            )
+        below = arr < self.lower - BOUNDS_TOLERANCE
+        above = arr > self.upper + BOUNDS_TOLERANCE
+        if below.any() or above.any():
+            row, col = np.argwhere(below | above)[0]
+            raise ConfigurationError(
+                f"{what}[{row}, {col}] = {arr[row, col]:.6g} is outside the bounds of "
+                f"{self.joint_names[col]}: [{self.lower[col]:.6g}, {self.upper[col]:.6g}]"
+            )
+        return arr
+
+    def interpolate(self, q1, q2, steps: int) -> np.ndarray:
+        """The straight line of eq. (1): ``c_n = (1 - n/N) c1 + (n/N) c2`` for n = 0..N.
+
+        Args:
+            q1: start configurations, (dof,) or (m, dof).
+            q2: end configurations, same shape as ``q1``.
+            steps: N, the number of intervals.
+
+        Returns:
+            Array of shape (m, N + 1, dof); the endpoints are exactly ``q1`` and ``q2``.
+        """
+        a = self.check_configurations(q1, "q1")
+        b = self.check_configurations(q2, "q2")
+        if a.shape != b.shape:
+            raise ConfigurationError(f"q1 and q2 must have the same shape, got {a.shape} and {b.shape}")
+        s = (np.arange(steps + 1) / steps)[None, :, None]
+        path = (1.0 - s) * a[:, None, :] + s * b[:, None, :]
+        path[:, -1] = b  # exact endpoint despite rounding
+        return path
+
+    def to_pinocchio(self, q) -> np.ndarray:
+        """Convert configurations (dof,) or (n, dof) to Pinocchio's ``q`` vectors."""
+        arr = np.atleast_2d(np.asarray(q, dtype=np.float64))
+        out = np.zeros((arr.shape[0], self.model.nq))
+        for j in range(1, self.model.njoints):
+            joint = self.model.joints[j]
+            value = arr[:, joint.idx_v]
+            if joint.nq == 2:
+                out[:, joint.idx_q] = np.cos(value)
+                out[:, joint.idx_q + 1] = np.sin(value)
+            else:
+                out[:, joint.idx_q] = value
+        return out[0] if np.ndim(q) == 1 else out
+
+    def joint_placements(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """World placements of the joint frames, batched (see :class:`ChainKinematics`)."""
+        return self._kinematics.joint_placements(np.atleast_2d(np.asarray(q, dtype=np.float64)))
+
+    def geometry_placements(self, q) -> np.ndarray:
+        """World placements of every collision geometry for many configurations at once.
+
+        Args:
+            q: configurations (n, dof); not validated here (callers validate once).
+
+        Returns:
+            Array (n, ngeoms, 3, 4): rotation in ``[..., :3]``, translation in ``[..., 3]``.
+        """
+        rot, pos = self.joint_placements(q)
+        jr, jp = rot[:, self._geom_joint], pos[:, self._geom_joint]
+        out = np.empty(jr.shape[:2] + (3, 4))
+        out[..., :3] = jr @ self._geom_rot
+        out[..., 3] = jp + np.einsum("ngij,gj->ngi", jr, self._geom_pos)
+        return out
+
+    def sample_uniform(self, n: int, rng: np.random.Generator | int | None = None) -> np.ndarray:
+        """``n`` configurations drawn uniformly within the bounds, shape (n, dof)."""
+        rng = np.random.default_rng(rng)
+        return rng.uniform(self.lower, self.upper, size=(n, self.dof))
+
+    def geometry_names(self) -> Sequence[str]:
+        """Names of the collision geometries, in :meth:`geometry_placements` order."""
+        return [g.name for g in self.collision_model.geometryObjects]

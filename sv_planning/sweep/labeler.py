@@ -1,0 +1,207 @@
+"""`SweptVolumeLabeler`: the voxel swept volume of a straight C-space motion.
+
+The world is cut into cubes ``[iΔ, (i+1)Δ) × [jΔ, (j+1)Δ) × [kΔ, (k+1)Δ)``. A cube is
+occupied when it intersects the robot's collision geometry at any of the N + 1
+configurations ``c_n = (1 - n/N) c1 + (n/N) c2``, n = 0..N, and
+
+    SV(c1, c2) = (number of occupied cubes) · Δ³.
+
+This is the conservative occupancy of the paper's octree labeler (its leaves at depth
+Δ). The occupancy test is exact for boxes, spheres, capsules and convex meshes, and
+conservative within a fraction of a millimetre for cylinders (see :mod:`.shapes`).
+
+Cost: each pose costs one interval per grid column that the shape's shadow covers, so a
+label costs O(N · A / Δ²) for a robot of projected area A, plus O(Δ⁻³) bits of the
+motion's bounding box to clear; ``benchmarks/label_speed.py`` measures it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import LabelerSettingsError
+from ..robots.robot import Robot
+from . import _voxel
+from .shapes import Parts, pack_robot
+
+#: The version of the labeling semantics, recorded with every dataset.
+LABELER_VERSION = "1"
+
+#: Motions per call into the kernel: bounds the memory of the placements array.
+CHUNK = 256
+
+
+@dataclass(frozen=True)
+class SweepStats:
+    """What one batch of labels cost: occupied cubes and cube runs written per motion."""
+
+    cells: np.ndarray  # (n,) occupied cubes
+    cells_touched: np.ndarray  # (n,) cubes written, counting repeats across poses
+
+
+class SweptVolumeLabeler:
+    """Swept volumes of straight-line motions on a voxel grid.
+
+    Args:
+        robot: the robot whose collision geometry sweeps.
+        resolution: Δ, the cube side in metres (paper: 0.025).
+        steps: N, the motion is sampled at N + 1 configurations (paper: 100).
+
+    Raises:
+        LabelerSettingsError: a non-positive or non-finite resolution, or steps < 1.
+
+    Example:
+        >>> labeler = SweptVolumeLabeler(load_robot("lshape"))
+        >>> labeler.volume(q1, q2)  # m³
+    """
+
+    def __init__(self, robot: Robot, resolution: float = 0.025, steps: int = 100):
+        if not isinstance(robot, Robot):
+            raise LabelerSettingsError(f"robot must be a Robot (see load_robot), got {robot!r}")
+        try:
+            resolution = float(resolution)
+        except (TypeError, ValueError) as exc:
+            raise LabelerSettingsError(f"resolution must be a number, got {resolution!r}") from exc
+        if not (np.isfinite(resolution) and resolution > 0):
+            raise LabelerSettingsError(f"resolution must be a positive length in metres, got {resolution}")
+        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
+            raise LabelerSettingsError(f"steps must be an integer >= 1, got {steps!r}")
+        self.robot = robot
+        self.resolution = resolution
+        self.steps = int(steps)
+        self.parts: Parts = pack_robot(robot)
+
+    def __repr__(self) -> str:
+        return (
+            f"SweptVolumeLabeler({self.robot.name!r}, resolution={self.resolution}, "
+            f"steps={self.steps})"
+        )
+
+    @property
+    def cell_volume(self) -> float:
+        """Δ³ in m³."""
+        return self.resolution**3
+
+    # ---- placements -------------------------------------------------------------------------
+
+    def part_placements(self, q: np.ndarray) -> np.ndarray:
+        """Kernel placements of every part, (n, parts, 12): row-major rotation, translation."""
+        geo = self.robot.geometry_placements(q)[:, self.parts.geometry_index]  # (n, P, 3, 4)
+        off = self.parts.offsets
+        out = np.empty(geo.shape[:2] + (12,))
+        rot = geo[..., :3] @ off[:, :, :3]
+        out[..., :9] = rot.reshape(rot.shape[:2] + (9,))
+        out[..., 9:] = geo[..., 3] + np.einsum("npij,pj->npi", geo[..., :3], off[:, :, 3])
+        return out
+
+    def _motion_placements(self, q1: np.ndarray, q2: np.ndarray, steps: int) -> np.ndarray:
+        path = self.robot.interpolate(q1, q2, steps)  # (m, N+1, dof)
+        m, poses, dof = path.shape
+        return np.ascontiguousarray(self.part_placements(path.reshape(-1, dof)).reshape(m, poses, -1))
+
+    # ---- volumes ----------------------------------------------------------------------------
+
+    def stats(self, q1, q2) -> SweepStats:
+        """Occupied cubes and cubes written for each motion q1[i] -> q2[i]."""
+        q1, q2 = self._pairs(q1, q2)
+        cells = np.empty(len(q1), dtype=np.int64)
+        touched = np.empty(len(q1), dtype=np.int64)
+        for lo, hi in _chunks(len(q1), CHUNK):
+            self._count(q1[lo:hi], q2[lo:hi], cells[lo:hi], touched[lo:hi], self.steps)
+        return SweepStats(cells=cells, cells_touched=touched)
+
+    def _count(self, q1, q2, cells, touched, steps):
+        place = self._motion_placements(q1, q2, steps)
+        c = np.empty(len(q1), dtype=np.int64)
+        t = np.empty(len(q1), dtype=np.int64)
+        _voxel.sweep_counts(self.parts.buffers, place, len(q1), steps + 1, self.resolution, c, t)
+        cells[:] = c
+        touched[:] = t
+
+    def counts(self, q1, q2) -> np.ndarray:
+        """Occupied-cube counts (int64) for each motion q1[i] -> q2[i]."""
+        return self.stats(q1, q2).cells
+
+    def volumes(self, q1, q2, progress: bool = False) -> np.ndarray:
+        """Swept volumes in m³ for a batch of motions.
+
+        Args:
+            q1: start configurations (n, dof) (or (dof,)).
+            q2: end configurations, same shape.
+            progress: show a progress bar (tqdm).
+
+        Returns:
+            float64 array (n,).
+        """
+        q1, q2 = self._pairs(q1, q2)
+        cells = np.empty(len(q1), dtype=np.int64)
+        scratch = np.empty(len(q1), dtype=np.int64)
+        chunks = list(_chunks(len(q1), CHUNK))
+        bar = None
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=len(q1), unit="label", desc=f"SV {self.robot.name}")
+        for lo, hi in chunks:
+            self._count(q1[lo:hi], q2[lo:hi], cells[lo:hi], scratch[lo:hi], self.steps)
+            if bar is not None:
+                bar.update(hi - lo)
+        if bar is not None:
+            bar.close()
+        return cells * self.cell_volume
+
+    def volume(self, q1, q2) -> float:
+        """Swept volume in m³ of the motion q1 -> q2 (each of shape (dof,))."""
+        q1 = np.asarray(q1, dtype=np.float64)
+        q2 = np.asarray(q2, dtype=np.float64)
+        for what, q in (("q1", q1), ("q2", q2)):
+            if q.ndim != 1:
+                self.robot.check_configurations(q, what)
+                raise LabelerSettingsError(f"volume() takes one motion; use volumes() for {what} of shape {q.shape}")
+        return float(self.volumes(q1, q2)[0])
+
+    def pose_volume(self, q) -> float:
+        """Voxelized volume of the robot standing still at ``q``: SV(q, q)."""
+        return self.volume(q, q)
+
+    # ---- cells ------------------------------------------------------------------------------
+
+    def cells(self, q1, q2=None) -> np.ndarray:
+        """Integer indices (i, j, k) of the occupied cubes of one motion, shape (m, 3).
+
+        Cube (i, j, k) is ``[iΔ, (i+1)Δ) × [jΔ, (j+1)Δ) × [kΔ, (k+1)Δ)``. With ``q2``
+        omitted, the cubes of the single configuration ``q1``. Rows are sorted.
+        """
+        q2 = q1 if q2 is None else q2
+        a, b = self._pairs(q1, q2)
+        if len(a) != 1:
+            raise LabelerSettingsError(f"cells() takes one motion, got {len(a)}")
+        place = self._motion_placements(a, b, self.steps)[0]
+        (i0, j0, k0), (ni, nj, nk), words, raw, count = _voxel.sweep_grid(
+            self.parts.buffers, np.ascontiguousarray(place), self.steps + 1, self.resolution
+        )
+        bits = np.unpackbits(
+            np.frombuffer(raw, dtype="<u8").view(np.uint8), bitorder="little"
+        ).reshape(ni, nj, words * 64)[:, :, :nk]
+        idx = np.argwhere(bits) + np.array([i0, j0, k0])
+        assert len(idx) == count
+        return idx
+
+    # ---- helpers ----------------------------------------------------------------------------
+
+    def _pairs(self, q1, q2) -> tuple[np.ndarray, np.ndarray]:
+        a = self.robot.check_configurations(q1, "q1")
+        b = self.robot.check_configurations(q2, "q2")
+        if a.shape != b.shape:
+            raise LabelerSettingsError(
+                f"q1 and q2 must hold the same number of configurations, got {len(a)} and {len(b)}"
+            )
+        return a, b
+
+
+def _chunks(n: int, size: int) -> Iterator[tuple[int, int]]:
+    for lo in range(0, n, size):
+        yield lo, min(n, lo + size)

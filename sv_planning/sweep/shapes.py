@@ -1,0 +1,223 @@
+"""Collision geometry as the voxel kernel sees it: spheres and convex polytopes.
+
+Each Coal shape of a robot becomes one or more *parts*, each rigidly attached to a
+collision geometry of the robot:
+
+==================  ===========================================================
+Coal shape          parts
+==================  ===========================================================
+``Box``             the box, a polytope (exact)
+``Sphere``          the sphere (exact)
+``Capsule``         a cylinder and two spheres: the union is exactly the capsule
+``Cylinder``        a prism circumscribing it with ``CYLINDER_SIDES`` sides
+``Convex``          its vertices' convex hull (exact for a convex shape)
+``BVHModel`` mesh   its vertices' convex hull
+==================  ===========================================================
+
+Two of these are approximations, both conservative (the part contains the shape):
+
+* a cylinder of radius r is replaced by a prism whose faces lie at most
+  ``r (1/cos(pi/M) - 1)`` outside it (0.48 % of r for M = 32, 0.3 mm for r = 6 cm);
+* a mesh is replaced by its convex hull. The Panda's collision meshes are convex (hull
+  and mesh volumes agree to 0.05 %), so for them this is exact; for a non-convex mesh
+  :func:`pack_robot` reports the hull's excess volume in ``Parts.hull_excess``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import coal
+import numpy as np
+from scipy.spatial import ConvexHull
+
+from ..errors import RobotDescriptionError
+
+KIND_POLYTOPE = 0
+KIND_SPHERE = 1
+
+#: Sides of the prism that stands in for a cylinder.
+CYLINDER_SIDES = 32
+
+
+@dataclass(frozen=True)
+class Polytope:
+    """A convex polytope: vertices, facets ``n·x <= d`` and edges with their two facets."""
+
+    vertices: np.ndarray  # (V, 3)
+    faces: np.ndarray  # (F, 4): unit normal, offset
+    edges: np.ndarray  # (E, 4) int: vertex a, vertex b, face 1, face 2
+
+    @property
+    def volume(self) -> float:
+        """Enclosed volume in m³."""
+        return float(ConvexHull(self.vertices).volume)
+
+
+def polytope_from_points(points: np.ndarray, what: str = "shape") -> Polytope:
+    """The convex hull of ``points`` with coplanar triangles merged into facets."""
+    points = np.asarray(points, dtype=np.float64)
+    try:
+        hull = ConvexHull(points)
+    except Exception as exc:  # qhull raises its own error type for flat input
+        raise RobotDescriptionError(f"{what} is flat or degenerate: {exc}") from exc
+    keep = np.asarray(hull.vertices)
+    remap = -np.ones(len(points), dtype=np.int64)
+    remap[keep] = np.arange(len(keep))
+    eq = hull.equations  # n·x + c <= 0 inside
+    scale = np.abs(points).max() + 1.0
+    keys = np.round(np.hstack([eq[:, :3], eq[:, 3:] / scale]), 9)
+    _, face_of, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    faces = np.hstack([eq[face_of, :3], -eq[face_of, 3:]])
+    edges = set()
+    for t, simplex in enumerate(hull.simplices):
+        for k in range(3):
+            u = hull.neighbors[t][k]
+            if u < t:
+                continue
+            fa, fb = inverse[t], inverse[u]
+            if fa == fb:
+                continue  # an edge inside a merged facet
+            a, b = (int(v) for v in np.delete(simplex, k))
+            edges.add((int(remap[a]), int(remap[b]), int(fa), int(fb)))
+    return Polytope(
+        vertices=points[keep],
+        faces=faces,
+        edges=np.array(sorted(edges), dtype=np.int32).reshape(-1, 4),
+    )
+
+
+def box_polytope(half_sides) -> Polytope:
+    """An axis-aligned box centred at the origin."""
+    h = np.asarray(half_sides, dtype=np.float64)
+    corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+    return polytope_from_points(corners * h, "box")
+
+
+def cylinder_polytope(radius: float, half_length: float, sides: int = CYLINDER_SIDES) -> Polytope:
+    """A prism along z whose side faces touch the cylinder (so it contains the cylinder)."""
+    r = radius / np.cos(np.pi / sides)
+    angles = 2 * np.pi * (np.arange(sides) + 0.5) / sides
+    ring = np.stack([r * np.cos(angles), r * np.sin(angles)], axis=1)
+    points = np.vstack([np.hstack([ring, np.full((sides, 1), z)]) for z in (-half_length, half_length)])
+    return polytope_from_points(points, "cylinder")
+
+
+@dataclass(frozen=True)
+class Part:
+    """One sphere or polytope, fixed to collision geometry ``geometry`` at ``offset`` (3, 4)."""
+
+    geometry: int
+    offset: np.ndarray
+    kind: int
+    radius: float = 0.0
+    polytope: Polytope | None = None
+
+
+def _offset(translation=(0.0, 0.0, 0.0)) -> np.ndarray:
+    m = np.zeros((3, 4))
+    m[:, :3] = np.eye(3)
+    m[:, 3] = translation
+    return m
+
+
+def shape_parts(index: int, shape, name: str = "shape") -> tuple[list[Part], float]:
+    """Parts for one Coal shape, and the relative volume a convex hull adds to a mesh."""
+    if isinstance(shape, coal.Sphere):
+        return [Part(index, _offset(), KIND_SPHERE, radius=float(shape.radius))], 0.0
+    if isinstance(shape, coal.Box):
+        return [Part(index, _offset(), KIND_POLYTOPE, polytope=box_polytope(shape.halfSide))], 0.0
+    if isinstance(shape, coal.Capsule):
+        r, hl = float(shape.radius), float(shape.halfLength)
+        parts = [Part(index, _offset(), KIND_POLYTOPE, polytope=cylinder_polytope(r, hl))]
+        parts += [Part(index, _offset((0, 0, z)), KIND_SPHERE, radius=r) for z in (-hl, hl)]
+        return parts, 0.0
+    if isinstance(shape, coal.Cylinder):
+        poly = cylinder_polytope(float(shape.radius), float(shape.halfLength))
+        return [Part(index, _offset(), KIND_POLYTOPE, polytope=poly)], 0.0
+    if isinstance(shape, coal.ConvexBase):
+        points = np.array(shape.points(), dtype=np.float64).reshape(-1, 3)
+        return [Part(index, _offset(), KIND_POLYTOPE, polytope=polytope_from_points(points, name))], 0.0
+    if isinstance(shape, coal.BVHModelBase):
+        points = np.array(shape.vertices(), dtype=np.float64).reshape(-1, 3)
+        poly = polytope_from_points(points, f"mesh of {name}")
+        mesh_volume = _mesh_volume(shape, points)
+        excess = poly.volume / mesh_volume - 1.0 if mesh_volume > 0 else 0.0
+        return [Part(index, _offset(), KIND_POLYTOPE, polytope=poly)], max(excess, 0.0)
+    raise RobotDescriptionError(
+        f"collision geometry {name!r} is a {type(shape).__name__}; supported: Box, Sphere, "
+        "Cylinder, Capsule, Convex and meshes"
+    )
+
+
+def _mesh_volume(mesh, points: np.ndarray) -> float:
+    tris = np.array([list(mesh.tri_indices(i)) for i in range(mesh.num_tris)], dtype=np.int64)
+    if tris.size == 0:
+        return 0.0
+    a, b, c = points[tris[:, 0]], points[tris[:, 1]], points[tris[:, 2]]
+    return abs(float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum()) / 6.0)
+
+
+@dataclass(frozen=True)
+class Parts:
+    """All parts of a robot, packed into the flat buffers the C kernel reads."""
+
+    parts: tuple[Part, ...]
+    geometry_index: np.ndarray  # (P,) which robot geometry each part rides on
+    offsets: np.ndarray  # (P, 3, 4)
+    buffers: tuple  # (kind, radius, vert_off, verts, face_off, faces, edge_off, edges)
+    hull_excess: dict  # geometry name -> relative volume the convex hull adds
+
+    def __len__(self) -> int:
+        return len(self.parts)
+
+
+def pack_parts(parts: list[Part], hull_excess: dict | None = None) -> Parts:
+    """Pack parts into contiguous arrays (offsets into vertex, face and edge lists)."""
+    kind = np.array([p.kind for p in parts], dtype=np.int32)
+    radius = np.array([p.radius for p in parts], dtype=np.float64)
+    verts, faces, edges = [], [], []
+    vert_off, face_off, edge_off = [0], [0], [0]
+    for p in parts:
+        if p.polytope is not None:
+            verts.append(p.polytope.vertices)
+            faces.append(p.polytope.faces)
+            edges.append(p.polytope.edges)
+        vert_off.append(vert_off[-1] + (len(p.polytope.vertices) if p.polytope else 0))
+        face_off.append(face_off[-1] + (len(p.polytope.faces) if p.polytope else 0))
+        edge_off.append(edge_off[-1] + (len(p.polytope.edges) if p.polytope else 0))
+    cat = lambda xs, w, dt: np.ascontiguousarray(  # noqa: E731
+        np.vstack(xs) if xs else np.zeros((0, w)), dtype=dt
+    )
+    buffers = (
+        kind,
+        radius,
+        np.array(vert_off, dtype=np.int32),
+        cat(verts, 3, np.float64),
+        np.array(face_off, dtype=np.int32),
+        cat(faces, 4, np.float64),
+        np.array(edge_off, dtype=np.int32),
+        cat(edges, 4, np.int32),
+    )
+    return Parts(
+        parts=tuple(parts),
+        geometry_index=np.array([p.geometry for p in parts], dtype=np.intp),
+        offsets=np.array([p.offset for p in parts]).reshape(-1, 3, 4),
+        buffers=buffers,
+        hull_excess=hull_excess or {},
+    )
+
+
+def pack_robot(robot) -> Parts:
+    """Parts for every collision geometry of ``robot``."""
+    parts: list[Part] = []
+    excess = {}
+    for i, obj in enumerate(robot.collision_model.geometryObjects):
+        ps, ex = shape_parts(i, obj.geometry, obj.name)
+        parts += ps
+        if ex > 0:
+            excess[obj.name] = ex
+    if not parts:
+        raise RobotDescriptionError(f"robot {robot.name!r} has no collision geometry")
+    return pack_parts(parts, excess)
