@@ -35,10 +35,20 @@ def centre_of_mass() -> np.ndarray:
     return volumes @ centres / volumes.sum()
 
 
-def build_lshape() -> Robot:
-    """Build the L-shaped body with bounds ±1.5 m for positions and ±π for angles."""
+def rigid_body(
+    name: str,
+    shapes: list[tuple[str, object, pin.SE3]],
+    position_bound: float = POSITION_BOUND,
+) -> Robot:
+    """A free-flying rigid body with configuration ``(x, y, z, yaw, pitch, roll)``.
+
+    Args:
+        name: the robot's name.
+        shapes: ``(name, coal shape, placement in the body frame)`` for each collision shape.
+        position_bound: positions are bounded by ``±position_bound`` metres, angles by ±π.
+    """
     model = pin.Model()
-    model.name = "lshape"
+    model.name = name
     joint_types = (
         pin.JointModelPX(),
         pin.JointModelPY(),
@@ -48,29 +58,32 @@ def build_lshape() -> Robot:
         pin.JointModelRX(),
     )
     parent = 0
-    for name, joint in zip(JOINT_NAMES, joint_types):
-        parent = model.addJoint(parent, joint, pin.SE3.Identity(), name)
-    com = centre_of_mass()
-    mass = 1.0
-    model.appendBodyToJoint(parent, pin.Inertia.FromBox(mass, 0.4, 0.6, 0.1), pin.SE3.Identity())
-    model.addBodyFrame("body", parent, pin.SE3.Identity(), 0)
-    lower = np.array([-POSITION_BOUND] * 3 + [-np.pi] * 3)
+    for joint_name, joint in zip(JOINT_NAMES, joint_types):
+        parent = model.addJoint(parent, joint, pin.SE3.Identity(), joint_name)
+    model.appendBodyToJoint(parent, pin.Inertia.FromBox(1.0, 0.4, 0.6, 0.1), pin.SE3.Identity())
+    frame = model.addBodyFrame("body", parent, pin.SE3.Identity(), 0)
+    lower = np.array([-position_bound] * 3 + [-np.pi] * 3)
     upper = -lower
     model.lowerPositionLimit = lower.copy()
     model.upperPositionLimit = upper.copy()
-
     geometry = pin.GeometryModel()
-    frame = model.getFrameId("body")
-    for k, (lo, hi) in enumerate(BARS):
-        half = (hi - lo) / 2
-        placement = pin.SE3(np.eye(3), (lo + hi) / 2 - com)
-        obj = pin.GeometryObject(f"bar{k}", parent, frame, placement, coal.Box(*(2 * half)))
-        geometry.addGeometryObject(obj)
+    for shape_name, shape, placement in shapes:
+        geometry.addGeometryObject(pin.GeometryObject(shape_name, parent, frame, placement, shape))
     return Robot(
-        name="lshape",
+        name=name,
         model=model,
         collision_model=geometry,
         joint_names=JOINT_NAMES,
         lower=lower,
         upper=upper,
     )
+
+
+def build_lshape() -> Robot:
+    """Build the L-shaped body with bounds ±1.5 m for positions and ±π for angles."""
+    com = centre_of_mass()
+    shapes = [
+        (f"bar{k}", coal.Box(*(hi - lo)), pin.SE3(np.eye(3), (lo + hi) / 2 - com))
+        for k, (lo, hi) in enumerate(BARS)
+    ]
+    return rigid_body("lshape", shapes)

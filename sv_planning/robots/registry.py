@@ -117,7 +117,9 @@ def load_urdf(
         raise RobotDescriptionError(f"URDF file not found: {urdf}")
     dirs = [os.fspath(p) for p in (package_dirs or [])] + [os.fspath(urdf.parent)]
     try:
-        model, collision, _visual = pin.buildModelsFromUrdf(os.fspath(urdf), dirs)
+        model = pin.buildModelFromUrdf(os.fspath(urdf))
+        # collision geometry only: visual meshes are large and unused here
+        collision = pin.buildGeomFromUrdf(model, os.fspath(urdf), pin.COLLISION, package_dirs=dirs)
     except (RuntimeError, ValueError, OSError) as exc:
         raise RobotDescriptionError(f"cannot parse URDF {urdf}: {exc}") from exc
     if model.njoints <= 1:

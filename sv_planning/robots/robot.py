@@ -116,10 +116,12 @@ class Robot:
         b = self.check_configurations(q2, "q2")
         if a.shape != b.shape:
             raise ConfigurationError(f"q1 and q2 must have the same shape, got {a.shape} and {b.shape}")
-        s = (np.arange(steps + 1) / steps)[None, :, None]
-        path = (1.0 - s) * a[:, None, :] + s * b[:, None, :]
-        path[:, -1] = b  # exact endpoint despite rounding
-        return path
+        n = np.arange(steps + 1)
+        # Both weights are exact quotients, so c_n(a, b) and c_{N-n}(b, a) are the same floats:
+        # SV(a, b) == SV(b, a) holds bit for bit, and the endpoints are exactly a and b.
+        w2 = (n / steps)[None, :, None]
+        w1 = ((steps - n) / steps)[None, :, None]
+        return w1 * a[:, None, :] + w2 * b[:, None, :]
 
     def to_pinocchio(self, q) -> np.ndarray:
         """Convert configurations (dof,) or (n, dof) to Pinocchio's ``q`` vectors."""

@@ -25,7 +25,8 @@
  *
  * The union over the N + 1 poses of a motion is a bitmap over the motion's
  * bounding box, one bit per cube, packed 64 cubes of a column per word.  Bits
- * are counted as they are set, so the volume costs no extra pass.
+ * are counted as they are set, so the volume costs no extra pass, and a part whose
+ * placement is unchanged since the previous pose is skipped.
  *
  * Geometry arrives as flat buffers (see sweep/_kernel.py for the packing).  The
  * module uses only the CPython buffer protocol, so it builds without numpy's
@@ -92,8 +93,17 @@ static void geom_extent(const Geometry *g, int gi, const double *T, double lo[3]
     }
 }
 
-static inline int64_t first_cube(double lo, double D) { return (int64_t)ceil(lo / D - 0.5); }
-static inline int64_t last_cube(double hi, double D) { return (int64_t)floor(hi / D - 0.5); }
+static inline int64_t ifloor(double x) {
+    int64_t k = (int64_t)x;
+    return k - (x < (double)k);
+}
+static inline int64_t iceil(double x) {
+    int64_t k = (int64_t)x;
+    return k + (x > (double)k);
+}
+/* First and last cube whose centre (k + 1/2) D lies in [lo, ...] and [..., hi]. */
+static inline int64_t first_cube(double lo, double D) { return iceil(lo / D - 0.5); }
+static inline int64_t last_cube(double hi, double D) { return ifloor(hi / D - 0.5); }
 
 /* Set bits k0..k1 (grid-relative, inclusive) of one column; return how many were new. */
 static inline int64_t set_run(uint64_t *col, int64_t k0, int64_t k1) {
@@ -146,18 +156,19 @@ static int64_t raster_sphere(const Geometry *g, int gi, const double *T, double 
     return added;
 }
 
+static int grow(void **p, size_t bytes) {
+    void *q = realloc(*p, bytes);
+    if (!q) return -1;
+    *p = q;
+    return 0;
+}
+
 static int scratch_reserve(Scratch *s, size_t halfspaces) {
     if (halfspaces <= s->cap) return 0;
     size_t cap = halfspaces * 2;
-    double *u = realloc(s->up, 3 * cap * sizeof(double));
-    if (!u) return -1;
-    s->up = u;
-    double *d = realloc(s->down, 3 * cap * sizeof(double));
-    if (!d) return -1;
-    s->down = d;
-    double *f = realloc(s->flat, 3 * cap * sizeof(double));
-    if (!f) return -1;
-    s->flat = f;
+    if (grow((void **)&s->up, 3 * cap * sizeof(double)) || grow((void **)&s->down, 3 * cap * sizeof(double)) ||
+        grow((void **)&s->flat, 3 * cap * sizeof(double)))
+        return -1;
     s->cap = cap;
     return 0;
 }
@@ -178,6 +189,14 @@ static inline void push_halfspace(Scratch *s, size_t *nu, size_t *nd, size_t *nf
     }
 }
 
+/* Column range [*a, *b] of cubes whose centres lie in [lo, hi], clipped to [ia, ib]. */
+static inline void column_range(double lo, double hi, double D, int64_t ia, int64_t ib, int64_t *a, int64_t *b) {
+    *a = lo == -INFINITY ? ia : first_cube(lo, D);
+    *b = hi == INFINITY ? ib : last_cube(hi, D);
+    if (*a < ia) *a = ia;
+    if (*b > ib) *b = ib;
+}
+
 static int64_t raster_polytope(const Geometry *g, int gi, const double *T, double D, Grid *grid,
                                Scratch *s, int64_t *touched) {
     const double h = 0.5 * D;
@@ -196,12 +215,16 @@ static int64_t raster_polytope(const Geometry *g, int gi, const double *T, doubl
             hi[a] = dmax(hi[a], w[a]);
         }
     }
-    size_t nu = 0, nd = 0, nf = 0;
-    /* 1. P's own facets, widened by the cube's support h |n|_1. */
     for (int32_t f = 0; f < nfaces; ++f) {
         const double *q = g->faces + 4 * (f0 + f);
         double *n = s->wnorm + 3 * f;
         for (int a = 0; a < 3; ++a) n[a] = R[3 * a] * q[0] + R[3 * a + 1] * q[1] + R[3 * a + 2] * q[2];
+    }
+    size_t nu = 0, nd = 0, nf = 0;
+    /* 1. P's own facets, widened by the cube's support h |n|_1. */
+    for (int32_t f = 0; f < nfaces; ++f) {
+        const double *q = g->faces + 4 * (f0 + f);
+        const double *n = s->wnorm + 3 * f;
         double off = q[3] + n[0] * t[0] + n[1] * t[1] + n[2] * t[2]
                      + h * (fabs(n[0]) + fabs(n[1]) + fabs(n[2]));
         push_halfspace(s, &nu, &nd, &nf, n[0], n[1], n[2], off);
@@ -211,7 +234,8 @@ static int64_t raster_polytope(const Geometry *g, int gi, const double *T, doubl
     push_halfspace(s, &nu, &nd, &nf, -1, 0, 0, -(lo[0] - h));
     push_halfspace(s, &nu, &nd, &nf, 0, 1, 0, hi[1] + h);
     push_halfspace(s, &nu, &nd, &nf, 0, -1, 0, -(lo[1] - h));
-    /* 3. Silhouette edges of P along each axis, swept along that axis. */
+    /* 3. Silhouette edges of P along each axis, swept along that axis. Those along z are
+       vertical and bound the shadow of P + B; the others bound z. */
     for (int32_t e = 0; e < nedges; ++e) {
         const int32_t *q = g->edges + 4 * (e0 + e);
         const double *a = s->wverts + 3 * q[0], *b = s->wverts + 3 * q[1];
@@ -236,18 +260,28 @@ static int64_t raster_polytope(const Geometry *g, int gi, const double *T, doubl
 
     const double ztop = hi[2] + h, zbot = lo[2] - h;
     int64_t added = 0;
-    int64_t ia = first_cube(lo[0] - h, D), ib = last_cube(hi[0] + h, D);
-    int64_t ja = first_cube(lo[1] - h, D), jb = last_cube(hi[1] + h, D);
+    const int64_t ia = first_cube(lo[0] - h, D), ib = last_cube(hi[0] + h, D);
+    const int64_t ja = first_cube(lo[1] - h, D), jb = last_cube(hi[1] + h, D);
+    if (ib < ia || jb < ja) return 0;
+
     for (int64_t i = ia; i <= ib; ++i) {
         const double cx = (i + 0.5) * D;
-        for (int64_t j = ja; j <= jb; ++j) {
+        /* The shadow of P + B on this row of columns is one interval of y, cut by every
+           vertical plane B cx + C cy <= A. */
+        double y_lo = -INFINITY, y_hi = INFINITY;
+        int empty = 0;
+        for (size_t k = 0; k < nf; ++k) {
+            const double *q = s->flat + 3 * k;
+            const double rest = q[0] - q[1] * cx, tiny = 1e-12 * (fabs(q[1]) + fabs(q[2]));
+            if (q[2] > tiny) y_hi = dmin(y_hi, rest / q[2]);
+            else if (q[2] < -tiny) y_lo = dmax(y_lo, rest / q[2]);
+            else if (rest < 0) { empty = 1; break; }
+        }
+        if (empty || y_lo > y_hi) continue;
+        int64_t j0, j1;
+        column_range(y_lo, y_hi, D, ja, jb, &j0, &j1);
+        for (int64_t j = j0; j <= j1; ++j) {
             const double cy = (j + 0.5) * D;
-            int inside = 1;
-            for (size_t k = 0; k < nf; ++k) {
-                const double *q = s->flat + 3 * k;
-                if (q[1] * cx + q[2] * cy > q[0]) { inside = 0; break; }
-            }
-            if (!inside) continue;
             double z_hi = ztop, z_lo = zbot;
             for (size_t k = 0; k < nu; ++k) {
                 const double *q = s->up + 3 * k;
@@ -300,6 +334,9 @@ static int64_t sweep_one(const Geometry *g, const double *T, int64_t n_poses, do
     for (int64_t p = 0; p < n_poses; ++p) {
         for (int gi = 0; gi < g->n_geoms; ++gi) {
             const double *Tg = T + 12 * (p * g->n_geoms + gi);
+            /* a part that has not moved since the last pose adds no cube (the base, or links
+               before the first joint that moves) */
+            if (p > 0 && memcmp(Tg, Tg - 12 * g->n_geoms, 12 * sizeof(double)) == 0) continue;
             if (g->kind[gi] == KIND_SPHERE) count += raster_sphere(g, gi, Tg, D, grid, touched);
             else count += raster_polytope(g, gi, Tg, D, grid, s, touched);
         }

@@ -8,7 +8,7 @@ configurations ``c_n = (1 - n/N) c1 + (n/N) c2``, n = 0..N, and
 
 This is the conservative occupancy of the paper's octree labeler (its leaves at depth
 Δ). The occupancy test is exact for boxes, spheres, capsules and convex meshes, and
-conservative within a fraction of a millimetre for cylinders (see :mod:`.shapes`).
+conservative within Δ/250 for cylinders (see :mod:`.shapes`).
 
 Cost: each pose costs one interval per grid column that the shape's shadow covers, so a
 label costs O(N · A / Δ²) for a robot of projected area A, plus O(Δ⁻³) bits of the
@@ -72,7 +72,7 @@ class SweptVolumeLabeler:
         self.robot = robot
         self.resolution = resolution
         self.steps = int(steps)
-        self.parts: Parts = pack_robot(robot)
+        self.parts: Parts = pack_robot(robot, resolution)
 
     def __repr__(self) -> str:
         return (

@@ -9,15 +9,17 @@ Coal shape          parts
 ``Box``             the box, a polytope (exact)
 ``Sphere``          the sphere (exact)
 ``Capsule``         a cylinder and two spheres: the union is exactly the capsule
-``Cylinder``        a prism circumscribing it with ``CYLINDER_SIDES`` sides
+``Cylinder``        a circumscribed prism, sides chosen from Δ (below)
 ``Convex``          its vertices' convex hull (exact for a convex shape)
 ``BVHModel`` mesh   its vertices' convex hull
 ==================  ===========================================================
 
 Two of these are approximations, both conservative (the part contains the shape):
 
-* a cylinder of radius r is replaced by a prism whose faces lie at most
-  ``r (1/cos(pi/M) - 1)`` outside it (0.48 % of r for M = 32, 0.3 mm for r = 6 cm);
+* a cylinder of radius r is replaced by a prism with M sides whose faces touch it; its
+  edges stand ``r (1/cos(pi/M) - 1)`` outside. M is the smallest multiple of 4 (at least
+  16) that keeps this below ``PRISM_TOLERANCE`` · Δ (Δ/250: 0.1 mm at Δ = 2.5 cm), so
+  the prism changes well under 1 % of the cubes (tested against Coal's exact test);
 * a mesh is replaced by its convex hull. The Panda's collision meshes are convex (hull
   and mesh volumes agree to 0.05 %), so for them this is exact; for a non-convex mesh
   :func:`pack_robot` reports the hull's excess volume in ``Parts.hull_excess``.
@@ -36,8 +38,16 @@ from ..errors import RobotDescriptionError
 KIND_POLYTOPE = 0
 KIND_SPHERE = 1
 
-#: Sides of the prism that stands in for a cylinder.
-CYLINDER_SIDES = 32
+#: How far (as a fraction of Δ) a cylinder's prism may stand outside the cylinder.
+PRISM_TOLERANCE = 1 / 250
+
+
+def prism_sides(radius: float, resolution: float) -> int:
+    """Sides of the circumscribed prism for a cylinder of ``radius`` on a grid of Δ."""
+    sides = 16
+    while radius * (1 / np.cos(np.pi / sides) - 1) > PRISM_TOLERANCE * resolution:
+        sides += 4
+    return sides
 
 
 @dataclass(frozen=True)
@@ -95,7 +105,7 @@ def box_polytope(half_sides) -> Polytope:
     return polytope_from_points(corners * h, "box")
 
 
-def cylinder_polytope(radius: float, half_length: float, sides: int = CYLINDER_SIDES) -> Polytope:
+def cylinder_polytope(radius: float, half_length: float, sides: int) -> Polytope:
     """A prism along z whose side faces touch the cylinder (so it contains the cylinder)."""
     r = radius / np.cos(np.pi / sides)
     angles = 2 * np.pi * (np.arange(sides) + 0.5) / sides
@@ -122,7 +132,9 @@ def _offset(translation=(0.0, 0.0, 0.0)) -> np.ndarray:
     return m
 
 
-def shape_parts(index: int, shape, name: str = "shape") -> tuple[list[Part], float]:
+def shape_parts(
+    index: int, shape, resolution: float, name: str = "shape"
+) -> tuple[list[Part], float]:
     """Parts for one Coal shape, and the relative volume a convex hull adds to a mesh."""
     if isinstance(shape, coal.Sphere):
         return [Part(index, _offset(), KIND_SPHERE, radius=float(shape.radius))], 0.0
@@ -130,11 +142,13 @@ def shape_parts(index: int, shape, name: str = "shape") -> tuple[list[Part], flo
         return [Part(index, _offset(), KIND_POLYTOPE, polytope=box_polytope(shape.halfSide))], 0.0
     if isinstance(shape, coal.Capsule):
         r, hl = float(shape.radius), float(shape.halfLength)
-        parts = [Part(index, _offset(), KIND_POLYTOPE, polytope=cylinder_polytope(r, hl))]
+        prism = cylinder_polytope(r, hl, prism_sides(r, resolution))
+        parts = [Part(index, _offset(), KIND_POLYTOPE, polytope=prism)]
         parts += [Part(index, _offset((0, 0, z)), KIND_SPHERE, radius=r) for z in (-hl, hl)]
         return parts, 0.0
     if isinstance(shape, coal.Cylinder):
-        poly = cylinder_polytope(float(shape.radius), float(shape.halfLength))
+        r = float(shape.radius)
+        poly = cylinder_polytope(r, float(shape.halfLength), prism_sides(r, resolution))
         return [Part(index, _offset(), KIND_POLYTOPE, polytope=poly)], 0.0
     if isinstance(shape, coal.ConvexBase):
         points = np.array(shape.points(), dtype=np.float64).reshape(-1, 3)
@@ -152,7 +166,10 @@ def shape_parts(index: int, shape, name: str = "shape") -> tuple[list[Part], flo
 
 
 def _mesh_volume(mesh, points: np.ndarray) -> float:
-    tris = np.array([list(mesh.tri_indices(i)) for i in range(mesh.num_tris)], dtype=np.int64)
+    tris = np.array(
+        [[t[0], t[1], t[2]] for t in (mesh.tri_indices(i) for i in range(mesh.num_tris))],
+        dtype=np.int64,
+    )
     if tris.size == 0:
         return 0.0
     a, b, c = points[tris[:, 0]], points[tris[:, 1]], points[tris[:, 2]]
@@ -209,12 +226,12 @@ def pack_parts(parts: list[Part], hull_excess: dict | None = None) -> Parts:
     )
 
 
-def pack_robot(robot) -> Parts:
-    """Parts for every collision geometry of ``robot``."""
+def pack_robot(robot, resolution: float) -> Parts:
+    """Parts for every collision geometry of ``robot`` on a grid of cube side ``resolution``."""
     parts: list[Part] = []
     excess = {}
     for i, obj in enumerate(robot.collision_model.geometryObjects):
-        ps, ex = shape_parts(i, obj.geometry, obj.name)
+        ps, ex = shape_parts(i, obj.geometry, resolution, obj.name)
         parts += ps
         if ex > 0:
             excess[obj.name] = ex

@@ -1,0 +1,135 @@
+"""The ``sv-planning`` command.
+
+Subcommands:
+    sweep   the swept volume of one motion: ``sv-planning sweep --robot lshape --q1 ... --q2 ...``
+    demo    label a few random motions of every built-in robot and print their volumes
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+from .errors import SVPlanningError
+from .robots import available_robots, load_robot
+from .sweep import SweptVolumeLabeler
+
+
+def _add_label_settings(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--resolution", type=float, default=0.025, help="cube side Δ in metres (0.025)")
+    p.add_argument("--steps", type=int, default=100, help="interpolation steps N (100)")
+
+
+def _robot_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--robot", required=True,
+        help=f"built-in robot ({', '.join(available_robots())}) or a URDF path",
+    )
+    p.add_argument("--srdf", help="SRDF of a URDF robot")
+    p.add_argument("--package-dir", action="append", dest="package_dirs", help="package:// root")
+
+
+def _load(args) -> object:
+    extra = {}
+    if args.srdf:
+        extra["srdf"] = args.srdf
+    if args.package_dirs:
+        extra["package_dirs"] = args.package_dirs
+    return load_robot(args.robot, **extra)
+
+
+def _cmd_sweep(args) -> int:
+    robot = _load(args)
+    labeler = SweptVolumeLabeler(robot, resolution=args.resolution, steps=args.steps)
+    start = time.perf_counter()
+    stats = labeler.stats(np.array(args.q1, dtype=float), np.array(args.q2, dtype=float))
+    elapsed = time.perf_counter() - start
+    cells = int(stats.cells[0])
+    volume = cells * labeler.cell_volume
+    result = {
+        "robot": robot.name,
+        "q1": list(map(float, args.q1)),
+        "q2": list(map(float, args.q2)),
+        "resolution": labeler.resolution,
+        "steps": labeler.steps,
+        "cells": cells,
+        "sv": volume,
+        "seconds": elapsed,
+    }
+    print(f"robot       {robot.name} ({robot.dof} DOF)")
+    print(f"grid        Δ = {labeler.resolution} m, N = {labeler.steps}")
+    print(f"cells       {cells}")
+    print(f"swept volume {volume:.6f} m³")
+    print(f"time        {elapsed * 1e3:.2f} ms")
+    if args.json:
+        print(json.dumps(result))
+    return 0
+
+
+def _cmd_demo(args) -> int:
+    rng = np.random.default_rng(args.seed)
+    rows = []
+    for name in available_robots():
+        robot = load_robot(name)
+        labeler = SweptVolumeLabeler(robot, resolution=args.resolution, steps=args.steps)
+        q1 = robot.sample_uniform(args.pairs, rng)
+        q2 = robot.sample_uniform(args.pairs, rng)
+        start = time.perf_counter()
+        volumes = labeler.volumes(q1, q2, progress=not args.quiet)
+        elapsed = time.perf_counter() - start
+        own = labeler.volumes(q1[:1], q1[:1])[0]
+        rows.append((name, robot.dof, own, volumes, elapsed / len(q1)))
+    print(f"\nswept volumes of {args.pairs} uniformly random motions per robot "
+          f"(Δ = {args.resolution} m, N = {args.steps}, seed {args.seed})")
+    print(f"{'robot':8} {'dof':>3} {'SV(q,q) m³':>11} {'min m³':>8} {'median m³':>10} "
+          f"{'max m³':>8} {'ms/label':>9}")
+    for name, dof, own, v, per in rows:
+        print(f"{name:8} {dof:3d} {own:11.4f} {v.min():8.4f} {np.median(v):10.4f} "
+              f"{v.max():8.4f} {per * 1e3:9.2f}")
+    if args.json:
+        print(json.dumps({name: {"sv": v.tolist(), "seconds_per_label": per}
+                          for name, _, _, v, per in rows}))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``sv-planning``."""
+    parser = argparse.ArgumentParser(
+        prog="sv-planning", description="Swept volume as a distance metric for motion planning."
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("sweep", help="swept volume of one straight C-space motion")
+    _robot_arg(p)
+    p.add_argument("--q1", type=float, nargs="+", required=True, help="start configuration")
+    p.add_argument("--q2", type=float, nargs="+", required=True, help="end configuration")
+    _add_label_settings(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+    p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser("demo", help="label random motions of every built-in robot")
+    p.add_argument("--pairs", type=int, default=200, help="motions per robot (200)")
+    p.add_argument("--seed", type=int, default=0)
+    _add_label_settings(p)
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+    p.set_defaults(func=_cmd_demo)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line; returns the exit status (2 for bad input)."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except SVPlanningError as exc:
+        print(f"sv-planning: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
