@@ -37,6 +37,7 @@ case "$cmd" in
         ;;
     test)
         setup
+        "$venv/bin/ruff" check sv_planning tests benchmarks
         exec "$venv/bin/python" -m pytest -q "$@"
         ;;
     *)

@@ -42,8 +42,13 @@ def _time_labels(labeler, q1, q2, repeats=3):
         cells = np.empty(len(q1), dtype=np.int64)
         touched = np.empty(len(q1), dtype=np.int64)
         _voxel.sweep_counts(
-            labeler.parts.buffers, place, len(q1), labeler.steps + 1, labeler.resolution,
-            cells, touched,
+            labeler.parts.buffers,
+            place,
+            len(q1),
+            labeler.steps + 1,
+            labeler.resolution,
+            cells,
+            touched,
         )
         t2 = time.perf_counter()
         run = ((t1 - t0) / len(q1), (t2 - t1) / len(q1))
@@ -106,23 +111,33 @@ def main():
             "speedup_vs_paper": PAPER_SECONDS[name] / total,
             "target_seconds": TARGET_SECONDS[name],
             "seconds_by_resolution": {str(d): t for d, t in by_delta.items()},
-            "exponent_inverse_resolution": _slope([1 / d for d in by_delta], list(by_delta.values())),
+            "exponent_inverse_resolution": _slope(
+                [1 / d for d in by_delta], list(by_delta.values())
+            ),
             "seconds_by_steps": {str(n): t for n, t in by_steps.items()},
             "exponent_steps": _slope(list(by_steps), list(by_steps.values())),
         }
         report["robots"][name] = entry
         rows.append((name, entry))
 
-    print(f"label speed, Δ = 0.025 m, N = 100, {pairs} uniform pairs per robot, one core "
-          f"({report['machine']})")
-    print(f"{'robot':8} {'ms/label':>9} {'place ms':>9} {'kernel ms':>10} {'target ms':>10} "
-          f"{'occupied':>9} {'touched':>9} {'ns/touch':>9} {'× paper':>8}")
+    print(
+        f"label speed, Δ = 0.025 m, N = 100, {pairs} uniform pairs per robot, one core "
+        f"({report['machine']})"
+    )
+    print(
+        f"{'robot':8} {'ms/label':>9} {'place ms':>9} {'kernel ms':>10} {'target ms':>10} "
+        f"{'occupied':>9} {'touched':>9} {'ns/touch':>9} {'× paper':>8}"
+    )
     for name, e in rows:
-        print(f"{name:8} {e['seconds_per_label'] * 1e3:9.2f} {e['placement_seconds'] * 1e3:9.2f} "
-              f"{e['kernel_seconds'] * 1e3:10.2f} {e['target_seconds'] * 1e3:10.1f} "
-              f"{e['cells_occupied']:9.0f} {e['cells_touched']:9.0f} "
-              f"{e['ns_per_cell_touched']:9.1f} {e['speedup_vs_paper']:8.0f}")
-    print("\ngrowth: ms/label against Δ (N = 100) and against N (Δ = 0.025); exponent = log-log slope")
+        print(
+            f"{name:8} {e['seconds_per_label'] * 1e3:9.2f} {e['placement_seconds'] * 1e3:9.2f} "
+            f"{e['kernel_seconds'] * 1e3:10.2f} {e['target_seconds'] * 1e3:10.1f} "
+            f"{e['cells_occupied']:9.0f} {e['cells_touched']:9.0f} "
+            f"{e['ns_per_cell_touched']:9.1f} {e['speedup_vs_paper']:8.0f}"
+        )
+    print(
+        "\ngrowth: ms/label against Δ (N = 100) and against N (Δ = 0.025); exponent = log-log slope"
+    )
     for name, e in rows:
         ds = "  ".join(f"Δ={d}: {t * 1e3:.2f}" for d, t in e["seconds_by_resolution"].items())
         ns = "  ".join(f"N={n}: {t * 1e3:.2f}" for n, t in e["seconds_by_steps"].items())

@@ -26,7 +26,8 @@ def _add_label_settings(p: argparse.ArgumentParser) -> None:
 
 def _robot_arg(p: argparse.ArgumentParser) -> None:
     p.add_argument(
-        "--robot", required=True,
+        "--robot",
+        required=True,
         help=f"built-in robot ({', '.join(available_robots())}) or a URDF path",
     )
     p.add_argument("--srdf", help="SRDF of a URDF robot")
@@ -83,16 +84,25 @@ def _cmd_demo(args) -> int:
         elapsed = time.perf_counter() - start
         own = labeler.volumes(q1[:1], q1[:1])[0]
         rows.append((name, robot.dof, own, volumes, elapsed / len(q1)))
-    print(f"\nswept volumes of {args.pairs} uniformly random motions per robot "
-          f"(Δ = {args.resolution} m, N = {args.steps}, seed {args.seed})")
-    print(f"{'robot':8} {'dof':>3} {'SV(q,q) m³':>11} {'min m³':>8} {'median m³':>10} "
-          f"{'max m³':>8} {'ms/label':>9}")
+    print(
+        f"\nswept volumes of {args.pairs} uniformly random motions per robot "
+        f"(Δ = {args.resolution} m, N = {args.steps}, seed {args.seed})"
+    )
+    print(
+        f"{'robot':8} {'dof':>3} {'SV(q,q) m³':>11} {'min m³':>8} {'median m³':>10} "
+        f"{'max m³':>8} {'ms/label':>9}"
+    )
     for name, dof, own, v, per in rows:
-        print(f"{name:8} {dof:3d} {own:11.4f} {v.min():8.4f} {np.median(v):10.4f} "
-              f"{v.max():8.4f} {per * 1e3:9.2f}")
+        print(
+            f"{name:8} {dof:3d} {own:11.4f} {v.min():8.4f} {np.median(v):10.4f} "
+            f"{v.max():8.4f} {per * 1e3:9.2f}"
+        )
     if args.json:
-        print(json.dumps({name: {"sv": v.tolist(), "seconds_per_label": per}
-                          for name, _, _, v, per in rows}))
+        print(
+            json.dumps(
+                {name: {"sv": v.tolist(), "seconds_per_label": per} for name, _, _, v, per in rows}
+            )
+        )
     return 0
 
 

@@ -6,8 +6,20 @@ from sv_planning.cli import main
 
 
 def test_sweep_prints_volume_and_json(capsys):
-    code = main(["sweep", "--robot", "lshape", "--q1", *"0 0 0 0 0 0".split(),
-                 "--q2", *"0.5 0 0 1 0 0".split(), "--resolution", "0.05", "--json"])
+    code = main(
+        [
+            "sweep",
+            "--robot",
+            "lshape",
+            "--q1",
+            *"0 0 0 0 0 0".split(),
+            "--q2",
+            *"0.5 0 0 1 0 0".split(),
+            "--resolution",
+            "0.05",
+            "--json",
+        ]
+    )
     assert code == 0
     out = capsys.readouterr().out
     result = json.loads(out.strip().splitlines()[-1])
@@ -28,8 +40,10 @@ def test_sweep_unknown_robot(capsys):
 
 
 def test_demo_labels_every_robot(capsys):
-    assert main(["demo", "--pairs", "3", "--resolution", "0.05", "--steps", "10",
-                 "--quiet", "--json"]) == 0
+    assert (
+        main(["demo", "--pairs", "3", "--resolution", "0.05", "--steps", "10", "--quiet", "--json"])
+        == 0
+    )
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert set(result) == {"lshape", "iiwa14", "panda"}
     assert all(len(v["sv"]) == 3 and min(v["sv"]) > 0 for v in result.values())

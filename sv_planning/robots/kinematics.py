@@ -65,6 +65,7 @@ class ChainKinematics:
 
     Raises:
         RobotDescriptionError: a joint with more than one degree of freedom.
+
     """
 
     def __init__(self, model: pin.Model):
@@ -99,6 +100,7 @@ class ChainKinematics:
         Returns:
             (R, p): rotations (n, njoints, 3, 3) and translations (n, njoints, 3); index 0
             is the world frame.
+
         """
         n = q.shape[0]
         rot = np.empty((n, len(self.joints) + 1, 3, 3))

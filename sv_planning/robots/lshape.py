@@ -46,6 +46,7 @@ def rigid_body(
         name: the robot's name.
         shapes: ``(name, coal shape, placement in the body frame)`` for each collision shape.
         position_bound: positions are bounded by ``±position_bound`` metres, angles by ±π.
+
     """
     model = pin.Model()
     model.name = name

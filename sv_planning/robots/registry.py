@@ -51,7 +51,7 @@ def _panda() -> Robot:
 
 
 def _iiwa14() -> Robot:
-    return load_urdf(_DATA / "iiwa14.urdf", srdf=_DATA / "iiwa14.srdf", name="iiwa14")
+    return load_urdf(_DATA / "iiwa14.urdf", name="iiwa14")
 
 
 BUILT_IN: dict[str, Callable[[], Robot]] = {
@@ -87,12 +87,14 @@ def load_robot(
     Raises:
         UnknownRobotError: a name that is not built in and no file of that name exists.
         RobotDescriptionError: a URDF/SRDF that is missing, malformed or unsupported.
+
     """
     key = os.fspath(name_or_path)
     if key in BUILT_IN:
         if srdf is not None or package_dirs is not None or locked_joints is not None:
             raise RobotDescriptionError(
-                f"{key!r} is a built-in robot; srdf, package_dirs and locked_joints apply to URDF paths"
+                f"{key!r} is a built-in robot; srdf, package_dirs and locked_joints apply "
+                "to URDF paths"
             )
         return BUILT_IN[key]()
     path = Path(key)
@@ -100,7 +102,9 @@ def load_robot(
         raise UnknownRobotError(
             f"unknown robot {key!r}: expected one of {', '.join(available_robots())} or a URDF path"
         )
-    return load_urdf(path, srdf=srdf, package_dirs=package_dirs, locked_joints=locked_joints, name=name)
+    return load_urdf(
+        path, srdf=srdf, package_dirs=package_dirs, locked_joints=locked_joints, name=name
+    )
 
 
 def load_urdf(

@@ -32,6 +32,7 @@ class Robot:
         lower: lower bounds, shape (dof,).
         upper: upper bounds, shape (dof,).
         source: where the description came from (a path, or ``"built-in"``).
+
     """
 
     name: str
@@ -72,6 +73,7 @@ class Robot:
         Raises:
             ConfigurationError: wrong shape, non-finite values, or values outside
                 ``[lower, upper]``.
+
         """
         try:
             arr = np.asarray(q, dtype=np.float64)
@@ -111,17 +113,26 @@ class Robot:
 
         Returns:
             Array of shape (m, N + 1, dof); the endpoints are exactly ``q1`` and ``q2``.
+
         """
         a = self.check_configurations(q1, "q1")
         b = self.check_configurations(q2, "q2")
         if a.shape != b.shape:
-            raise ConfigurationError(f"q1 and q2 must have the same shape, got {a.shape} and {b.shape}")
+            raise ConfigurationError(
+                f"q1 and q2 must have the same shape, got {a.shape} and {b.shape}"
+            )
+        # Each half of the line is measured from its own end, and the midpoint is
+        # 0.5 a + 0.5 b, so that (in floating point, bit for bit) the motion b -> a visits
+        # the same configurations as a -> b in reverse order, the endpoints are exactly a
+        # and b, and a motion from a to itself stays exactly at a.
         n = np.arange(steps + 1)
-        # Both weights are exact quotients, so c_n(a, b) and c_{N-n}(b, a) are the same floats:
-        # SV(a, b) == SV(b, a) holds bit for bit, and the endpoints are exactly a and b.
-        w2 = (n / steps)[None, :, None]
-        w1 = ((steps - n) / steps)[None, :, None]
-        return w1 * a[:, None, :] + w2 * b[:, None, :]
+        s = (n / steps)[None, :, None]
+        t = ((steps - n) / steps)[None, :, None]
+        a3, b3 = a[:, None, :], b[:, None, :]
+        path = np.where(2 * n[None, :, None] < steps, a3 + s * (b3 - a3), b3 + t * (a3 - b3))
+        if steps % 2 == 0:
+            path[:, steps // 2] = 0.5 * a + 0.5 * b
+        return path
 
     def to_pinocchio(self, q) -> np.ndarray:
         """Convert configurations (dof,) or (n, dof) to Pinocchio's ``q`` vectors."""
@@ -149,6 +160,7 @@ class Robot:
 
         Returns:
             Array (n, ngeoms, 3, 4): rotation in ``[..., :3]``, translation in ``[..., 3]``.
+
         """
         rot, pos = self.joint_placements(q)
         jr, jp = rot[:, self._geom_joint], pos[:, self._geom_joint]

@@ -56,6 +56,7 @@ class SweptVolumeLabeler:
     Example:
         >>> labeler = SweptVolumeLabeler(load_robot("lshape"))
         >>> labeler.volume(q1, q2)  # m³
+
     """
 
     def __init__(self, robot: Robot, resolution: float = 0.025, steps: int = 100):
@@ -66,7 +67,9 @@ class SweptVolumeLabeler:
         except (TypeError, ValueError) as exc:
             raise LabelerSettingsError(f"resolution must be a number, got {resolution!r}") from exc
         if not (np.isfinite(resolution) and resolution > 0):
-            raise LabelerSettingsError(f"resolution must be a positive length in metres, got {resolution}")
+            raise LabelerSettingsError(
+                f"resolution must be a positive length in metres, got {resolution}"
+            )
         if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
             raise LabelerSettingsError(f"steps must be an integer >= 1, got {steps!r}")
         self.robot = robot
@@ -100,7 +103,9 @@ class SweptVolumeLabeler:
     def _motion_placements(self, q1: np.ndarray, q2: np.ndarray, steps: int) -> np.ndarray:
         path = self.robot.interpolate(q1, q2, steps)  # (m, N+1, dof)
         m, poses, dof = path.shape
-        return np.ascontiguousarray(self.part_placements(path.reshape(-1, dof)).reshape(m, poses, -1))
+        return np.ascontiguousarray(
+            self.part_placements(path.reshape(-1, dof)).reshape(m, poses, -1)
+        )
 
     # ---- volumes ----------------------------------------------------------------------------
 
@@ -135,6 +140,7 @@ class SweptVolumeLabeler:
 
         Returns:
             float64 array (n,).
+
         """
         q1, q2 = self._pairs(q1, q2)
         cells = np.empty(len(q1), dtype=np.int64)
@@ -160,7 +166,9 @@ class SweptVolumeLabeler:
         for what, q in (("q1", q1), ("q2", q2)):
             if q.ndim != 1:
                 self.robot.check_configurations(q, what)
-                raise LabelerSettingsError(f"volume() takes one motion; use volumes() for {what} of shape {q.shape}")
+                raise LabelerSettingsError(
+                    f"volume() takes one motion; use volumes() for {what} of shape {q.shape}"
+                )
         return float(self.volumes(q1, q2)[0])
 
     def pose_volume(self, q) -> float:

@@ -110,7 +110,9 @@ def cylinder_polytope(radius: float, half_length: float, sides: int) -> Polytope
     r = radius / np.cos(np.pi / sides)
     angles = 2 * np.pi * (np.arange(sides) + 0.5) / sides
     ring = np.stack([r * np.cos(angles), r * np.sin(angles)], axis=1)
-    points = np.vstack([np.hstack([ring, np.full((sides, 1), z)]) for z in (-half_length, half_length)])
+    points = np.vstack(
+        [np.hstack([ring, np.full((sides, 1), z)]) for z in (-half_length, half_length)]
+    )
     return polytope_from_points(points, "cylinder")
 
 
@@ -152,7 +154,9 @@ def shape_parts(
         return [Part(index, _offset(), KIND_POLYTOPE, polytope=poly)], 0.0
     if isinstance(shape, coal.ConvexBase):
         points = np.array(shape.points(), dtype=np.float64).reshape(-1, 3)
-        return [Part(index, _offset(), KIND_POLYTOPE, polytope=polytope_from_points(points, name))], 0.0
+        return [
+            Part(index, _offset(), KIND_POLYTOPE, polytope=polytope_from_points(points, name))
+        ], 0.0
     if isinstance(shape, coal.BVHModelBase):
         points = np.array(shape.vertices(), dtype=np.float64).reshape(-1, 3)
         poly = polytope_from_points(points, f"mesh of {name}")

@@ -1,6 +1,5 @@
 import numpy as np
 import pinocchio as pin
-import pytest
 
 import sv_planning as sv
 from sv_planning.robots.lshape import BARS, centre_of_mass

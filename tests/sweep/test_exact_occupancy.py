@@ -30,8 +30,10 @@ def _sphere(shape, rot, pos, delta):
 
 
 def _coal(shape, rot, pos, delta):
-    reach = {coal.Cylinder: lambda s: np.hypot(s.radius, s.halfLength),
-             coal.Capsule: lambda s: s.radius + s.halfLength}[type(shape)](shape)
+    reach = {
+        coal.Cylinder: lambda s: np.hypot(s.radius, s.halfLength),
+        coal.Capsule: lambda s: s.radius + s.halfLength,
+    }[type(shape)](shape)
     return coal_cells(shape, rot, pos, delta, reach + delta)
 
 
@@ -83,7 +85,11 @@ def test_lshape_cells_equal_separating_axis_reference(lshape, rng):
 
 def test_panda_meshes_are_convex_so_the_hull_is_exact(panda):
     labeler = sv.SweptVolumeLabeler(panda)
-    meshes = [g.name for g in panda.collision_model.geometryObjects if "link" in g.name or "hand" in g.name]
+    meshes = [
+        g.name
+        for g in panda.collision_model.geometryObjects
+        if "link" in g.name or "hand" in g.name
+    ]
     assert len(meshes) == 9
     # The convex hull adds less than 0.05 % of volume to every Panda mesh.
     assert max(labeler.parts.hull_excess.values()) < 5e-4

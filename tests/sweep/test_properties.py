@@ -43,8 +43,11 @@ def test_dominates_endpoints(case):
 
 
 @settings(max_examples=20, deadline=None)
-@given(st.sampled_from(["lshape", "iiwa14", "panda"]).flatmap(
-    lambda n: st.tuples(st.just(n), _configs(n))))
+@given(
+    st.sampled_from(["lshape", "iiwa14", "panda"]).flatmap(
+        lambda n: st.tuples(st.just(n), _configs(n))
+    )
+)
 def test_standing_still_is_the_voxelized_robot(case):
     name, q = case
     lab = _labeler(name)
@@ -67,3 +70,14 @@ def test_more_chunks_than_one(lshape, rng, monkeypatch):
     whole = lab.volumes(q1, q2)
     monkeypatch.setattr(mod, "CHUNK", 4)
     np.testing.assert_array_equal(lab.volumes(q1, q2), whole)
+
+
+def test_standing_still_at_structured_configurations(any_robot):
+    # Bounds and zeros put faces exactly on grid planes, where a one-ulp drift along the
+    # "motion" would flip whole layers of cubes; a motion to itself must not drift.
+    lab = sv.SweptVolumeLabeler(any_robot, resolution=0.05, steps=25)
+    one = sv.SweptVolumeLabeler(any_robot, resolution=0.05, steps=1)
+    mid = np.clip(np.zeros(any_robot.dof), any_robot.lower, any_robot.upper)
+    for q in (any_robot.lower, any_robot.upper, mid):
+        assert lab.volume(q, q) == one.volume(q, q)
+        np.testing.assert_array_equal(any_robot.interpolate(q, q, 25)[0], np.tile(q, (26, 1)))
