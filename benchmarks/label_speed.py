@@ -57,6 +57,18 @@ def _time_labels(labeler, q1, q2, repeats=3):
     return best, cells, touched
 
 
+def machine() -> str:
+    """The CPU's model name and core count, for the table's header."""
+    name = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            lines = [line for line in f if line.startswith("model name")]
+        name = lines[0].split(":", 1)[1].strip()
+    except (OSError, IndexError):
+        pass
+    return f"{name}, {os.cpu_count()} cores"
+
+
 def _slope(xs, ys):
     return float(np.polyfit(np.log(xs), np.log(ys), 1)[0])
 
@@ -77,7 +89,7 @@ def main():
     steps_list = (25, 100) if args.quick else (25, 50, 100, 200)
 
     report = {
-        "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, 1 used",
+        "machine": f"{machine()}, 1 used",
         "python": platform.python_version(),
         "pairs": pairs,
         "robots": {},

@@ -27,6 +27,7 @@ Two of these are approximations, both conservative (the part contains the shape)
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import coal
@@ -37,6 +38,9 @@ from ..errors import RobotDescriptionError
 
 KIND_POLYTOPE = 0
 KIND_SPHERE = 1
+
+#: Relative excess volume of a mesh's convex hull above which the labeler warns.
+HULL_WARNING = 0.01
 
 #: How far (as a fraction of Δ) a cylinder's prism may stand outside the cylinder.
 PRISM_TOLERANCE = 1 / 250
@@ -239,6 +243,12 @@ def pack_robot(robot, resolution: float) -> Parts:
         parts += ps
         if ex > 0:
             excess[obj.name] = ex
+        if ex > HULL_WARNING:
+            warnings.warn(
+                f"mesh {obj.name!r} is not convex: its convex hull, which the labeler uses, "
+                f"is {100 * ex:.1f} % larger; split it into convex parts for exact labels",
+                stacklevel=3,
+            )
     if not parts:
         raise RobotDescriptionError(f"robot {robot.name!r} has no collision geometry")
     return pack_parts(parts, excess)

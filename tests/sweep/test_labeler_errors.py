@@ -44,3 +44,30 @@ def test_unsupported_shape_is_named(tmp_path):
     robot = rigid_body("cone", [("tip", coal.Cone(0.1, 0.2), pin.SE3.Identity())])
     with pytest.raises(sv.RobotDescriptionError, match="'tip' is a Cone"):
         sv.SweptVolumeLabeler(robot)
+
+
+def test_non_convex_mesh_warns_and_reports_hull_excess():
+    import coal
+    import pinocchio as pin
+
+    from sv_planning.robots.lshape import rigid_body
+
+    # An L-shaped prism (0.009 m³) as a closed triangle mesh; its hull is 0.0165 m³.
+    outline = [(0, 0), (0.4, 0), (0.4, 0.1), (0.1, 0.1), (0.1, 0.6), (0, 0.6)]
+    verts = np.array([(x, y, z) for z in (-0.05, 0.05) for x, y in outline], dtype=float)
+    n = len(outline)
+    tris = []
+    for i in range(n):  # side walls, outward
+        j = (i + 1) % n
+        tris += [(i, j, n + j), (i, n + j, n + i)]
+    for i in range(1, n - 1):  # the L is star-shaped from vertex 0: fan caps
+        tris += [(0, i + 1, i), (n, n + i, n + i + 1)]
+    mesh = coal.BVHModelOBBRSS()
+    mesh.beginModel(len(tris), len(verts))
+    for a, b, c in tris:
+        mesh.addTriangle(verts[a], verts[b], verts[c])
+    mesh.endModel()
+    robot = rigid_body("lmesh", [("l", mesh, pin.SE3.Identity())])
+    with pytest.warns(UserWarning, match="'l' is not convex"):
+        lab = sv.SweptVolumeLabeler(robot)
+    assert lab.parts.hull_excess["l"] == pytest.approx(0.0165 / 0.009 - 1, rel=1e-6)
