@@ -60,6 +60,8 @@ typedef struct {
     double *up;      /* half-spaces bounding z from above: A, B, C with z <= A - B cx - C cy */
     double *down;    /* from below: z >= A - B cx - C cy */
     double *flat;    /* vertical: B cx + C cy <= A */
+    double *row_a;   /* per row of columns: A - B cx of the up, then the down half-spaces */
+    double *row_c;   /* their C */
     size_t cap;      /* half-spaces each list can hold */
 } Scratch;
 
@@ -167,7 +169,8 @@ static int scratch_reserve(Scratch *s, size_t halfspaces) {
     if (halfspaces <= s->cap) return 0;
     size_t cap = halfspaces * 2;
     if (grow((void **)&s->up, 3 * cap * sizeof(double)) || grow((void **)&s->down, 3 * cap * sizeof(double)) ||
-        grow((void **)&s->flat, 3 * cap * sizeof(double)))
+        grow((void **)&s->flat, 3 * cap * sizeof(double)) ||
+        grow((void **)&s->row_a, 2 * cap * sizeof(double)) || grow((void **)&s->row_c, 2 * cap * sizeof(double)))
         return -1;
     s->cap = cap;
     return 0;
@@ -187,6 +190,33 @@ static inline void push_halfspace(Scratch *s, size_t *nu, size_t *nd, size_t *nf
         double *q = s->flat + 3 * (*nf)++;
         q[0] = off; q[1] = mx; q[2] = my;
     }
+}
+
+/* min (max) over half-spaces of a_k - c_k cy; four running extrema keep the pipeline full. */
+static inline double lowest(const double *a, const double *c, size_t n, double cy) {
+    double m0 = INFINITY, m1 = INFINITY, m2 = INFINITY, m3 = INFINITY;
+    size_t k = 0;
+    for (; k + 4 <= n; k += 4) {
+        m0 = dmin(m0, a[k] - c[k] * cy);
+        m1 = dmin(m1, a[k + 1] - c[k + 1] * cy);
+        m2 = dmin(m2, a[k + 2] - c[k + 2] * cy);
+        m3 = dmin(m3, a[k + 3] - c[k + 3] * cy);
+    }
+    for (; k < n; ++k) m0 = dmin(m0, a[k] - c[k] * cy);
+    return dmin(dmin(m0, m1), dmin(m2, m3));
+}
+
+static inline double highest(const double *a, const double *c, size_t n, double cy) {
+    double m0 = -INFINITY, m1 = -INFINITY, m2 = -INFINITY, m3 = -INFINITY;
+    size_t k = 0;
+    for (; k + 4 <= n; k += 4) {
+        m0 = dmax(m0, a[k] - c[k] * cy);
+        m1 = dmax(m1, a[k + 1] - c[k + 1] * cy);
+        m2 = dmax(m2, a[k + 2] - c[k + 2] * cy);
+        m3 = dmax(m3, a[k + 3] - c[k + 3] * cy);
+    }
+    for (; k < n; ++k) m0 = dmax(m0, a[k] - c[k] * cy);
+    return dmax(dmax(m0, m1), dmax(m2, m3));
 }
 
 /* Column range [*a, *b] of cubes whose centres lie in [lo, hi], clipped to [ia, ib]. */
@@ -280,17 +310,21 @@ static int64_t raster_polytope(const Geometry *g, int gi, const double *T, doubl
         if (empty || y_lo > y_hi) continue;
         int64_t j0, j1;
         column_range(y_lo, y_hi, D, ja, jb, &j0, &j1);
+        /* along the row only cy varies: fold cx into each plane once */
+        double *ua = s->row_a, *uc = s->row_c, *da = s->row_a + nu, *dc = s->row_c + nu;
+        for (size_t k = 0; k < nu; ++k) {
+            ua[k] = s->up[3 * k] - s->up[3 * k + 1] * cx;
+            uc[k] = s->up[3 * k + 2];
+        }
+        for (size_t k = 0; k < nd; ++k) {
+            da[k] = s->down[3 * k] - s->down[3 * k + 1] * cx;
+            dc[k] = s->down[3 * k + 2];
+        }
         for (int64_t j = j0; j <= j1; ++j) {
             const double cy = (j + 0.5) * D;
             double z_hi = ztop, z_lo = zbot;
-            for (size_t k = 0; k < nu; ++k) {
-                const double *q = s->up + 3 * k;
-                z_hi = dmin(z_hi, q[0] - q[1] * cx - q[2] * cy);
-            }
-            for (size_t k = 0; k < nd; ++k) {
-                const double *q = s->down + 3 * k;
-                z_lo = dmax(z_lo, q[0] - q[1] * cx - q[2] * cy);
-            }
+            z_hi = dmin(z_hi, lowest(ua, uc, nu, cy));
+            z_lo = dmax(z_lo, highest(da, dc, nd, cy));
             if (z_lo <= z_hi) added += mark(grid, i, j, z_lo, z_hi, D, touched);
         }
     }
@@ -364,6 +398,7 @@ static int scratch_init(Scratch *s, const Geometry *g) {
 
 static void scratch_free(Scratch *s) {
     free(s->wverts); free(s->wnorm); free(s->up); free(s->down); free(s->flat);
+    free(s->row_a); free(s->row_c);
 }
 
 /* ---- Python glue ------------------------------------------------------------------------- */
