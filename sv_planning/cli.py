@@ -2,6 +2,7 @@
 
 Subcommands:
     sweep   the swept volume of one motion: ``sv-planning sweep --robot lshape --q1 ... --q2 ...``
+    label   a dataset of labeled motions (shards + manifest), resumable
     demo    label a few random motions of every built-in robot and print their volumes
 """
 
@@ -106,6 +107,40 @@ def _cmd_demo(args) -> int:
     return 0
 
 
+def _cmd_label(args) -> int:
+    from .learn.dataset import DatasetSpec, build_dataset
+
+    spec = DatasetSpec(
+        robot=args.robot,
+        pairs=args.pairs,
+        seed=args.seed,
+        resolution=args.resolution,
+        steps=args.steps,
+        local_fraction=args.local_fraction,
+        local_scale=args.local_scale,
+        shard_size=args.shard_size,
+    )
+    start = time.perf_counter()
+    manifest = build_dataset(spec, args.out, workers=args.workers, progress=not args.quiet)
+    elapsed = time.perf_counter() - start
+    print(
+        f"{args.out}: {manifest['rows']} rows in {len(manifest['shards'])} shards "
+        f"({elapsed:.1f} s this run)"
+    )
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "out": str(args.out),
+                    "rows": manifest["rows"],
+                    "shards": len(manifest["shards"]),
+                    "seconds": elapsed,
+                }
+            )
+        )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``sv-planning``."""
     parser = argparse.ArgumentParser(
@@ -120,6 +155,27 @@ def build_parser() -> argparse.ArgumentParser:
     _add_label_settings(p)
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser("label", help="label a dataset of random motions (resumable)")
+    p.add_argument("--robot", required=True, help="built-in robot name or URDF path")
+    p.add_argument("--pairs", type=int, required=True, help="number of motions")
+    p.add_argument("--out", required=True, help="dataset folder (created; resumed if present)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--workers", type=int, default=None, help="processes (default: all CPUs)")
+    p.add_argument(
+        "--local-fraction", type=float, default=0.0, help="share of short motions (c2 near c1)"
+    )
+    p.add_argument(
+        "--local-scale",
+        type=float,
+        default=0.1,
+        help="short motions move each coordinate by at most this share of its range",
+    )
+    p.add_argument("--shard-size", type=int, default=1000, help="rows per shard (1000)")
+    _add_label_settings(p)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+    p.set_defaults(func=_cmd_label)
 
     p = sub.add_parser("demo", help="label random motions of every built-in robot")
     p.add_argument("--pairs", type=int, default=200, help="motions per robot (200)")

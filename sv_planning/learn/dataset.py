@@ -1,0 +1,377 @@
+"""Labeled datasets of motions: shards of (q1, q2, sv) plus a manifest.
+
+A dataset is a folder::
+
+    manifest.json          how the data were made, and every completed shard
+    shard-00000.npz        q1 (n, dof), q2 (n, dof), sv (n,) m³, cells (n,), local (n,) bool
+    shard-00001.npz        ...
+
+Pairs follow the paper: c1 and c2 independent and uniform within the robot's bounds. With
+``local_fraction = F`` a share F of each shard's rows are *short* motions instead: c1
+uniform, and c2 = clip(c1 + δ, lower, upper) with δ_i uniform in
+``[-s, s] · (upper_i - lower_i)`` for ``s = local_scale`` (default 0.1). Planners ask the
+metric about neighbours, so short motions are what matter most.
+
+Every shard is a pure function of (seed, shard index, shard size, local settings): the
+same command gives the same rows whatever the number of workers, and a run that was killed
+resumes where it stopped. Shards are written to a temporary file and renamed into place,
+then recorded in the manifest, itself replaced atomically; a shard not in the manifest is
+labeled again (to the same rows), so no row is ever lost or duplicated.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import SVPlanningError
+from ..robots import Robot, load_robot
+from ..sweep import LABELER_VERSION, SweptVolumeLabeler
+
+MANIFEST = "manifest.json"
+FORMAT = "sv-planning-dataset/1"
+
+
+class DatasetError(SVPlanningError):
+    """A dataset folder that is missing, corrupt, incomplete, or made with other settings."""
+
+
+@dataclass(frozen=True)
+class DatasetSpec:
+    """How a dataset is made; every field is recorded in its manifest.
+
+    Attributes:
+        robot: a built-in robot name or a URDF path.
+        pairs: number of labeled motions.
+        seed: the random seed; shard k draws from ``default_rng([seed, k])``.
+        resolution: Δ of the labeler, metres.
+        steps: N of the labeler.
+        local_fraction: share of short motions in each shard, in [0, 1].
+        local_scale: half-width of a short motion's step, as a fraction of each range.
+        shard_size: rows per shard (the last shard may be shorter).
+    """
+
+    robot: str
+    pairs: int
+    seed: int = 0
+    resolution: float = 0.025
+    steps: int = 100
+    local_fraction: float = 0.0
+    local_scale: float = 0.1
+    shard_size: int = 1000
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.pairs, (int, np.integer)) or self.pairs < 1:
+            raise DatasetError(f"pairs must be a positive integer, got {self.pairs!r}")
+        if not isinstance(self.shard_size, (int, np.integer)) or self.shard_size < 1:
+            raise DatasetError(f"shard_size must be a positive integer, got {self.shard_size!r}")
+        if not 0.0 <= self.local_fraction <= 1.0:
+            raise DatasetError(f"local_fraction must be in [0, 1], got {self.local_fraction}")
+        if not 0.0 < self.local_scale <= 1.0:
+            raise DatasetError(f"local_scale must be in (0, 1], got {self.local_scale}")
+
+    @property
+    def shards(self) -> int:
+        """Number of shards."""
+        return -(-self.pairs // self.shard_size)
+
+    def shard_rows(self, k: int) -> int:
+        """Rows of shard ``k``."""
+        return min(self.shard_size, self.pairs - k * self.shard_size)
+
+
+def sample_pairs(
+    robot: Robot,
+    n: int,
+    rng: np.random.Generator,
+    local_fraction: float = 0.0,
+    local_scale: float = 0.1,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Draw ``n`` motions: uniform pairs, and a share ``local_fraction`` of short ones.
+
+    Returns:
+        (q1, q2, local): configurations (n, dof) and a boolean mask of the short motions.
+    """
+    q1 = robot.sample_uniform(n, rng)
+    far = robot.sample_uniform(n, rng)
+    span = robot.upper - robot.lower
+    step = rng.uniform(-local_scale, local_scale, size=(n, robot.dof)) * span
+    near = np.clip(q1 + step, robot.lower, robot.upper)
+    local = np.zeros(n, dtype=bool)
+    local[: int(round(local_fraction * n))] = True
+    local = rng.permutation(local)
+    q2 = np.where(local[:, None], near, far)
+    return q1, q2, local
+
+
+def _checksum(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _atomic_write(path: Path, write: Callable[[Path], None]) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    tmp = Path(tmp)
+    try:
+        write(tmp)
+        with open(tmp, "rb") as f:
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def _write_json(path: Path, obj: dict) -> None:
+    _atomic_write(path, lambda p: p.write_text(json.dumps(obj, indent=1) + "\n"))
+
+
+def shard_name(k: int) -> str:
+    """File name of shard ``k``."""
+    return f"shard-{k:05d}.npz"
+
+
+# ---- labeling, in worker processes -----------------------------------------------------------
+
+_WORKER: dict = {}
+
+
+def _worker_init(robot_ref: str, resolution: float, steps: int) -> None:
+    robot = load_robot(robot_ref)
+    _WORKER["labeler"] = SweptVolumeLabeler(robot, resolution=resolution, steps=steps)
+
+
+def label_shard(spec: DatasetSpec, k: int, labeler: SweptVolumeLabeler | None = None) -> dict:
+    """Label shard ``k`` of ``spec``: a pure function of the spec and k."""
+    labeler = labeler or _WORKER["labeler"]
+    rng = np.random.default_rng([spec.seed, k])
+    q1, q2, local = sample_pairs(
+        labeler.robot, spec.shard_rows(k), rng, spec.local_fraction, spec.local_scale
+    )
+    cells = labeler.counts(q1, q2)
+    return {
+        "q1": q1,
+        "q2": q2,
+        "sv": cells * labeler.cell_volume,
+        "cells": cells,
+        "local": local,
+    }
+
+
+def _label_shard_job(args):
+    spec, k = args
+    return k, label_shard(spec, k)
+
+
+# ---- the dataset folder ----------------------------------------------------------------------
+
+
+def _robot_record(robot_ref: str, robot: Robot) -> dict:
+    record = {
+        "ref": robot_ref,
+        "name": robot.name,
+        "dof": robot.dof,
+        "joint_names": list(robot.joint_names),
+        "lower": robot.lower.tolist(),
+        "upper": robot.upper.tolist(),
+    }
+    if Path(robot_ref).is_file():
+        record["urdf_sha256"] = _checksum(Path(robot_ref))
+    return record
+
+
+def _read_manifest(out: Path) -> dict | None:
+    path = out / MANIFEST
+    if not path.exists():
+        return None
+    try:
+        manifest = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise DatasetError(f"{path} is not a readable manifest: {exc}") from exc
+    if manifest.get("format") != FORMAT:
+        raise DatasetError(f"{path} has format {manifest.get('format')!r}, expected {FORMAT!r}")
+    return manifest
+
+
+def build_dataset(
+    spec: DatasetSpec,
+    out: str | os.PathLike,
+    workers: int | None = None,
+    progress: bool = True,
+) -> dict:
+    """Label ``spec`` into the folder ``out``, resuming whatever an earlier run completed.
+
+    Args:
+        spec: what to label.
+        out: the dataset folder (created if needed).
+        workers: processes to label with (default: all CPUs); 1 labels in this process.
+        progress: show a progress bar with rate and time left.
+
+    Returns:
+        The manifest.
+
+    Raises:
+        DatasetError: ``out`` holds a dataset made with other settings, or is unwritable.
+    """
+    out = Path(out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise DatasetError(f"cannot create dataset folder {out}: {exc}") from exc
+    if not os.access(out, os.W_OK):
+        raise DatasetError(f"dataset folder {out} is not writable")
+    robot = load_robot(spec.robot)
+    settings = asdict(spec)
+    manifest = _read_manifest(out)
+    if manifest is None:
+        manifest = {
+            "format": FORMAT,
+            "spec": settings,
+            "robot": _robot_record(spec.robot, robot),
+            "labeler_version": LABELER_VERSION,
+            "local_distribution": (
+                "c2 = clip(c1 + d, lower, upper), d_i ~ U(-s, s) * (upper_i - lower_i), "
+                "s = local_scale; other rows: c1, c2 ~ U(lower, upper)"
+            ),
+            "shards": {},
+            "complete": False,
+        }
+    else:
+        _check_same_spec(manifest, settings, out)
+    for stale in out.glob(".*.tmp"):  # debris of an interrupted write
+        stale.unlink(missing_ok=True)
+
+    done = manifest["shards"]
+    todo = [k for k in range(spec.shards) if shard_name(k) not in done]
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(
+            total=spec.pairs,
+            initial=sum(s["rows"] for s in done.values()),
+            unit="pair",
+            desc=f"label {robot.name}",
+            smoothing=0.05,
+        )
+
+    def record(k: int, arrays: dict) -> None:
+        path = out / shard_name(k)
+        _atomic_write(path, lambda p: _save_npz(p, arrays))
+        done[shard_name(k)] = {"rows": int(len(arrays["sv"])), "sha256": _checksum(path)}
+        manifest["rows"] = sum(s["rows"] for s in done.values())
+        manifest["complete"] = len(done) == spec.shards
+        _write_json(out / MANIFEST, manifest)
+        if bar is not None:
+            bar.update(len(arrays["sv"]))
+
+    _write_json(out / MANIFEST, manifest)
+    workers = workers or os.cpu_count() or 1
+    try:
+        if workers == 1 or len(todo) <= 1:
+            labeler = SweptVolumeLabeler(robot, resolution=spec.resolution, steps=spec.steps)
+            for k in todo:
+                record(k, label_shard(spec, k, labeler))
+        else:
+            import multiprocessing as mp
+
+            ctx = mp.get_context("spawn")
+            with ctx.Pool(
+                min(workers, len(todo)),
+                initializer=_worker_init,
+                initargs=(spec.robot, spec.resolution, spec.steps),
+            ) as pool:
+                for k, arrays in pool.imap_unordered(_label_shard_job, [(spec, k) for k in todo]):
+                    record(k, arrays)
+    finally:
+        if bar is not None:
+            bar.close()
+    return manifest
+
+
+def _save_npz(path: Path, arrays: dict) -> None:
+    with open(path, "wb") as f:
+        np.savez(f, **arrays)
+
+
+def _check_same_spec(manifest: dict, settings: dict, out: Path) -> None:
+    if manifest.get("labeler_version") != LABELER_VERSION:
+        raise DatasetError(
+            f"{out} was labeled by labeler version {manifest.get('labeler_version')!r}, "
+            f"this is version {LABELER_VERSION!r}; label into a new folder"
+        )
+    old = manifest.get("spec", {})
+    diff = {k: (old.get(k), v) for k, v in settings.items() if old.get(k) != v}
+    if diff:
+        parts = ", ".join(f"{k}: {a!r} there, {b!r} asked" for k, (a, b) in diff.items())
+        raise DatasetError(f"{out} holds a dataset made with other settings ({parts})")
+
+
+@dataclass
+class Dataset:
+    """The rows of a complete dataset, concatenated in shard order."""
+
+    q1: np.ndarray
+    q2: np.ndarray
+    sv: np.ndarray
+    local: np.ndarray
+    manifest: dict = field(repr=False)
+
+    def __len__(self) -> int:
+        return len(self.sv)
+
+    @property
+    def digest(self) -> str:
+        """A hash of the manifest's shard checksums: names this exact data."""
+        shards = self.manifest["shards"]
+        text = "\n".join(f"{k}:{shards[k]['sha256']}" for k in sorted(shards))
+        return hashlib.sha256(text.encode()).hexdigest()
+
+
+def load_dataset(path: str | os.PathLike, verify: bool = True) -> Dataset:
+    """Load a complete dataset, checking every shard against its recorded checksum.
+
+    Raises:
+        DatasetError: no manifest, an incomplete run, a missing or corrupt shard.
+    """
+    path = Path(path)
+    manifest = _read_manifest(path)
+    if manifest is None:
+        raise DatasetError(f"{path} has no {MANIFEST}: not a dataset folder")
+    spec = DatasetSpec(**manifest["spec"])
+    if not manifest.get("complete"):
+        have = sum(s["rows"] for s in manifest["shards"].values())
+        raise DatasetError(
+            f"{path} is incomplete ({have} of {spec.pairs} rows); rerun the same "
+            "`sv-planning label` command to finish it"
+        )
+    parts = {name: [] for name in ("q1", "q2", "sv", "local")}
+    for k in range(spec.shards):
+        name = shard_name(k)
+        entry = manifest["shards"].get(name)
+        file = path / name
+        if entry is None or not file.is_file():
+            raise DatasetError(f"{path} is missing shard {name}")
+        if verify and _checksum(file) != entry["sha256"]:
+            raise DatasetError(f"shard {file} does not match its checksum: corrupt or changed")
+        try:
+            with np.load(file, allow_pickle=False) as z:
+                for key in parts:
+                    parts[key].append(z[key])
+        except (OSError, ValueError, KeyError) as exc:
+            raise DatasetError(f"cannot read shard {file}: {exc}") from exc
+    return Dataset(
+        **{k: np.concatenate(v) for k, v in parts.items()},
+        manifest=manifest,
+    )
