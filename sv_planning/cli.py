@@ -3,6 +3,8 @@
 Subcommands:
     sweep   the swept volume of one motion: ``sv-planning sweep --robot lshape --q1 ... --q2 ...``
     label   a dataset of labeled motions (shards + manifest), resumable
+    train   fit an SVNet to a dataset and save a checkpoint
+    evaluate  score a checkpoint on held-out datasets, draw Figures 3 and 4
     demo    label a few random motions of every built-in robot and print their volumes
 """
 
@@ -119,6 +121,7 @@ def _cmd_label(args) -> int:
         local_fraction=args.local_fraction,
         local_scale=args.local_scale,
         shard_size=args.shard_size,
+        group_size=args.group_size,
     )
     start = time.perf_counter()
     manifest = build_dataset(spec, args.out, workers=args.workers, progress=not args.quiet)
@@ -138,6 +141,121 @@ def _cmd_label(args) -> int:
                 }
             )
         )
+    return 0
+
+
+def _cmd_train(args) -> int:
+    from dataclasses import replace
+
+    from .learn.checkpoint import save_checkpoint
+    from .learn.dataset import load_dataset
+    from .learn.train import RECIPES, train
+
+    ds = load_dataset(args.data)
+    config = RECIPES[args.recipe]
+    changes = {"seed": args.seed}
+    if args.hidden:
+        changes["hidden"] = tuple(int(h) for h in args.hidden.split(","))
+    if args.epochs:
+        changes["epochs"] = args.epochs
+    if args.rows:
+        ds_rows = slice(0, args.rows)
+    else:
+        ds_rows = slice(None)
+    config = replace(config, **changes)
+    robot = ds.manifest["robot"]
+    quiet = args.quiet
+
+    def log(record):
+        if not quiet and args.log_every and record["epoch"] % args.log_every == 0:
+            from tqdm import tqdm
+
+            tqdm.write(
+                " ".join(
+                    f"{k} {v:.5g}" if isinstance(v, float) else f"{k} {v}"
+                    for k, v in record.items()
+                )
+            )
+
+    result = train(
+        ds.q1[ds_rows],
+        ds.q2[ds_rows],
+        ds.sv[ds_rows],
+        np.array(robot["lower"]),
+        np.array(robot["upper"]),
+        config,
+        device=args.device,
+        progress=not quiet,
+        log=log,
+    )
+    spec = ds.manifest["spec"]
+    path = save_checkpoint(
+        args.out,
+        result.net,
+        robot={k: robot[k] for k in ("name", "dof", "lower", "upper", "joint_names")},
+        label={
+            "resolution": spec["resolution"],
+            "steps": spec["steps"],
+            "labeler_version": ds.manifest["labeler_version"],
+        },
+        dataset={"digest": ds.digest, "rows": len(ds.sv[ds_rows]), "spec": spec},
+        training={
+            "recipe": args.recipe,
+            "config": config.to_dict(),
+            "seconds": result.seconds,
+            "best_epoch": result.best_epoch,
+            "epochs_run": len(result.history),
+            "train_rows": result.train_rows,
+            "val_rows": result.val_rows,
+            "device": str(args.device or "auto"),
+            "history": result.history,
+        },
+    )
+    last = result.history[result.best_epoch - 1]
+    print(
+        f"{path}: {result.net.parameter_count()} parameters, best epoch {result.best_epoch} "
+        f"of {len(result.history)}, {result.seconds:.0f} s; "
+        + " ".join(f"{k} {v:.4g}" for k, v in last.items() if k != "epoch")
+    )
+    if args.json:
+        print(json.dumps({"checkpoint": str(path), "seconds": result.seconds, **last}))
+    return 0
+
+
+def _cmd_evaluate(args) -> int:
+    from .learn.checkpoint import SVModel, save_metrics
+    from .learn.dataset import load_dataset
+    from .learn.evaluate import evaluate, figures
+
+    model = SVModel.load(args.model)
+    datasets = {}
+    for item in args.data:
+        name, _, path = item.rpartition("=")
+        datasets[name or path.rstrip("/").split("/")[-1]] = load_dataset(path)
+    results = evaluate(model, datasets)
+    print(f"{model} on held-out data")
+    for name, m in results.items():
+        if "recall@10" in m:
+            print(
+                f"  {name:14} recall@10 {m['recall@10']:.3f} "
+                f"(Euclidean {m['recall@10_euclidean']:.3f}) "
+                f"over {m['queries']} queries x {m['candidates']} candidates"
+            )
+        else:
+            print(
+                f"  {name:14} MAE {m['mae']:.5f} m³  MRE {100 * m['mre']:.2f} %  R² {m['r2']:.4f}"
+                f"  Spearman {m['spearman']:.4f} (Euclidean {m['spearman_euclidean']:.4f})"
+                f"  n = {m['rows']}"
+            )
+    if args.figures:
+        first = next(iter(datasets.values()))
+        for f in figures(model, first, args.figures):
+            print(f"  wrote {f}")
+    if args.save:
+        save_metrics(args.model, results)
+        print(f"  metrics saved in {args.model}")
+    if args.json:
+        print(json.dumps(results))
     return 0
 
 
@@ -172,10 +290,43 @@ def build_parser() -> argparse.ArgumentParser:
         help="short motions move each coordinate by at most this share of its range",
     )
     p.add_argument("--shard-size", type=int, default=1000, help="rows per shard (1000)")
+    p.add_argument(
+        "--group-size",
+        type=int,
+        default=1,
+        help="rows per shared c1: a query and its candidates (for recall@10)",
+    )
     _add_label_settings(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     p.set_defaults(func=_cmd_label)
+
+    p = sub.add_parser("train", help="train an SVNet on a dataset and save a checkpoint")
+    p.add_argument("--data", required=True, help="dataset folder (from `sv-planning label`)")
+    p.add_argument("--out", required=True, help="checkpoint folder to write")
+    p.add_argument("--recipe", choices=["default", "paper", "fast"], default="default")
+    p.add_argument("--hidden", help="hidden widths, e.g. 1024,512,256 (overrides the recipe)")
+    p.add_argument("--epochs", type=int, help="epochs (overrides the recipe)")
+    p.add_argument("--rows", type=int, help="use only the first ROWS rows")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--device", help="cpu or cuda (default: cuda when present)")
+    p.add_argument("--log-every", type=int, default=1, help="print every Nth epoch's losses")
+    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+    p.set_defaults(func=_cmd_train)
+
+    p = sub.add_parser("evaluate", help="score a checkpoint on held-out datasets")
+    p.add_argument("--model", required=True, help="checkpoint folder")
+    p.add_argument(
+        "--data",
+        required=True,
+        nargs="+",
+        help="dataset folders, optionally NAME=PATH; the first is drawn",
+    )
+    p.add_argument("--figures", help="folder for the Figure 3 and 4 PNGs")
+    p.add_argument("--save", action="store_true", help="store the metrics in the checkpoint")
+    p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+    p.set_defaults(func=_cmd_evaluate)
 
     p = sub.add_parser("demo", help="label random motions of every built-in robot")
     p.add_argument("--pairs", type=int, default=200, help="motions per robot (200)")

@@ -26,7 +26,7 @@ import json
 import os
 import tempfile
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
@@ -56,6 +56,9 @@ class DatasetSpec:
         local_fraction: share of short motions in each shard, in [0, 1].
         local_scale: half-width of a short motion's step, as a fraction of each range.
         shard_size: rows per shard (the last shard may be shorter).
+        group_size: rows per query: each group of this many consecutive rows shares its
+            c1 (a query with its candidates, for neighbour-ranking metrics); 1 for
+            independent pairs.
     """
 
     robot: str
@@ -66,6 +69,7 @@ class DatasetSpec:
     local_fraction: float = 0.0
     local_scale: float = 0.1
     shard_size: int = 1000
+    group_size: int = 1
 
     def __post_init__(self) -> None:
         if not isinstance(self.pairs, (int, np.integer)) or self.pairs < 1:
@@ -74,6 +78,13 @@ class DatasetSpec:
             raise DatasetError(f"shard_size must be a positive integer, got {self.shard_size!r}")
         if not 0.0 <= self.local_fraction <= 1.0:
             raise DatasetError(f"local_fraction must be in [0, 1], got {self.local_fraction}")
+        if not isinstance(self.group_size, (int, np.integer)) or self.group_size < 1:
+            raise DatasetError(f"group_size must be a positive integer, got {self.group_size!r}")
+        if self.shard_size % self.group_size or self.pairs % self.group_size:
+            raise DatasetError(
+                f"pairs ({self.pairs}) and shard_size ({self.shard_size}) must be multiples "
+                f"of group_size ({self.group_size})"
+            )
         if not 0.0 < self.local_scale <= 1.0:
             raise DatasetError(f"local_scale must be in (0, 1], got {self.local_scale}")
 
@@ -93,13 +104,16 @@ def sample_pairs(
     rng: np.random.Generator,
     local_fraction: float = 0.0,
     local_scale: float = 0.1,
+    group_size: int = 1,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Draw ``n`` motions: uniform pairs, and a share ``local_fraction`` of short ones.
+
+    With ``group_size`` g > 1, each run of g rows shares one uniformly drawn c1.
 
     Returns:
         (q1, q2, local): configurations (n, dof) and a boolean mask of the short motions.
     """
-    q1 = robot.sample_uniform(n, rng)
+    q1 = np.repeat(robot.sample_uniform(n // group_size, rng), group_size, axis=0)
     far = robot.sample_uniform(n, rng)
     span = robot.upper - robot.lower
     step = rng.uniform(-local_scale, local_scale, size=(n, robot.dof)) * span
@@ -157,7 +171,12 @@ def label_shard(spec: DatasetSpec, k: int, labeler: SweptVolumeLabeler | None = 
     labeler = labeler or _WORKER["labeler"]
     rng = np.random.default_rng([spec.seed, k])
     q1, q2, local = sample_pairs(
-        labeler.robot, spec.shard_rows(k), rng, spec.local_fraction, spec.local_scale
+        labeler.robot,
+        spec.shard_rows(k),
+        rng,
+        spec.local_fraction,
+        spec.local_scale,
+        spec.group_size,
     )
     cells = labeler.counts(q1, q2)
     return {
@@ -311,7 +330,8 @@ def _check_same_spec(manifest: dict, settings: dict, out: Path) -> None:
             f"{out} was labeled by labeler version {manifest.get('labeler_version')!r}, "
             f"this is version {LABELER_VERSION!r}; label into a new folder"
         )
-    old = manifest.get("spec", {})
+    defaults = {f.name: f.default for f in fields(DatasetSpec)}
+    old = {**defaults, **manifest.get("spec", {})}
     diff = {k: (old.get(k), v) for k, v in settings.items() if old.get(k) != v}
     if diff:
         parts = ", ".join(f"{k}: {a!r} there, {b!r} asked" for k, (a, b) in diff.items())

@@ -1,0 +1,256 @@
+"""Checkpoints and `SVModel`: a trained SVNet you can load and query.
+
+A checkpoint is a folder::
+
+    model.safetensors    the weights (safetensors: tensors only, nothing to unpickle)
+    checkpoint.json      robot, architecture, normalisation, label settings, dataset hash,
+                         training recipe and evaluation metrics
+
+``SVModel.load(path)`` checks the JSON against the weights before building anything, and
+``SVModel.load(path, robot=...)`` also checks it was made for that robot (name, dof and
+bounds). Every problem raises :class:`CheckpointError`, a :class:`SVPlanningError`.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import torch
+from safetensors import SafetensorError
+from safetensors.torch import load_file, save_file
+
+from ..errors import SVPlanningError
+from ..robots import Robot
+from .model import Architecture, Normalization, NumpyMLP, SVNet
+
+FORMAT = "sv-planning-checkpoint/1"
+WEIGHTS = "model.safetensors"
+META = "checkpoint.json"
+MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
+
+
+class CheckpointError(SVPlanningError):
+    """A checkpoint that is missing, corrupt, or made for another robot."""
+
+
+def save_checkpoint(
+    path: str | os.PathLike,
+    net: SVNet,
+    robot: dict,
+    label: dict,
+    dataset: dict | None = None,
+    training: dict | None = None,
+    metrics: dict | None = None,
+) -> Path:
+    """Write ``net`` and its metadata to the folder ``path`` (created if needed).
+
+    Args:
+        path: the checkpoint folder.
+        net: the trained network.
+        robot: ``{"name", "dof", "lower", "upper", "joint_names"}``.
+        label: the labels' settings, ``{"resolution", "steps", "labeler_version"}``.
+        dataset: where the training data came from (manifest digest, rows, command).
+        training: the recipe and its history summary.
+        metrics: evaluation results.
+    """
+    path = Path(path)
+    path.mkdir(parents=True, exist_ok=True)
+    state = {k: v.detach().cpu().contiguous() for k, v in net.state_dict().items()}
+    meta = {
+        "format": FORMAT,
+        "robot": robot,
+        "architecture": net.arch.to_dict(),
+        "normalization": net.norm.to_dict(),
+        "label": label,
+        "dataset": dataset or {},
+        "training": training or {},
+        "metrics": metrics or {},
+    }
+    tmp_w, tmp_m = path / f".{WEIGHTS}.tmp", path / f".{META}.tmp"
+    save_file(state, tmp_w)
+    tmp_m.write_text(json.dumps(meta, indent=1) + "\n")
+    os.replace(tmp_w, path / WEIGHTS)
+    os.replace(tmp_m, path / META)
+    return path
+
+
+def save_metrics(path: str | os.PathLike, metrics: dict) -> None:
+    """Replace the evaluation metrics stored in a checkpoint's JSON (atomically)."""
+    path = Path(path)
+    meta = _read_meta(path)
+    meta["metrics"] = metrics
+    tmp = path / f".{META}.tmp"
+    tmp.write_text(json.dumps(meta, indent=1) + "\n")
+    os.replace(tmp, path / META)
+
+
+def _read_meta(path: Path) -> dict:
+    meta_file = path / META
+    if not meta_file.is_file():
+        raise CheckpointError(f"{path} is not a checkpoint: {META} not found")
+    try:
+        meta = json.loads(meta_file.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise CheckpointError(f"{meta_file} is not valid JSON: {exc}") from exc
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+        raise CheckpointError(f"{meta_file} has format {meta.get('format')!r}, expected {FORMAT!r}")
+    for key in ("robot", "architecture", "normalization", "label"):
+        if key not in meta:
+            raise CheckpointError(f"{meta_file} has no {key!r} section")
+    return meta
+
+
+class SVModel:
+    """A trained swept-volume predictor: ``predict(Q1, Q2)`` returns SV′ in m³.
+
+    Attributes:
+        net: the torch network.
+        meta: the checkpoint's metadata.
+        path: where it was loaded from (None when built in memory).
+    """
+
+    def __init__(self, net: SVNet, meta: dict, path: Path | None = None):
+        self.net = net.eval()
+        self.meta = meta
+        self.path = path
+        self._numpy = NumpyMLP.from_net(net)
+        r = meta["robot"]
+        self.robot_name: str = r["name"]
+        self.dof: int = int(r["dof"])
+        self.lower = np.asarray(r["lower"], dtype=np.float64)
+        self.upper = np.asarray(r["upper"], dtype=np.float64)
+
+    def __repr__(self) -> str:
+        hidden = "x".join(map(str, self.net.arch.hidden))
+        return f"SVModel({self.robot_name!r}, dof={self.dof}, hidden={hidden})"
+
+    @classmethod
+    def load(cls, path: str | os.PathLike, robot: Robot | None = None) -> SVModel:
+        """Load a checkpoint folder; with ``robot``, check it was made for that robot.
+
+        Raises:
+            CheckpointError: missing or corrupt files, weights that do not match the
+                architecture, or a checkpoint for another robot.
+        """
+        path = Path(path)
+        meta = _read_meta(path)
+        try:
+            arch = Architecture(
+                **{**meta["architecture"], "hidden": tuple(meta["architecture"]["hidden"])}
+            )
+            norm = Normalization(**meta["normalization"])
+        except (TypeError, KeyError, SVPlanningError) as exc:
+            raise CheckpointError(f"{path / META} describes no valid network: {exc}") from exc
+        r = meta["robot"]
+        if int(r.get("dof", -1)) != arch.dof or len(r.get("lower", [])) != arch.dof:
+            raise CheckpointError(
+                f"{path / META}: robot dof {r.get('dof')} and network dof {arch.dof} differ"
+            )
+        if robot is not None:
+            check_robot(meta, robot, path)
+        weights = path / WEIGHTS
+        if not weights.is_file():
+            raise CheckpointError(f"{path} has no {WEIGHTS}")
+        try:
+            state = load_file(weights)
+        except (SafetensorError, OSError, ValueError) as exc:
+            raise CheckpointError(f"{weights} is not a readable safetensors file: {exc}") from exc
+        net = SVNet(arch, norm)
+        expected = {k: tuple(v.shape) for k, v in net.state_dict().items()}
+        got = {k: tuple(v.shape) for k, v in state.items()}
+        if expected != got:
+            missing = sorted(set(expected) ^ set(got)) or [
+                k for k in expected if expected[k] != got[k]
+            ]
+            raise CheckpointError(
+                f"{weights} does not fit the architecture in {META} (mismatch in {missing[:3]})"
+            )
+        net.load_state_dict(state)
+        if not all(torch.isfinite(v).all() for v in state.values()):
+            raise CheckpointError(f"{weights} holds non-finite weights")
+        return cls(net, meta, path)
+
+    def check_robot(self, robot: Robot) -> None:
+        """Raise :class:`CheckpointError` unless this model was made for ``robot``."""
+        check_robot(self.meta, robot, self.path)
+
+    def predict(self, q1, q2) -> np.ndarray:
+        """SV′ in m³ for configurations (n, M) or (M,), as a float64 array (n,).
+
+        Raises:
+            SVPlanningError: wrong shapes or non-finite values.
+        """
+        a = _as_batch(q1, self.dof, "q1")
+        b = _as_batch(q2, self.dof, "q2")
+        if a.shape != b.shape:
+            if len(a) == 1:
+                a = np.broadcast_to(a, b.shape)
+            elif len(b) == 1:
+                b = np.broadcast_to(b, a.shape)
+            else:
+                raise SVPlanningError(f"q1 has {len(a)} rows and q2 {len(b)}; expected equal or 1")
+        return self._numpy(a, b)
+
+    def predict_torch(self, q1: torch.Tensor, q2: torch.Tensor) -> torch.Tensor:
+        """SV′ with torch (any device the network was moved to), for batched GPU use."""
+        with torch.no_grad():
+            return self.net(q1, q2)
+
+    @property
+    def metrics(self) -> dict:
+        """The evaluation results stored with the checkpoint."""
+        return self.meta.get("metrics", {})
+
+
+def check_robot(meta: dict, robot: Robot, path) -> None:
+    """Raise :class:`CheckpointError` unless ``meta`` describes ``robot``."""
+    r = meta["robot"]
+    if r.get("name") != robot.name or int(r.get("dof", -1)) != robot.dof:
+        raise CheckpointError(
+            f"checkpoint {path} was made for {r.get('name')!r} ({r.get('dof')} DOF), "
+            f"not for {robot.name!r} ({robot.dof} DOF)"
+        )
+    if not (
+        np.allclose(r["lower"], robot.lower, atol=1e-9)
+        and np.allclose(r["upper"], robot.upper, atol=1e-9)
+    ):
+        raise CheckpointError(
+            f"checkpoint {path} was made for other bounds of {robot.name!r}: "
+            f"{r['lower']}..{r['upper']}"
+        )
+
+
+def _as_batch(q, dof: int, what: str) -> np.ndarray:
+    try:
+        arr = np.asarray(q, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise SVPlanningError(f"{what} must be numeric") from exc
+    if arr.ndim == 1:
+        arr = arr[None]
+    if arr.ndim != 2 or arr.shape[1] != dof:
+        raise SVPlanningError(f"{what} must have shape ({dof},) or (n, {dof}), got {np.shape(q)}")
+    if not np.isfinite(arr).all():
+        raise SVPlanningError(f"{what} holds NaN or infinite values")
+    return arr
+
+
+def load_pretrained(robot: str | Robot, variant: str = "default") -> SVModel:
+    """The pretrained checkpoint shipped in ``models/`` for a built-in robot.
+
+    Args:
+        robot: ``"lshape"``, ``"iiwa14"`` or ``"panda"``, or the loaded robot.
+        variant: ``"default"`` (paper-size network) or ``"fast"`` (the small one).
+    """
+    name = robot.name if isinstance(robot, Robot) else str(robot)
+    path = MODELS_DIR / name / variant
+    if not path.is_dir():
+        have = sorted(
+            f"{p.parent.name}/{p.name}" for p in MODELS_DIR.glob("*/*") if (p / META).exists()
+        )
+        raise CheckpointError(
+            f"no pretrained {variant!r} model for {name!r}; available: {', '.join(have) or 'none'}"
+        )
+    return SVModel.load(path, robot if isinstance(robot, Robot) else None)

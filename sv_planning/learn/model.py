@@ -1,0 +1,223 @@
+"""`SVNet`: the multilayer perceptron that learns SV(c1, c2).
+
+The paper's network takes the 2M numbers (c1, c2) and returns SV through k hidden ReLU
+layers (k = 3, widths 1024, 512, 256). Options measured in ``docs/learning.md``:
+
+``features``
+    ``"pair"``: (c1, c2), the paper's input. ``"midpoint"``: (m, d, |d|) with
+    m = (c1 + c2)/2 and d = c2 − c1, which puts the motion's extent in plain view.
+``symmetric``
+    average the network over (c1, c2) and (c2, c1), so SV′(a, b) = SV′(b, a) exactly.
+``target``
+    ``"linear"``: the network's output is SV standardised; ``"log"``: it is log SV
+    standardised, so squared error weighs relative error.
+
+Inputs are normalised from the robot's bounds to [−1, 1]; there is no angle wrapping,
+because the labels follow the linear interpolation of the raw coordinates.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+import torch
+from torch import nn
+
+from ..errors import SVPlanningError
+
+FEATURES = ("pair", "midpoint")
+TARGETS = ("linear", "log")
+
+
+@dataclass(frozen=True)
+class Architecture:
+    """The shape of an :class:`SVNet`; stored in every checkpoint.
+
+    Attributes:
+        dof: M, the robot's degrees of freedom.
+        hidden: widths of the hidden layers (paper: 1024, 512, 256).
+        features: ``"pair"`` or ``"midpoint"`` (see the module docstring).
+        symmetric: average over both orders of the pair.
+        target: ``"linear"`` or ``"log"``.
+    """
+
+    dof: int
+    hidden: tuple[int, ...] = (1024, 512, 256)
+    features: str = "pair"
+    symmetric: bool = False
+    target: str = "linear"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
+        if self.features not in FEATURES:
+            raise SVPlanningError(f"features must be one of {FEATURES}, got {self.features!r}")
+        if self.target not in TARGETS:
+            raise SVPlanningError(f"target must be one of {TARGETS}, got {self.target!r}")
+        if self.dof < 1 or any(h < 1 for h in self.hidden):
+            raise SVPlanningError(f"bad architecture: dof={self.dof}, hidden={self.hidden}")
+
+    @property
+    def inputs(self) -> int:
+        """Width of the first layer's input."""
+        return 2 * self.dof if self.features == "pair" else 3 * self.dof
+
+    def to_dict(self) -> dict:
+        """JSON-ready form."""
+        d = asdict(self)
+        d["hidden"] = list(self.hidden)
+        return d
+
+
+@dataclass(frozen=True)
+class Normalization:
+    """Input bounds and target statistics, stored in every checkpoint.
+
+    Attributes:
+        lower: the robot's lower bounds (M,).
+        upper: the robot's upper bounds (M,).
+        target_mean: mean of the (log) target over the training set.
+        target_std: its standard deviation.
+    """
+
+    lower: Sequence[float]
+    upper: Sequence[float]
+    target_mean: float
+    target_std: float
+
+    def to_dict(self) -> dict:
+        """JSON-ready form."""
+        return {
+            "lower": [float(x) for x in self.lower],
+            "upper": [float(x) for x in self.upper],
+            "target_mean": float(self.target_mean),
+            "target_std": float(self.target_std),
+        }
+
+
+class SVNet(nn.Module):
+    """An MLP from a pair of configurations to its swept volume (m³).
+
+    ``forward(q1, q2)`` takes raw configurations (batch, M) and returns SV′ (batch,);
+    ``encode_target`` / ``decode`` map between m³ and the standardised training target.
+    """
+
+    def __init__(self, arch: Architecture, norm: Normalization):
+        super().__init__()
+        self.arch = arch
+        self.norm = norm
+        lower = torch.as_tensor(np.asarray(norm.lower, dtype=np.float32))
+        upper = torch.as_tensor(np.asarray(norm.upper, dtype=np.float32))
+        if lower.shape != (arch.dof,) or upper.shape != (arch.dof,):
+            raise SVPlanningError(
+                f"normalization bounds must have {arch.dof} entries, got {tuple(lower.shape)}"
+            )
+        self.register_buffer("centre", (upper + lower) / 2)
+        self.register_buffer("half_range", (upper - lower) / 2)
+        layers: list[nn.Module] = []
+        width = arch.inputs
+        for h in arch.hidden:
+            layers += [nn.Linear(width, h), nn.ReLU()]
+            width = h
+        layers.append(nn.Linear(width, 1))
+        self.mlp = nn.Sequential(*layers)
+
+    def _features(self, a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+        if self.arch.features == "pair":
+            return torch.cat([a, b], dim=-1)
+        d = b - a
+        return torch.cat([(a + b) / 2, d, d.abs()], dim=-1)
+
+    def raw(self, q1: torch.Tensor, q2: torch.Tensor) -> torch.Tensor:
+        """The standardised target the network predicts, (batch,)."""
+        a = (q1 - self.centre) / self.half_range
+        b = (q2 - self.centre) / self.half_range
+        out = self.mlp(self._features(a, b)).squeeze(-1)
+        if self.arch.symmetric:
+            out = 0.5 * (out + self.mlp(self._features(b, a)).squeeze(-1))
+        return out
+
+    def decode(self, raw: torch.Tensor) -> torch.Tensor:
+        """Standardised target -> SV in m³."""
+        y = raw * self.norm.target_std + self.norm.target_mean
+        return torch.exp(y) if self.arch.target == "log" else y
+
+    def encode_target(self, sv: torch.Tensor) -> torch.Tensor:
+        """SV in m³ -> the standardised target."""
+        y = torch.log(sv) if self.arch.target == "log" else sv
+        return (y - self.norm.target_mean) / self.norm.target_std
+
+    def forward(self, q1: torch.Tensor, q2: torch.Tensor) -> torch.Tensor:
+        """SV′(q1, q2) in m³, (batch,)."""
+        return self.decode(self.raw(q1, q2))
+
+    def parameter_count(self) -> int:
+        """Number of trained parameters."""
+        return sum(p.numel() for p in self.parameters())
+
+
+def target_statistics(sv: np.ndarray, target: str) -> tuple[float, float]:
+    """Mean and standard deviation of the (log) target over ``sv`` (m³)."""
+    y = np.log(sv) if target == "log" else np.asarray(sv, dtype=np.float64)
+    return float(y.mean()), float(y.std() or 1.0)
+
+
+@dataclass
+class NumpyMLP:
+    """The same network evaluated with numpy: no dispatcher overhead for small batches.
+
+    Built from a trained :class:`SVNet`; float32 throughout, like the torch model.
+    """
+
+    arch: Architecture
+    centre: np.ndarray
+    half_range: np.ndarray
+    weights: list = field(default_factory=list)  # [(W (in, out), b (out,)), ...]
+    target_mean: float = 0.0
+    target_std: float = 1.0
+
+    @classmethod
+    def from_net(cls, net: SVNet) -> NumpyMLP:
+        """Copy the weights of ``net``."""
+        linears = [m for m in net.mlp if isinstance(m, nn.Linear)]
+        weights = [
+            (
+                np.ascontiguousarray(m.weight.detach().cpu().numpy().T, dtype=np.float32),
+                m.bias.detach().cpu().numpy().astype(np.float32),
+            )
+            for m in linears
+        ]
+        return cls(
+            arch=net.arch,
+            centre=net.centre.cpu().numpy(),
+            half_range=net.half_range.cpu().numpy(),
+            weights=weights,
+            target_mean=net.norm.target_mean,
+            target_std=net.norm.target_std,
+        )
+
+    def _features(self, a, b):
+        if self.arch.features == "pair":
+            return np.concatenate([a, b], axis=-1)
+        d = b - a
+        return np.concatenate([(a + b) * 0.5, d, np.abs(d)], axis=-1)
+
+    def _mlp(self, x):
+        last = len(self.weights) - 1
+        for i, (w, b) in enumerate(self.weights):
+            x = x @ w
+            x += b
+            if i < last:
+                np.maximum(x, 0.0, out=x)
+        return x[:, 0]
+
+    def __call__(self, q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
+        """SV′ in m³ for configurations (n, M); float64 result."""
+        a = ((q1 - self.centre) / self.half_range).astype(np.float32)
+        b = ((q2 - self.centre) / self.half_range).astype(np.float32)
+        out = self._mlp(self._features(a, b))
+        if self.arch.symmetric:
+            out = 0.5 * (out + self._mlp(self._features(b, a)))
+        y = out.astype(np.float64) * self.target_std + self.target_mean
+        return np.exp(y) if self.arch.target == "log" else y

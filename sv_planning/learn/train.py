@@ -1,0 +1,256 @@
+"""Training an :class:`SVNet` on a labeled dataset.
+
+Two named recipes:
+
+``PAPER``
+    the paper's: (c1, c2) inputs, raw SV target, squared error, plain SGD at learning
+    rate 0.1, batch 100, 500 epochs, no validation split.
+``DEFAULT``
+    the recipe measured best in ``docs/learning.md``: midpoint/difference inputs, a
+    symmetric network, log-SV target (so squared error weighs relative error), AdamW with a
+    cosine schedule, and early stopping on a validation split.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, replace
+
+import numpy as np
+import torch
+
+from ..errors import SVPlanningError
+from .model import Architecture, Normalization, SVNet, target_statistics
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """A training recipe.
+
+    Attributes:
+        hidden: hidden layer widths.
+        features: ``"pair"`` or ``"midpoint"``.
+        symmetric: average the network over both orders of the pair.
+        target: ``"linear"`` or ``"log"``.
+        standardize: standardise the target with the training set's mean and deviation.
+        optimizer: ``"adamw"`` or ``"sgd"``.
+        lr: peak learning rate.
+        weight_decay: AdamW's decoupled weight decay.
+        batch_size: pairs per step.
+        epochs: passes over the training rows (an upper bound with early stopping).
+        schedule: ``"cosine"`` (with a 2 % warm-up) or ``"constant"``.
+        val_fraction: share of the rows held out for validation and early stopping.
+        patience: epochs without a better validation error before stopping (None: never).
+        seed: seeds the split, the initialisation and the batch order.
+    """
+
+    hidden: tuple[int, ...] = (1024, 512, 256)
+    features: str = "midpoint"
+    symmetric: bool = True
+    target: str = "log"
+    standardize: bool = True
+    optimizer: str = "adamw"
+    lr: float = 1e-3
+    weight_decay: float = 1e-4
+    batch_size: int = 512
+    epochs: int = 150
+    schedule: str = "cosine"
+    val_fraction: float = 0.1
+    patience: int | None = 25
+    seed: int = 0
+
+    def to_dict(self) -> dict:
+        """JSON-ready form."""
+        d = asdict(self)
+        d["hidden"] = list(self.hidden)
+        return d
+
+
+DEFAULT = TrainConfig()
+PAPER = TrainConfig(
+    features="pair",
+    symmetric=False,
+    target="linear",
+    standardize=False,
+    optimizer="sgd",
+    lr=0.1,
+    weight_decay=0.0,
+    batch_size=100,
+    epochs=500,
+    schedule="constant",
+    val_fraction=0.0,
+    patience=None,
+)
+#: The small network for planning (see docs/learning.md for how it was chosen).
+FAST = replace(DEFAULT, hidden=(128, 128))
+RECIPES = {"default": DEFAULT, "paper": PAPER, "fast": FAST}
+
+
+def resolve_device(device: str | None) -> torch.device:
+    """``"cpu"``, ``"cuda"``, or None (CUDA when present)."""
+    if device is None:
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    if device.startswith("cuda") and not torch.cuda.is_available():
+        raise SVPlanningError(f"device {device!r} asked for, but CUDA is not available here")
+    try:
+        return torch.device(device)
+    except RuntimeError as exc:
+        raise SVPlanningError(f"unknown device {device!r}: {exc}") from exc
+
+
+@dataclass
+class TrainResult:
+    """A trained network with its history and timing."""
+
+    net: SVNet
+    history: list[dict]
+    seconds: float
+    best_epoch: int
+    train_rows: int
+    val_rows: int
+
+
+def _mre(pred: torch.Tensor, sv: torch.Tensor) -> float:
+    return float(((pred - sv).abs() / sv).mean())
+
+
+def train(
+    q1: np.ndarray,
+    q2: np.ndarray,
+    sv: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    config: TrainConfig = DEFAULT,
+    device: str | None = None,
+    progress: bool = True,
+    log=None,
+) -> TrainResult:
+    """Fit an :class:`SVNet` to labeled motions.
+
+    Args:
+        q1: start configurations (n, M).
+        q2: end configurations (n, M).
+        sv: labels in m³ (n,), all positive.
+        lower: the robot's lower bounds, for input normalisation.
+        upper: its upper bounds.
+        config: the recipe.
+        device: ``"cpu"``, ``"cuda"`` or None for CUDA when present.
+        progress: show a progress bar over epochs.
+        log: called with each epoch's record (dict) if given.
+
+    Returns:
+        The network holding the weights of its best validation epoch (the last epoch
+        without a validation split), its per-epoch history and the training time.
+    """
+    dev = resolve_device(device)
+    q1 = np.asarray(q1, dtype=np.float32)
+    q2 = np.asarray(q2, dtype=np.float32)
+    sv = np.asarray(sv, dtype=np.float64)
+    if q1.shape != q2.shape or q1.ndim != 2 or len(sv) != len(q1):
+        raise SVPlanningError(f"q1 {q1.shape}, q2 {q2.shape} and sv {sv.shape} do not match")
+    if not np.all(sv > 0):
+        raise SVPlanningError("swept volumes must be positive")
+    rng = np.random.default_rng(config.seed)
+    torch.manual_seed(config.seed)
+    order = rng.permutation(len(sv))
+    n_val = int(round(config.val_fraction * len(sv)))
+    val_idx, train_idx = order[:n_val], order[n_val:]
+
+    arch = Architecture(
+        dof=q1.shape[1],
+        hidden=config.hidden,
+        features=config.features,
+        symmetric=config.symmetric,
+        target=config.target,
+    )
+    if config.standardize:
+        mean, std = target_statistics(sv[train_idx], config.target)
+    else:
+        mean, std = 0.0, 1.0
+    net = SVNet(arch, Normalization(lower, upper, mean, std)).to(dev)
+
+    t = lambda a: torch.as_tensor(a, device=dev)  # noqa: E731
+    tq1, tq2 = t(q1[train_idx]), t(q2[train_idx])
+    tsv = t(sv[train_idx].astype(np.float32))
+    target = net.encode_target(tsv)
+    vq1, vq2, vsv = t(q1[val_idx]), t(q2[val_idx]), t(sv[val_idx].astype(np.float32))
+
+    if config.optimizer == "adamw":
+        opt = torch.optim.AdamW(net.parameters(), lr=config.lr, weight_decay=config.weight_decay)
+    elif config.optimizer == "sgd":
+        opt = torch.optim.SGD(net.parameters(), lr=config.lr)
+    else:
+        raise SVPlanningError(f"optimizer must be 'adamw' or 'sgd', got {config.optimizer!r}")
+    steps_per_epoch = math.ceil(len(train_idx) / config.batch_size)
+    total = steps_per_epoch * config.epochs
+    warmup = max(1, int(0.02 * total))
+    if config.schedule == "cosine":
+        sched = torch.optim.lr_scheduler.LambdaLR(
+            opt,
+            lambda s: (
+                min(1.0, (s + 1) / warmup) * 0.5 * (1 + math.cos(math.pi * min(1.0, s / total)))
+            ),
+        )
+    elif config.schedule == "constant":
+        sched = None
+    else:
+        raise SVPlanningError(f"schedule must be 'cosine' or 'constant', got {config.schedule!r}")
+
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=config.epochs, unit="epoch", desc="train")
+    history: list[dict] = []
+    best = (math.inf, 0, None)
+    gen = torch.Generator(device="cpu").manual_seed(config.seed)
+    start = time.perf_counter()
+    for epoch in range(1, config.epochs + 1):
+        net.train()
+        perm = torch.randperm(len(train_idx), generator=gen).to(dev)
+        running, seen = 0.0, 0
+        for s in range(steps_per_epoch):
+            idx = perm[s * config.batch_size : (s + 1) * config.batch_size]
+            loss = torch.nn.functional.mse_loss(net.raw(tq1[idx], tq2[idx]), target[idx])
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            if sched is not None:
+                sched.step()
+            running += float(loss.detach()) * len(idx)
+            seen += len(idx)
+        if not math.isfinite(running):
+            raise SVPlanningError(f"training diverged at epoch {epoch} (loss is not finite)")
+        record = {"epoch": epoch, "train_loss": running / seen, "lr": opt.param_groups[0]["lr"]}
+        if n_val:
+            net.eval()
+            with torch.no_grad():
+                pred = net(vq1, vq2)
+                record["val_loss"] = float(
+                    torch.nn.functional.mse_loss(net.encode_target(pred), net.encode_target(vsv))
+                )
+                record["val_mre"] = _mre(pred, vsv)
+            if record["val_mre"] < best[0]:
+                best = (
+                    record["val_mre"],
+                    epoch,
+                    {k: v.clone() for k, v in net.state_dict().items()},
+                )
+        history.append(record)
+        if log is not None:
+            log(record)
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix({k: f"{v:.4g}" for k, v in record.items() if k != "epoch"})
+        if n_val and config.patience is not None and epoch - best[1] >= config.patience:
+            break
+    if bar is not None:
+        bar.close()
+    seconds = time.perf_counter() - start
+    best_epoch = epoch
+    if best[2] is not None:
+        net.load_state_dict(best[2])
+        best_epoch = best[1]
+    net.eval()
+    return TrainResult(net, history, seconds, best_epoch, len(train_idx), n_val)

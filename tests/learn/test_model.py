@@ -1,0 +1,149 @@
+import json
+
+import numpy as np
+import pytest
+import torch
+
+import sv_planning as sv
+from sv_planning.learn import SVModel, load_pretrained, save_checkpoint, train
+from sv_planning.learn.checkpoint import CheckpointError
+from sv_planning.learn.metrics import neighbour_recall, regression_metrics
+from sv_planning.learn.model import Architecture, Normalization, NumpyMLP, SVNet
+from sv_planning.learn.train import DEFAULT, PAPER, TrainConfig
+
+
+def _net(dof=6, **kw):
+    arch = Architecture(dof=dof, hidden=(16, 8), **kw)
+    lower, upper = -np.ones(dof), np.ones(dof) * 2
+    return SVNet(arch, Normalization(lower, upper, -1.5, 0.5))
+
+
+@pytest.mark.parametrize("features", ["pair", "midpoint"])
+@pytest.mark.parametrize("target", ["linear", "log"])
+def test_symmetric_network_is_exactly_symmetric(features, target):
+    net = _net(features=features, target=target, symmetric=True)
+    a, b = torch.rand(50, 6), torch.rand(50, 6)
+    torch.testing.assert_close(net(a, b), net(b, a), rtol=0, atol=1e-7)
+
+
+def test_numpy_forward_matches_torch():
+    net = _net(features="midpoint", target="log", symmetric=True)
+    a, b = np.random.default_rng(0).uniform(-1, 2, (2, 40, 6))
+    ours = NumpyMLP.from_net(net)(a, b)
+    ref = net(torch.tensor(a, dtype=torch.float32), torch.tensor(b, dtype=torch.float32))
+    np.testing.assert_allclose(ours, ref.detach().numpy(), rtol=1e-5)
+
+
+def test_target_encoding_round_trip():
+    net = _net(target="log")
+    sv_ = torch.tensor([0.01, 0.2, 0.7])
+    torch.testing.assert_close(net.decode(net.encode_target(sv_)), sv_)
+
+
+def _toy_data(robot, n, rng):
+    lab = sv.SweptVolumeLabeler(robot, resolution=0.05, steps=10)
+    q1, q2 = robot.sample_uniform(n, rng), robot.sample_uniform(n, rng)
+    return q1, q2, lab.volumes(q1, q2)
+
+
+def test_training_learns_and_checkpoint_round_trips(tmp_path, lshape, rng):
+    q1, q2, y = _toy_data(lshape, 600, rng)
+    cfg = TrainConfig(hidden=(32, 32), epochs=30, batch_size=64, lr=3e-3, patience=None)
+    res = train(q1[:500], q2[:500], y[:500], lshape.lower, lshape.upper, cfg, progress=False)
+    first, last = res.history[0]["val_mre"], res.history[-1]["val_mre"]
+    assert last < 0.7 * first
+    robot = {
+        "name": "lshape",
+        "dof": 6,
+        "lower": lshape.lower.tolist(),
+        "upper": lshape.upper.tolist(),
+        "joint_names": list(lshape.joint_names),
+    }
+    save_checkpoint(tmp_path / "ck", res.net, robot, {"resolution": 0.05, "steps": 10})
+    model = SVModel.load(tmp_path / "ck", robot=lshape)
+    pred = model.predict(q1[500:], q2[500:])
+    with torch.no_grad():
+        ref = res.net(
+            torch.tensor(q1[500:], dtype=torch.float32), torch.tensor(q2[500:], dtype=torch.float32)
+        ).numpy()
+    np.testing.assert_allclose(pred, ref, rtol=1e-5)
+    assert regression_metrics(y[500:], pred)["mre"] < 0.5
+    # one query against many candidates broadcasts
+    np.testing.assert_allclose(
+        model.predict(q1[500], q2[500:510]), model.predict(np.tile(q1[500], (10, 1)), q2[500:510])
+    )
+
+
+def test_paper_recipe_is_the_papers():
+    assert PAPER.hidden == (1024, 512, 256) and PAPER.lr == 0.1 and PAPER.batch_size == 100
+    assert PAPER.epochs == 500 and PAPER.optimizer == "sgd" and PAPER.features == "pair"
+    assert not PAPER.standardize and PAPER.target == "linear"
+    assert DEFAULT.val_fraction > 0 and DEFAULT.patience
+
+
+@pytest.fixture
+def checkpoint(tmp_path, lshape):
+    net = _net()
+    robot = {
+        "name": "lshape",
+        "dof": 6,
+        "lower": [-1.0] * 6,
+        "upper": [2.0] * 6,
+        "joint_names": list(lshape.joint_names),
+    }
+    return save_checkpoint(tmp_path / "ck", net, robot, {"resolution": 0.05, "steps": 10})
+
+
+def test_checkpoint_for_another_robot(checkpoint, panda, lshape):
+    with pytest.raises(CheckpointError, match="made for 'lshape' .6 DOF., not for 'panda' .7 DOF."):
+        SVModel.load(checkpoint, robot=panda)
+    with pytest.raises(CheckpointError, match="other bounds"):
+        SVModel.load(checkpoint, robot=lshape)
+
+
+def test_corrupt_and_missing_checkpoints(checkpoint, tmp_path):
+    with pytest.raises(CheckpointError, match="not found"):
+        SVModel.load(tmp_path / "nowhere")
+    w = checkpoint / "model.safetensors"
+    w.write_bytes(w.read_bytes()[:100])
+    with pytest.raises(CheckpointError, match="not a readable safetensors"):
+        SVModel.load(checkpoint)
+    (checkpoint / "checkpoint.json").write_text("{")
+    with pytest.raises(CheckpointError, match="not valid JSON"):
+        SVModel.load(checkpoint)
+
+
+def test_weights_for_another_architecture(checkpoint):
+    meta = json.loads((checkpoint / "checkpoint.json").read_text())
+    meta["architecture"]["hidden"] = [16, 9]
+    (checkpoint / "checkpoint.json").write_text(json.dumps(meta))
+    with pytest.raises(CheckpointError, match="does not fit the architecture"):
+        SVModel.load(checkpoint)
+
+
+def test_pickle_is_never_loaded(checkpoint):
+    # a torch.save pickle dressed as safetensors must be refused, not executed
+    torch.save({"x": torch.zeros(1)}, checkpoint / "model.safetensors")
+    with pytest.raises(CheckpointError):
+        SVModel.load(checkpoint)
+
+
+def test_predict_bad_input(checkpoint):
+    model = SVModel.load(checkpoint)
+    with pytest.raises(sv.SVPlanningError, match=r"shape \(6,\)"):
+        model.predict(np.zeros(5), np.zeros(6))
+    with pytest.raises(sv.SVPlanningError, match="NaN"):
+        model.predict(np.full(6, np.nan), np.zeros(6))
+    with pytest.raises(sv.SVPlanningError, match="3 rows and q2 2"):
+        model.predict(np.zeros((3, 6)), np.zeros((2, 6)))
+
+
+def test_unknown_pretrained():
+    with pytest.raises(CheckpointError, match="no pretrained 'huge' model for 'lshape'"):
+        load_pretrained("lshape", variant="huge")
+
+
+def test_neighbour_recall():
+    sv_ = np.arange(40.0)
+    assert neighbour_recall(sv_, sv_, 20) == 1.0
+    assert neighbour_recall(sv_, -sv_, 20) == 0.0
