@@ -43,6 +43,8 @@ def main():
     p.add_argument("--rows", type=int, default=50000)
     p.add_argument("--epochs", type=int, default=40)
     p.add_argument("--hidden", default="128,128")
+    p.add_argument("--batch", type=int, default=None, help="batch size (default: the recipe's)")
+    p.add_argument("--lr", type=float, default=None, help="learning rate (default: the recipe's)")
     p.add_argument("--threads", type=int, default=None)
     p.add_argument("--only", default=None, help="comma-separated variant names")
     p.add_argument("--quick", action="store_true", help="2 000 rows, 3 epochs")
@@ -57,6 +59,10 @@ def main():
     lower = np.array(tr.manifest["robot"]["lower"])
     upper = np.array(tr.manifest["robot"]["upper"])
     base = replace(DEFAULT, hidden=hidden, epochs=epochs, patience=max(5, epochs // 4))
+    if args.batch:
+        base = replace(base, batch_size=args.batch)
+    if args.lr:
+        base = replace(base, lr=args.lr)
     chosen = variants(base)
     if args.only:
         chosen = {k: v for k, v in chosen.items() if k in args.only.split(",")}

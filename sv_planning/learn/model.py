@@ -19,7 +19,7 @@ because the labels follow the linear interpolation of the raw coordinates.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 
 import numpy as np
 import torch
@@ -163,61 +163,68 @@ def target_statistics(sv: np.ndarray, target: str) -> tuple[float, float]:
     return float(y.mean()), float(y.std() or 1.0)
 
 
-@dataclass
 class NumpyMLP:
     """The same network evaluated with numpy: no dispatcher overhead for small batches.
 
-    Built from a trained :class:`SVNet`; float32 throughout, like the torch model.
+    Built from a trained :class:`SVNet`. The input normalisation and the feature map are
+    folded into the first layer, so a row of input is just ``[q1, q2]`` (pair features)
+    or ``[q1, q2, |q2 − q1|]`` (midpoint features), and the two orders of a symmetric
+    network go through the layers as one stacked batch. float32 like the torch model.
     """
 
-    arch: Architecture
-    centre: np.ndarray
-    half_range: np.ndarray
-    weights: list = field(default_factory=list)  # [(W (in, out), b (out,)), ...]
-    target_mean: float = 0.0
-    target_std: float = 1.0
+    def __init__(self, net: SVNet):
+        self.arch = net.arch
+        linears = [m for m in net.mlp if isinstance(m, nn.Linear)]
+        weights = [
+            (m.weight.detach().cpu().double().numpy().T, m.bias.detach().cpu().double().numpy())
+            for m in linears
+        ]
+        c = net.centre.cpu().double().numpy()
+        r = net.half_range.cpu().double().numpy()
+        w1, b1 = weights[0]
+        M = self.arch.dof
+        if self.arch.features == "pair":
+            wa, wb = w1[:M], w1[M:]
+            first = np.vstack([wa / r[:, None], wb / r[:, None]])
+            bias = b1 - (c / r) @ (wa + wb)
+        else:  # m = (a + b)/2, d = b - a, |d| = |q2 - q1| / r
+            wm, wd, wabs = w1[:M], w1[M : 2 * M], w1[2 * M :]
+            first = np.vstack(
+                [(wm / 2 - wd) / r[:, None], (wm / 2 + wd) / r[:, None], wabs / r[:, None]]
+            )
+            bias = b1 - (c / r) @ wm
+        layers = [(first, bias)] + weights[1:]
+        self.weights = [
+            (np.ascontiguousarray(w, dtype=np.float32), np.asarray(b, dtype=np.float32))
+            for w, b in layers
+        ]
+        self.target_mean = float(net.norm.target_mean)
+        self.target_std = float(net.norm.target_std)
 
     @classmethod
     def from_net(cls, net: SVNet) -> NumpyMLP:
         """Copy the weights of ``net``."""
-        linears = [m for m in net.mlp if isinstance(m, nn.Linear)]
-        weights = [
-            (
-                np.ascontiguousarray(m.weight.detach().cpu().numpy().T, dtype=np.float32),
-                m.bias.detach().cpu().numpy().astype(np.float32),
-            )
-            for m in linears
-        ]
-        return cls(
-            arch=net.arch,
-            centre=net.centre.cpu().numpy(),
-            half_range=net.half_range.cpu().numpy(),
-            weights=weights,
-            target_mean=net.norm.target_mean,
-            target_std=net.norm.target_std,
-        )
+        return cls(net)
 
-    def _features(self, a, b):
-        if self.arch.features == "pair":
-            return np.concatenate([a, b], axis=-1)
-        d = b - a
-        return np.concatenate([(a + b) * 0.5, d, np.abs(d)], axis=-1)
+    def _rows(self, q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
+        parts = [q1, q2] if self.arch.features == "pair" else [q1, q2, np.abs(q2 - q1)]
+        return np.concatenate(parts, axis=-1, dtype=np.float32)
 
-    def _mlp(self, x):
+    def __call__(self, q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
+        """SV′ in m³ for configurations (n, M); float64 result."""
+        n = len(q1)
+        if self.arch.symmetric:
+            x = np.concatenate([self._rows(q1, q2), self._rows(q2, q1)])
+        else:
+            x = self._rows(q1, q2)
         last = len(self.weights) - 1
         for i, (w, b) in enumerate(self.weights):
             x = x @ w
             x += b
             if i < last:
                 np.maximum(x, 0.0, out=x)
-        return x[:, 0]
-
-    def __call__(self, q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
-        """SV′ in m³ for configurations (n, M); float64 result."""
-        a = ((q1 - self.centre) / self.half_range).astype(np.float32)
-        b = ((q2 - self.centre) / self.half_range).astype(np.float32)
-        out = self._mlp(self._features(a, b))
+        out = x[:, 0].astype(np.float64)
         if self.arch.symmetric:
-            out = 0.5 * (out + self._mlp(self._features(b, a)))
-        y = out.astype(np.float64) * self.target_std + self.target_mean
+            out = 0.5 * (out[:n] + out[n:])
+        y = out * self.target_std + self.target_mean
         return np.exp(y) if self.arch.target == "log" else y

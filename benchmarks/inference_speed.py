@@ -1,0 +1,138 @@
+"""Inference speed of SV′: single-pair latency and batched throughput.
+
+    python benchmarks/inference_speed.py [--robot panda] [--quick] [--json] [--device cpu]
+
+For the paper-size network (1024-512-256) and the small planning network, measured on the
+pretrained checkpoints in models/ when present (otherwise on freshly initialised networks
+of the same shape: speed does not depend on the weights), with Euclidean distance measured
+in the same run as the yardstick. Single-pair latency is the median of many calls of
+``SVModel.predict`` on one pair; throughput is pairs per second for batches of 100 000.
+Set the number of threads with --threads (default: torch's default, all cores).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+import numpy as np
+import torch
+
+import sv_planning as sv
+from sv_planning.learn.checkpoint import CheckpointError, SVModel, load_pretrained
+from sv_planning.learn.model import Architecture, Normalization, SVNet
+from sv_planning.learn.train import DEFAULT, FAST
+
+
+def _model(robot, variant, hidden):
+    try:
+        return load_pretrained(robot.name, variant), "pretrained"
+    except CheckpointError:
+        arch = Architecture(robot.dof, hidden, DEFAULT.features, DEFAULT.symmetric, DEFAULT.target)
+        net = SVNet(arch, Normalization(robot.lower, robot.upper, -1.5, 0.5))
+        meta = {
+            "robot": {
+                "name": robot.name,
+                "dof": robot.dof,
+                "lower": robot.lower.tolist(),
+                "upper": robot.upper.tolist(),
+            }
+        }
+        return SVModel(net, meta), "untrained (same shape)"
+
+
+def _latency(fn, a, b, repeats):
+    for _ in range(50):
+        fn(a, b)
+    times = np.empty(repeats)
+    for i in range(repeats):
+        t0 = time.perf_counter()
+        fn(a, b)
+        times[i] = time.perf_counter() - t0
+    return float(np.median(times))
+
+
+def _throughput(fn, a, b, repeats=3):
+    fn(a, b)
+    best = min(_timed(fn, a, b) for _ in range(repeats))
+    return len(a) / best
+
+
+def _timed(fn, a, b):
+    t0 = time.perf_counter()
+    fn(a, b)
+    return time.perf_counter() - t0
+
+
+def euclid(a, b):
+    return np.linalg.norm(b - a, axis=-1)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--robot", default="panda")
+    p.add_argument("--device", default="cpu", help="cpu, or cuda for the torch path")
+    p.add_argument("--threads", type=int, default=None)
+    p.add_argument("--quick", action="store_true")
+    p.add_argument("--json", action="store_true")
+    args = p.parse_args()
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    robot = sv.load_robot(args.robot)
+    rng = np.random.default_rng(0)
+    batch = 10_000 if args.quick else 100_000
+    repeats = 200 if args.quick else 2000
+    a1, b1 = robot.sample_uniform(1, rng), robot.sample_uniform(1, rng)
+    ab, bb = robot.sample_uniform(batch, rng), robot.sample_uniform(batch, rng)
+
+    rows = {
+        "euclidean": {
+            "single_us": _latency(euclid, a1, b1, repeats) * 1e6,
+            "pairs_per_s": _throughput(euclid, ab, bb),
+        }
+    }
+    for variant, hidden in (("default", DEFAULT.hidden), ("fast", FAST.hidden)):
+        model, source = _model(robot, variant, hidden)
+        entry = {
+            "source": source,
+            "hidden": list(model.net.arch.hidden),
+            "parameters": model.net.parameter_count(),
+            "single_us": _latency(model.predict, a1, b1, repeats) * 1e6,
+            "pairs_per_s": _throughput(model.predict, ab, bb),
+        }
+        if args.device != "cpu":
+            dev = torch.device(args.device)
+            model.net.to(dev)
+            ta = torch.tensor(ab, dtype=torch.float32, device=dev)
+            tb = torch.tensor(bb, dtype=torch.float32, device=dev)
+
+            def run(x, y, model=model, dev=dev):
+                model.predict_torch(x, y)
+                if dev.type == "cuda":
+                    torch.cuda.synchronize()
+
+            entry[f"pairs_per_s_{args.device}"] = _throughput(run, ta, tb)
+        rows[variant] = entry
+    eu = rows["euclidean"]["single_us"]
+    print(
+        f"SV′ inference for {robot.name}, {torch.get_num_threads()} torch threads, "
+        f"{os.cpu_count()} cores; batch {batch}"
+    )
+    print(
+        f"{'metric':10} {'hidden':16} {'params':>8} {'single µs':>10} {'× Euclid':>9} "
+        f"{'pairs/s':>12}"
+    )
+    for name, r in rows.items():
+        hidden = "-".join(map(str, r.get("hidden", []))) or "-"
+        print(
+            f"{name:10} {hidden:16} {r.get('parameters', 0):8d} {r['single_us']:10.1f} "
+            f"{r['single_us'] / eu:9.1f} {r['pairs_per_s']:12.3g}"
+        )
+    if args.json:
+        print(json.dumps({"robot": robot.name, "batch": batch, "rows": rows}))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,118 @@
+import json
+
+import pytest
+
+from sv_planning.cli import main
+from sv_planning.learn import SVModel
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory):
+    root = tmp_path_factory.mktemp("data")
+    common = [
+        "--robot",
+        "lshape",
+        "--resolution",
+        "0.05",
+        "--steps",
+        "10",
+        "--workers",
+        "1",
+        "--quiet",
+        "--shard-size",
+        "100",
+    ]
+    assert (
+        main(
+            [
+                "label",
+                *common,
+                "--pairs",
+                "400",
+                "--local-fraction",
+                "0.3",
+                "--out",
+                str(root / "train"),
+            ]
+        )
+        == 0
+    )
+    assert (
+        main(["label", *common, "--pairs", "100", "--seed", "2", "--out", str(root / "test")]) == 0
+    )
+    assert (
+        main(
+            [
+                "label",
+                *common,
+                "--pairs",
+                "200",
+                "--seed",
+                "3",
+                "--group-size",
+                "20",
+                "--out",
+                str(root / "recall"),
+            ]
+        )
+        == 0
+    )
+    return root
+
+
+def test_train_then_evaluate(data, tmp_path, capsys):
+    ck = tmp_path / "ck"
+    assert (
+        main(
+            [
+                "train",
+                "--data",
+                str(data / "train"),
+                "--out",
+                str(ck),
+                "--recipe",
+                "fast",
+                "--hidden",
+                "16,16",
+                "--epochs",
+                "3",
+                "--quiet",
+                "--json",
+            ]
+        )
+        == 0
+    )
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert out["checkpoint"] == str(ck) and out["epoch"] >= 1
+    meta = json.loads((ck / "checkpoint.json").read_text())
+    assert meta["robot"]["name"] == "lshape" and meta["label"]["resolution"] == 0.05
+    assert meta["dataset"]["digest"] and len(meta["training"]["history"]) == 3
+    assert (
+        main(
+            [
+                "evaluate",
+                "--model",
+                str(ck),
+                "--data",
+                f"uniform={data / 'test'}",
+                f"recall={data / 'recall'}",
+                "--figures",
+                str(tmp_path / "fig"),
+                "--save",
+                "--json",
+            ]
+        )
+        == 0
+    )
+    res = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert set(res) == {"uniform", "recall"}
+    assert 0 <= res["recall"]["recall@10"] <= 1 and res["recall"]["queries"] == 10
+    assert res["uniform"]["rows"] == 100
+    assert (tmp_path / "fig" / "figure3_histograms.png").stat().st_size > 1000
+    assert (tmp_path / "fig" / "figure4_scatter.png").stat().st_size > 1000
+    assert SVModel.load(ck).metrics["uniform"]["mre"] == res["uniform"]["mre"]
+
+
+def test_train_on_incomplete_or_missing_data(tmp_path, capsys):
+    assert main(["train", "--data", str(tmp_path), "--out", str(tmp_path / "ck")]) == 2
+    assert "no manifest.json" in capsys.readouterr().err
