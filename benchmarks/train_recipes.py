@@ -19,6 +19,7 @@ from dataclasses import replace
 import numpy as np
 import torch
 
+from sv_planning import load_robot
 from sv_planning.learn.dataset import load_dataset
 from sv_planning.learn.metrics import regression_metrics
 from sv_planning.learn.model import NumpyMLP
@@ -28,6 +29,8 @@ from sv_planning.learn.train import DEFAULT, PAPER, train
 def variants(base):
     return {
         "default": base,
+        "trig features": replace(base, features="trig"),
+        "path features": replace(base, features="path"),
         "pair inputs": replace(base, features="pair"),
         "not symmetric": replace(base, symmetric=False),
         "linear target": replace(base, target="linear"),
@@ -48,6 +51,11 @@ def main():
     p.add_argument("--threads", type=int, default=None)
     p.add_argument("--only", default=None, help="comma-separated variant names")
     p.add_argument("--quick", action="store_true", help="2 000 rows, 3 epochs")
+    p.add_argument(
+        "--no-invariance",
+        action="store_true",
+        help="keep the midpoint of shift-invariant coordinates as inputs",
+    )
     p.add_argument("--json", action="store_true")
     args = p.parse_args()
     if args.threads:
@@ -56,6 +64,8 @@ def main():
     hidden = tuple(int(h) for h in args.hidden.split(","))
     tr = load_dataset(f"{args.data}/train")
     tests = {n: load_dataset(f"{args.data}/test-{n}") for n in ("uniform", "short")}
+    robot = load_robot(tr.manifest["robot"]["ref"])
+    invariant = () if args.no_invariance else robot.shift_invariant
     lower = np.array(tr.manifest["robot"]["lower"])
     upper = np.array(tr.manifest["robot"]["upper"])
     base = replace(DEFAULT, hidden=hidden, epochs=epochs, patience=max(5, epochs // 4))
@@ -69,7 +79,17 @@ def main():
     results = {}
     for name, cfg in chosen.items():
         t0 = time.perf_counter()
-        res = train(tr.q1[:rows], tr.q2[:rows], tr.sv[:rows], lower, upper, cfg, progress=False)
+        res = train(
+            tr.q1[:rows],
+            tr.q2[:rows],
+            tr.sv[:rows],
+            lower,
+            upper,
+            cfg,
+            progress=False,
+            periodic=robot.revolute_coordinates,
+            invariant=invariant,
+        )
         f = NumpyMLP.from_net(res.net)
         scores = {n: regression_metrics(t.sv, f(t.q1, t.q2)) for n, t in tests.items()}
         results[name] = {

@@ -162,8 +162,11 @@ def _cmd_train(args) -> int:
         ds_rows = slice(0, args.rows)
     else:
         ds_rows = slice(None)
+    if args.features:
+        changes["features"] = args.features
     config = replace(config, **changes)
     robot = ds.manifest["robot"]
+    described = load_robot(robot["ref"])
     quiet = args.quiet
 
     def log(record):
@@ -187,6 +190,8 @@ def _cmd_train(args) -> int:
         device=args.device,
         progress=not quiet,
         log=log,
+        periodic=described.revolute_coordinates,
+        invariant=described.shift_invariant,
     )
     spec = ds.manifest["spec"]
     path = save_checkpoint(
@@ -307,6 +312,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--recipe", choices=["default", "paper", "fast"], default="default")
     p.add_argument("--hidden", help="hidden widths, e.g. 1024,512,256 (overrides the recipe)")
     p.add_argument("--epochs", type=int, help="epochs (overrides the recipe)")
+    p.add_argument(
+        "--features",
+        choices=["pair", "midpoint", "trig", "path"],
+        help="input features (overrides the recipe)",
+    )
     p.add_argument("--rows", type=int, help="use only the first ROWS rows")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--device", help="cpu or cuda (default: cuda when present)")

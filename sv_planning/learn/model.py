@@ -6,6 +6,19 @@ layers (k = 3, widths 1024, 512, 256). Options measured in ``docs/learning.md``:
 ``features``
     ``"pair"``: (c1, c2), the paper's input. ``"midpoint"``: (m, d, |d|) with
     m = (c1 + c2)/2 and d = c2 − c1, which puts the motion's extent in plain view.
+    ``"trig"``: the midpoint features plus sin and cos of every revolute coordinate
+    (``periodic``) at c1, c2 and m: the robot's geometry depends on its angles only through
+    these, which a ReLU network otherwise has to approximate piece by piece.
+    ``"path"``: the midpoint features plus the average along the straight motion of
+    sin and cos of u(t) = k·c(t) for combinations k of the revolute coordinates (each one,
+    each pair summed and subtracted, each run of three consecutive ones with all signs).
+    Kinematics are sums of products of such sines and cosines, and SV accumulates them
+    along the path; the averages have the closed form sin(k·m)·S and cos(k·m)·S with
+    S = sinc(k·d / 2), symmetric in c1 and c2.
+``invariant``
+    coordinates that a common offset of c1 and c2 leaves SV unchanged for (the position of
+    a free-flying body): their midpoint is left out, only d and |d| remain, so the network
+    need not learn the invariance from data.
 ``symmetric``
     average the network over (c1, c2) and (c2, c1), so SV′(a, b) = SV′(b, a) exactly.
 ``target``
@@ -27,7 +40,7 @@ from torch import nn
 
 from ..errors import SVPlanningError
 
-FEATURES = ("pair", "midpoint")
+FEATURES = ("pair", "midpoint", "trig", "path")
 TARGETS = ("linear", "log")
 
 
@@ -41,6 +54,8 @@ class Architecture:
         features: ``"pair"`` or ``"midpoint"`` (see the module docstring).
         symmetric: average over both orders of the pair.
         target: ``"linear"`` or ``"log"``.
+        periodic: indices of the revolute coordinates (for ``"trig"`` features).
+        invariant: coordinates whose midpoint is left out of the features.
     """
 
     dof: int
@@ -48,9 +63,17 @@ class Architecture:
     features: str = "pair"
     symmetric: bool = False
     target: str = "linear"
+    periodic: tuple[int, ...] = ()
+    invariant: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
+        object.__setattr__(self, "periodic", tuple(int(i) for i in self.periodic))
+        object.__setattr__(self, "invariant", tuple(int(i) for i in self.invariant))
+        if any(not 0 <= i < self.dof for i in self.periodic + self.invariant):
+            raise SVPlanningError(
+                f"periodic {self.periodic} or invariant {self.invariant} outside 0..{self.dof - 1}"
+            )
         if self.features not in FEATURES:
             raise SVPlanningError(f"features must be one of {FEATURES}, got {self.features!r}")
         if self.target not in TARGETS:
@@ -61,12 +84,44 @@ class Architecture:
     @property
     def inputs(self) -> int:
         """Width of the first layer's input."""
-        return 2 * self.dof if self.features == "pair" else 3 * self.dof
+        if self.features == "pair":
+            return 2 * self.dof
+        width = 3 * self.dof - len(self.invariant)
+        if self.features == "trig":
+            width += 6 * len(self.periodic)
+        elif self.features == "path":
+            width += 2 * len(self.combinations())
+        return width
+
+    def combinations(self) -> np.ndarray:
+        """Integer combinations k of the revolute coordinates used by ``"path"``, (K, M)."""
+        p = list(self.periodic)
+        rows = []
+        for i in p:
+            rows.append({i: 1})
+        for x, i in enumerate(p):
+            for j in p[x + 1 :]:
+                rows += [{i: 1, j: 1}, {i: 1, j: -1}]
+        for x in range(len(p) - 2):
+            i, j, k = p[x : x + 3]
+            rows += [{i: 1, j: sj, k: sk} for sj in (1, -1) for sk in (1, -1)]
+        out = np.zeros((len(rows), self.dof))
+        for r, row in enumerate(rows):
+            for i, v in row.items():
+                out[r, i] = v
+        return out
+
+    @property
+    def kept(self) -> list[int]:
+        """Coordinates whose midpoint is a feature."""
+        return [i for i in range(self.dof) if i not in self.invariant]
 
     def to_dict(self) -> dict:
         """JSON-ready form."""
         d = asdict(self)
         d["hidden"] = list(self.hidden)
+        d["periodic"] = list(self.periodic)
+        d["invariant"] = list(self.invariant)
         return d
 
 
@@ -113,6 +168,9 @@ class SVNet(nn.Module):
             raise SVPlanningError(
                 f"normalization bounds must have {arch.dof} entries, got {tuple(lower.shape)}"
             )
+        self.register_buffer(
+            "combos", torch.as_tensor(arch.combinations().T, dtype=torch.float32), persistent=False
+        )
         self.register_buffer("centre", (upper + lower) / 2)
         self.register_buffer("half_range", (upper - lower) / 2)
         layers: list[nn.Module] = []
@@ -123,19 +181,28 @@ class SVNet(nn.Module):
         layers.append(nn.Linear(width, 1))
         self.mlp = nn.Sequential(*layers)
 
-    def _features(self, a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    def _features(self, a, b, q1, q2) -> torch.Tensor:
         if self.arch.features == "pair":
             return torch.cat([a, b], dim=-1)
         d = b - a
-        return torch.cat([(a + b) / 2, d, d.abs()], dim=-1)
+        parts = [((a + b) / 2)[:, self.arch.kept], d, d.abs()]
+        if self.arch.features == "trig":
+            p = list(self.arch.periodic)
+            for q in (q1[:, p], q2[:, p], (q1[:, p] + q2[:, p]) / 2):
+                parts += [torch.sin(q), torch.cos(q)]
+        elif self.arch.features == "path":
+            um = ((q1 + q2) / 2) @ self.combos
+            damp = torch.sinc((q2 - q1) @ self.combos / (2 * torch.pi))
+            parts += [torch.sin(um) * damp, torch.cos(um) * damp]
+        return torch.cat(parts, dim=-1)
 
     def raw(self, q1: torch.Tensor, q2: torch.Tensor) -> torch.Tensor:
         """The standardised target the network predicts, (batch,)."""
         a = (q1 - self.centre) / self.half_range
         b = (q2 - self.centre) / self.half_range
-        out = self.mlp(self._features(a, b)).squeeze(-1)
+        out = self.mlp(self._features(a, b, q1, q2)).squeeze(-1)
         if self.arch.symmetric:
-            out = 0.5 * (out + self.mlp(self._features(b, a)).squeeze(-1))
+            out = 0.5 * (out + self.mlp(self._features(b, a, q2, q1)).squeeze(-1))
         return out
 
     def decode(self, raw: torch.Tensor) -> torch.Tensor:
@@ -187,10 +254,18 @@ class NumpyMLP:
             wa, wb = w1[:M], w1[M:]
             first = np.vstack([wa / r[:, None], wb / r[:, None]])
             bias = b1 - (c / r) @ (wa + wb)
-        else:  # m = (a + b)/2, d = b - a, |d| = |q2 - q1| / r
-            wm, wd, wabs = w1[:M], w1[M : 2 * M], w1[2 * M :]
+        else:  # m = (a + b)/2 (kept coordinates), d = b - a, |d| = |q2 - q1| / r, then trig
+            k = len(self.arch.kept)
+            wm = np.zeros((M, w1.shape[1]))
+            wm[self.arch.kept] = w1[:k]
+            wd, wabs = w1[k : k + M], w1[k + M : k + 2 * M]
             first = np.vstack(
-                [(wm / 2 - wd) / r[:, None], (wm / 2 + wd) / r[:, None], wabs / r[:, None]]
+                [
+                    (wm / 2 - wd) / r[:, None],
+                    (wm / 2 + wd) / r[:, None],
+                    wabs / r[:, None],
+                    w1[k + 2 * M :],
+                ]
             )
             bias = b1 - (c / r) @ wm
         layers = [(first, bias)] + weights[1:]
@@ -198,6 +273,7 @@ class NumpyMLP:
             (np.ascontiguousarray(w, dtype=np.float32), np.asarray(b, dtype=np.float32))
             for w, b in layers
         ]
+        self._combos = self.arch.combinations().T
         self.target_mean = float(net.norm.target_mean)
         self.target_std = float(net.norm.target_std)
 
@@ -207,7 +283,18 @@ class NumpyMLP:
         return cls(net)
 
     def _rows(self, q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
-        parts = [q1, q2] if self.arch.features == "pair" else [q1, q2, np.abs(q2 - q1)]
+        if self.arch.features == "pair":
+            parts = [q1, q2]
+        else:
+            parts = [q1, q2, np.abs(q2 - q1)]
+            if self.arch.features == "trig":
+                p = list(self.arch.periodic)
+                for q in (q1[:, p], q2[:, p], (q1[:, p] + q2[:, p]) / 2):
+                    parts += [np.sin(q), np.cos(q)]
+            elif self.arch.features == "path":
+                um = ((q1 + q2) / 2) @ self._combos
+                damp = np.sinc((q2 - q1) @ self._combos / (2 * np.pi))
+                parts += [np.sin(um) * damp, np.cos(um) * damp]
         return np.concatenate(parts, axis=-1, dtype=np.float32)
 
     def __call__(self, q1: np.ndarray, q2: np.ndarray) -> np.ndarray:

@@ -125,6 +125,8 @@ def train(
     device: str | None = None,
     progress: bool = True,
     log=None,
+    periodic: tuple[int, ...] = (),
+    invariant: tuple[int, ...] = (),
 ) -> TrainResult:
     """Fit an :class:`SVNet` to labeled motions.
 
@@ -138,6 +140,9 @@ def train(
         device: ``"cpu"``, ``"cuda"`` or None for CUDA when present.
         progress: show a progress bar over epochs.
         log: called with each epoch's record (dict) if given.
+        periodic: indices of the revolute coordinates (used by ``"trig"`` features).
+        invariant: coordinates SV is invariant to a common offset of (used by the
+            ``"midpoint"`` and ``"trig"`` features).
 
     Returns:
         The network holding the weights of its best validation epoch (the last epoch
@@ -163,6 +168,8 @@ def train(
         features=config.features,
         symmetric=config.symmetric,
         target=config.target,
+        periodic=periodic if config.features in ("trig", "path") else (),
+        invariant=invariant if config.features != "pair" else (),
     )
     if config.standardize:
         mean, std = target_statistics(sv[train_idx], config.target)

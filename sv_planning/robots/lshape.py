@@ -77,6 +77,7 @@ def rigid_body(
         joint_names=JOINT_NAMES,
         lower=lower,
         upper=upper,
+        shift_invariant=(0, 1, 2),
     )
 
 

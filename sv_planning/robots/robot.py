@@ -42,6 +42,7 @@ class Robot:
     lower: np.ndarray
     upper: np.ndarray
     source: str = "built-in"
+    shift_invariant: tuple[int, ...] = ()
     _kinematics: ChainKinematics = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -59,6 +60,11 @@ class Robot:
     def dof(self) -> int:
         """Number of degrees of freedom."""
         return len(self.joint_names)
+
+    @property
+    def revolute_coordinates(self) -> tuple[int, ...]:
+        """Indices of the coordinates that are joint angles (the rest are lengths)."""
+        return tuple(sorted(j.coordinate for j in self._kinematics.joints if j.revolute))
 
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, dof={self.dof}, geometries={self.collision_model.ngeoms})"

@@ -18,20 +18,50 @@ def _net(dof=6, **kw):
     return SVNet(arch, Normalization(lower, upper, -1.5, 0.5))
 
 
-@pytest.mark.parametrize("features", ["pair", "midpoint"])
+FEATURE_SETS = [
+    {"features": "pair"},
+    {"features": "midpoint"},
+    {"features": "midpoint", "invariant": (0, 1, 2)},
+    {"features": "trig", "periodic": (3, 4, 5)},
+    {"features": "path", "periodic": (1, 3, 4, 5), "invariant": (0,)},
+]
+
+
+@pytest.mark.parametrize("kw", FEATURE_SETS)
 @pytest.mark.parametrize("target", ["linear", "log"])
-def test_symmetric_network_is_exactly_symmetric(features, target):
-    net = _net(features=features, target=target, symmetric=True)
+def test_symmetric_network_is_exactly_symmetric(kw, target):
+    net = _net(target=target, symmetric=True, **kw)
     a, b = torch.rand(50, 6), torch.rand(50, 6)
     torch.testing.assert_close(net(a, b), net(b, a), rtol=0, atol=1e-7)
 
 
-def test_numpy_forward_matches_torch():
-    net = _net(features="midpoint", target="log", symmetric=True)
+@pytest.mark.parametrize("kw", FEATURE_SETS)
+def test_numpy_forward_matches_torch(kw):
+    net = _net(target="log", symmetric=True, **kw)
     a, b = np.random.default_rng(0).uniform(-1, 2, (2, 40, 6))
     ours = NumpyMLP.from_net(net)(a, b)
     ref = net(torch.tensor(a, dtype=torch.float32), torch.tensor(b, dtype=torch.float32))
     np.testing.assert_allclose(ours, ref.detach().numpy(), rtol=1e-5)
+
+
+def test_path_features_are_path_averages():
+    net = _net(features="path", periodic=(3, 4, 5))
+    q1, q2 = torch.rand(4, 6) * 6 - 3, torch.rand(4, 6) * 6 - 3
+    feats = net._features(q1, q2, q1, q2)[:, 18:]  # after m (6), d (6), |d| (6)
+    combos = net.combos
+    t = torch.linspace(0, 1, 20001)[:, None, None]
+    path = (1 - t) * q1 + t * q2  # (T, 4, 6)
+    u = path @ combos
+    k = combos.shape[1]
+    torch.testing.assert_close(feats[:, :k], torch.sin(u).mean(0), atol=2e-4, rtol=0)
+    torch.testing.assert_close(feats[:, k:], torch.cos(u).mean(0), atol=2e-4, rtol=0)
+
+
+def test_invariant_coordinates_ignore_a_common_shift():
+    net = _net(features="midpoint", invariant=(0, 1, 2), symmetric=True)
+    q1, q2 = torch.rand(5, 6), torch.rand(5, 6)
+    shift = torch.tensor([0.3, -0.2, 0.1, 0, 0, 0])
+    torch.testing.assert_close(net(q1, q2), net(q1 + shift, q2 + shift), atol=1e-6, rtol=0)
 
 
 def test_target_encoding_round_trip():
