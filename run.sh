@@ -16,9 +16,9 @@ setup() {
     fi
     local stamp="$venv/.sv-planning-installed"
     local want
-    want=$(cat pyproject.toml sv_planning/sweep/_voxel.c | sha256sum | cut -d' ' -f1)
+    want=$(cat pyproject.toml sv_planning/*/*.c | sha256sum | cut -d' ' -f1)
     if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ] \
-        || ! "$venv/bin/python" -c "import sv_planning.sweep._voxel" 2>/dev/null; then
+        || ! "$venv/bin/python" -c "import sv_planning.sweep._voxel, sv_planning.learn._mlp" 2>/dev/null; then
         echo "run.sh: installing sv-planning into $venv ..." >&2
         "$venv/bin/python" -m pip install -q --upgrade pip
         # A CPU build of torch; an unpinned torch would pull a multi-GB CUDA build.

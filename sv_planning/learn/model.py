@@ -39,8 +39,12 @@ import torch
 from torch import nn
 
 from ..errors import SVPlanningError
+from . import _mlp
 
 FEATURES = ("pair", "midpoint", "trig", "path")
+
+#: Up to this many rows go through the C loop instead of numpy's BLAS.
+SMALL_BATCH = 16
 TARGETS = ("linear", "log")
 
 
@@ -274,6 +278,11 @@ class NumpyMLP:
             for w, b in layers
         ]
         self._combos = self.arch.combinations().T
+        self._dims = np.array(
+            [self.weights[0][0].shape[0]] + [w.shape[1] for w, _ in self.weights], dtype=np.int32
+        )
+        self._flat_w = np.concatenate([w.ravel() for w, _ in self.weights]).astype(np.float32)
+        self._flat_b = np.concatenate([b for _, b in self.weights]).astype(np.float32)
         self.target_mean = float(net.norm.target_mean)
         self.target_std = float(net.norm.target_std)
 
@@ -297,6 +306,19 @@ class NumpyMLP:
                 parts += [np.sin(um) * damp, np.cos(um) * damp]
         return np.concatenate(parts, axis=-1, dtype=np.float32)
 
+    def _layers(self, x: np.ndarray) -> np.ndarray:
+        if len(x) <= SMALL_BATCH:  # per-call overhead dominates: one C loop
+            out = np.empty(len(x), dtype=np.float32)
+            _mlp.forward(self._dims, self._flat_w, self._flat_b, np.ascontiguousarray(x), out)
+            return out
+        last = len(self.weights) - 1
+        for i, (w, b) in enumerate(self.weights):
+            x = x @ w
+            x += b
+            if i < last:
+                np.maximum(x, 0.0, out=x)
+        return x[:, 0]
+
     def __call__(self, q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
         """SV′ in m³ for configurations (n, M); float64 result."""
         n = len(q1)
@@ -304,13 +326,7 @@ class NumpyMLP:
             x = np.concatenate([self._rows(q1, q2), self._rows(q2, q1)])
         else:
             x = self._rows(q1, q2)
-        last = len(self.weights) - 1
-        for i, (w, b) in enumerate(self.weights):
-            x = x @ w
-            x += b
-            if i < last:
-                np.maximum(x, 0.0, out=x)
-        out = x[:, 0].astype(np.float64)
+        out = self._layers(x).astype(np.float64)
         if self.arch.symmetric:
             out = 0.5 * (out[:n] + out[n:])
         y = out * self.target_std + self.target_mean

@@ -177,3 +177,15 @@ def test_neighbour_recall():
     sv_ = np.arange(40.0)
     assert neighbour_recall(sv_, sv_, 20) == 1.0
     assert neighbour_recall(sv_, -sv_, 20) == 0.0
+
+
+@pytest.mark.parametrize("rows", [1, 3, 16, 17, 100])
+def test_small_batch_c_loop_matches_blas(rows, monkeypatch):
+    import sv_planning.learn.model as mod
+
+    net = _net(features="midpoint", target="log", symmetric=True)
+    f = NumpyMLP(net)
+    a, b = np.random.default_rng(1).uniform(-1, 2, (2, rows, 6))
+    got = f(a, b)
+    monkeypatch.setattr(mod, "SMALL_BATCH", -1)
+    np.testing.assert_allclose(got, f(a, b), rtol=1e-5)

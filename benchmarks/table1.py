@@ -1,0 +1,86 @@
+"""The paper's Table I on this machine: label time per sample, training time, inference time.
+
+    python benchmarks/table1.py [--pairs 100] [--quick] [--json]
+
+Label time: seconds per SV label at Δ = 0.025 m, N = 100, one core, uniform pairs (as
+benchmarks/label_speed.py). Training time: the seconds recorded in each pretrained
+checkpoint (models/ROBOT/default/checkpoint.json), with its epochs and rows. Inference:
+median single-pair latency of SVModel.predict for the paper-size checkpoint, with its
+spread (median absolute deviation), as the paper reports mean ± deviation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+import sv_planning as sv
+from sv_planning.learn.checkpoint import CheckpointError, load_pretrained
+
+PAPER = {
+    "lshape": {"label_s": 0.46, "train_s": 3751.03, "infer_us": "297.33 ± 6.67"},
+    "iiwa14": {"label_s": 4.06, "train_s": 4023.35, "infer_us": "276.97 ± 8.15"},
+}
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--pairs", type=int, default=100)
+    p.add_argument("--robots", default="lshape,iiwa14,panda")
+    p.add_argument("--quick", action="store_true")
+    p.add_argument("--json", action="store_true")
+    args = p.parse_args()
+    pairs = 10 if args.quick else args.pairs
+    rows = {}
+    for name in args.robots.split(","):
+        robot = sv.load_robot(name)
+        rng = np.random.default_rng(0)
+        lab = sv.SweptVolumeLabeler(robot)
+        q1, q2 = robot.sample_uniform(pairs, rng), robot.sample_uniform(pairs, rng)
+        t0 = time.perf_counter()
+        lab.volumes(q1, q2)
+        label_s = (time.perf_counter() - t0) / pairs
+        row = {"label_s": label_s}
+        try:
+            model = load_pretrained(name, "default")
+        except CheckpointError:
+            model = None
+        if model is not None:
+            tr = model.meta.get("training", {})
+            row.update(
+                train_s=tr.get("seconds"),
+                epochs=tr.get("epochs_run"),
+                train_rows=tr.get("train_rows"),
+            )
+            a, b = q1[:1], q2[:1]
+            for _ in range(50):
+                model.predict(a, b)
+            times = []
+            for _ in range(200 if args.quick else 2000):
+                t0 = time.perf_counter()
+                model.predict(a, b)
+                times.append(time.perf_counter() - t0)
+            times = np.array(times) * 1e6
+            med = float(np.median(times))
+            row.update(infer_us=med, infer_mad_us=float(np.median(np.abs(times - med))))
+        rows[name] = row
+    print("Table I on this machine (paper's figures in brackets)")
+    print(f"{'robot':8} {'label / sample':>22} {'training':>28} {'SV′ per query':>26}")
+    for name, r in rows.items():
+        pp = PAPER.get(name, {})
+        lab = f"{r['label_s'] * 1e3:.2f} ms [{pp.get('label_s', '-')} s]"
+        if "train_s" in r and r["train_s"] is not None:
+            tr = f"{r['train_s']:.0f} s, {r['epochs']} ep [{pp.get('train_s', '-')} s]"
+            inf = f"{r['infer_us']:.1f} ± {r['infer_mad_us']:.1f} µs [{pp.get('infer_us', '-')}]"
+        else:
+            tr, inf = "no checkpoint", "-"
+        print(f"{name:8} {lab:>22} {tr:>28} {inf:>26}")
+    if args.json:
+        print(json.dumps(rows))
+
+
+if __name__ == "__main__":
+    main()

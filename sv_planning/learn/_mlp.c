@@ -1,0 +1,71 @@
+/*
+ * Forward pass of a small ReLU MLP for a few rows at a time.
+ *
+ * numpy spends about a microsecond per operation whatever the size, so a handful of rows
+ * through a few layers costs tens of microseconds in overhead alone; this loop does the
+ * same arithmetic (float32, the layers' weights stored (in, out) row-major) in one call.
+ * Large batches still go through numpy's BLAS, which is faster per row.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* forward(dims int32 (L+1,), weights float32, biases float32, x float32 (n, dims[0]), out float32 (n,)) */
+static PyObject *py_forward(PyObject *self, PyObject *args) {
+    Py_buffer dims, w, b, x, out;
+    if (!PyArg_ParseTuple(args, "y*y*y*y*w*", &dims, &w, &b, &x, &out)) return NULL;
+    PyObject *result = NULL;
+    const int32_t *d = dims.buf;
+    Py_ssize_t layers = dims.len / (Py_ssize_t)sizeof(int32_t) - 1;
+    Py_ssize_t nw = 0, nb = 0, widest = 0;
+    for (Py_ssize_t l = 0; l <= layers; ++l) if (d[l] > widest) widest = d[l];
+    for (Py_ssize_t l = 0; l < layers; ++l) { nw += (Py_ssize_t)d[l] * d[l + 1]; nb += d[l + 1]; }
+    Py_ssize_t rows = layers >= 1 && d[0] > 0 ? x.len / (Py_ssize_t)(sizeof(float) * d[0]) : -1;
+    if (layers < 1 || d[layers] != 1 || w.len != nw * (Py_ssize_t)sizeof(float) ||
+        b.len != nb * (Py_ssize_t)sizeof(float) || rows < 0 ||
+        x.len != rows * d[0] * (Py_ssize_t)sizeof(float) || out.len != rows * (Py_ssize_t)sizeof(float)) {
+        PyErr_SetString(PyExc_ValueError, "forward: buffers do not match the layer sizes");
+        goto done;
+    }
+    float *buf = malloc(2 * (size_t)widest * sizeof(float));
+    if (!buf) { PyErr_NoMemory(); goto done; }
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t r = 0; r < rows; ++r) {
+        float *h = buf, *g = buf + widest;
+        memcpy(h, (const float *)x.buf + r * d[0], (size_t)d[0] * sizeof(float));
+        const float *W = w.buf, *B = b.buf;
+        for (Py_ssize_t l = 0; l < layers; ++l) {
+            const int32_t in = d[l], on = d[l + 1];
+            memcpy(g, B, (size_t)on * sizeof(float));
+            for (int32_t i = 0; i < in; ++i) {
+                const float hi = h[i];
+                const float *row = W + (size_t)i * on;
+                for (int32_t j = 0; j < on; ++j) g[j] += hi * row[j];
+            }
+            if (l + 1 < layers)
+                for (int32_t j = 0; j < on; ++j) g[j] = g[j] > 0.0f ? g[j] : 0.0f;
+            W += (size_t)in * on;
+            B += on;
+            float *t = h; h = g; g = t;
+        }
+        ((float *)out.buf)[r] = h[0];
+    }
+    Py_END_ALLOW_THREADS
+    free(buf);
+    result = Py_NewRef(Py_None);
+done:
+    PyBuffer_Release(&dims); PyBuffer_Release(&w); PyBuffer_Release(&b);
+    PyBuffer_Release(&x); PyBuffer_Release(&out);
+    return result;
+}
+
+static PyMethodDef methods[] = {
+    {"forward", py_forward, METH_VARARGS, "ReLU MLP forward pass, row by row."},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_mlp", "Small-batch MLP forward.", -1, methods};
+
+PyMODINIT_FUNC PyInit__mlp(void) { return PyModule_Create(&module); }
