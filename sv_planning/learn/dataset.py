@@ -25,6 +25,7 @@ import hashlib
 import json
 import os
 import tempfile
+import warnings
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
@@ -268,10 +269,38 @@ def build_dataset(
         }
     else:
         _check_same_spec(manifest, settings, out)
+    lock = _lock(out)
+    try:
+        return _build_locked(spec, out, robot, manifest, workers, progress)
+    finally:
+        lock.close()
+
+
+def _lock(out: Path):
+    """Hold an exclusive lock on ``out`` for this run: two runs must not interleave."""
+    import fcntl
+
+    handle = open(out / ".lock", "w")
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError as exc:
+        handle.close()
+        raise DatasetError(f"another run is labeling into {out}; wait for it to finish") from exc
+    return handle
+
+
+def _build_locked(spec, out, robot, manifest, workers, progress) -> dict:
     for stale in out.glob(".*.tmp"):  # debris of an interrupted write
         stale.unlink(missing_ok=True)
 
     done = manifest["shards"]
+    for name in list(done):  # a recorded shard that is gone or changed is labeled again
+        file = out / name
+        if not file.is_file() or _checksum(file) != done[name]["sha256"]:
+            warnings.warn(
+                f"{file} is missing or does not match its checksum; labeling it again", stacklevel=3
+            )
+            del done[name]
     todo = [k for k in range(spec.shards) if shard_name(k) not in done]
     bar = None
     if progress:

@@ -167,3 +167,34 @@ def test_short_motions_stay_in_bounds(panda, rng):
     assert local.all()
     assert np.all(q2 >= panda.lower) and np.all(q2 <= panda.upper)
     assert np.all(np.abs(q2 - q1) <= 0.3 * (panda.upper - panda.lower) + 1e-12)
+
+
+def test_corrupt_shard_relabeled_on_resume(tmp_path):
+    spec = DatasetSpec(**SPEC)
+    build_dataset(spec, tmp_path / "d", workers=1, progress=False)
+    clean = _rows(load_dataset(tmp_path / "d"))
+    shard = tmp_path / "d" / "shard-00001.npz"
+    shard.write_bytes(b"garbage")
+    (tmp_path / "d" / "shard-00003.npz").unlink()
+    with pytest.warns(UserWarning, match="labeling it again"):
+        build_dataset(spec, tmp_path / "d", workers=1, progress=False)
+    np.testing.assert_array_equal(_rows(load_dataset(tmp_path / "d")), clean)
+
+
+def test_two_runs_on_one_folder_refused(tmp_path):
+    from sv_planning.learn.dataset import _lock
+
+    (tmp_path / "d").mkdir()
+    held = _lock(tmp_path / "d")
+    try:
+        with pytest.raises(DatasetError, match="another run is labeling"):
+            build_dataset(DatasetSpec(**SPEC), tmp_path / "d", workers=1, progress=False)
+    finally:
+        held.close()
+
+
+def test_folder_that_cannot_be_created(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    with pytest.raises(DatasetError, match="cannot create dataset folder"):
+        build_dataset(DatasetSpec(**SPEC), blocker / "d", workers=1, progress=False)
