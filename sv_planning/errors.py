@@ -29,3 +29,19 @@ class ConfigurationError(SVPlanningError, ValueError):
 
 class LabelerSettingsError(SVPlanningError, ValueError):
     """A non-positive grid resolution or number of interpolation steps."""
+
+
+class SceneError(SVPlanningError, ValueError):
+    """A scene (MoveIt PlanningScene YAML or obstacle) that is missing, malformed or unknown."""
+
+
+class RequestError(SVPlanningError, ValueError):
+    """A motion plan request whose joints, fields or values do not fit the robot."""
+
+
+class MetricError(SVPlanningError, ValueError):
+    """A distance metric that does not fit the robot or state space, or bad metric options."""
+
+
+class PlanningError(SVPlanningError, ValueError):
+    """A planner name or option that is not valid, or a setup that cannot plan."""
