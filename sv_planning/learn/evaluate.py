@@ -66,6 +66,7 @@ def figures(model: SVModel, ds: Dataset, out_dir: str | os.PathLike, title: str 
     axes[2].set_title("SV′ − SV")
     for ax in axes:
         ax.set_xlabel("m³")
+        ax.locator_params(axis="x", nbins=5)
     axes[0].set_ylabel("motions")
     fig.suptitle(f"{name}: {len(sv)} held-out motions")
     fig.tight_layout()

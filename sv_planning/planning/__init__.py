@@ -1,0 +1,76 @@
+"""OMPL glue: setups and scenes for a Robot, metrics, metric-pluggable planners, SV objective.
+
+Typical use::
+
+    from sv_planning import load_robot
+    from sv_planning.learn import load_pretrained
+    from sv_planning.planning import SVDistance, generate_problem, make_setup, register_metric
+
+    robot = load_robot("panda")
+    ss = make_setup(robot, generate_problem(robot, "table", seed=0))
+    register_metric(ss, SVDistance(load_pretrained("panda")), planner="rrtconnect")
+    ss.solve(5.0)
+    waypoints = ss.solution()
+"""
+
+from .benchmark import PropertyRecorder
+from .collision import CollisionChecker
+from .generators import available_scenes, generate_problem, generate_scene
+from .graph import Roadmap, Tree
+from .metric import EuclideanDistance, Metric, SVDistance, path_sv
+from .moveit import read_request, read_scene, write_request, write_scene
+from .objective import SVMotionCostObjective
+from .planner import MetricPlanner, solution_path
+from .prefilter import PrefilterDistance, fit_weights, recall
+from .prm import PRM, PRMOptions
+from .register import make_planner, register_metric
+from .rrt import RRT, RRTOptions
+from .rrt_connect import RRTConnect, RRTConnectOptions
+from .scene import Box, Cylinder, Obstacle, PlanningProblem, Pose, Scene, Sphere
+from .setup import RobotSetup, RobotValidityChecker, make_setup
+from .space import SVStateSpace
+from .states import StateConverter
+
+__all__ = [
+    "PRM",
+    "RRT",
+    "Box",
+    "CollisionChecker",
+    "Cylinder",
+    "EuclideanDistance",
+    "Metric",
+    "MetricPlanner",
+    "Obstacle",
+    "PRMOptions",
+    "PlanningProblem",
+    "Pose",
+    "PrefilterDistance",
+    "PropertyRecorder",
+    "RRTConnect",
+    "RRTConnectOptions",
+    "RRTOptions",
+    "Roadmap",
+    "RobotSetup",
+    "RobotValidityChecker",
+    "SVDistance",
+    "SVMotionCostObjective",
+    "SVStateSpace",
+    "Scene",
+    "Sphere",
+    "StateConverter",
+    "Tree",
+    "available_scenes",
+    "fit_weights",
+    "generate_problem",
+    "generate_scene",
+    "make_planner",
+    "make_setup",
+    "path_sv",
+    "read_request",
+    "read_scene",
+    "recall",
+    "register_metric",
+    "solution_path",
+    "write_request",
+    "write_scene",
+]

@@ -7,7 +7,8 @@ What the bindings do (OMPL 2.0.1, nanobind), measured:
   ``ProblemDefinition`` that ``ompl.tools.Benchmark`` copies) reaches Python as a plain
   ``ob.State``, which cannot be indexed. ``space.getValueAddressAtIndex(state, i)`` and
   ``space.copyFromReals(state, values)`` work for both (about 0.15 µs a call), so this module
-  uses those.
+  uses those. Both crash when the space has not been set up (``space.setup()``), which
+  :class:`StateConverter` therefore does first.
 - ``ProblemDefinition.getStartState(i)`` hands Python a pointer that Python later frees a second
   time (a crash at exit); read starts and goals through ``Planner.getPlannerInputStates()``
   (``nextStart()``/``nextGoal()``) instead, which also skips invalid ones as OMPL planners do.
@@ -26,6 +27,12 @@ class StateConverter:
     """Copies values between OMPL states of a real-vector space and float64 arrays."""
 
     def __init__(self, space: ob.StateSpace):
+        # getValueAddressAtIndex and copyFromReals read tables that StateSpace::setup()
+        # builds; before it they crash, so set the space up here (it may be done again).
+        try:
+            space.setup()
+        except RuntimeError as exc:
+            raise ConfigurationError(f"the state space cannot be set up: {exc}") from exc
         self.space = space
         self.dof = int(space.getDimension())
         self._get = space.getValueAddressAtIndex

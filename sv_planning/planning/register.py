@@ -1,0 +1,48 @@
+"""`register_metric` and `make_planner`: our planners by name, in one line."""
+
+from __future__ import annotations
+
+from ompl import base as ob
+from ompl import geometric as og
+
+from ..errors import PlanningError
+from .metric import Metric
+from .planner import MetricPlanner
+from .prm import PRM
+from .rrt import RRT
+from .rrt_connect import RRTConnect
+
+PLANNERS: dict[str, type[MetricPlanner]] = {"prm": PRM, "rrt": RRT, "rrtconnect": RRTConnect}
+
+
+def make_planner(
+    name: str, si: ob.SpaceInformation, metric: Metric | None = None, **options
+) -> MetricPlanner:
+    """One of our planners by name (``prm``, ``prmradius``, ``rrt``, ``rrtconnect``).
+
+    Raises:
+        PlanningError: an unknown name or option.
+    """
+    key = str(name).lower().replace("-", "").replace("_", "")
+    if key == "prmradius":
+        return PRM(si, metric, connection="radius", **options)
+    if key not in PLANNERS:
+        raise PlanningError(
+            f"unknown planner {name!r}; expected one of prm, prmradius, rrt, rrtconnect"
+        )
+    return PLANNERS[key](si, metric, **options)
+
+
+def register_metric(
+    ss: og.SimpleSetup, metric: Metric, planner: str = "prm", **options
+) -> MetricPlanner:
+    """Give ``ss`` our planner ``planner`` using ``metric``; returns the planner.
+
+    ``register_metric(ss, SVDistance(model))`` is short for
+    ``ss.setPlanner(PRM(ss.getSpaceInformation(), metric=SVDistance(model)))``.
+    """
+    if not isinstance(metric, Metric):
+        raise PlanningError(f"metric must be a Metric, got {type(metric).__name__}")
+    p = make_planner(planner, ss.getSpaceInformation(), metric, **options)
+    ss.setPlanner(p)
+    return p
