@@ -37,7 +37,7 @@ case "$cmd" in
         ;;
     test)
         setup
-        "$venv/bin/ruff" check sv_planning tests benchmarks
+        "$venv/bin/ruff" check sv_planning tests benchmarks examples
         exec "$venv/bin/python" -m pytest -q "$@"
         ;;
     *)

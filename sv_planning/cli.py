@@ -264,6 +264,108 @@ def _cmd_evaluate(args) -> int:
     return 0
 
 
+def _cmd_plan(args) -> int:
+    from pathlib import Path
+
+    from ompl import util as ou
+
+    from .errors import PlanningError
+    from .learn.checkpoint import CheckpointError, SVModel, load_pretrained
+    from .planning import (
+        EuclideanDistance,
+        PrefilterDistance,
+        SVDistance,
+        generate_problem,
+        make_setup,
+        path_sv,
+        read_request,
+        read_scene,
+        register_metric,
+    )
+
+    ou.RNG.setSeed(args.seed + 1)  # before any OMPL sampler exists; OMPL refuses 0
+    ou.setLogLevel(ou.LOG_ERROR if args.quiet else ou.LOG_WARN)
+    robot = _load(args)
+    if Path(args.scene).is_file():
+        if not args.request:
+            raise PlanningError(f"a scene file ({args.scene}) needs --request for start and goal")
+        scene = read_scene(args.scene)
+        start, goal = read_request(args.request, robot)
+    else:
+        problem = generate_problem(robot, args.scene, seed=args.seed)
+        scene, start, goal = problem.scene, problem.start, problem.goal
+        if args.request:
+            start, goal = read_request(args.request, robot)
+
+    model = None
+    if args.model:
+        model = SVModel.load(args.model, robot)
+    elif args.metric != "euclidean":
+        model = load_pretrained(robot)
+    else:
+        try:  # only to report the path's SV
+            model = load_pretrained(robot)
+        except CheckpointError:
+            model = None
+    if args.metric == "euclidean":
+        metric = EuclideanDistance(robot.dof)
+    elif args.metric == "sv":
+        metric = SVDistance(model, robot)
+    else:
+        metric = PrefilterDistance(model, width=args.width, robot=robot, seed=args.seed)
+
+    ss = make_setup(robot, scene, start=start, goal=goal)
+    planner = register_metric(ss, metric, args.planner, seed=args.seed)
+    begin = time.perf_counter()
+    status = ss.solve(args.time)
+    elapsed = time.perf_counter() - begin
+    if planner.last_error is not None:
+        raise planner.last_error
+    waypoints = ss.solution()
+    solved = bool(ss.haveSolutionPath())
+    exact = bool(ss.haveExactSolutionPath())
+    length = float(np.linalg.norm(np.diff(waypoints, axis=0), axis=1).sum()) if solved else None
+    sv = path_sv(model, waypoints) if (solved and model is not None) else None
+    c = planner.counters
+    result = {
+        "robot": robot.name,
+        "scene": scene.name or args.scene,
+        "planner": planner.getName(),
+        "metric": args.metric,
+        "status": status.asString(),
+        "solved": solved,
+        "exact": exact,
+        "time": elapsed,
+        "path_length": length,
+        "path_sv": sv,
+        "waypoints": int(len(waypoints)),
+        "collision_checks": c["collision_checks"],
+        "metric_calls": c["metric_calls"],
+        "metric_seconds": c["metric_seconds"],
+        "local_planner_attempts": c["local_attempts"],
+        "local_planner_failures": c["local_failures"],
+        "iterations": c["iterations"],
+        "graph_states": c["graph_states"],
+    }
+    print(
+        f"robot        {robot.name} ({robot.dof} DOF), scene {result['scene']} "
+        f"({len(scene)} obstacles)"
+    )
+    print(f"planner      {planner.getName()}, time limit {args.time} s, seed {args.seed}")
+    print(f"status       {result['status']} in {elapsed:.3f} s")
+    if solved:
+        sv_text = f"{sv:.4f} m³" if sv is not None else "n/a (no model)"
+        print(f"path         {len(waypoints)} waypoints, length {length:.3f}, SV' {sv_text}")
+    print(
+        f"counters     {c['collision_checks']} collision checks, {c['local_attempts']} local plans "
+        f"({c['local_failures']} failed), {c['metric_calls']} metric calls "
+        f"({c['metric_seconds'] * 1e3:.1f} ms), {c['graph_states']} states"
+    )
+    if args.json:
+        print(json.dumps(result))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``sv-planning``."""
     parser = argparse.ArgumentParser(
@@ -345,6 +447,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     p.set_defaults(func=_cmd_demo)
+
+    p = sub.add_parser("plan", help="plan one problem with our OMPL planners")
+    _robot_arg(p)
+    p.add_argument(
+        "--scene",
+        required=True,
+        help="a MoveIt PlanningScene YAML file, or a built-in scene "
+        "(arms: table, shelf, cage, box; lshape: room, window)",
+    )
+    p.add_argument("--request", help="MoveIt MotionPlanRequest YAML (start and goal)")
+    p.add_argument("--planner", choices=["prm", "rrt", "rrtconnect"], default="prm")
+    p.add_argument("--metric", choices=["sv", "euclidean", "prefilter"], default="sv")
+    p.add_argument("--width", type=int, default=64, help="prefilter candidates per query (64)")
+    p.add_argument("--time", type=float, default=5.0, help="time limit in seconds (5)")
+    p.add_argument("--model", help="checkpoint folder (default: the pretrained model)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the scene and the planner")
+    p.add_argument("--quiet", action="store_true", help="only OMPL's errors")
+    p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+    p.set_defaults(func=_cmd_plan)
     return parser
 
 

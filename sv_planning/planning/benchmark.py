@@ -63,7 +63,10 @@ class PropertyRecorder:
             props = lines[k + 1 : k + 1 + n_props]
             k += 1 + n_props
             n_runs = int(lines[k].split()[0])
-            rows = [r.rstrip().rstrip(";").split("; ") if r.strip() else [] for r in lines[k + 1 : k + 1 + n_runs]]
+            rows = [
+                r.rstrip().rstrip(";").split("; ") if r.strip() else []
+                for r in lines[k + 1 : k + 1 + n_runs]
+            ]
             k += 1 + n_runs
             extra = [p for p in (recorded[0] if recorded else {}) if p not in props]
             columns = props + extra

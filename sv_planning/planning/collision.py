@@ -30,9 +30,7 @@ class CollisionChecker:
         self.robot = robot
         self.scene = scene if scene is not None else Scene()
         gm = robot.collision_model.copy()
-        robot_geoms = [
-            k for k, g in enumerate(gm.geometryObjects) if g.parentJoint != 0
-        ]
+        robot_geoms = [k for k, g in enumerate(gm.geometryObjects) if g.parentJoint != 0]
         self.obstacle_ids = []
         for ob in self.scene.obstacles:
             geom = pin.GeometryObject(f"scene/{ob.name}", 0, 0, ob.pose.se3(), ob.coal_shape())

@@ -47,13 +47,17 @@ def _turn(obstacles: list[Obstacle], yaw: float) -> list[Obstacle]:
 def _table(rng: np.random.Generator) -> list[Obstacle]:
     depth, width, height = rng.uniform(0.5, 0.7), rng.uniform(0.9, 1.2), rng.uniform(0.0, 0.25)
     near = rng.uniform(0.3, 0.4)
-    obs: list[Obstacle] = [_box("table", (near + depth / 2, 0, height - 0.02), (depth, width, 0.04))]
+    obs: list[Obstacle] = [
+        _box("table", (near + depth / 2, 0, height - 0.02), (depth, width, 0.04))
+    ]
     for k in range(int(rng.integers(3, 6))):
         x, y = rng.uniform(near + 0.05, near + min(depth, 0.45)), rng.uniform(-0.35, 0.35)
         kind = rng.integers(3)
         if kind == 0:
             size = rng.uniform(0.04, 0.12, 3)
-            obs.append(_box(f"object{k}", (x, y, height + size[2] / 2), size, rng.uniform(-np.pi, np.pi)))
+            obs.append(
+                _box(f"object{k}", (x, y, height + size[2] / 2), size, rng.uniform(-np.pi, np.pi))
+            )
         elif kind == 1:
             r, h = rng.uniform(0.02, 0.05), rng.uniform(0.08, 0.25)
             obs.append(Cylinder(f"object{k}", Pose((x, y, height + h / 2)), radius=r, height=h))
@@ -84,8 +88,12 @@ def _cage(rng: np.random.Generator) -> list[Obstacle]:
     corners = [(sx * half, sy * half) for sx in (1, -1) for sy in (1, -1)]
     for k, (x, y) in enumerate(corners):
         obs.append(Cylinder(f"post{k}", Pose((x, y, height / 2)), radius=r, height=height))
-    sides = [((half, 0), (0.04, 2 * half, 0.04)), ((-half, 0), (0.04, 2 * half, 0.04)),
-             ((0, half), (2 * half, 0.04, 0.04)), ((0, -half), (2 * half, 0.04, 0.04))]
+    sides = [
+        ((half, 0), (0.04, 2 * half, 0.04)),
+        ((-half, 0), (0.04, 2 * half, 0.04)),
+        ((0, half), (2 * half, 0.04, 0.04)),
+        ((0, -half), (2 * half, 0.04, 0.04)),
+    ]
     for k, ((x, y), size) in enumerate(sides):
         obs.append(_box(f"top{k}", (x, y, height), size))
     for k in rng.choice(4, size=2, replace=False):
@@ -109,7 +117,12 @@ def _open_box(rng: np.random.Generator) -> list[Obstacle]:
 
 def _room(rng: np.random.Generator) -> list[Obstacle]:
     return [
-        _box(f"box{k}", rng.uniform(-1.3, 1.3, 3), rng.uniform(0.15, 0.5, 3), rng.uniform(-np.pi, np.pi))
+        _box(
+            f"box{k}",
+            rng.uniform(-1.3, 1.3, 3),
+            rng.uniform(0.15, 0.5, 3),
+            rng.uniform(-np.pi, np.pi),
+        )
         for k in range(int(rng.integers(8, 15)))
     ]
 

@@ -71,7 +71,9 @@ def scene_from_dict(data: Mapping, name: str = "") -> Scene:
             raise SceneError(f"world.collision_objects[{k}] must be a mapping")
         oid = str(obj.get("id") or f"object{k}")
         if obj.get("meshes") or obj.get("planes"):
-            raise SceneError(f"object {oid!r}: meshes and planes are not supported, only primitives")
+            raise SceneError(
+                f"object {oid!r}: meshes and planes are not supported, only primitives"
+            )
         if frame is None:
             frame = (obj.get("header") or {}).get("frame_id")
         prims = obj.get("primitives") or []
@@ -211,7 +213,9 @@ def request_from_dict(data: Mapping, robot: Robot) -> tuple[np.ndarray, np.ndarr
     pairs = []
     for k, c in enumerate(constraints):
         if not isinstance(c, Mapping) or "joint_name" not in c or "position" not in c:
-            raise RequestError(f"goal_constraints[0].joint_constraints[{k}] needs joint_name and position")
+            raise RequestError(
+                f"goal_constraints[0].joint_constraints[{k}] needs joint_name and position"
+            )
         pairs.append((c["joint_name"], c["position"]))
     goal = _match(robot, pairs, "goal_constraints[0].joint_constraints")
     robot.check_configurations(start, "start")

@@ -38,7 +38,7 @@ class SVMotionCostObjective(ob.OptimizationObjective):
         self.model = model
         self.calls = 0
         self._convert = StateConverter(si.getStateSpace())
-        self.setCostThreshold(self.infiniteCost())  # optimise until the time is up
+        self.setCostThreshold(ob.Cost(0.0))  # SV′ > 0: never satisfied, optimise until stopped
 
     def getDescription(self) -> str:  # noqa: N802 (OMPL's name)
         """Shown in OMPL's logs."""

@@ -147,7 +147,9 @@ class MetricPlanner(ob.Planner):
     def check_motion(self, q1, q2) -> bool:
         """The SpaceInformation's motion validator on the straight line ``q1 -> q2``."""
         self._counters["local_attempts"] += 1
-        ok = self._si.checkMotion(self._convert.to_state(q1, self._a), self._convert.to_state(q2, self._b))
+        ok = self._si.checkMotion(
+            self._convert.to_state(q1, self._a), self._convert.to_state(q2, self._b)
+        )
         if not ok:
             self._counters["local_failures"] += 1
         return ok
@@ -238,9 +240,11 @@ class MetricPlanner(ob.Planner):
 
     @property
     def counters(self) -> dict:
-        """Counters since the last ``clear()``: iterations, collision checks, local-planner
-        attempts and failures, metric calls, seconds in the metric and in ``solve``, and the
-        size of the roadmap or trees."""
+        """Counters since the last ``clear()``.
+
+        Iterations, collision checks, local-planner attempts and failures, metric calls,
+        seconds in the metric and in ``solve``, and the size of the roadmap or trees.
+        """
         nodes, edges, _, _ = self._graph()
         return {**self._counters, "graph_states": len(nodes), "graph_motions": len(edges)}
 

@@ -50,7 +50,9 @@ class PRMOptions:
         if self.connection == "radius" and not (self.radius and self.radius > 0):
             raise PlanningError(f"the radius variant needs a positive radius, got {self.radius!r}")
         if self.k < 1 or self.max_neighbors < 1:
-            raise PlanningError(f"k and max_neighbors must be >= 1, got {self.k}, {self.max_neighbors}")
+            raise PlanningError(
+                f"k and max_neighbors must be >= 1, got {self.k}, {self.max_neighbors}"
+            )
 
 
 class PRM(MetricPlanner):

@@ -235,7 +235,9 @@ def make_obstacle(kind: str, name: str, dimensions: Sequence[float], pose: Pose)
     try:
         dims = [float(d) for d in dimensions]
     except (TypeError, ValueError) as exc:
-        raise SceneError(f"obstacle {name!r}: dimensions must be numbers, got {dimensions!r}")
+        raise SceneError(
+            f"obstacle {name!r}: dimensions must be numbers, got {dimensions!r}"
+        ) from exc
     expected = {"box": 3, "sphere": 1, "cylinder": 2}[key]
     if len(dims) != expected:
         layout = {"box": "[x, y, z]", "sphere": "[radius]", "cylinder": "[height, radius]"}[key]

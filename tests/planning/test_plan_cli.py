@@ -1,0 +1,114 @@
+import json
+from pathlib import Path
+
+import pytest
+from planning_helpers import random_model
+
+import sv_planning as sv
+from sv_planning.cli import main
+from sv_planning.learn.checkpoint import save_checkpoint
+
+DATA = Path(sv.__file__).parent / "planning" / "data"
+
+
+def _last_json(capsys):
+    out = capsys.readouterr().out.strip().splitlines()
+    return json.loads(out[-1])
+
+
+def test_plan_builtin_scene_euclidean(capsys):
+    rc = main(
+        [
+            "plan",
+            "--robot",
+            "lshape",
+            "--scene",
+            "window",
+            "--planner",
+            "rrtconnect",
+            "--metric",
+            "euclidean",
+            "--time",
+            "20",
+            "--seed",
+            "0",
+            "--quiet",
+            "--json",
+        ]
+    )
+    assert rc == 0
+    result = _last_json(capsys)
+    for key in (
+        "solved",
+        "exact",
+        "time",
+        "path_length",
+        "path_sv",
+        "collision_checks",
+        "metric_calls",
+    ):
+        assert key in result
+    assert result["solved"] and result["exact"] and result["collision_checks"] > 0
+
+
+@pytest.mark.parametrize("metric", ["sv", "prefilter"])
+def test_plan_moveit_files_with_a_model(metric, lshape, tmp_path, capsys):
+    model = random_model(6, lshape.lower, lshape.upper, name="lshape")
+    ckpt = save_checkpoint(
+        tmp_path / "ckpt",
+        model.net,
+        robot={
+            "name": "lshape",
+            "dof": 6,
+            "lower": list(lshape.lower),
+            "upper": list(lshape.upper),
+            "joint_names": list(lshape.joint_names),
+        },
+        label={"resolution": 0.05, "steps": 10, "labeler_version": "test"},
+    )
+    rc = main(
+        [
+            "plan",
+            "--robot",
+            "lshape",
+            "--scene",
+            str(DATA / "lshape_window_scene.yaml"),
+            "--request",
+            str(DATA / "lshape_window_request.yaml"),
+            "--planner",
+            "rrtconnect",
+            "--metric",
+            metric,
+            "--width",
+            "16",
+            "--model",
+            str(ckpt),
+            "--time",
+            "20",
+            "--quiet",
+            "--json",
+        ]
+    )
+    assert rc == 0
+    result = _last_json(capsys)
+    assert result["solved"] and result["path_sv"] > 0 and result["metric_calls"] > 0
+
+
+def test_plan_errors(capsys, tmp_path):
+    assert main(["plan", "--robot", "panda", "--scene", "kitchen", "--metric", "euclidean"]) == 2
+    assert "built-in scenes: table, shelf, cage, box" in capsys.readouterr().err
+    assert (
+        main(
+            [
+                "plan",
+                "--robot",
+                "lshape",
+                "--scene",
+                str(DATA / "lshape_window_scene.yaml"),
+                "--metric",
+                "euclidean",
+            ]
+        )
+        == 2
+    )
+    assert "needs --request" in capsys.readouterr().err

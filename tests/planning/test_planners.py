@@ -1,0 +1,153 @@
+import pytest
+from ompl import base as ob
+from ompl import tools as ot
+from planning_helpers import anisotropic_model, toy_setup
+
+from sv_planning.errors import MetricError, PlanningError
+from sv_planning.planning import (
+    PRM,
+    RRT,
+    EuclideanDistance,
+    PropertyRecorder,
+    RRTConnect,
+    SVDistance,
+    generate_problem,
+    make_planner,
+    make_setup,
+    path_sv,
+    register_metric,
+    solution_path,
+)
+
+PLANNERS = {
+    "prm": lambda si, m: PRM(si, m, seed=1),
+    "prmradius": lambda si, m: PRM(si, m, connection="radius", radius=0.6, seed=1),
+    "rrt": lambda si, m: RRT(si, m, seed=1, goal_bias=0.2),
+    "rrtconnect": lambda si, m: RRTConnect(si, m, seed=1),
+}
+
+
+@pytest.mark.parametrize("name", PLANNERS)
+def test_solves_around_the_wall(name):
+    ss = toy_setup()
+    planner = PLANNERS[name](ss.getSpaceInformation(), None)
+    ss.setPlanner(planner)
+    status = ss.solve(5.0)
+    assert status.getStatus() == ob.PlannerStatus.EXACT_SOLUTION
+    path = solution_path(ss, 2)
+    assert path[0] == pytest.approx([-0.5, 0]) and path[-1] == pytest.approx([0.5, 0])
+    assert ss.getSolutionPath().check()
+    c = planner.counters
+    assert c["collision_checks"] > 0 and c["local_attempts"] >= c["local_failures"] > 0
+    assert c["metric_calls"] > 0 and c["graph_states"] >= 2
+    props = planner.properties()
+    assert props["metric calls INTEGER"] == str(c["metric_calls"])
+    data = planner.planner_data()
+    assert data.numVertices() == c["graph_states"] and data.numEdges() == c["graph_motions"]
+    assert data.numStartVertices() == 1
+    planner.clear()
+    assert planner.counters["graph_states"] == 0
+
+
+@pytest.mark.parametrize("name", PLANNERS)
+def test_invalid_start_and_goal_give_ompl_statuses(name):
+    ss = toy_setup(start=(0.0, 0.0))
+    ss.setPlanner(PLANNERS[name](ss.getSpaceInformation(), None))
+    assert ss.solve(0.5).getStatus() == ob.PlannerStatus.INVALID_START
+    ss = toy_setup(goal=(0.0, 0.5))
+    ss.setPlanner(PLANNERS[name](ss.getSpaceInformation(), None))
+    assert ss.solve(0.5).getStatus() == ob.PlannerStatus.INVALID_GOAL
+
+
+@pytest.mark.parametrize("name", ["prm", "rrtconnect"])
+def test_respects_the_termination_condition(name):
+    ss = toy_setup(goal=(0.5, 0.0))
+    wall = ss.getSpaceInformation()
+    ss.setStateValidityChecker(lambda s: abs(s[0]) >= 0.2)  # a wall with no way round
+    planner = PLANNERS[name](wall, None)
+    ss.setPlanner(planner)
+    assert ss.solve(0.2).getStatus() == ob.PlannerStatus.TIMEOUT
+    assert planner.counters["iterations"] > 0
+
+
+def test_rrt_returns_an_approximate_solution_when_blocked():
+    ss = toy_setup()
+    ss.setStateValidityChecker(lambda s: abs(s[0]) >= 0.2)
+    ss.setPlanner(RRT(ss.getSpaceInformation(), seed=0))
+    assert ss.solve(0.2).getStatus() == ob.PlannerStatus.APPROXIMATE_SOLUTION
+
+
+def test_a_failing_metric_gives_crash_not_an_abort():
+    class Broken(EuclideanDistance):
+        def _distances(self, q, Q):
+            raise RuntimeError("metric exploded")
+
+    ss = toy_setup()
+    planner = RRTConnect(ss.getSpaceInformation(), Broken(2))
+    ss.setPlanner(planner)
+    assert ss.solve(1.0).getStatus() == ob.PlannerStatus.CRASH
+    assert "exploded" in str(planner.last_error)
+
+
+@pytest.mark.parametrize("name", ["prm", "rrt", "rrtconnect"])
+def test_planners_take_the_sv_metric(name):
+    model = anisotropic_model([10.0, 0.1])
+    ss = toy_setup()
+    planner = register_metric(ss, SVDistance(model), name, seed=3)
+    assert planner.getName().endswith("[sv]")
+    assert ss.solve(5.0)
+    assert planner.metric.calls == planner.counters["metric_calls"] > 0
+    if name == "prm":  # edges are weighted by SV′, and the path is the lightest one
+        rm = planner.roadmap
+        e = rm.edges
+        assert rm.weights == pytest.approx(model.predict(rm.states[e[:, 0]], rm.states[e[:, 1]]))
+        path = solution_path(ss, 2)
+        assert path_sv(model, path) == pytest.approx(SVDistance(model).path_length(path))
+
+
+def test_planner_options_are_checked():
+    si = toy_setup().getSpaceInformation()
+    with pytest.raises(PlanningError, match="needs a positive radius"):
+        PRM(si, connection="radius")
+    with pytest.raises(PlanningError, match="unknown planner 'rrt-star'"):
+        make_planner("rrt-star", si)
+    with pytest.raises(PlanningError, match="unknown RRT option"):
+        RRT(si, gaol_bias=0.1)
+    with pytest.raises(MetricError, match="3-dimensional"):
+        RRT(si, EuclideanDistance(3))
+
+
+def test_benchmark_records_our_counters(tmp_path):
+    ss = toy_setup()
+    si = ss.getSpaceInformation()
+    bench = ot.Benchmark(ss, "toy")
+    bench.addPlanner(RRTConnect(si, seed=1))
+    bench.addPlanner(PRM(si, seed=1))
+    recorder = PropertyRecorder(bench)
+    request = ot.Request(0.5, 256.0, 2)
+    request.displayProgress = False
+    request.saveConsoleOutput = False  # else a .console file lands in the working directory
+    bench.benchmark(request)
+    log = tmp_path / "toy.log"
+    bench.saveResultsToFile(str(log))
+    recorder.merge(log)
+    text = log.read_text()
+    assert "metric calls INTEGER" in text and "collision checks INTEGER" in text
+    assert len(recorder.runs["PRM[euclidean]"]) == 2
+    import sqlite3
+
+    from ompl import _benchmark_statistics as stats
+
+    db = tmp_path / "toy.db"
+    stats.readBenchmarkLog(str(db), [str(log)], moveitformat=False)
+    rows = sqlite3.connect(db).execute("select metric_calls from runs").fetchall()
+    assert len(rows) == 4 and all(r[0] and r[0] > 0 for r in rows)
+
+
+def test_robot_setup_plans_through_the_window(lshape):
+    problem = generate_problem(lshape, "window", seed=0)
+    ss = make_setup(lshape, problem, resolution=0.01)
+    register_metric(ss, EuclideanDistance(lshape), "rrtconnect", seed=0)
+    assert ss.solve(20.0).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
+    path = ss.solution()
+    assert all(ss.is_valid(q) for q in path)

@@ -1,0 +1,87 @@
+import numpy as np
+import pytest
+from ompl import geometric as og
+
+from sv_planning.errors import ConfigurationError, PlanningError, SceneError
+from sv_planning.planning import (
+    Box,
+    CollisionChecker,
+    PlanningProblem,
+    Pose,
+    Scene,
+    available_scenes,
+    generate_problem,
+    make_setup,
+    write_scene,
+)
+
+WALL = Scene((Box("wall", Pose((0.0, 0.0, 0.0)), size=(0.1, 3.0, 3.0)),), name="wall")
+
+
+def test_validity_and_conversions(lshape):
+    ss = make_setup(lshape, WALL)
+    assert isinstance(ss, og.SimpleSetup)
+    free = np.array([-1.0, 0, 0, 0, 0, 0])
+    assert ss.is_valid(free) and not ss.is_valid(np.zeros(6))
+    si = ss.getSpaceInformation()
+    state = ss.state(free)
+    assert si.isValid(state) and not si.isValid(ss.state(np.zeros(6)))
+    assert ss.convert.to_array(state) == pytest.approx(free)
+    assert not si.checkMotion(ss.state(free), ss.state(-free))
+    assert ss.checker.checks > 0
+    bounds = ss.getStateSpace().getBounds()
+    assert list(bounds.low) == pytest.approx(lshape.lower)
+
+
+def test_self_collision_without_scene(iiwa14):
+    checker = CollisionChecker(iiwa14)
+    valid = checker.valid(iiwa14.sample_uniform(300, 1))
+    assert valid.any() and not valid.all()  # the arm can hit itself
+
+
+def test_scene_from_file_and_problem(lshape, tmp_path):
+    path = write_scene(WALL, tmp_path / "wall.yaml")
+    start, goal = np.array([-1.0, 0, 0, 0, 0, 0]), np.array([1.0, 0, 0, 0, 0, 0])
+    ss = make_setup(lshape, path, start=start, goal=goal)
+    assert len(ss.scene) == 1
+    ss2 = make_setup(lshape, PlanningProblem(WALL, start, goal, "lshape"))
+    assert ss2.getProblemDefinition().getStartStateCount() == 1
+
+
+def test_setup_errors(lshape, panda, tmp_path):
+    with pytest.raises(SceneError, match="scene file not found"):
+        make_setup(lshape, tmp_path / "missing.yaml")
+    with pytest.raises(PlanningError, match="resolution"):
+        make_setup(lshape, WALL, resolution=0)
+    with pytest.raises(PlanningError, match="both start and goal"):
+        make_setup(lshape, WALL, start=np.zeros(6))
+    with pytest.raises(PlanningError, match="for 'lshape', not for 'panda'"):
+        make_setup(panda, PlanningProblem(WALL, np.zeros(6), np.zeros(6), "lshape"))
+    with pytest.raises(ConfigurationError, match="outside the bounds"):
+        make_setup(lshape, WALL, start=np.full(6, 5.0), goal=np.zeros(6))
+
+
+@pytest.mark.parametrize("robot_name", ["lshape", "iiwa14", "panda"])
+def test_generators_are_seeded_and_valid(robot_name, request):
+    robot = request.getfixturevalue(robot_name)
+    for name in available_scenes(robot):
+        a = generate_problem(robot, name, seed=3)
+        b = generate_problem(robot, name, seed=3)
+        c = generate_problem(robot, name, seed=4)
+        assert a.start == pytest.approx(b.start) and a.goal == pytest.approx(b.goal)
+        assert [o.pose for o in a.scene] == [o.pose for o in b.scene]
+        assert [o.pose for o in a.scene] != [o.pose for o in c.scene]
+        checker = CollisionChecker(robot, a.scene)
+        assert checker.is_valid(a.start) and checker.is_valid(a.goal), name
+        assert len(a.scene) >= 4
+
+
+def test_window_puts_start_and_goal_on_either_side(lshape):
+    p = generate_problem(lshape, "window", seed=0)
+    wall_x = p.scene.obstacles[0].pose.position[0]
+    assert p.start[0] < wall_x < p.goal[0]
+
+
+def test_unknown_scene(panda):
+    with pytest.raises(SceneError, match="built-in scenes: table, shelf, cage, box"):
+        generate_problem(panda, "kitchen")
