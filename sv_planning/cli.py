@@ -5,7 +5,8 @@ Subcommands:
     label   a dataset of labeled motions (shards + manifest), resumable
     train   fit an SVNet to a dataset and save a checkpoint
     evaluate  score a checkpoint on held-out datasets, draw Figures 3 and 4
-    demo    label a few random motions of every built-in robot and print their volumes
+    plan    plan one problem with our planners and a metric
+    demo    the main job: labels against the network, then planning with SV′ and Euclidean
 """
 
 from __future__ import annotations
@@ -75,37 +76,43 @@ def _cmd_sweep(args) -> int:
 
 
 def _cmd_demo(args) -> int:
+    from pathlib import Path
+
+    from .demo import label_versus_network, planning_comparison, plot, summarize
+
     rng = np.random.default_rng(args.seed)
-    rows = []
-    for name in available_robots():
-        robot = load_robot(name)
-        labeler = SweptVolumeLabeler(robot, resolution=args.resolution, steps=args.steps)
-        q1 = robot.sample_uniform(args.pairs, rng)
-        q2 = robot.sample_uniform(args.pairs, rng)
-        start = time.perf_counter()
-        volumes = labeler.volumes(q1, q2, progress=not args.quiet)
-        elapsed = time.perf_counter() - start
-        own = labeler.volumes(q1[:1], q1[:1])[0]
-        rows.append((name, robot.dof, own, volumes, elapsed / len(q1)))
+    labels = label_versus_network(args.pairs, rng, args.quiet)
     print(
-        f"\nswept volumes of {args.pairs} uniformly random motions per robot "
-        f"(Δ = {args.resolution} m, N = {args.steps}, seed {args.seed})"
+        f"\n1. swept volume of {args.pairs} uniformly random motions per robot: labeler "
+        "(Δ = 0.025 m, N = 100) and pretrained network"
+    )
+    print(f"{'robot':8} {'mean SV m³':>11} {'ms/label':>9} {'SV′ mean rel. error':>20}")
+    for r in labels:
+        mre = f"{100 * r['mre']:.1f} %" if "mre" in r else "no model"
+        print(f"{r['robot']:8} {r['sv_mean']:11.4f} {r['label_s'] * 1e3:9.2f} {mre:>20}")
+    runs = planning_comparison(args.seeds, args.time, args.quiet)
+    table = summarize(runs)
+    print(
+        f"\n2. Panda planning, {args.time} s budget per run, {len(runs)} runs "
+        "(shipped table problem x seeds, generated shelf and box problems)"
     )
     print(
-        f"{'robot':8} {'dof':>3} {'SV(q,q) m³':>11} {'min m³':>8} {'median m³':>10} "
-        f"{'max m³':>8} {'ms/label':>9}"
+        f"{'planner':11} {'metric':10} {'solved':>7} {'median s':>9} {'checks':>7} "
+        f"{'fail %':>7} {'length':>7} {'path SV′':>9}"
     )
-    for name, dof, own, v, per in rows:
+    fmt = lambda v, f: format(v, f) if v is not None else "-"  # noqa: E731
+    for r in table:
+        fail = 100 * r["local_failure_share"] if r["local_failure_share"] is not None else None
         print(
-            f"{name:8} {dof:3d} {own:11.4f} {v.min():8.4f} {np.median(v):10.4f} "
-            f"{v.max():8.4f} {per * 1e3:9.2f}"
+            f"{r['planner']:11} {r['metric']:10} {r['solved']:3d}/{r['runs']:<3d} "
+            f"{fmt(r['median_time'], '9.3f')} {fmt(r['median_checks'], '7.0f')} "
+            f"{fmt(fail, '7.1f')} {fmt(r['median_path_length'], '7.2f')} "
+            f"{fmt(r['median_path_sv'], '9.3f')}"
         )
+    png = plot(runs, Path(args.out) / "demo_planning.png")
+    print(f"\nplots: {png}")
     if args.json:
-        print(
-            json.dumps(
-                {name: {"sv": v.tolist(), "seconds_per_label": per} for name, _, _, v, per in rows}
-            )
-        )
+        print(json.dumps({"labels": labels, "planning": table}))
     return 0
 
 
@@ -440,10 +447,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     p.set_defaults(func=_cmd_evaluate)
 
-    p = sub.add_parser("demo", help="label random motions of every built-in robot")
-    p.add_argument("--pairs", type=int, default=200, help="motions per robot (200)")
+    p = sub.add_parser("demo", help="the main job: learned SV, then planning with it")
+    p.add_argument("--pairs", type=int, default=20, help="labeled motions per robot (20)")
+    p.add_argument("--seeds", type=int, default=3, help="runs per planning problem (3)")
+    p.add_argument("--time", type=float, default=2.0, help="seconds per planning run (2)")
+    p.add_argument("--out", default="demo-output", help="folder for the plots")
     p.add_argument("--seed", type=int, default=0)
-    _add_label_settings(p)
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     p.set_defaults(func=_cmd_demo)

@@ -39,11 +39,29 @@ def test_sweep_unknown_robot(capsys):
     assert "unknown robot 'kuka'" in capsys.readouterr().err
 
 
-def test_demo_labels_every_robot(capsys):
+def test_demo_runs_both_parts(capsys, tmp_path):
     assert (
-        main(["demo", "--pairs", "3", "--resolution", "0.05", "--steps", "10", "--quiet", "--json"])
+        main(
+            [
+                "demo",
+                "--pairs",
+                "2",
+                "--seeds",
+                "1",
+                "--time",
+                "1",
+                "--quiet",
+                "--json",
+                "--out",
+                str(tmp_path),
+            ]
+        )
         == 0
     )
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert set(result) == {"lshape", "iiwa14", "panda"}
-    assert all(len(v["sv"]) == 3 and min(v["sv"]) > 0 for v in result.values())
+    assert {r["robot"] for r in result["labels"]} == {"lshape", "iiwa14", "panda"}
+    assert all(r["sv_mean"] > 0 for r in result["labels"])
+    rows = {(r["planner"], r["metric"]): r for r in result["planning"]}
+    assert set(rows) == {(p, m) for p in ("prm", "rrtconnect") for m in ("sv", "euclidean")}
+    assert all(r["runs"] == 3 for r in rows.values())
+    assert (tmp_path / "demo_planning.png").stat().st_size > 1000

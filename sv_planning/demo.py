@@ -1,0 +1,179 @@
+"""The main job: learned swept volume against labels, then planning with it against Euclidean.
+
+``sv-planning demo`` (the README's first command) runs both parts on a 2-core CPU in a
+few minutes:
+
+1. for each built-in robot, a few random motions labeled by the voxel labeler beside the
+   pretrained network's prediction;
+2. PRM and RRT-Connect with SV′ (the pretrained small network) and with Euclidean distance
+   on the shipped Panda table problem and on generated Panda scenes, a few seeds each, with
+   a comparison table and a PNG of time to solution and collision checks.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .learn.checkpoint import CheckpointError, load_pretrained
+from .robots import available_robots, load_robot
+from .sweep import SweptVolumeLabeler
+
+DATA = Path(__file__).parent / "planning" / "data"
+
+
+def label_versus_network(pairs: int, rng: np.random.Generator, quiet: bool) -> list[dict]:
+    """Labeled SV and SV′ of ``pairs`` uniform motions per robot."""
+    rows = []
+    for name in available_robots():
+        robot = load_robot(name)
+        labeler = SweptVolumeLabeler(robot)
+        q1, q2 = robot.sample_uniform(pairs, rng), robot.sample_uniform(pairs, rng)
+        start = time.perf_counter()
+        sv = labeler.volumes(q1, q2, progress=not quiet)
+        label_s = (time.perf_counter() - start) / pairs
+        row = {"robot": name, "pairs": pairs, "sv_mean": float(sv.mean()), "label_s": label_s}
+        try:
+            model = load_pretrained(name)
+        except CheckpointError:
+            model = None
+        if model is not None:
+            pred = model.predict(q1, q2)
+            row["mre"] = float(np.mean(np.abs(pred - sv) / sv))
+        rows.append(row)
+    return rows
+
+
+def planning_comparison(seeds: int, budget: float, quiet: bool) -> list[dict]:
+    """Our PRM and RRT-Connect, SV′ against Euclidean, on Panda problems."""
+    from ompl import util as ou
+
+    from .planning import (
+        EuclideanDistance,
+        SVDistance,
+        generate_problem,
+        make_setup,
+        path_sv,
+        read_request,
+        read_scene,
+        register_metric,
+    )
+
+    ou.setLogLevel(ou.LOG_NONE)
+    robot = load_robot("panda")
+    model = load_pretrained(robot, "fast")
+    problems = [
+        (
+            "table (shipped)",
+            read_scene(DATA / "panda_table_scene.yaml"),
+            *read_request(DATA / "panda_table_request.yaml", robot),
+        )
+    ]
+    for scene in ("shelf", "box"):
+        for seed in range(seeds):
+            p = generate_problem(robot, scene, seed=seed)
+            problems.append((scene, p.scene, p.start, p.goal))
+    bar = None
+    total = 4 * sum(seeds if label.endswith("(shipped)") else 1 for label, *_ in problems)
+    if not quiet:
+        from tqdm import tqdm
+
+        bar = tqdm(total=total, unit="run", desc="plan")
+    runs = []
+    for label, scene, start, goal in problems:
+        for planner in ("prm", "rrtconnect"):
+            for metric_name in ("sv", "euclidean"):
+                reps = seeds if label.endswith("(shipped)") else 1
+                for rep in range(reps):
+                    ou.RNG.setSeed(1000 + rep)
+                    metric = (
+                        SVDistance(model, robot)
+                        if metric_name == "sv"
+                        else EuclideanDistance(robot.dof)
+                    )
+                    ss = make_setup(robot, scene, start=start, goal=goal)
+                    algo = register_metric(ss, metric, planner, seed=rep)
+                    t0 = time.perf_counter()
+                    ss.solve(budget)
+                    elapsed = time.perf_counter() - t0
+                    solved = bool(ss.haveExactSolutionPath())
+                    w = ss.solution()
+                    c = algo.counters
+                    runs.append(
+                        {
+                            "problem": label.split()[0],
+                            "planner": planner,
+                            "metric": metric_name,
+                            "solved": solved,
+                            "time": elapsed,
+                            "collision_checks": c["collision_checks"],
+                            "local_failures": c["local_failures"],
+                            "local_attempts": c["local_attempts"],
+                            "path_length": float(np.linalg.norm(np.diff(w, axis=0), axis=1).sum())
+                            if solved
+                            else None,
+                            "path_sv": path_sv(model, w) if solved else None,
+                        }
+                    )
+                    if bar is not None:
+                        bar.update(1)
+    if bar is not None:
+        bar.close()
+    return runs
+
+
+def summarize(runs: list[dict]) -> list[dict]:
+    """Per planner and metric: success, median time, checks, failure share, path size."""
+    out = []
+    for planner in ("prm", "rrtconnect"):
+        for metric in ("sv", "euclidean"):
+            rs = [r for r in runs if r["planner"] == planner and r["metric"] == metric]
+            ok = [r for r in rs if r["solved"]]
+            med = lambda key, rows=ok: float(np.median([r[key] for r in rows])) if rows else None  # noqa: E731
+            attempts = sum(r["local_attempts"] for r in rs)
+            out.append(
+                {
+                    "planner": planner,
+                    "metric": metric,
+                    "runs": len(rs),
+                    "solved": len(ok),
+                    "median_time": med("time"),
+                    "median_checks": med("collision_checks"),
+                    "local_failure_share": sum(r["local_failures"] for r in rs) / attempts
+                    if attempts
+                    else None,
+                    "median_path_length": med("path_length"),
+                    "median_path_sv": med("path_sv"),
+                }
+            )
+    return out
+
+
+def plot(runs: list[dict], path: Path) -> Path:
+    """Box plots of time to solution and collision checks per planner and metric."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    keys = [(p, m) for p in ("prm", "rrtconnect") for m in ("sv", "euclidean")]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for ax, field, title in (
+        (axes[0], "time", "time to solution (s)"),
+        (axes[1], "collision_checks", "collision checks"),
+    ):
+        data = [
+            [r[field] for r in runs if (r["planner"], r["metric"]) == k and r["solved"]]
+            for k in keys
+        ]
+        ax.boxplot([d or [np.nan] for d in data], tick_labels=[f"{p}\n{m}" for p, m in keys])
+        ax.set_title(title)
+        ax.set_yscale("log")
+    fig.suptitle("Panda: our planners with SV′ and with Euclidean distance")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
