@@ -29,29 +29,33 @@ static PyObject *py_forward(PyObject *self, PyObject *args) {
         PyErr_SetString(PyExc_ValueError, "forward: buffers do not match the layer sizes");
         goto done;
     }
-    float *buf = malloc(2 * (size_t)widest * sizeof(float));
+    /* all rows advance layer by layer, so each weight is read once per call, not per row */
+    float *buf = malloc(2 * (size_t)widest * (size_t)(rows ? rows : 1) * sizeof(float));
     if (!buf) { PyErr_NoMemory(); goto done; }
     Py_BEGIN_ALLOW_THREADS
-    for (Py_ssize_t r = 0; r < rows; ++r) {
-        float *h = buf, *g = buf + widest;
-        memcpy(h, (const float *)x.buf + r * d[0], (size_t)d[0] * sizeof(float));
-        const float *W = w.buf, *B = b.buf;
-        for (Py_ssize_t l = 0; l < layers; ++l) {
-            const int32_t in = d[l], on = d[l + 1];
-            memcpy(g, B, (size_t)on * sizeof(float));
-            for (int32_t i = 0; i < in; ++i) {
-                const float hi = h[i];
-                const float *row = W + (size_t)i * on;
-                for (int32_t j = 0; j < on; ++j) g[j] += hi * row[j];
+    float *h = buf, *g = buf + (size_t)widest * rows;
+    for (Py_ssize_t r = 0; r < rows; ++r)
+        memcpy(h + r * widest, (const float *)x.buf + r * d[0], (size_t)d[0] * sizeof(float));
+    const float *W = w.buf, *B = b.buf;
+    for (Py_ssize_t l = 0; l < layers; ++l) {
+        const int32_t in = d[l], on = d[l + 1];
+        for (Py_ssize_t r = 0; r < rows; ++r) memcpy(g + r * widest, B, (size_t)on * sizeof(float));
+        for (int32_t i = 0; i < in; ++i) {
+            const float *row = W + (size_t)i * on;
+            for (Py_ssize_t r = 0; r < rows; ++r) {
+                const float hi = h[r * widest + i];
+                float *gr = g + r * widest;
+                for (int32_t j = 0; j < on; ++j) gr[j] += hi * row[j];
             }
-            if (l + 1 < layers)
-                for (int32_t j = 0; j < on; ++j) g[j] = g[j] > 0.0f ? g[j] : 0.0f;
-            W += (size_t)in * on;
-            B += on;
-            float *t = h; h = g; g = t;
         }
-        ((float *)out.buf)[r] = h[0];
+        if (l + 1 < layers)
+            for (Py_ssize_t r = 0; r < rows; ++r)
+                for (int32_t j = 0; j < on; ++j) g[r * widest + j] = g[r * widest + j] > 0.0f ? g[r * widest + j] : 0.0f;
+        W += (size_t)in * on;
+        B += on;
+        float *t = h; h = g; g = t;
     }
+    for (Py_ssize_t r = 0; r < rows; ++r) ((float *)out.buf)[r] = h[r * widest];
     Py_END_ALLOW_THREADS
     free(buf);
     result = Py_NewRef(Py_None);
