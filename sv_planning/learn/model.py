@@ -322,6 +322,16 @@ class NumpyMLP:
     def __call__(self, q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
         """SV′ in m³ for configurations (n, M); float64 result."""
         n = len(q1)
+        if n <= SMALL_BATCH and self.arch.features in ("pair", "midpoint"):
+            out = np.empty(n)
+            _mlp.predict(
+                self._dims, self._flat_w, self._flat_b,
+                np.ascontiguousarray(q1, dtype=np.float64),
+                np.ascontiguousarray(q2, dtype=np.float64),
+                self.arch.features == "midpoint", self.arch.symmetric,
+                self.arch.target == "log", self.target_mean, self.target_std, out,
+            )  # fmt: skip
+            return out
         if self.arch.symmetric:
             x = np.concatenate([self._rows(q1, q2), self._rows(q2, q1)])
         else:

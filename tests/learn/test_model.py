@@ -36,9 +36,11 @@ def test_symmetric_network_is_exactly_symmetric(kw, target):
 
 
 @pytest.mark.parametrize("kw", FEATURE_SETS)
-def test_numpy_forward_matches_torch(kw):
-    net = _net(target="log", symmetric=True, **kw)
-    a, b = np.random.default_rng(0).uniform(-1, 2, (2, 40, 6))
+@pytest.mark.parametrize("rows", [1, 3, 40])  # the C path for few rows, BLAS for many
+@pytest.mark.parametrize("symmetric", [True, False])
+def test_numpy_forward_matches_torch(kw, rows, symmetric):
+    net = _net(target="log", symmetric=symmetric, **kw)
+    a, b = np.random.default_rng(0).uniform(-1, 2, (2, rows, 6))
     ours = NumpyMLP.from_net(net)(a, b)
     ref = net(torch.tensor(a, dtype=torch.float32), torch.tensor(b, dtype=torch.float32))
     np.testing.assert_allclose(ours, ref.detach().numpy(), rtol=1e-5)
