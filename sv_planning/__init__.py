@@ -7,6 +7,21 @@ from .errors import (
     SVPlanningError,
     UnknownRobotError,
 )
+from .learn import SVModel, load_pretrained
+from .planning import (
+    PRM,
+    RRT,
+    EuclideanDistance,
+    Metric,
+    PrefilterDistance,
+    RRTConnect,
+    SVDistance,
+    SVMotionCostObjective,
+    SVStateSpace,
+    generate_problem,
+    make_setup,
+    register_metric,
+)
 from .robots import Robot, available_robots, load_robot
 from .sweep import LABELER_VERSION, SweptVolumeLabeler
 
@@ -14,7 +29,17 @@ __version__ = "0.1.0"
 
 __all__ = [
     "LABELER_VERSION",
+    "PRM",
+    "RRT",
     "ConfigurationError",
+    "EuclideanDistance",
+    "Metric",
+    "PrefilterDistance",
+    "RRTConnect",
+    "SVDistance",
+    "SVModel",
+    "SVMotionCostObjective",
+    "SVStateSpace",
     "LabelerSettingsError",
     "Robot",
     "RobotDescriptionError",
@@ -22,5 +47,9 @@ __all__ = [
     "SweptVolumeLabeler",
     "UnknownRobotError",
     "available_robots",
+    "generate_problem",
+    "load_pretrained",
     "load_robot",
+    "make_setup",
+    "register_metric",
 ]
