@@ -174,6 +174,10 @@ def _cmd_train(args) -> int:
     config = replace(config, **changes)
     robot = ds.manifest["robot"]
     described = load_robot(robot["ref"])
+    # the state after every epoch: the same command, rerun after an interruption, resumes
+    from pathlib import Path
+
+    state_dir = Path(args.out) / "train-state"
     quiet = args.quiet
 
     def log(record):
@@ -199,6 +203,7 @@ def _cmd_train(args) -> int:
         log=log,
         periodic=described.revolute_coordinates,
         invariant=described.shift_invariant,
+        state_dir=state_dir,
     )
     spec = ds.manifest["spec"]
     path = save_checkpoint(
@@ -223,6 +228,9 @@ def _cmd_train(args) -> int:
             "history": result.history,
         },
     )
+    import shutil
+
+    shutil.rmtree(state_dir, ignore_errors=True)
     last = result.history[result.best_epoch - 1]
     print(
         f"{path}: {result.net.parameter_count()} parameters, best epoch {result.best_epoch} "

@@ -13,9 +13,13 @@ Two named recipes:
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
+import os
 import time
 from dataclasses import asdict, dataclass, replace
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -127,6 +131,7 @@ def train(
     log=None,
     periodic: tuple[int, ...] = (),
     invariant: tuple[int, ...] = (),
+    state_dir: str | os.PathLike | None = None,
 ) -> TrainResult:
     """Fit an :class:`SVNet` to labeled motions.
 
@@ -143,6 +148,9 @@ def train(
         periodic: indices of the revolute coordinates (used by ``"trig"`` features).
         invariant: coordinates SV is invariant to a common offset of (used by the
             ``"midpoint"`` and ``"trig"`` features).
+        state_dir: a folder for the training state, written after every epoch; a run
+            given a folder that holds the state of the same recipe on the same data
+            continues from it, to the same weights as an uninterrupted run.
 
     Returns:
         The network holding the weights of its best validation epoch (the last epoch
@@ -211,10 +219,30 @@ def train(
         bar = tqdm(total=config.epochs, unit="epoch", desc="train")
     history: list[dict] = []
     best = (math.inf, 0, None)
-    gen = torch.Generator(device="cpu").manual_seed(config.seed)
+    first = 1
+    fingerprint = _fingerprint(config, q1, q2, sv)
+    if state_dir is not None:
+        restored = _load_state(Path(state_dir), fingerprint, net, opt, dev)
+        if restored is not None:
+            history, best = restored
+            first = len(history) + 1
+            if sched is not None:
+                sched.last_epoch = (first - 1) * steps_per_epoch
+            if bar is not None:
+                bar.update(first - 1)
     start = time.perf_counter()
-    for epoch in range(1, config.epochs + 1):
+    epoch = first - 1
+    stopped = (
+        n_val
+        and config.patience is not None
+        and history
+        and (history[-1]["epoch"] - best[1] >= config.patience)
+    )
+    for epoch in range(first, config.epochs + 1) if not stopped else ():
         net.train()
+        # each epoch's order depends on the seed and the epoch only, so a resumed run
+        # draws the same batches as an uninterrupted one
+        gen = torch.Generator(device="cpu").manual_seed(config.seed * 1_000_003 + epoch)
         perm = torch.randperm(len(train_idx), generator=gen).to(dev)
         running, seen = 0.0, 0
         for s in range(steps_per_epoch):
@@ -245,6 +273,8 @@ def train(
                     {k: v.clone() for k, v in net.state_dict().items()},
                 )
         history.append(record)
+        if state_dir is not None:
+            _save_state(Path(state_dir), fingerprint, net, opt, history, best)
         if log is not None:
             log(record)
         if bar is not None:
@@ -255,9 +285,84 @@ def train(
     if bar is not None:
         bar.close()
     seconds = time.perf_counter() - start
-    best_epoch = epoch
+    best_epoch = history[-1]["epoch"] if history else 0
     if best[2] is not None:
         net.load_state_dict(best[2])
         best_epoch = best[1]
     net.eval()
     return TrainResult(net, history, seconds, best_epoch, len(train_idx), n_val)
+
+
+# ---- training state (for resuming) -----------------------------------------------------------
+
+STATE_WEIGHTS = "state.safetensors"
+STATE_META = "state.json"
+
+
+def _fingerprint(config: TrainConfig, q1, q2, sv) -> str:
+    h = hashlib.sha256(json.dumps(config.to_dict(), sort_keys=True).encode())
+    for a in (q1, q2, sv):
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
+
+
+def _save_state(folder: Path, fingerprint, net, opt, history, best) -> None:
+    """Weights, best weights and optimizer tensors as safetensors; the rest as JSON."""
+    from safetensors.torch import save_file
+
+    folder.mkdir(parents=True, exist_ok=True)
+    tensors = {f"net.{k}": v.detach().cpu().contiguous() for k, v in net.state_dict().items()}
+    if best[2] is not None:
+        tensors.update({f"best.{k}": v.detach().cpu().contiguous() for k, v in best[2].items()})
+    opt_state = opt.state_dict()
+    scalars = {}
+    for idx, st in opt_state["state"].items():
+        for name, value in st.items():
+            if torch.is_tensor(value):
+                tensors[f"opt.{idx}.{name}"] = value.detach().cpu().contiguous()
+            else:
+                scalars[f"{idx}.{name}"] = value
+    meta = {
+        "fingerprint": fingerprint,
+        "history": history,
+        "best": [best[0], best[1]],
+        "param_groups": opt_state["param_groups"],
+        "opt_scalars": scalars,
+    }
+    tmp_w, tmp_m = folder / f".{STATE_WEIGHTS}.tmp", folder / f".{STATE_META}.tmp"
+    save_file(tensors, tmp_w)
+    tmp_m.write_text(json.dumps(meta))
+    os.replace(tmp_w, folder / STATE_WEIGHTS)
+    os.replace(tmp_m, folder / STATE_META)
+
+
+def _load_state(folder: Path, fingerprint, net, opt, dev):
+    """Restore a saved state into ``net`` and ``opt``; None when there is none to resume."""
+    from safetensors.torch import load_file
+
+    meta_file, weights = folder / STATE_META, folder / STATE_WEIGHTS
+    if not meta_file.exists() or not weights.exists():
+        return None
+    try:
+        meta = json.loads(meta_file.read_text())
+        tensors = load_file(weights)
+    except Exception as exc:  # a torn or corrupt state: refuse rather than guess
+        raise SVPlanningError(f"cannot read the training state in {folder}: {exc}") from exc
+    if meta.get("fingerprint") != fingerprint:
+        raise SVPlanningError(
+            f"{folder} holds the state of another training run (other recipe or data); "
+            "remove it or train into another folder"
+        )
+    net.load_state_dict({k[4:]: v.to(dev) for k, v in tensors.items() if k.startswith("net.")})
+    best_weights = {k[5:]: v.to(dev) for k, v in tensors.items() if k.startswith("best.")}
+    state: dict = {}
+    for key, value in tensors.items():
+        if key.startswith("opt."):
+            _, idx, name = key.split(".", 2)
+            state.setdefault(int(idx), {})[name] = value if name == "step" else value.to(dev)
+    for key, value in meta["opt_scalars"].items():
+        idx, name = key.split(".", 1)
+        state.setdefault(int(idx), {})[name] = value
+    opt.load_state_dict({"state": state, "param_groups": meta["param_groups"]})
+    best = (meta["best"][0], meta["best"][1], best_weights or None)
+    return meta["history"], best

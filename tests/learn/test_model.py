@@ -191,3 +191,35 @@ def test_small_batch_c_loop_matches_blas(rows, monkeypatch):
     got = f(a, b)
     monkeypatch.setattr(mod, "SMALL_BATCH", -1)
     np.testing.assert_allclose(got, f(a, b), rtol=1e-5)
+
+
+def test_interrupted_training_resumes_to_the_same_weights(tmp_path, lshape, rng):
+    q1, q2, y = _toy_data(lshape, 300, rng)
+    cfg = TrainConfig(hidden=(16, 16), epochs=6, batch_size=64, patience=None)
+    whole = train(q1, q2, y, lshape.lower, lshape.upper, cfg, progress=False)
+
+    def stop_after_three(record):
+        if record["epoch"] == 3:
+            raise KeyboardInterrupt
+
+    state = tmp_path / "state"
+    with pytest.raises(KeyboardInterrupt):
+        train(
+            q1,
+            q2,
+            y,
+            lshape.lower,
+            lshape.upper,
+            cfg,
+            progress=False,
+            log=stop_after_three,
+            state_dir=state,
+        )
+    resumed = train(q1, q2, y, lshape.lower, lshape.upper, cfg, progress=False, state_dir=state)
+    assert [h["epoch"] for h in resumed.history] == list(range(1, 7))
+    assert resumed.history == whole.history
+    for k, v in whole.net.state_dict().items():
+        torch.testing.assert_close(resumed.net.state_dict()[k], v, rtol=0, atol=0)
+    other = TrainConfig(hidden=(16, 16), epochs=7, batch_size=64, patience=None)
+    with pytest.raises(sv.SVPlanningError, match="another training run"):
+        train(q1, q2, y, lshape.lower, lshape.upper, other, progress=False, state_dir=state)
