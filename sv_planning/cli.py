@@ -93,18 +93,18 @@ def _cmd_demo(args) -> int:
     runs = planning_comparison(args.seeds, args.time, args.quiet)
     table = summarize(runs)
     print(
-        f"\n2. Panda planning, {args.time} s budget per run, {len(runs)} runs "
-        "(shipped table problem x seeds, generated shelf and box problems)"
+        f"\n2. planning, {args.time} s budget per run, {len(runs)} runs (Panda: the shipped "
+        "table problem x seeds, generated shelf and box; L-shape: generated window)"
     )
     print(
-        f"{'planner':11} {'metric':10} {'solved':>7} {'median s':>9} {'checks':>7} "
+        f"{'robot':7} {'planner':11} {'metric':10} {'solved':>7} {'median s':>9} {'checks':>7} "
         f"{'fail %':>7} {'length':>7} {'path SV′':>9}"
     )
     fmt = lambda v, f: format(v, f) if v is not None else "-"  # noqa: E731
     for r in table:
         fail = 100 * r["local_failure_share"] if r["local_failure_share"] is not None else None
         print(
-            f"{r['planner']:11} {r['metric']:10} {r['solved']:3d}/{r['runs']:<3d} "
+            f"{r['robot']:7} {r['planner']:11} {r['metric']:10} {r['solved']:3d}/{r['runs']:<3d} "
             f"{fmt(r['median_time'], '9.3f')} {fmt(r['median_checks'], '7.0f')} "
             f"{fmt(fail, '7.1f')} {fmt(r['median_path_length'], '7.2f')} "
             f"{fmt(r['median_path_sv'], '9.3f')}"

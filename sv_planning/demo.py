@@ -5,9 +5,10 @@ few minutes:
 
 1. for each built-in robot, a few random motions labeled by the voxel labeler beside the
    pretrained network's prediction;
-2. PRM and RRT-Connect with SV′ (the pretrained small network) and with Euclidean distance
-   on the shipped Panda table problem and on generated Panda scenes, a few seeds each, with
-   a comparison table and a PNG of time to solution and collision checks.
+2. PRM and RRT-Connect with SV′ (the pretrained small networks) and with Euclidean
+   distance on the shipped Panda table problem, generated Panda shelf and box problems and
+   L-shape window problems, a few seeds each, with a comparison table and a PNG of time to
+   solution and collision checks.
 """
 
 from __future__ import annotations
@@ -47,7 +48,7 @@ def label_versus_network(pairs: int, rng: np.random.Generator, quiet: bool) -> l
 
 
 def planning_comparison(seeds: int, budget: float, quiet: bool) -> list[dict]:
-    """Our PRM and RRT-Connect, SV′ against Euclidean, on Panda problems."""
+    """Our PRM and RRT-Connect, SV′ against Euclidean, on Panda and L-shape problems."""
     from ompl import util as ou
 
     from .planning import (
@@ -62,27 +63,31 @@ def planning_comparison(seeds: int, budget: float, quiet: bool) -> list[dict]:
     )
 
     ou.setLogLevel(ou.LOG_NONE)
-    robot = load_robot("panda")
-    model = load_pretrained(robot, "fast")
+    panda, lshape = load_robot("panda"), load_robot("lshape")
+    models = {"panda": load_pretrained(panda, "fast"), "lshape": load_pretrained(lshape, "fast")}
     problems = [
         (
+            "panda",
             "table (shipped)",
             read_scene(DATA / "panda_table_scene.yaml"),
-            *read_request(DATA / "panda_table_request.yaml", robot),
+            *read_request(DATA / "panda_table_request.yaml", panda),
         )
     ]
-    for scene in ("shelf", "box"):
-        for seed in range(seeds):
-            p = generate_problem(robot, scene, seed=seed)
-            problems.append((scene, p.scene, p.start, p.goal))
+    for robot, scenes in ((panda, ("shelf", "box")), (lshape, ("window",))):
+        for scene in scenes:
+            for seed in range(seeds):
+                p = generate_problem(robot, scene, seed=seed)
+                problems.append((robot.name, scene, p.scene, p.start, p.goal))
+    robots = {"panda": panda, "lshape": lshape}
     bar = None
-    total = 4 * sum(seeds if label.endswith("(shipped)") else 1 for label, *_ in problems)
+    total = 4 * sum(seeds if label.endswith("(shipped)") else 1 for _, label, *_ in problems)
     if not quiet:
         from tqdm import tqdm
 
         bar = tqdm(total=total, unit="run", desc="plan")
     runs = []
-    for label, scene, start, goal in problems:
+    for name, label, scene, start, goal in problems:
+        robot, model = robots[name], models[name]
         for planner in ("prm", "rrtconnect"):
             for metric_name in ("sv", "euclidean"):
                 reps = seeds if label.endswith("(shipped)") else 1
@@ -103,6 +108,7 @@ def planning_comparison(seeds: int, budget: float, quiet: bool) -> list[dict]:
                     c = algo.counters
                     runs.append(
                         {
+                            "robot": name,
                             "problem": label.split()[0],
                             "planner": planner,
                             "metric": metric_name,
@@ -125,29 +131,31 @@ def planning_comparison(seeds: int, budget: float, quiet: bool) -> list[dict]:
 
 
 def summarize(runs: list[dict]) -> list[dict]:
-    """Per planner and metric: success, median time, checks, failure share, path size."""
+    """Per robot, planner and metric: success, median time, checks, failures, path size."""
+
+    def median(rows, key):
+        return float(np.median([r[key] for r in rows])) if rows else None
+
     out = []
-    for planner in ("prm", "rrtconnect"):
-        for metric in ("sv", "euclidean"):
-            rs = [r for r in runs if r["planner"] == planner and r["metric"] == metric]
-            ok = [r for r in rs if r["solved"]]
-            med = lambda key, rows=ok: float(np.median([r[key] for r in rows])) if rows else None  # noqa: E731
-            attempts = sum(r["local_attempts"] for r in rs)
-            out.append(
-                {
-                    "planner": planner,
-                    "metric": metric,
-                    "runs": len(rs),
-                    "solved": len(ok),
-                    "median_time": med("time"),
-                    "median_checks": med("collision_checks"),
-                    "local_failure_share": sum(r["local_failures"] for r in rs) / attempts
-                    if attempts
-                    else None,
-                    "median_path_length": med("path_length"),
-                    "median_path_sv": med("path_sv"),
-                }
-            )
+    for key in sorted({(r["robot"], r["planner"], r["metric"]) for r in runs}):
+        rs = [r for r in runs if (r["robot"], r["planner"], r["metric"]) == key]
+        ok = [r for r in rs if r["solved"]]
+        attempts = sum(r["local_attempts"] for r in rs)
+        failures = sum(r["local_failures"] for r in rs)
+        out.append(
+            {
+                "robot": key[0],
+                "planner": key[1],
+                "metric": key[2],
+                "runs": len(rs),
+                "solved": len(ok),
+                "median_time": median(ok, "time"),
+                "median_checks": median(ok, "collision_checks"),
+                "local_failure_share": failures / attempts if attempts else None,
+                "median_path_length": median(ok, "path_length"),
+                "median_path_sv": median(ok, "path_sv"),
+            }
+        )
     return out
 
 

@@ -61,7 +61,13 @@ def test_demo_runs_both_parts(capsys, tmp_path):
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert {r["robot"] for r in result["labels"]} == {"lshape", "iiwa14", "panda"}
     assert all(r["sv_mean"] > 0 for r in result["labels"])
-    rows = {(r["planner"], r["metric"]): r for r in result["planning"]}
-    assert set(rows) == {(p, m) for p in ("prm", "rrtconnect") for m in ("sv", "euclidean")}
-    assert all(r["runs"] == 3 for r in rows.values())
+    rows = {(r["robot"], r["planner"], r["metric"]): r for r in result["planning"]}
+    assert set(rows) == {
+        (robot, p, m)
+        for robot in ("panda", "lshape")
+        for p in ("prm", "rrtconnect")
+        for m in ("sv", "euclidean")
+    }
+    assert all(rows[("panda", p, m)]["runs"] == 3 for _, p, m in rows)
+    assert all(rows[("lshape", p, m)]["runs"] == 1 for _, p, m in rows)
     assert (tmp_path / "demo_planning.png").stat().st_size > 1000
