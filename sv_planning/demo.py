@@ -160,26 +160,27 @@ def summarize(runs: list[dict]) -> list[dict]:
 
 
 def plot(runs: list[dict], path: Path) -> Path:
-    """Box plots of time to solution and collision checks per planner and metric."""
+    """Box plots of time to solution and collision checks per robot, planner and metric."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    keys = [(p, m) for p in ("prm", "rrtconnect") for m in ("sv", "euclidean")]
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    keys = sorted({(r["robot"], r["planner"], r["metric"]) for r in runs})
+    fig, axes = plt.subplots(1, 2, figsize=(15, 4.8))
     for ax, field, title in (
         (axes[0], "time", "time to solution (s)"),
         (axes[1], "collision_checks", "collision checks"),
     ):
         data = [
-            [r[field] for r in runs if (r["planner"], r["metric"]) == k and r["solved"]]
+            [r[field] for r in runs if (r["robot"], r["planner"], r["metric"]) == k and r["solved"]]
             for k in keys
         ]
-        ax.boxplot([d or [np.nan] for d in data], tick_labels=[f"{p}\n{m}" for p, m in keys])
+        labels = [f"{robot}\n{planner}\n{metric}" for robot, planner, metric in keys]
+        ax.boxplot([d or [np.nan] for d in data], tick_labels=labels)
         ax.set_title(title)
         ax.set_yscale("log")
-    fig.suptitle("Panda: our planners with SV′ and with Euclidean distance")
+    fig.suptitle("Our planners with SV′ and with Euclidean distance (solved runs)")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
