@@ -223,3 +223,14 @@ def test_interrupted_training_resumes_to_the_same_weights(tmp_path, lshape, rng)
     other = TrainConfig(hidden=(16, 16), epochs=7, batch_size=64, patience=None)
     with pytest.raises(sv.SVPlanningError, match="another training run"):
         train(q1, q2, y, lshape.lower, lshape.upper, other, progress=False, state_dir=state)
+
+
+@pytest.mark.parametrize("symmetric", [True, False])
+def test_chunked_batches_match_one_pass(symmetric, monkeypatch):
+    import sv_planning.learn.model as mod
+
+    f = NumpyMLP(_net(features="path", periodic=(3, 4, 5), symmetric=symmetric))
+    a, b = np.random.default_rng(2).uniform(-1, 2, (2, 50, 6))
+    whole = f(a, b)
+    monkeypatch.setattr(mod, "CHUNK", 7)
+    np.testing.assert_allclose(f(a, b), whole, rtol=1e-6)
