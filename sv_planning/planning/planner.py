@@ -34,6 +34,7 @@ How ``ob.Planner`` subclassing works in OMPL 2.0.1's nanobind bindings (found by
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Iterator
 
@@ -50,6 +51,17 @@ Status = ob.PlannerStatus
 
 #: OMPL's default range of tree planners: this share of the space's maximum extent.
 RANGE_FRACTION = 0.2
+
+
+def resolve_options(cls, options, overrides: dict, what: str):
+    """``options`` (default ``cls()``) with keyword ``overrides`` applied to its fields."""
+    options = options or cls()
+    if overrides:
+        try:
+            options = dataclasses.replace(options, **overrides)
+        except TypeError as exc:
+            raise PlanningError(f"unknown {what} option: {exc}") from exc
+    return options
 
 
 def status(kind) -> ob.PlannerStatus:

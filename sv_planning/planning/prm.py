@@ -17,7 +17,7 @@ from ompl import base as ob
 from ..errors import PlanningError
 from .graph import Roadmap
 from .metric import Metric
-from .planner import MetricPlanner, Status, status
+from .planner import MetricPlanner, Status, resolve_options, status
 
 
 @dataclass(frozen=True)
@@ -71,14 +71,7 @@ class PRM(MetricPlanner):
         options: PRMOptions | None = None,
         **overrides,
     ):
-        options = options or PRMOptions()
-        if overrides:
-            from dataclasses import replace
-
-            try:
-                options = replace(options, **overrides)
-            except TypeError as exc:
-                raise PlanningError(f"unknown PRM option: {exc}") from exc
+        options = resolve_options(PRMOptions, options, overrides, "PRM")
         name = "PRM" if options.connection == "k" else "PRMradius"
         super().__init__(si, metric, options, f"{name}[{(metric and metric.name) or 'euclidean'}]")
         self.roadmap = Roadmap(self.dof, options.capacity)

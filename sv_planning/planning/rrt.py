@@ -9,7 +9,7 @@ out, the branch ending nearest (Euclidean) to a goal state is returned as approx
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from ompl import base as ob
@@ -17,7 +17,7 @@ from ompl import base as ob
 from ..errors import PlanningError
 from .graph import Tree
 from .metric import Metric
-from .planner import MetricPlanner, Status, status
+from .planner import MetricPlanner, Status, resolve_options, status
 
 
 @dataclass(frozen=True)
@@ -43,16 +43,6 @@ class RRTOptions:
             raise PlanningError(f"goal_bias must be in [0, 1], got {self.goal_bias!r}")
 
 
-def _options(cls, options, overrides, what):
-    options = options or cls()
-    if overrides:
-        try:
-            options = replace(options, **overrides)
-        except TypeError as exc:
-            raise PlanningError(f"unknown {what} option: {exc}") from exc
-    return options
-
-
 class RRT(MetricPlanner):
     """Rapidly-exploring random tree whose nearest-neighbour queries use ``metric``.
 
@@ -69,7 +59,7 @@ class RRT(MetricPlanner):
         options: RRTOptions | None = None,
         **overrides,
     ):
-        options = _options(RRTOptions, options, overrides, "RRT")
+        options = resolve_options(RRTOptions, options, overrides, "RRT")
         super().__init__(si, metric, options, f"RRT[{(metric and metric.name) or 'euclidean'}]")
         self.tree = Tree(self.dof, options.capacity)
         self._goal_qs: list[np.ndarray] = []

@@ -18,8 +18,7 @@ from ompl import base as ob
 from ..errors import PlanningError
 from .graph import Tree
 from .metric import Metric
-from .planner import MetricPlanner, Status, status
-from .rrt import _options
+from .planner import MetricPlanner, Status, resolve_options, status
 
 
 @dataclass(frozen=True)
@@ -57,7 +56,7 @@ class RRTConnect(MetricPlanner):
         options: RRTConnectOptions | None = None,
         **overrides,
     ):
-        options = _options(RRTConnectOptions, options, overrides, "RRTConnect")
+        options = resolve_options(RRTConnectOptions, options, overrides, "RRTConnect")
         name = f"RRTConnect[{(metric and metric.name) or 'euclidean'}]"
         super().__init__(si, metric, options, name)
         self.start_tree = Tree(self.dof, options.capacity)

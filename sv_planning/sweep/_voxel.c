@@ -192,7 +192,8 @@ static inline void push_halfspace(Scratch *s, size_t *nu, size_t *nd, size_t *nf
     }
 }
 
-/* min (max) over half-spaces of a_k - c_k cy; four running extrema keep the pipeline full. */
+/* min over half-spaces of a_k - c_k cy; four running minima keep the pipeline full. The
+   lower bounds are stored negated, so the same routine finds the highest of them. */
 static inline double lowest(const double *a, const double *c, size_t n, double cy) {
     double m0 = INFINITY, m1 = INFINITY, m2 = INFINITY, m3 = INFINITY;
     size_t k = 0;
@@ -204,19 +205,6 @@ static inline double lowest(const double *a, const double *c, size_t n, double c
     }
     for (; k < n; ++k) m0 = dmin(m0, a[k] - c[k] * cy);
     return dmin(dmin(m0, m1), dmin(m2, m3));
-}
-
-static inline double highest(const double *a, const double *c, size_t n, double cy) {
-    double m0 = -INFINITY, m1 = -INFINITY, m2 = -INFINITY, m3 = -INFINITY;
-    size_t k = 0;
-    for (; k + 4 <= n; k += 4) {
-        m0 = dmax(m0, a[k] - c[k] * cy);
-        m1 = dmax(m1, a[k + 1] - c[k + 1] * cy);
-        m2 = dmax(m2, a[k + 2] - c[k + 2] * cy);
-        m3 = dmax(m3, a[k + 3] - c[k + 3] * cy);
-    }
-    for (; k < n; ++k) m0 = dmax(m0, a[k] - c[k] * cy);
-    return dmax(dmax(m0, m1), dmax(m2, m3));
 }
 
 /* Column range [*a, *b] of cubes whose centres lie in [lo, hi], clipped to [ia, ib]. */
@@ -316,15 +304,15 @@ static int64_t raster_polytope(const Geometry *g, int gi, const double *T, doubl
             ua[k] = s->up[3 * k] - s->up[3 * k + 1] * cx;
             uc[k] = s->up[3 * k + 2];
         }
-        for (size_t k = 0; k < nd; ++k) {
-            da[k] = s->down[3 * k] - s->down[3 * k + 1] * cx;
-            dc[k] = s->down[3 * k + 2];
+        for (size_t k = 0; k < nd; ++k) {  /* negated: z >= A - B cx - C cy  <=>  -z <= ... */
+            da[k] = -(s->down[3 * k] - s->down[3 * k + 1] * cx);
+            dc[k] = -s->down[3 * k + 2];
         }
         for (int64_t j = j0; j <= j1; ++j) {
             const double cy = (j + 0.5) * D;
             double z_hi = ztop, z_lo = zbot;
             z_hi = dmin(z_hi, lowest(ua, uc, nu, cy));
-            z_lo = dmax(z_lo, highest(da, dc, nd, cy));
+            z_lo = dmax(z_lo, -lowest(da, dc, nd, cy));
             if (z_lo <= z_hi) added += mark(grid, i, j, z_lo, z_hi, D, touched);
         }
     }
