@@ -15,6 +15,7 @@ import argparse
 import json
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -381,6 +382,49 @@ def _cmd_plan(args) -> int:
     return 0
 
 
+def _cmd_benchmark(args) -> int:
+    import platform
+
+    from .benchmarking import plot, run_benchmark, summary
+
+    db = run_benchmark(
+        args.robot, args.scenes, args.planners.split(","), args.metrics.split(","), args.time,
+        args.runs, args.out, seed=args.seed, progress=not args.quiet,
+        reference=not args.no_reference,
+    )  # fmt: skip
+    rows = summary(db)
+    print(
+        f"\n{args.robot}: {args.runs} runs per planner, {args.time} s each, seed {args.seed}; "
+        f"{platform.processor() or platform.machine()}, Python {platform.python_version()}"
+    )
+    print(
+        f"{'experiment':18} {'planner':22} {'solved':>7} {'time q1/med/q3 s':>22} "
+        f"{'checks':>8} {'fail %':>7} {'length':>7} {'path SV′':>9}"
+    )
+
+    def fmt(v, f):
+        return format(v, f) if v is not None else f"{'-':>{int(f.split('.')[0])}}"
+
+    for r in rows:
+        times = (
+            f"{r['time_q1']:.3f}/{r['time_median']:.3f}/{r['time_q3']:.3f}"
+            if "time_median" in r
+            else "-"
+        )
+        fail = r.get("local_failure_fraction")
+        print(
+            f"{r['experiment']:18} {r['planner']:22} {r['solved']:3d}/{r['runs']:<3d} "
+            f"{times:>22} {fmt(r.get('checks_per_solved'), '8.0f')} "
+            f"{fmt(100 * fail if fail is not None else None, '7.1f')} "
+            f"{fmt(r.get('path_length'), '7.2f')} {fmt(r.get('path_sv'), '9.3f')}"
+        )
+    png = plot(db, Path(args.out) / f"{args.robot}_time.png")
+    print(f"\ndatabase (Planner Arena): {db}\nplot: {png}")
+    if args.json:
+        print(json.dumps({"database": str(db), "summary": rows}))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``sv-planning``."""
     parser = argparse.ArgumentParser(
@@ -454,6 +498,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--save", action="store_true", help="store the metrics in the checkpoint")
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     p.set_defaults(func=_cmd_evaluate)
+
+    p = sub.add_parser("benchmark", help="planners x metrics through ompl.tools.Benchmark")
+    p.add_argument("--robot", required=True, help="built-in robot name")
+    p.add_argument("--scenes", nargs="+", required=True, help="generated scene names")
+    p.add_argument("--planners", default="prm,rrt,rrtconnect")
+    p.add_argument("--metrics", default="sv,euclidean")
+    p.add_argument("--time", type=float, default=5.0, help="seconds per run")
+    p.add_argument("--runs", type=int, default=10, help="runs per planner and scene")
+    p.add_argument("--out", required=True, help="folder for logs, database and plots")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--no-reference", action="store_true", help="leave out OMPL's C++ PRM and RRT-Connect"
+    )
+    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+    p.set_defaults(func=_cmd_benchmark)
 
     p = sub.add_parser("demo", help="the main job: learned SV, then planning with it")
     p.add_argument("--pairs", type=int, default=20, help="labeled motions per robot (20)")

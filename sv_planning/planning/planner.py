@@ -98,6 +98,7 @@ class MetricPlanner(ob.Planner):
         self._a, self._b = si.allocState(), si.allocState()
         self._rng: np.random.Generator | None = None
         self.last_error: Exception | None = None
+        self.last_solution: tuple[np.ndarray, bool] | None = None  # (waypoints, approximate)
         self._counters = self._zero_counters()
 
     # ------------------------------------------------------------------ OMPL's virtuals
@@ -130,6 +131,7 @@ class MetricPlanner(ob.Planner):
 
     def _clear(self) -> None:
         self._rng = None
+        self.last_solution = None
         self._counters = self._zero_counters()
 
     def _graph(self) -> tuple[np.ndarray, np.ndarray, list[int], list[int]]:
@@ -216,6 +218,7 @@ class MetricPlanner(ob.Planner):
     def add_solution(self, waypoints, approximate: bool = False, difference: float = 0.0):
         """Hand a path to the problem definition and return the matching status."""
         path = self._convert.array_to_path(self._si, waypoints)
+        self.last_solution = (np.array(waypoints, dtype=np.float64), bool(approximate))
         self.getProblemDefinition().addSolutionPath(
             path, approximate, float(difference), self.getName()
         )

@@ -1,0 +1,62 @@
+import json
+import sqlite3
+
+from sv_planning.cli import main
+
+
+def test_benchmark_writes_logs_database_and_summary(tmp_path, capsys):
+    out = tmp_path / "bench"
+    code = main(
+        [
+            "benchmark",
+            "--robot",
+            "lshape",
+            "--scenes",
+            "window",
+            "--planners",
+            "rrtconnect",
+            "--metrics",
+            "sv,euclidean",
+            "--runs",
+            "2",
+            "--time",
+            "2",
+            "--out",
+            str(out),
+            "--quiet",
+            "--json",
+        ]
+    )
+    assert code == 0
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    planners = {r["planner"] for r in result["summary"]}
+    assert planners == {"RRTConnect[sv]", "RRTConnect[euclidean]", "PRM", "RRTConnect"}
+    assert all(r["runs"] == 2 for r in result["summary"])
+    ours = [r for r in result["summary"] if "[" in r["planner"] and r["solved"]]
+    assert ours and all(r["checks_per_solved"] > 0 and r["path_sv"] > 0 for r in ours)
+    assert (out / "lshape-window.log").exists() and (out / "lshape_time.png").exists()
+    con = sqlite3.connect(out / "lshape.db")
+    params = {r[0] for r in con.execute("select * from experiments").description}
+    assert "scene" in params and "robot" in params
+    assert con.execute("select count(*) from runs").fetchone()[0] == 8
+
+
+def test_benchmark_unknown_metric(tmp_path, capsys):
+    assert (
+        main(
+            [
+                "benchmark",
+                "--robot",
+                "lshape",
+                "--scenes",
+                "window",
+                "--metrics",
+                "sv,foo",
+                "--out",
+                str(tmp_path),
+                "--quiet",
+            ]
+        )
+        == 2
+    )
+    assert "unknown metric 'foo'" in capsys.readouterr().err
