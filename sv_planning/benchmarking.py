@@ -81,7 +81,9 @@ def run_benchmark(
                     metric = SVDistance(model, robot)
                 else:
                     metric = PrefilterDistance(model, robot=robot, seed=seed)
-                bench.addPlanner(make_planner(planner, si, metric, seed=seed))
+                # no per-planner seed: each run draws from OMPL's RNG, seeded once above, so
+                # runs differ from one another and the whole benchmark is reproducible
+                bench.addPlanner(make_planner(planner, si, metric))
         if reference:
             bench.addPlanner(og.PRM(si))
             bench.addPlanner(og.RRTConnect(si))
