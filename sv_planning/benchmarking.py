@@ -34,7 +34,10 @@ def run_benchmark(
     progress: bool = True,
     reference: bool = True,
 ) -> Path:
-    """Benchmark every planner x metric on every generated scene; returns the database path."""
+    """Benchmark every planner x metric on every scene; returns the database path.
+
+    ``scenes`` holds generated scene names or MotionBenchMaker-style problem folders.
+    """
     from ompl import _benchmark_statistics as stats
     from ompl import geometric as og
     from ompl import tools as ot
@@ -65,9 +68,8 @@ def run_benchmark(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     logs = []
-    for scene in scenes:
-        problem = generate_problem(robot, scene, seed=seed)
-        ss = make_setup(robot, problem)
+    for scene, problem in _problems(robot, scenes, seed, generate_problem):
+        ss = make_setup(robot, problem.scene, start=problem.start, goal=problem.goal)
         si = ss.getSpaceInformation()
         bench = ot.Benchmark(ss, f"{robot.name}-{scene}")
         bench.addExperimentParameter("robot", "STRING", robot.name)
@@ -109,6 +111,34 @@ def run_benchmark(
     db.unlink(missing_ok=True)
     stats.readBenchmarkLog(str(db), logs, moveitformat=False)
     return db
+
+
+def _problems(robot, scenes, seed, generate_problem):
+    """(name, PlanningProblem) for each entry of ``scenes``.
+
+    An entry is a generated scene's name, or a folder laid out as MotionBenchMaker does:
+    ``sceneNNNN.yaml`` (MoveIt PlanningScene) beside ``requestNNNN.yaml``
+    (MotionPlanRequest), one problem per pair.
+    """
+    from .errors import SceneError
+    from .planning import PlanningProblem, read_request, read_scene
+
+    for entry in scenes:
+        folder = Path(entry)
+        if not folder.is_dir():
+            yield entry, generate_problem(robot, entry, seed=seed)
+            continue
+        pairs = sorted(folder.glob("scene*.yaml"))
+        if not pairs:
+            raise SceneError(f"{folder} holds no sceneNNNN.yaml files")
+        for scene_file in pairs:
+            number = scene_file.stem.removeprefix("scene")
+            request = folder / f"request{number}.yaml"
+            if not request.is_file():
+                raise SceneError(f"{scene_file} has no {request.name} beside it")
+            start, goal = read_request(request, robot)
+            problem = PlanningProblem(read_scene(scene_file), start, goal, robot.name)
+            yield f"{folder.name}{number}", problem
 
 
 def summary(db: str | Path) -> list[dict]:

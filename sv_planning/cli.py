@@ -501,7 +501,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("benchmark", help="planners x metrics through ompl.tools.Benchmark")
     p.add_argument("--robot", required=True, help="built-in robot name")
-    p.add_argument("--scenes", nargs="+", required=True, help="generated scene names")
+    p.add_argument(
+        "--scenes",
+        nargs="+",
+        required=True,
+        help="generated scene names or MotionBenchMaker folders (sceneNNNN.yaml + requestNNNN.yaml)",
+    )
     p.add_argument("--planners", default="prm,rrt,rrtconnect")
     p.add_argument("--metrics", default="sv,euclidean")
     p.add_argument("--time", type=float, default=5.0, help="seconds per run")

@@ -60,3 +60,60 @@ def test_benchmark_unknown_metric(tmp_path, capsys):
         == 2
     )
     assert "unknown metric 'foo'" in capsys.readouterr().err
+
+
+def test_benchmark_reads_motionbenchmaker_folders(tmp_path, capsys):
+    import shutil
+
+    import sv_planning as sv
+
+    data = sv.planning.__path__[0] + "/data"
+    folder = tmp_path / "windows"
+    folder.mkdir()
+    shutil.copy(f"{data}/lshape_window_scene.yaml", folder / "scene0001.yaml")
+    shutil.copy(f"{data}/lshape_window_request.yaml", folder / "request0001.yaml")
+    out = tmp_path / "bench"
+    assert (
+        main(
+            [
+                "benchmark",
+                "--robot",
+                "lshape",
+                "--scenes",
+                str(folder),
+                "--planners",
+                "rrtconnect",
+                "--metrics",
+                "euclidean",
+                "--runs",
+                "1",
+                "--time",
+                "2",
+                "--no-reference",
+                "--out",
+                str(out),
+                "--quiet",
+                "--json",
+            ]
+        )
+        == 0
+    )
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert [r["experiment"] for r in result["summary"]] == ["lshape-windows0001"]
+    (folder / "request0001.yaml").unlink()
+    assert (
+        main(
+            [
+                "benchmark",
+                "--robot",
+                "lshape",
+                "--scenes",
+                str(folder),
+                "--out",
+                str(out),
+                "--quiet",
+            ]
+        )
+        == 2
+    )
+    assert "no request0001.yaml beside it" in capsys.readouterr().err
