@@ -505,7 +505,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--scenes",
         nargs="+",
         required=True,
-        help="generated scene names or MotionBenchMaker folders (sceneNNNN.yaml + requestNNNN.yaml)",
+        help="generated scene names, or MotionBenchMaker folders (sceneNNNN + requestNNNN.yaml)",
     )
     p.add_argument("--planners", default="prm,rrt,rrtconnect")
     p.add_argument("--metrics", default="sv,euclidean")
