@@ -244,7 +244,7 @@ def _cmd_train(args) -> int:
 
 
 def _cmd_evaluate(args) -> int:
-    from .learn.checkpoint import SVModel, save_metrics
+    from .learn.checkpoint import CheckpointError, SVModel, save_metrics
     from .learn.dataset import load_dataset
     from .learn.evaluate import evaluate, figures
 
@@ -252,7 +252,13 @@ def _cmd_evaluate(args) -> int:
     datasets = {}
     for item in args.data:
         name, _, path = item.rpartition("=")
-        datasets[name or path.rstrip("/").split("/")[-1]] = load_dataset(path)
+        ds = load_dataset(path)
+        made_for = ds.manifest["robot"]["name"]
+        if made_for != model.robot_name:
+            raise CheckpointError(
+                f"{path} holds motions of {made_for!r}; the model was made for {model.robot_name!r}"
+            )
+        datasets[name or path.rstrip("/").split("/")[-1]] = ds
     results = evaluate(model, datasets)
     print(f"{model} on held-out data")
     for name, m in results.items():

@@ -116,3 +116,32 @@ def test_train_then_evaluate(data, tmp_path, capsys):
 def test_train_on_incomplete_or_missing_data(tmp_path, capsys):
     assert main(["train", "--data", str(tmp_path), "--out", str(tmp_path / "ck")]) == 2
     assert "no manifest.json" in capsys.readouterr().err
+
+
+def test_evaluate_refuses_data_of_another_robot(data, tmp_path, capsys):
+    ck = tmp_path / "ck"
+    assert (
+        main(
+            [
+                "train",
+                "--data",
+                str(data / "train"),
+                "--out",
+                str(ck),
+                "--recipe",
+                "fast",
+                "--hidden",
+                "8",
+                "--epochs",
+                "1",
+                "--quiet",
+            ]
+        )
+        == 0
+    )
+    meta = json.loads((ck / "checkpoint.json").read_text())
+    meta["robot"]["name"] = "other"
+    (ck / "checkpoint.json").write_text(json.dumps(meta))
+    capsys.readouterr()
+    assert main(["evaluate", "--model", str(ck), "--data", str(data / "test")]) == 2
+    assert "holds motions of 'lshape'; the model was made for 'other'" in capsys.readouterr().err
