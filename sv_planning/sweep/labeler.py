@@ -109,55 +109,42 @@ class SweptVolumeLabeler:
 
     # ---- volumes ----------------------------------------------------------------------------
 
-    def stats(self, q1, q2) -> SweepStats:
-        """Occupied cubes and cubes written for each motion q1[i] -> q2[i]."""
+    def stats(self, q1, q2, progress: bool = False) -> SweepStats:
+        """Occupied cubes and cubes written for each motion q1[i] -> q2[i].
+
+        Args:
+            q1: start configurations (n, dof) (or (dof,)).
+            q2: end configurations, same shape.
+            progress: show a progress bar (tqdm).
+        """
         q1, q2 = self._pairs(q1, q2)
         cells = np.empty(len(q1), dtype=np.int64)
         touched = np.empty(len(q1), dtype=np.int64)
-        for lo, hi in _chunks(len(q1), CHUNK):
-            self._count(q1[lo:hi], q2[lo:hi], cells[lo:hi], touched[lo:hi], self.steps)
-        return SweepStats(cells=cells, cells_touched=touched)
+        bar = None
+        if progress:
+            from tqdm import tqdm
 
-    def _count(self, q1, q2, cells, touched, steps):
-        place = self._motion_placements(q1, q2, steps)
-        c = np.empty(len(q1), dtype=np.int64)
-        t = np.empty(len(q1), dtype=np.int64)
-        _voxel.sweep_counts(self.parts.buffers, place, len(q1), steps + 1, self.resolution, c, t)
-        cells[:] = c
-        touched[:] = t
+            bar = tqdm(total=len(q1), unit="label", desc=f"SV {self.robot.name}")
+        for lo, hi in _chunks(len(q1), CHUNK):
+            place = self._motion_placements(q1[lo:hi], q2[lo:hi], self.steps)
+            # slices of the contiguous outputs: the kernel writes into them directly
+            _voxel.sweep_counts(
+                self.parts.buffers, place, hi - lo, self.steps + 1, self.resolution,
+                cells[lo:hi], touched[lo:hi],
+            )  # fmt: skip
+            if bar is not None:
+                bar.update(hi - lo)
+        if bar is not None:
+            bar.close()
+        return SweepStats(cells=cells, cells_touched=touched)
 
     def counts(self, q1, q2) -> np.ndarray:
         """Occupied-cube counts (int64) for each motion q1[i] -> q2[i]."""
         return self.stats(q1, q2).cells
 
     def volumes(self, q1, q2, progress: bool = False) -> np.ndarray:
-        """Swept volumes in m³ for a batch of motions.
-
-        Args:
-            q1: start configurations (n, dof) (or (dof,)).
-            q2: end configurations, same shape.
-            progress: show a progress bar (tqdm).
-
-        Returns:
-            float64 array (n,).
-
-        """
-        q1, q2 = self._pairs(q1, q2)
-        cells = np.empty(len(q1), dtype=np.int64)
-        scratch = np.empty(len(q1), dtype=np.int64)
-        chunks = list(_chunks(len(q1), CHUNK))
-        bar = None
-        if progress:
-            from tqdm import tqdm
-
-            bar = tqdm(total=len(q1), unit="label", desc=f"SV {self.robot.name}")
-        for lo, hi in chunks:
-            self._count(q1[lo:hi], q2[lo:hi], cells[lo:hi], scratch[lo:hi], self.steps)
-            if bar is not None:
-                bar.update(hi - lo)
-        if bar is not None:
-            bar.close()
-        return cells * self.cell_volume
+        """Swept volumes in m³ for a batch of motions, float64 (n,); see :meth:`stats`."""
+        return self.stats(q1, q2, progress).cells * self.cell_volume
 
     def volume(self, q1, q2) -> float:
         """Swept volume in m³ of the motion q1 -> q2 (each of shape (dof,))."""
