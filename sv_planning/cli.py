@@ -132,7 +132,9 @@ def _cmd_label(args) -> int:
         group_size=args.group_size,
     )
     start = time.perf_counter()
-    manifest = build_dataset(spec, args.out, workers=args.workers, progress=not args.quiet)
+    manifest = build_dataset(
+        spec, args.out, workers=args.workers, progress=not args.quiet, scheduler=args.scheduler
+    )
     elapsed = time.perf_counter() - start
     print(
         f"{args.out}: {manifest['rows']} rows in {len(manifest['shards'])} shards "
@@ -452,6 +454,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="dataset folder (created; resumed if present)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--workers", type=int, default=None, help="processes (default: all CPUs)")
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="label on this dask.distributed scheduler (tcp://host:8786) instead of local "
+        "processes; needs sv-planning[dask]",
+    )
     p.add_argument(
         "--local-fraction", type=float, default=0.0, help="share of short motions (c2 near c1)"
     )

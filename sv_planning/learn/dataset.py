@@ -17,6 +17,11 @@ same command gives the same rows whatever the number of workers, and a run that 
 resumes where it stopped. Shards are written to a temporary file and renamed into place,
 then recorded in the manifest, itself replaced atomically; a shard not in the manifest is
 labeled again (to the same rows), so no row is ever lost or duplicated.
+
+Two backends label the shards: local processes (``workers``), or tasks on a
+``dask.distributed`` cluster (``scheduler``, see :mod:`._dask`). Either way the process
+that called :func:`build_dataset` writes every shard and the manifest, so the folder is the
+same whichever backend made it, and a run started on one backend resumes on the other.
 """
 
 from __future__ import annotations
@@ -25,10 +30,12 @@ import hashlib
 import json
 import os
 import tempfile
+import threading
 import warnings
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -36,12 +43,19 @@ from ..errors import SVPlanningError
 from ..robots import Robot, load_robot
 from ..sweep import LABELER_VERSION, SweptVolumeLabeler
 
+if TYPE_CHECKING:
+    from distributed import Client
+
 MANIFEST = "manifest.json"
 FORMAT = "sv-planning-dataset/1"
 
 
 class DatasetError(SVPlanningError):
-    """A dataset folder that is missing, corrupt, incomplete, or made with other settings."""
+    """A dataset folder that is missing, corrupt, incomplete, or made with other settings.
+
+    Also a labeling run that cannot go on: a Dask scheduler that cannot be reached, or a
+    shard whose task failed on every attempt (the shards completed so far are kept).
+    """
 
 
 @dataclass(frozen=True)
@@ -189,6 +203,20 @@ def label_shard(spec: DatasetSpec, k: int, labeler: SweptVolumeLabeler | None = 
     }
 
 
+_THREAD = threading.local()
+
+
+def _labeler_for(spec: DatasetSpec) -> SweptVolumeLabeler:
+    """This thread's labeler for ``spec``'s robot and grid, made once and reused."""
+    key = (spec.robot, spec.resolution, spec.steps)
+    if getattr(_THREAD, "key", None) != key:
+        _THREAD.labeler = SweptVolumeLabeler(
+            load_robot(spec.robot), resolution=spec.resolution, steps=spec.steps
+        )
+        _THREAD.key = key
+    return _THREAD.labeler
+
+
 def _label_shard_job(args):
     spec, k = args
     return k, label_shard(spec, k)
@@ -229,6 +257,8 @@ def build_dataset(
     out: str | os.PathLike,
     workers: int | None = None,
     progress: bool = True,
+    scheduler: str | Client | None = None,
+    scheduler_timeout: float = 5.0,
 ) -> dict:
     """Label ``spec`` into the folder ``out``, resuming whatever an earlier run completed.
 
@@ -236,14 +266,38 @@ def build_dataset(
         spec: what to label.
         out: the dataset folder (created if needed).
         workers: processes to label with (default: all CPUs); 1 labels in this process.
+            Not with ``scheduler``: there the cluster's workers label.
         progress: show a progress bar with rate and time left.
+        scheduler: label on a ``dask.distributed`` cluster instead of local processes: the
+            scheduler's address (``"tcp://host:8786"``) or a connected
+            ``distributed.Client``. Needs the ``sv-planning[dask]`` extra here and
+            sv-planning on the workers. Each shard is one task that returns its rows;
+            this process writes the shards and the manifest, so the workers need no
+            shared filesystem.
+        scheduler_timeout: seconds to wait for the scheduler to answer.
 
     Returns:
         The manifest.
 
     Raises:
-        DatasetError: ``out`` holds a dataset made with other settings, or is unwritable.
+        DatasetError: ``out`` holds a dataset made with other settings, or is unwritable;
+            ``scheduler`` is given but Dask is not installed, the scheduler cannot be
+            reached, or a shard failed on the cluster on every attempt.
     """
+    if scheduler is not None and workers is not None:
+        raise DatasetError(
+            f"workers={workers!r} sets local processes; with scheduler={scheduler!r} the "
+            "cluster's workers label: pass one of the two"
+        )
+    if scheduler is None:
+        return _build(spec, out, workers, progress, None)
+    from ._dask import connect
+
+    with connect(scheduler, scheduler_timeout) as client:
+        return _build(spec, out, workers, progress, client)
+
+
+def _build(spec, out, workers, progress, client) -> dict:
     out = Path(out)
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -271,7 +325,7 @@ def build_dataset(
         _check_same_spec(manifest, settings, out)
     lock = _lock(out)
     try:
-        return _build_locked(spec, out, robot, manifest, workers, progress)
+        return _build_locked(spec, out, robot, manifest, workers, progress, client)
     finally:
         lock.close()
 
@@ -289,7 +343,7 @@ def _lock(out: Path):
     return handle
 
 
-def _build_locked(spec, out, robot, manifest, workers, progress) -> dict:
+def _build_locked(spec, out, robot, manifest, workers, progress, client) -> dict:
     for stale in out.glob(".*.tmp"):  # debris of an interrupted write
         stale.unlink(missing_ok=True)
 
@@ -325,27 +379,41 @@ def _build_locked(spec, out, robot, manifest, workers, progress) -> dict:
             bar.update(len(arrays["sv"]))
 
     _write_json(out / MANIFEST, manifest)
-    workers = workers or os.cpu_count() or 1
+    shards = None
     try:
-        if workers == 1 or len(todo) <= 1:
-            labeler = SweptVolumeLabeler(robot, resolution=spec.resolution, steps=spec.steps)
-            for k in todo:
-                record(k, label_shard(spec, k, labeler))
-        else:
-            import multiprocessing as mp
+        if client is not None:
+            from ._dask import label_on_cluster
 
-            ctx = mp.get_context("spawn")
-            with ctx.Pool(
-                min(workers, len(todo)),
-                initializer=_worker_init,
-                initargs=(spec.robot, spec.resolution, spec.steps),
-            ) as pool:
-                for k, arrays in pool.imap_unordered(_label_shard_job, [(spec, k) for k in todo]):
-                    record(k, arrays)
+            shards = label_on_cluster(client, spec, todo)
+        else:
+            shards = _label_locally(spec, robot, todo, workers)
+        for k, arrays in shards:
+            record(k, arrays)
     finally:
+        if shards is not None:
+            shards.close()  # stop the pool or cancel the cluster's tasks now, not at GC
         if bar is not None:
             bar.close()
     return manifest
+
+
+def _label_locally(spec: DatasetSpec, robot: Robot, todo: list[int], workers: int | None):
+    """Yield ``(k, arrays)`` for the shards ``todo``, labeled in local processes."""
+    workers = workers or os.cpu_count() or 1
+    if workers == 1 or len(todo) <= 1:
+        labeler = SweptVolumeLabeler(robot, resolution=spec.resolution, steps=spec.steps)
+        for k in todo:
+            yield k, label_shard(spec, k, labeler)
+    else:
+        import multiprocessing as mp
+
+        ctx = mp.get_context("spawn")
+        with ctx.Pool(
+            min(workers, len(todo)),
+            initializer=_worker_init,
+            initargs=(spec.robot, spec.resolution, spec.steps),
+        ) as pool:
+            yield from pool.imap_unordered(_label_shard_job, [(spec, k) for k in todo])
 
 
 def _save_npz(path: Path, arrays: dict) -> None:
