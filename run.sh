@@ -23,7 +23,7 @@ setup() {
         "$venv/bin/python" -m pip install -q --upgrade pip
         # A CPU build of torch; an unpinned torch would pull a multi-GB CUDA build.
         "$venv/bin/python" -m pip install -q "torch==2.13.0"
-        "$venv/bin/python" -m pip install -q -e ".[dev]"
+        "$venv/bin/python" -m pip install -q -e ".[dev,dask]"
         echo "$want" > "$stamp"
     fi
 }
