@@ -1,10 +1,20 @@
 /*
- * Forward pass of a small ReLU MLP for a few rows at a time.
+ * Forward pass of a ReLU MLP for a few rows at a time.
  *
  * numpy spends about a microsecond per operation whatever the size, so a handful of rows
- * through a few layers costs tens of microseconds in overhead alone; this loop does the
- * same arithmetic (float32, the layers' weights stored (in, out) row-major) in one call.
- * Large batches still go through numpy's BLAS, which is faster per row.
+ * through a few layers costs tens of microseconds in overhead alone; these loops do the
+ * arithmetic in one call. Large batches still go through numpy's BLAS.
+ *
+ * For so few rows a layer costs what it takes to stream its weights through the core, so
+ * the loops read as few bytes as they can:
+ * - the first layer's weights are float32 (they fold in the input normalisation), the
+ *   others are float16 (half the bytes; a paper-size network's 2.6 MB of float32 weights do
+ *   not fit a 2 MB L2 cache, its 1.3 MB of float16 weights do), accumulated in float32;
+ * - rows go through in groups of GROUP, and an input that is zero in every row of the group
+ *   (a ReLU leaves about half of them at zero) is skipped, weight row and all;
+ * - each block of VW * VB outputs accumulates in registers while the weight rows stream
+ *   past once.
+ * Skipping a zero changes no bit of the result: the sums run over the inputs in order.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -12,127 +22,288 @@
 #include <stdlib.h>
 #include <math.h>
 #include <string.h>
+#if defined(__AVX512F__) || defined(__F16C__)
+#include <immintrin.h>
+#endif
 
-/* Run `rows` rows (each `widest` floats apart in h) through the layers; h and g are
-   scratch of rows * widest floats; returns the buffer holding the outputs (column 0). */
-static float *run_layers(const int32_t *d, Py_ssize_t layers, Py_ssize_t widest, const float *W,
-                         const float *B, float *h, float *g, Py_ssize_t rows) {
+/* Vectors of VW floats, the machine's widest, and VB of them per block of outputs:
+   GROUP * VB accumulators and VB loaded weight vectors must fit the registers (32 with
+   AVX-512, 16 with AVX2 or SSE). */
+#define GROUP 2
+#if defined(__AVX512F__)
+#define VW 16
+#define VB 8
+#elif defined(__AVX2__)
+#define VW 8
+#define VB 4
+#else
+#define VW 4
+#define VB 4
+#endif
+typedef float vf __attribute__((vector_size(VW * 4)));
+typedef float vfu __attribute__((vector_size(VW * 4), aligned(4)));
+typedef int32_t vi __attribute__((vector_size(VW * 4)));
+
+static inline vf load_f32(const float *p) { return *(const vfu *)p; }
+
+/* The later layers' weights are float16 where the CPU converts them in hardware (VW of
+   them in one instruction); elsewhere the same float16-rounded values come as float32,
+   which gives bit-identical results. */
+#if defined(__AVX512F__)
+typedef _Float16 wt;
+static inline vf load_w(const wt *p) {
+    return (vf)_mm512_cvtph_ps(_mm256_loadu_si256((const __m256i *)p));
+}
+#elif defined(__AVX2__) && defined(__F16C__)
+typedef _Float16 wt;
+static inline vf load_w(const wt *p) { return (vf)_mm256_cvtph_ps(_mm_loadu_si128((const __m128i *)p)); }
+#else
+typedef float wt;
+#define load_w load_f32
+#endif
+
+/* One layer, g = h W + B (then ReLU if relu), for `rows` rows `widest` floats apart, with W
+   (in, on) row-major of element type T; nz is scratch of `in` ints. */
+#define DEFINE_LAYER(NAME, T, LOAD)                                                                \
+    static void NAME(const T *W, const float *B, int32_t in, int32_t on, const float *h,           \
+                     float *g, Py_ssize_t widest, Py_ssize_t rows, int relu, int32_t *nz,          \
+                     const float *zero) {                                                          \
+        for (Py_ssize_t r0 = 0; r0 < rows; r0 += GROUP) {                                          \
+            const float *hr[GROUP];                                                                \
+            for (int r = 0; r < GROUP; ++r) hr[r] = r0 + r < rows ? h + (r0 + r) * widest : zero;  \
+            int32_t nnz = 0;                                                                       \
+            for (int32_t i = 0; i < in; ++i) {                                                     \
+                int any = 0;                                                                       \
+                for (int r = 0; r < GROUP; ++r) any |= hr[r][i] != 0.0f;                           \
+                if (any) nz[nnz++] = i;                                                            \
+            }                                                                                      \
+            int32_t j = 0;                                                                         \
+            for (; j + VW * VB <= on; j += VW * VB) {                                              \
+                vf acc[GROUP][VB];                                                                 \
+                for (int v = 0; v < VB; ++v)                                                       \
+                    for (int r = 0; r < GROUP; ++r) acc[r][v] = load_f32(B + j + VW * v);          \
+                for (int32_t k = 0; k < nnz; ++k) {                                                \
+                    const T *w = W + (size_t)nz[k] * on + j;                                       \
+                    vf wv[VB];                                                                     \
+                    for (int v = 0; v < VB; ++v) wv[v] = LOAD(w + VW * v);                         \
+                    for (int r = 0; r < GROUP; ++r) {                                              \
+                        const float a = hr[r][nz[k]];                                              \
+                        for (int v = 0; v < VB; ++v) acc[r][v] += a * wv[v];                       \
+                    }                                                                              \
+                }                                                                                  \
+                for (int r = 0; r < GROUP && r0 + r < rows; ++r)                                   \
+                    for (int v = 0; v < VB; ++v) {                                                 \
+                        vf x = acc[r][v];                                                          \
+                        if (relu) x = (vf)((x > (vf){0}) & (vi)x);                                 \
+                        *(vfu *)(g + (r0 + r) * widest + j + VW * v) = x;                          \
+                    }                                                                              \
+            }                                                                                      \
+            for (; j < on; ++j)                                                                    \
+                for (int r = 0; r < GROUP && r0 + r < rows; ++r) {                                 \
+                    float s = B[j];                                                                \
+                    for (int32_t k = 0; k < nnz; ++k)                                              \
+                        s += hr[r][nz[k]] * (float)W[(size_t)nz[k] * on + j];                      \
+                    g[(r0 + r) * widest + j] = relu && !(s > 0.0f) ? 0.0f : s;                     \
+                }                                                                                  \
+        }                                                                                          \
+    }
+
+DEFINE_LAYER(layer_f32, float, load_f32)
+DEFINE_LAYER(layer_w, wt, load_w)
+
+/* Run `rows` rows (each `widest` floats apart in h) through the layers: the first with
+   float32 weights W1, the others with float16 weights Wh; h and g are scratch of
+   rows * widest floats, zero of widest floats, all zero; returns the buffer holding the
+   outputs (column 0), or NULL when out of memory. */
+static float *run_layers(const int32_t *d, Py_ssize_t layers, Py_ssize_t widest, const float *W1,
+                         const wt *Wh, const float *B, float *h, float *g,
+                         const float *zero, Py_ssize_t rows) {
+    int32_t *nz = malloc((size_t)widest * sizeof(int32_t));
+    if (!nz) return NULL;
     for (Py_ssize_t l = 0; l < layers; ++l) {
-        const int32_t in = d[l], on = d[l + 1];
-        for (Py_ssize_t r = 0; r < rows; ++r) memcpy(g + r * widest, B, (size_t)on * sizeof(float));
-        for (int32_t i = 0; i < in; ++i) {
-            const float *row = W + (size_t)i * on;
-            for (Py_ssize_t r = 0; r < rows; ++r) {
-                const float hi = h[r * widest + i];
-                float *gr = g + r * widest;
-                for (int32_t j = 0; j < on; ++j) gr[j] += hi * row[j];
-            }
+        const int relu = l + 1 < layers;
+        if (l == 0) {
+            layer_f32(W1, B, d[0], d[1], h, g, widest, rows, relu, nz, zero);
+        } else {
+            layer_w(Wh, B, d[l], d[l + 1], h, g, widest, rows, relu, nz, zero);
+            Wh += (size_t)d[l] * d[l + 1];
         }
-        if (l + 1 < layers)
-            for (Py_ssize_t r = 0; r < rows; ++r)
-                for (int32_t j = 0; j < on; ++j)
-                    g[r * widest + j] = g[r * widest + j] > 0.0f ? g[r * widest + j] : 0.0f;
-        W += (size_t)in * on;
-        B += on;
+        B += d[l + 1];
         float *t = h; h = g; g = t;
     }
+    free(nz);
     return h;
 }
 
-/* forward(dims int32 (L+1,), weights float32, biases float32, x float32 (n, dims[0]), out float32 (n,)) */
+/* Check the buffers against the layer sizes; 0 and a ValueError if they do not match. */
+static int check_sizes(const int32_t *d, Py_ssize_t layers, const Py_buffer *w1,
+                       const Py_buffer *wh, const Py_buffer *b, const char *what,
+                       Py_ssize_t *widest) {
+    Py_ssize_t nh = 0, nb = 0;
+    *widest = 0;
+    for (Py_ssize_t l = 0; l <= layers && layers >= 1; ++l) if (d[l] > *widest) *widest = d[l];
+    for (Py_ssize_t l = 1; l < layers; ++l) nh += (Py_ssize_t)d[l] * d[l + 1];
+    for (Py_ssize_t l = 0; l < layers; ++l) nb += d[l + 1];
+    if (layers < 1 || d[0] < 1 || d[layers] != 1 ||
+        w1->len != (Py_ssize_t)d[0] * d[1] * (Py_ssize_t)sizeof(float) ||
+        wh->len != nh * (Py_ssize_t)sizeof(wt) || b->len != nb * (Py_ssize_t)sizeof(float)) {
+        PyErr_Format(PyExc_ValueError, "%s: buffers do not match the layer sizes", what);
+        return 0;
+    }
+    return 1;
+}
+
+/* Scratch for `rows` rows: two activation buffers and a zero row, in one block. */
+static float *scratch(Py_ssize_t widest, Py_ssize_t rows) {
+    float *buf = calloc((2 * (size_t)(rows ? rows : 1) + 1) * (size_t)widest + 16, sizeof(float));
+    if (!buf) PyErr_NoMemory();
+    return buf;
+}
+
+/* forward(dims int32 (L+1,), first-layer weights float32, other weights float16, biases
+           float32, x float32 (n, dims[0]), out float32 (n,)) */
 static PyObject *py_forward(PyObject *self, PyObject *args) {
-    Py_buffer dims, w, b, x, out;
-    if (!PyArg_ParseTuple(args, "y*y*y*y*w*", &dims, &w, &b, &x, &out)) return NULL;
+    Py_buffer dims, w1, wh, b, x, out;
+    if (!PyArg_ParseTuple(args, "y*y*y*y*y*w*", &dims, &w1, &wh, &b, &x, &out)) return NULL;
     PyObject *result = NULL;
     const int32_t *d = dims.buf;
-    Py_ssize_t layers = dims.len / (Py_ssize_t)sizeof(int32_t) - 1;
-    Py_ssize_t nw = 0, nb = 0, widest = 0;
-    for (Py_ssize_t l = 0; l <= layers; ++l) if (d[l] > widest) widest = d[l];
-    for (Py_ssize_t l = 0; l < layers; ++l) { nw += (Py_ssize_t)d[l] * d[l + 1]; nb += d[l + 1]; }
-    Py_ssize_t rows = layers >= 1 && d[0] > 0 ? x.len / (Py_ssize_t)(sizeof(float) * d[0]) : -1;
-    if (layers < 1 || d[layers] != 1 || w.len != nw * (Py_ssize_t)sizeof(float) ||
-        b.len != nb * (Py_ssize_t)sizeof(float) || rows < 0 ||
-        x.len != rows * d[0] * (Py_ssize_t)sizeof(float) || out.len != rows * (Py_ssize_t)sizeof(float)) {
-        PyErr_SetString(PyExc_ValueError, "forward: buffers do not match the layer sizes");
+    Py_ssize_t layers = dims.len / (Py_ssize_t)sizeof(int32_t) - 1, widest;
+    if (!check_sizes(d, layers, &w1, &wh, &b, "forward", &widest)) goto done;
+    Py_ssize_t rows = x.len / (Py_ssize_t)(sizeof(float) * d[0]);
+    if (x.len != rows * d[0] * (Py_ssize_t)sizeof(float) ||
+        out.len != rows * (Py_ssize_t)sizeof(float)) {
+        PyErr_SetString(PyExc_ValueError, "forward: x and out do not match the layer sizes");
         goto done;
     }
-    /* all rows advance layer by layer, so each weight is read once per call, not per row */
-    float *buf = malloc(2 * (size_t)widest * (size_t)(rows ? rows : 1) * sizeof(float));
-    if (!buf) { PyErr_NoMemory(); goto done; }
+    float *buf = scratch(widest, rows);
+    if (!buf) goto done;
+    float *o = NULL;
     Py_BEGIN_ALLOW_THREADS
-    float *h = buf, *g = buf + (size_t)widest * rows;
+    float *h = buf, *g = buf + (size_t)widest * rows, *zero = g + (size_t)widest * rows;
     for (Py_ssize_t r = 0; r < rows; ++r)
         memcpy(h + r * widest, (const float *)x.buf + r * d[0], (size_t)d[0] * sizeof(float));
-    h = run_layers(d, layers, widest, w.buf, b.buf, h, g, rows);
-    for (Py_ssize_t r = 0; r < rows; ++r) ((float *)out.buf)[r] = h[r * widest];
+    o = run_layers(d, layers, widest, w1.buf, wh.buf, b.buf, h, g, zero, rows);
+    if (o)
+        for (Py_ssize_t r = 0; r < rows; ++r) ((float *)out.buf)[r] = o[r * widest];
     Py_END_ALLOW_THREADS
     free(buf);
+    if (!o) { PyErr_NoMemory(); goto done; }
     result = Py_NewRef(Py_None);
 done:
-    PyBuffer_Release(&dims); PyBuffer_Release(&w); PyBuffer_Release(&b);
-    PyBuffer_Release(&x); PyBuffer_Release(&out);
+    PyBuffer_Release(&dims); PyBuffer_Release(&w1); PyBuffer_Release(&wh);
+    PyBuffer_Release(&b); PyBuffer_Release(&x); PyBuffer_Release(&out);
     return result;
 }
 
+/* Input row of a pair, in the order NumpyMLP._rows builds it: [x, y] for pair features,
+   then |y - x| for the others, then for trig sin and cos of x, y and the midpoint at the
+   periodic coordinates, for path sin(u) s and cos(u) s with u = k . (x + y) / 2 and
+   s = sinc(k . (y - x) / 2) for each combination k (a row of K). */
+enum { PAIR = 0, MIDPOINT = 1, TRIG = 2, PATH = 3 };
+
+static void input_row(float *row, const double *x, const double *y, Py_ssize_t M, int features,
+                      const int32_t *periodic, Py_ssize_t P, const double *K, Py_ssize_t nk) {
+    for (Py_ssize_t i = 0; i < M; ++i) {
+        row[i] = (float)x[i];
+        row[M + i] = (float)y[i];
+    }
+    if (features == PAIR) return;
+    for (Py_ssize_t i = 0; i < M; ++i) row[2 * M + i] = (float)fabs(y[i] - x[i]);
+    float *e = row + 3 * M;
+    if (features == TRIG) {
+        for (int which = 0; which < 3; ++which) {
+            for (Py_ssize_t t = 0; t < P; ++t) {
+                const int32_t i = periodic[t];
+                const double q = which == 0 ? x[i] : which == 1 ? y[i] : (x[i] + y[i]) / 2;
+                e[2 * which * P + t] = (float)sin(q);
+                e[(2 * which + 1) * P + t] = (float)cos(q);
+            }
+        }
+    } else if (features == PATH) {
+        for (Py_ssize_t c = 0; c < nk; ++c) {
+            double um = 0.0, ud = 0.0;
+            for (Py_ssize_t i = 0; i < M; ++i) {
+                um += (x[i] + y[i]) / 2 * K[c * M + i];
+                ud += (y[i] - x[i]) * K[c * M + i];
+            }
+            const double half = ud / 2;
+            const double damp = half == 0.0 ? 1.0 : sin(half) / half;
+            e[c] = (float)(sin(um) * damp);
+            e[nk + c] = (float)(cos(um) * damp);
+        }
+    }
+}
+
 /*
- * predict(dims, weights, biases, q1 float64 (n, M), q2 float64 (n, M), with_abs, symmetric,
- *         log_target, mean, std, out float64 (n,))
- * The whole prediction for pair or midpoint features, whose normalisation is folded into the
- * first layer: each row is [q1, q2] or [q1, q2, |q2 - q1|]; a symmetric network also runs
- * [q2, q1, ...] and averages; the output is decoded (x std + mean, exp for a log target).
+ * predict(dims, first-layer weights float32, other weights wt, biases float32,
+ *         q1 float64 (n, M), q2 float64 (n, M), features (0 pair, 1 midpoint, 2 trig,
+ *         3 path), periodic int32 (P,), combinations float64 (K, M), symmetric, log_target,
+ *         mean, std, out float64 (n,))
+ * The whole prediction, the features' normalisation being folded into the first layer; a
+ * symmetric network also runs the swapped pair and averages; the output is decoded
+ * (x std + mean, exp for a log target). The two orders of a pair are neighbours in the
+ * batch, so they share a group.
  */
 static PyObject *py_predict(PyObject *self, PyObject *args) {
-    Py_buffer dims, w, b, q1, q2, out;
-    int with_abs, symmetric, log_target;
+    Py_buffer dims, w1, wh, b, q1, q2, per, comb, out;
+    int features, symmetric, log_target;
     double mean, std;
-    if (!PyArg_ParseTuple(args, "y*y*y*y*y*pppddw*", &dims, &w, &b, &q1, &q2, &with_abs,
-                          &symmetric, &log_target, &mean, &std, &out))
+    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*iy*y*ppddw*", &dims, &w1, &wh, &b, &q1, &q2,
+                          &features, &per, &comb, &symmetric, &log_target, &mean, &std, &out))
         return NULL;
     PyObject *result = NULL;
     const int32_t *d = dims.buf;
-    Py_ssize_t layers = dims.len / (Py_ssize_t)sizeof(int32_t) - 1;
+    Py_ssize_t layers = dims.len / (Py_ssize_t)sizeof(int32_t) - 1, widest;
+    if (!check_sizes(d, layers, &w1, &wh, &b, "predict", &widest)) goto done;
     Py_ssize_t n = out.len / (Py_ssize_t)sizeof(double);
-    Py_ssize_t M = d[0] / (with_abs ? 3 : 2);
-    Py_ssize_t nw = 0, nb = 0, widest = 0;
-    for (Py_ssize_t l = 0; l <= layers; ++l) if (d[l] > widest) widest = d[l];
-    for (Py_ssize_t l = 0; l < layers; ++l) { nw += (Py_ssize_t)d[l] * d[l + 1]; nb += d[l + 1]; }
-    if (layers < 1 || d[layers] != 1 || M * (with_abs ? 3 : 2) != d[0] ||
-        w.len != nw * (Py_ssize_t)sizeof(float) || b.len != nb * (Py_ssize_t)sizeof(float) ||
-        q1.len != n * M * (Py_ssize_t)sizeof(double) || q2.len != q1.len) {
-        PyErr_SetString(PyExc_ValueError, "predict: buffers do not match the layer sizes");
+    if (n == 0 && q1.len == 0 && q2.len == 0) {
+        result = Py_NewRef(Py_None);
         goto done;
     }
-    Py_ssize_t rows = symmetric ? 2 * n : n;
-    float *buf = malloc(2 * (size_t)widest * (size_t)(rows ? rows : 1) * sizeof(float));
-    if (!buf) { PyErr_NoMemory(); goto done; }
+    Py_ssize_t M = n ? q1.len / (n * (Py_ssize_t)sizeof(double)) : 0;
+    Py_ssize_t P = per.len / (Py_ssize_t)sizeof(int32_t);
+    Py_ssize_t nk = M ? comb.len / (M * (Py_ssize_t)sizeof(double)) : 0;
+    Py_ssize_t width = features == PAIR ? 2 * M : features == MIDPOINT ? 3 * M
+                     : features == TRIG ? 3 * M + 6 * P : 3 * M + 2 * nk;
+    int bad = features < PAIR || features > PATH || q1.len != n * M * (Py_ssize_t)sizeof(double)
+              || q2.len != q1.len || M < 1 || width != d[0]
+              || comb.len != nk * M * (Py_ssize_t)sizeof(double);
+    for (Py_ssize_t t = 0; t < P && !bad; ++t)
+        bad = ((const int32_t *)per.buf)[t] < 0 || ((const int32_t *)per.buf)[t] >= M;
+    if (bad) {
+        PyErr_SetString(PyExc_ValueError, "predict: q1, q2, features and out do not match");
+        goto done;
+    }
+    const int orders = symmetric ? 2 : 1;
+    Py_ssize_t rows = orders * n;
+    float *buf = scratch(widest, rows);
+    if (!buf) goto done;
+    float *o = NULL;
     Py_BEGIN_ALLOW_THREADS
     const double *A = q1.buf, *Bq = q2.buf;
-    float *h = buf, *g = buf + (size_t)widest * rows;
-    for (Py_ssize_t k = 0; k < n; ++k) {
-        for (int order = 0; order < (symmetric ? 2 : 1); ++order) {
-            const double *x = order ? Bq + k * M : A + k * M, *y = order ? A + k * M : Bq + k * M;
-            float *row = h + (order ? n + k : k) * widest;
-            for (Py_ssize_t i = 0; i < M; ++i) {
-                row[i] = (float)x[i];
-                row[M + i] = (float)y[i];
-                if (with_abs) row[2 * M + i] = (float)fabs(y[i] - x[i]);
-            }
+    float *h = buf, *g = buf + (size_t)widest * rows, *zero = g + (size_t)widest * rows;
+    for (Py_ssize_t k = 0; k < n; ++k)
+        for (int order = 0; order < orders; ++order)
+            input_row(h + (orders * k + order) * widest, order ? Bq + k * M : A + k * M,
+                      order ? A + k * M : Bq + k * M, M, features, per.buf, P, comb.buf, nk);
+    o = run_layers(d, layers, widest, w1.buf, wh.buf, b.buf, h, g, zero, rows);
+    if (o) {
+        double *res = out.buf;
+        for (Py_ssize_t k = 0; k < n; ++k) {
+            double raw = symmetric ? 0.5 * ((double)o[2 * k * widest] + (double)o[(2 * k + 1) * widest])
+                                   : (double)o[k * widest];
+            double yv = raw * std + mean;
+            res[k] = log_target ? exp(yv) : yv;
         }
-    }
-    h = run_layers(d, layers, widest, w.buf, b.buf, h, g, rows);
-    double *o = out.buf;
-    for (Py_ssize_t k = 0; k < n; ++k) {
-        double raw = symmetric ? 0.5 * ((double)h[k * widest] + (double)h[(n + k) * widest])
-                               : (double)h[k * widest];
-        double yv = raw * std + mean;
-        o[k] = log_target ? exp(yv) : yv;
     }
     Py_END_ALLOW_THREADS
     free(buf);
+    if (!o) { PyErr_NoMemory(); goto done; }
     result = Py_NewRef(Py_None);
 done:
-    PyBuffer_Release(&dims); PyBuffer_Release(&w); PyBuffer_Release(&b);
-    PyBuffer_Release(&q1); PyBuffer_Release(&q2); PyBuffer_Release(&out);
+    PyBuffer_Release(&dims); PyBuffer_Release(&w1); PyBuffer_Release(&wh); PyBuffer_Release(&b);
+    PyBuffer_Release(&q1); PyBuffer_Release(&q2); PyBuffer_Release(&per); PyBuffer_Release(&comb);
+    PyBuffer_Release(&out);
     return result;
 }
 
@@ -144,4 +315,9 @@ static PyMethodDef methods[] = {
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_mlp", "Small-batch MLP forward.", -1, methods};
 
-PyMODINIT_FUNC PyInit__mlp(void) { return PyModule_Create(&module); }
+PyMODINIT_FUNC PyInit__mlp(void) {
+    PyObject *m = PyModule_Create(&module);
+    /* bytes per weight the later layers are passed in: 2 (float16) or 4 (float32) */
+    if (m && PyModule_AddIntConstant(m, "weight_bytes", (long)sizeof(wt)) < 0) Py_CLEAR(m);
+    return m;
+}

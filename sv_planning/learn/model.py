@@ -243,7 +243,15 @@ class NumpyMLP:
     Built from a trained :class:`SVNet`. The input normalisation and the feature map are
     folded into the first layer, so a row of input is just ``[q1, q2]`` (pair features)
     or ``[q1, q2, |q2 − q1|]`` (midpoint features), and the two orders of a symmetric
-    network go through the layers as one stacked batch. float32 like the torch model.
+    network go through the layers as one stacked batch.
+
+    Arithmetic is float32 like the torch model's. The first layer's weights are float32;
+    the later layers' weights are rounded to float16 once, here, and every batch size uses
+    the rounded values (the C loop for a few rows reads them as float16, BLAS as float32).
+    Half the bytes let a paper-size network's weights stay in a core's L2 cache, which
+    makes a single pair about 4x faster; the rounding moves predictions of the pretrained
+    networks by 0.002 % on average and 0.02 % at most (``benchmarks/inference_speed.py``
+    measures it), far below their error and the labels' own noise.
     """
 
     def __init__(self, net: SVNet):
@@ -275,16 +283,25 @@ class NumpyMLP:
                 ]
             )
             bias = b1 - (c / r) @ wm
-        layers = [(first, bias)] + weights[1:]
-        self.weights = [
-            (np.ascontiguousarray(w, dtype=np.float32), np.asarray(b, dtype=np.float32))
-            for w, b in layers
+        half = [np.ascontiguousarray(w, dtype=np.float16) for w, _ in weights[1:]]
+        self.weights = [(np.ascontiguousarray(first, dtype=np.float32), bias)] + [
+            (h.astype(np.float32), b) for h, (_, b) in zip(half, weights[1:])
         ]
+        self.weights = [(w, np.asarray(b, dtype=np.float32)) for w, b in self.weights]
         self._combos = self.arch.combinations().T
+        # what the C loop needs to build trig and path features itself
+        self._periodic = np.asarray(self.arch.periodic if self.arch.features == "trig" else (),
+                                    dtype=np.int32)
+        self._combos_c = np.ascontiguousarray(
+            self.arch.combinations() if self.arch.features == "path" else np.zeros((0, 0))
+        )
         self._dims = np.array(
             [self.weights[0][0].shape[0]] + [w.shape[1] for w, _ in self.weights], dtype=np.int32
         )
-        self._flat_w = np.concatenate([w.ravel() for w, _ in self.weights]).astype(np.float32)
+        self._first_w = self.weights[0][0].ravel()
+        # float16 where the C loop converts in hardware, else the same values as float32
+        dtype = np.float16 if _mlp.weight_bytes == 2 else np.float32
+        self._half_w = np.concatenate([h.ravel() for h in half]).astype(dtype)
         self._flat_b = np.concatenate([b for _, b in self.weights]).astype(np.float32)
         self.target_mean = float(net.norm.target_mean)
         self.target_std = float(net.norm.target_std)
@@ -312,7 +329,10 @@ class NumpyMLP:
     def _layers(self, x: np.ndarray) -> np.ndarray:
         if len(x) <= SMALL_BATCH:  # per-call overhead dominates: one C loop
             out = np.empty(len(x), dtype=np.float32)
-            _mlp.forward(self._dims, self._flat_w, self._flat_b, np.ascontiguousarray(x), out)
+            _mlp.forward(
+                self._dims, self._first_w, self._half_w, self._flat_b,
+                np.ascontiguousarray(x), out,
+            )  # fmt: skip
             return out
         last = len(self.weights) - 1
         for i, (w, b) in enumerate(self.weights):
@@ -325,24 +345,26 @@ class NumpyMLP:
     def __call__(self, q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
         """SV′ in m³ for configurations (n, M); float64 result."""
         n = len(q1)
-        if n <= SMALL_BATCH and self.arch.features in ("pair", "midpoint"):
+        if n <= SMALL_BATCH:
             out = np.empty(n)
             _mlp.predict(
-                self._dims, self._flat_w, self._flat_b,
+                self._dims, self._first_w, self._half_w, self._flat_b,
                 np.ascontiguousarray(q1, dtype=np.float64),
                 np.ascontiguousarray(q2, dtype=np.float64),
-                self.arch.features == "midpoint", self.arch.symmetric,
-                self.arch.target == "log", self.target_mean, self.target_std, out,
+                FEATURES.index(self.arch.features), self._periodic, self._combos_c,
+                self.arch.symmetric, self.arch.target == "log", self.target_mean,
+                self.target_std, out,
             )  # fmt: skip
             return out
         raw = np.empty(n)
         # chunks keep each layer's activations in cache: 2.2x the throughput of one pass
         for lo in range(0, n, CHUNK):
             a, b = q1[lo : lo + CHUNK], q2[lo : lo + CHUNK]
-            if self.arch.symmetric:
-                out = self._layers(np.concatenate([self._rows(a, b), self._rows(b, a)]))
+            if self.arch.symmetric:  # the two orders of a pair side by side, as in the C loop
                 m = len(a)
-                raw[lo : lo + m] = 0.5 * (out[:m].astype(np.float64) + out[m:])
+                x = np.stack([self._rows(a, b), self._rows(b, a)], axis=1).reshape(2 * m, -1)
+                out = self._layers(x).reshape(m, 2).astype(np.float64)
+                raw[lo : lo + m] = 0.5 * (out[:, 0] + out[:, 1])
             else:
                 raw[lo : lo + len(a)] = self._layers(self._rows(a, b))
         y = raw * self.target_std + self.target_mean

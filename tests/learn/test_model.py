@@ -42,8 +42,38 @@ def test_numpy_forward_matches_torch(kw, rows, symmetric):
     net = _net(target="log", symmetric=symmetric, **kw)
     a, b = np.random.default_rng(0).uniform(-1, 2, (2, rows, 6))
     ours = NumpyMLP.from_net(net)(a, b)
+    _round_hidden_weights(net)  # NumpyMLP serves them as float16
     ref = net(torch.tensor(a, dtype=torch.float32), torch.tensor(b, dtype=torch.float32))
     np.testing.assert_allclose(ours, ref.detach().numpy(), rtol=1e-5)
+
+
+def _round_hidden_weights(net):
+    linears = [m for m in net.mlp if isinstance(m, torch.nn.Linear)]
+    with torch.no_grad():
+        for m in linears[1:]:
+            m.weight.copy_(m.weight.half().float())
+
+
+@pytest.mark.parametrize("hidden", [(256, 128), (300, 150, 17)])  # register blocks and tails
+@pytest.mark.parametrize("features", ["midpoint", "path"])
+@pytest.mark.parametrize("rows", [1, 2, 5, 16, 40])
+def test_wide_network_small_batches_match_torch(hidden, features, rows):
+    arch = Architecture(dof=6, hidden=hidden, features=features, symmetric=True, target="log",
+                        periodic=(3, 4, 5) if features == "path" else ())
+    net = SVNet(arch, Normalization(-np.ones(6), 2 * np.ones(6), -1.5, 0.5))
+    a, b = np.random.default_rng(rows).uniform(-1, 2, (2, rows, 6))
+    ours = NumpyMLP.from_net(net)(a, b)
+    _round_hidden_weights(net)
+    ref = net(torch.tensor(a, dtype=torch.float32), torch.tensor(b, dtype=torch.float32))
+    np.testing.assert_allclose(ours, ref.detach().numpy(), rtol=1e-5)
+
+
+def test_float16_serving_moves_predictions_little():
+    net = _net(target="log", symmetric=True, features="midpoint")
+    a, b = np.random.default_rng(3).uniform(-1, 2, (2, 200, 6))
+    served = NumpyMLP.from_net(net)(a, b)
+    exact = net(torch.tensor(a, dtype=torch.float32), torch.tensor(b, dtype=torch.float32))
+    np.testing.assert_allclose(served, exact.detach().numpy(), rtol=2e-3)
 
 
 def test_path_features_are_path_averages():
@@ -94,6 +124,7 @@ def test_training_learns_and_checkpoint_round_trips(tmp_path, lshape, rng):
     save_checkpoint(tmp_path / "ck", res.net, robot, {"resolution": 0.05, "steps": 10})
     model = SVModel.load(tmp_path / "ck", robot=lshape)
     pred = model.predict(q1[500:], q2[500:])
+    _round_hidden_weights(res.net)  # as served
     with torch.no_grad():
         ref = res.net(
             torch.tensor(q1[500:], dtype=torch.float32), torch.tensor(q2[500:], dtype=torch.float32)
@@ -234,3 +265,9 @@ def test_chunked_batches_match_one_pass(symmetric, monkeypatch):
     whole = f(a, b)
     monkeypatch.setattr(mod, "CHUNK", 7)
     np.testing.assert_allclose(f(a, b), whole, rtol=1e-6)
+
+
+@pytest.mark.parametrize("kw", FEATURE_SETS)
+def test_no_pairs_give_no_predictions(kw):
+    f = NumpyMLP(_net(symmetric=True, **kw))
+    assert f(np.zeros((0, 6)), np.zeros((0, 6))).shape == (0,)
