@@ -290,8 +290,9 @@ class NumpyMLP:
         self.weights = [(w, np.asarray(b, dtype=np.float32)) for w, b in self.weights]
         self._combos = self.arch.combinations().T
         # what the C loop needs to build trig and path features itself
-        self._periodic = np.asarray(self.arch.periodic if self.arch.features == "trig" else (),
-                                    dtype=np.int32)
+        self._periodic = np.asarray(
+            self.arch.periodic if self.arch.features == "trig" else (), dtype=np.int32
+        )
         self._combos_c = np.ascontiguousarray(
             self.arch.combinations() if self.arch.features == "path" else np.zeros((0, 0))
         )

@@ -58,8 +58,14 @@ def _round_hidden_weights(net):
 @pytest.mark.parametrize("features", ["midpoint", "path"])
 @pytest.mark.parametrize("rows", [1, 2, 5, 16, 40])
 def test_wide_network_small_batches_match_torch(hidden, features, rows):
-    arch = Architecture(dof=6, hidden=hidden, features=features, symmetric=True, target="log",
-                        periodic=(3, 4, 5) if features == "path" else ())
+    arch = Architecture(
+        dof=6,
+        hidden=hidden,
+        features=features,
+        symmetric=True,
+        target="log",
+        periodic=(3, 4, 5) if features == "path" else (),
+    )
     net = SVNet(arch, Normalization(-np.ones(6), 2 * np.ones(6), -1.5, 0.5))
     a, b = np.random.default_rng(rows).uniform(-1, 2, (2, rows, 6))
     ours = NumpyMLP.from_net(net)(a, b)
