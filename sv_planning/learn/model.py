@@ -43,8 +43,12 @@ from . import _mlp
 
 FEATURES = ("pair", "midpoint", "trig", "path")
 
-#: Up to this many rows go through the C loop instead of numpy's BLAS.
+#: Up to this many pairs go through the C loop instead of numpy's BLAS; at most
+#: LARGE_SMALL_BATCH for networks of more than LARGE_NETWORK parameters (the crossovers
+#: measured on a 2-core Xeon: about 20 pairs for 128-128, about 7 for 1024-512-256).
 SMALL_BATCH = 16
+LARGE_SMALL_BATCH = 6
+LARGE_NETWORK = 200_000
 
 #: Pairs per BLAS pass for large batches (a symmetric network runs twice as many rows).
 CHUNK = 2048
@@ -307,6 +311,11 @@ class NumpyMLP:
         self.target_mean = float(net.norm.target_mean)
         self.target_std = float(net.norm.target_std)
 
+    def _small_batch(self) -> int:
+        """Up to how many pairs the C loop is faster than BLAS for this network."""
+        large = int(self._dims[:-1] @ self._dims[1:]) > LARGE_NETWORK
+        return min(SMALL_BATCH, LARGE_SMALL_BATCH) if large else SMALL_BATCH
+
     @classmethod
     def from_net(cls, net: SVNet) -> NumpyMLP:
         """Copy the weights of ``net``."""
@@ -328,7 +337,7 @@ class NumpyMLP:
         return np.concatenate(parts, axis=-1, dtype=np.float32)
 
     def _layers(self, x: np.ndarray) -> np.ndarray:
-        if len(x) <= SMALL_BATCH:  # per-call overhead dominates: one C loop
+        if len(x) <= 2 * self._small_batch():  # per-call overhead dominates: one C loop
             out = np.empty(len(x), dtype=np.float32)
             _mlp.forward(
                 self._dims, self._first_w, self._half_w, self._flat_b,
@@ -346,7 +355,7 @@ class NumpyMLP:
     def __call__(self, q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
         """SV′ in m³ for configurations (n, M); float64 result."""
         n = len(q1)
-        if n <= SMALL_BATCH:
+        if n <= self._small_batch():
             out = np.empty(n)
             _mlp.predict(
                 self._dims, self._first_w, self._half_w, self._flat_b,
