@@ -1,11 +1,13 @@
 """``sv-planning benchmark``: our planners with each metric, through ``ompl.tools.Benchmark``.
 
-For every scene, one ``ot.Benchmark`` runs our PRM / RRT / RRT-Connect with each metric,
+For every problem, one ``ot.Benchmark`` runs our PRM / RRT / RRT-Connect with each metric,
 beside OMPL's own C++ PRM and RRT-Connect with Euclidean distance as the reference, with
-the experiment parameters ``robot``, ``scene`` and ``seed``. Our planners' counters
-(collision checks, local-planner attempts and failures, metric calls and time) and the
-solution path's SV′ join OMPL's per-run properties in the ``.log`` files, which
-``ompl_benchmark_statistics`` turns into one SQLite database that Planner Arena opens.
+the experiment parameters ``robot``, ``scene`` and ``problem_seed``. A generated scene gives
+``problems`` problems (seeds ``seed``, ``seed + 1``, ...), a MotionBenchMaker folder one per
+scene and request file; the summary and the plots pool the problems of each scene.
+Our planners' counters (collision checks, local-planner attempts and failures, metric calls
+and time) and the solution path's SV′ join OMPL's per-run properties in the ``.log``
+files, which ``ompl_benchmark_statistics`` turns into one SQLite database that Planner Arena opens.
 """
 
 from __future__ import annotations
@@ -33,10 +35,12 @@ def run_benchmark(
     seed: int = 0,
     progress: bool = True,
     reference: bool = True,
+    problems: int = 1,
 ) -> Path:
-    """Benchmark every planner x metric on every scene; returns the database path.
+    """Benchmark every planner x metric on every problem; returns the database path.
 
-    ``scenes`` holds generated scene names or MotionBenchMaker-style problem folders.
+    ``scenes`` holds generated scene names (each giving ``problems`` problems, seeded
+    ``seed``, ``seed + 1``, ...) or MotionBenchMaker-style problem folders.
     """
     from ompl import _benchmark_statistics as stats
     from ompl import geometric as og
@@ -68,13 +72,17 @@ def run_benchmark(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     logs = []
-    for scene, problem in _problems(robot, scenes, seed, generate_problem):
+    if problems < 1:
+        raise PlanningError(f"problems must be >= 1, got {problems}")
+    for scene, name, problem_seed, problem in _problems(
+        robot, scenes, seed, problems, generate_problem
+    ):
         ss = make_setup(robot, problem.scene, start=problem.start, goal=problem.goal)
         si = ss.getSpaceInformation()
-        bench = ot.Benchmark(ss, f"{robot.name}-{scene}")
+        bench = ot.Benchmark(ss, f"{robot.name}-{name}")
         bench.addExperimentParameter("robot", "STRING", robot.name)
         bench.addExperimentParameter("scene", "STRING", scene)
-        bench.addExperimentParameter("seed", "INTEGER", str(seed))
+        bench.addExperimentParameter("problem_seed", "INTEGER", str(problem_seed))
         for metric_name in metrics:
             for planner in planners:
                 if metric_name == "euclidean":
@@ -103,7 +111,7 @@ def run_benchmark(
         request.displayProgress = progress
         request.saveConsoleOutput = False
         bench.benchmark(request)
-        log = out / f"{robot.name}-{scene}.log"
+        log = out / f"{robot.name}-{name}.log"
         bench.saveResultsToFile(str(log))
         recorder.merge(log)
         logs.append(str(log))
@@ -113,12 +121,12 @@ def run_benchmark(
     return db
 
 
-def _problems(robot, scenes, seed, generate_problem):
-    """(name, PlanningProblem) for each entry of ``scenes``.
+def _problems(robot, scenes, seed, problems, generate_problem):
+    """(scene, problem name, seed, PlanningProblem) for each problem of ``scenes``.
 
-    An entry is a generated scene's name, or a folder laid out as MotionBenchMaker does:
-    ``sceneNNNN.yaml`` (MoveIt PlanningScene) beside ``requestNNNN.yaml``
-    (MotionPlanRequest), one problem per pair.
+    An entry is a generated scene's name (``problems`` problems, seeds from ``seed`` on),
+    or a folder laid out as MotionBenchMaker does: ``sceneNNNN.yaml`` (MoveIt
+    PlanningScene) beside ``requestNNNN.yaml`` (MotionPlanRequest), one problem per pair.
     """
     from .errors import SceneError
     from .planning import PlanningProblem, read_request, read_scene
@@ -126,7 +134,9 @@ def _problems(robot, scenes, seed, generate_problem):
     for entry in scenes:
         folder = Path(entry)
         if not folder.is_dir():
-            yield entry, generate_problem(robot, entry, seed=seed)
+            for k in range(problems):
+                name = entry if problems == 1 else f"{entry}-{seed + k}"
+                yield entry, name, seed + k, generate_problem(robot, entry, seed=seed + k)
             continue
         pairs = sorted(folder.glob("scene*.yaml"))
         if not pairs:
@@ -138,11 +148,31 @@ def _problems(robot, scenes, seed, generate_problem):
                 raise SceneError(f"{scene_file} has no {request.name} beside it")
             start, goal = read_request(request, robot)
             problem = PlanningProblem(read_scene(scene_file), start, goal, robot.name)
-            yield f"{folder.name}{number}", problem
+            yield folder.name, f"{folder.name}{number}", seed, problem
+
+
+def _runs(con: sqlite3.Connection, extra: list[str]) -> list[tuple]:
+    """(scene, planner, solved, time, length, *extra) of every run.
+
+    The scene is the experiment's ``scene`` parameter (its name in databases without one).
+    """
+    ecols = {r[1] for r in con.execute("pragma table_info(experiments)")}
+    scene = "e.scene" if "scene" in ecols else "e.name"
+    query = (
+        f"select {scene}, p.name, r.solved, r.time, r.solution_length"
+        + "".join(f", r.{c}" for c in extra)
+        + " from runs r join experiments e on r.experimentid = e.id"
+        " join plannerConfigs p on r.plannerid = p.id"
+    )
+    return [(row[0], row[1].removeprefix("geometric_"), *row[2:]) for row in con.execute(query)]
 
 
 def summary(db: str | Path) -> list[dict]:
-    """Per experiment and planner: success, time quartiles, checks, failures, path size."""
+    """Per scene and planner: success, time quartiles, checks, failures, path size.
+
+    Runs of every problem of a scene are pooled; times, lengths and checks are over the
+    solved runs.
+    """
     con = sqlite3.connect(str(db))
     cols = {r[1] for r in con.execute("pragma table_info(runs)")}
     pick = [
@@ -150,20 +180,14 @@ def summary(db: str | Path) -> list[dict]:
         for c in ("collision_checks", "local_planner_attempts", "local_planner_failures", "path_sv")
         if c in cols
     ]
-    query = (
-        "select e.name, p.name, r.solved, r.time, r.solution_length"
-        + "".join(f", r.{c}" for c in pick)
-        + " from runs r join experiments e on r.experimentid = e.id"
-        " join plannerConfigs p on r.plannerid = p.id"
-    )
     groups: dict[tuple[str, str], list] = {}
-    for row in con.execute(query):
-        groups.setdefault((row[0], row[1].removeprefix("geometric_")), []).append(row[2:])
+    for row in _runs(con, pick):
+        groups.setdefault((row[0], row[1]), []).append(row[2:])
     out = []
-    for (experiment, planner), rows in sorted(groups.items()):
+    for (scene, planner), rows in sorted(groups.items()):
         solved = [r for r in rows if r[0]]
         entry = {
-            "experiment": experiment,
+            "scene": scene,
             "planner": planner,
             "runs": len(rows),
             "solved": len(solved),
@@ -193,31 +217,82 @@ def summary(db: str | Path) -> list[dict]:
     return out
 
 
-def plot(db: str | Path, path: str | Path) -> Path:
-    """Box plots of the time to solution of each planner, one panel per experiment."""
+def _pyplot():
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    return plt
+
+
+def plot(db: str | Path, path: str | Path) -> Path:
+    """Box plots of the time to solution of each planner, one panel per scene."""
+    plt = _pyplot()
     con = sqlite3.connect(str(db))
-    rows = con.execute(
-        "select e.name, p.name, r.time, r.solved from runs r join experiments e on "
-        "r.experimentid = e.id join plannerConfigs p on r.plannerid = p.id"
-    ).fetchall()
-    experiments = sorted({r[0] for r in rows})
-    fig, axes = plt.subplots(
-        1, len(experiments), figsize=(6 * len(experiments), 4.5), squeeze=False
-    )
-    for ax, exp in zip(axes[0], experiments):
-        names = sorted({r[1] for r in rows if r[0] == exp})
+    rows = _runs(con, [])
+    scenes = sorted({r[0] for r in rows})
+    fig, axes = plt.subplots(1, len(scenes), figsize=(6 * len(scenes), 4.5), squeeze=False)
+    for ax, scene in zip(axes[0], scenes):
+        names = sorted({r[1] for r in rows if r[0] == scene})
         data = [
-            [r[2] for r in rows if r[0] == exp and r[1] == n and r[3]] or [np.nan] for n in names
+            [r[3] for r in rows if r[0] == scene and r[1] == n and r[2]] or [np.nan] for n in names
         ]
-        ax.boxplot(data, tick_labels=[n.removeprefix("geometric_") for n in names])
+        ax.boxplot(data, tick_labels=names)
         ax.set_yscale("log")
-        ax.set_title(f"{exp}: time to solution (s)")
+        ax.set_title(f"{scene}: time to solution (s)")
         ax.tick_params(axis="x", rotation=60)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def success_curves(db: str | Path) -> dict[str, dict[str, tuple[np.ndarray, np.ndarray]]]:
+    """Per scene and planner, the share of runs solved by each time: (times, shares).
+
+    A run counts from the moment it found its solution; unsolved runs never count, so a
+    curve ends at the planner's success rate within the time limit.
+    """
+    con = sqlite3.connect(str(db))
+    limit = max((r[0] for r in con.execute("select timelimit from experiments")), default=1.0)
+    grid = np.linspace(0.0, float(limit), 201)
+    curves: dict[str, dict[str, tuple[np.ndarray, np.ndarray]]] = {}
+    groups: dict[tuple[str, str], list] = {}
+    for scene, planner, solved, time, *_ in _runs(con, []):
+        groups.setdefault((scene, planner), []).append(time if solved else np.inf)
+    for (scene, planner), times in sorted(groups.items()):
+        t = np.sort(np.asarray(times, dtype=float))
+        share = np.searchsorted(t, grid, side="right") / len(t)
+        curves.setdefault(scene, {})[planner] = (grid, share)
+    return curves
+
+
+def plot_success(db: str | Path, path: str | Path) -> Path:
+    """Success over time (share of runs solved by time t), one panel per scene.
+
+    Each planner keeps one colour; SV′ solid, Euclidean dashed, OMPL's C++ planners dotted.
+    """
+    plt = _pyplot()
+    curves = success_curves(db)
+    scenes = sorted(curves)
+    fig, axes = plt.subplots(1, len(scenes), figsize=(5 * len(scenes), 4), squeeze=False)
+    colours = {"PRM": "tab:blue", "RRT": "tab:orange", "RRTConnect": "tab:green"}
+    for ax, scene in zip(axes[0], scenes):
+        for planner, (t, share) in curves[scene].items():
+            base, _, metric = planner.partition("[")
+            style = {"sv]": "-", "euclidean]": "--", "prefilter]": "-."}.get(metric, ":")
+            ax.step(
+                t, share, where="post", linestyle=style, color=colours.get(base, "tab:gray"),
+                label=planner if metric else f"{planner} (OMPL)",
+            )  # fmt: skip
+        ax.set_ylim(-0.02, 1.02)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("share of runs solved")
+        ax.set_title(scene)
+        ax.grid(alpha=0.3)
+    axes[0][-1].legend(fontsize=7, loc="lower right")
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=110)

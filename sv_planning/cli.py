@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -393,20 +394,24 @@ def _cmd_plan(args) -> int:
 def _cmd_benchmark(args) -> int:
     import platform
 
-    from .benchmarking import plot, run_benchmark, summary
+    from .benchmarking import plot, plot_success, run_benchmark, summary
 
     db = run_benchmark(
         args.robot, args.scenes, args.planners.split(","), args.metrics.split(","), args.time,
         args.runs, args.out, seed=args.seed, progress=not args.quiet,
-        reference=not args.no_reference,
+        reference=not args.no_reference, problems=args.problems,
     )  # fmt: skip
     rows = summary(db)
+    from importlib.metadata import version
+
     print(
-        f"\n{args.robot}: {args.runs} runs per planner, {args.time} s each, seed {args.seed}; "
-        f"{platform.processor() or platform.machine()}, Python {platform.python_version()}"
+        f"\n{args.robot}: {args.problems} problem(s) per scene from seed {args.seed}, "
+        f"{args.runs} runs per planner and problem, {args.time} s each; "
+        f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+        f"Python {platform.python_version()}, OMPL {version('ompl')}"
     )
     print(
-        f"{'experiment':18} {'planner':22} {'solved':>7} {'time q1/med/q3 s':>22} "
+        f"{'scene':18} {'planner':22} {'solved':>7} {'time q1/med/q3 s':>22} "
         f"{'checks':>8} {'fail %':>7} {'length':>7} {'path SV′':>9}"
     )
 
@@ -421,13 +426,14 @@ def _cmd_benchmark(args) -> int:
         )
         fail = r.get("local_failure_fraction")
         print(
-            f"{r['experiment']:18} {r['planner']:22} {r['solved']:3d}/{r['runs']:<3d} "
+            f"{r['scene']:18} {r['planner']:22} {r['solved']:3d}/{r['runs']:<3d} "
             f"{times:>22} {fmt(r.get('checks_per_solved'), '8.0f')} "
             f"{fmt(100 * fail if fail is not None else None, '7.1f')} "
             f"{fmt(r.get('path_length'), '7.2f')} {fmt(r.get('path_sv'), '9.3f')}"
         )
     png = plot(db, Path(args.out) / f"{args.robot}_time.png")
-    print(f"\ndatabase (Planner Arena): {db}\nplot: {png}")
+    curves = plot_success(db, Path(args.out) / f"{args.robot}_success.png")
+    print(f"\ndatabase (Planner Arena): {db}\nplots: {png}, {curves}")
     if args.json:
         print(json.dumps({"database": str(db), "summary": rows}))
     return 0
@@ -524,7 +530,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--planners", default="prm,rrt,rrtconnect")
     p.add_argument("--metrics", default="sv,euclidean")
     p.add_argument("--time", type=float, default=5.0, help="seconds per run")
-    p.add_argument("--runs", type=int, default=10, help="runs per planner and scene")
+    p.add_argument("--runs", type=int, default=10, help="runs per planner and problem")
+    p.add_argument(
+        "--problems",
+        type=int,
+        default=1,
+        help="problems per generated scene, seeded --seed, --seed + 1, ... (1)",
+    )
     p.add_argument("--out", required=True, help="folder for logs, database and plots")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(

@@ -1,6 +1,8 @@
 import json
 import sqlite3
 
+import numpy as np
+
 from sv_planning.cli import main
 
 
@@ -99,7 +101,7 @@ def test_benchmark_reads_motionbenchmaker_folders(tmp_path, capsys):
         == 0
     )
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert [r["experiment"] for r in result["summary"]] == ["lshape-windows0001"]
+    assert [r["scene"] for r in result["summary"]] == ["windows"]
     (folder / "request0001.yaml").unlink()
     assert (
         main(
@@ -117,3 +119,22 @@ def test_benchmark_reads_motionbenchmaker_folders(tmp_path, capsys):
         == 2
     )
     assert "no request0001.yaml beside it" in capsys.readouterr().err
+
+
+def test_benchmark_pools_the_problems_of_a_scene(tmp_path, capsys):
+    from sv_planning.benchmarking import success_curves
+
+    out = tmp_path / "bench"
+    args = ["benchmark", "--robot", "lshape", "--scenes", "window", "--planners", "rrtconnect"]
+    args += ["--metrics", "euclidean", "--runs", "2", "--problems", "2", "--time", "2"]
+    assert main(args + ["--no-reference", "--out", str(out), "--quiet", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert [(r["scene"], r["runs"]) for r in result["summary"]] == [("window", 4)]
+    assert (out / "lshape-window-0.log").exists() and (out / "lshape-window-1.log").exists()
+    assert (out / "lshape_success.png").stat().st_size > 0
+    con = sqlite3.connect(out / "lshape.db")
+    seeds = sorted(int(r[0]) for r in con.execute("select problem_seed from experiments"))
+    assert seeds == [0, 1]
+    t, share = success_curves(out / "lshape.db")["window"]["RRTConnect[euclidean]"]
+    assert t[0] == 0 and t[-1] == 2.0 and (np.diff(share) >= 0).all()
+    assert share[-1] == result["summary"][0]["solved"] / 4

@@ -82,6 +82,32 @@ def test_window_puts_start_and_goal_on_either_side(lshape):
     assert p.start[0] < wall_x < p.goal[0]
 
 
+def test_windows_puts_start_and_goal_beyond_both_walls(lshape):
+    p = generate_problem(lshape, "windows", seed=1)
+    walls = sorted({o.pose.position[0] for o in p.scene.obstacles})
+    assert len(walls) == 2 and walls[1] - walls[0] > 0.7
+    assert p.start[0] < walls[0] and p.goal[0] > walls[1]
+
+
+@pytest.mark.parametrize("robot_name", ["panda", "iiwa14"])
+@pytest.mark.parametrize("name", ["bookshelf", "box_pick", "table_under_pick"])
+def test_pick_problems_put_the_tool_in_their_regions(robot_name, name, request):
+    from sv_planning.planning.generators import generate_scene, tool_points
+
+    robot = request.getfixturevalue(robot_name)
+    p = generate_problem(robot, name, seed=2)
+    for redraw in range(8):  # the scene generate_problem settled on
+        scene, hints = generate_scene(robot, name, seed=2, redraw=redraw)
+        if [o.pose for o in scene] == [o.pose for o in p.scene]:
+            break
+    start, goal = tool_points(robot, np.stack([p.start, p.goal]))
+    assert hints["start_region"](start[None])[0] and hints["goal_region"](goal[None])[0]
+    assert not hints["goal_region"](start[None])[0]  # the tool must move between regions
+    if name == "box_pick":  # deep in the box: below the rim of the walls
+        rim = max(o.pose.position[2] + o.size[2] / 2 for o in p.scene.obstacles)
+        assert goal[2] < rim - 0.09 < start[2]
+
+
 def test_unknown_scene(panda):
     with pytest.raises(SceneError, match="built-in scenes: table, shelf, cage, box"):
         generate_problem(panda, "kitchen")
