@@ -7,7 +7,9 @@ pretrained checkpoints in models/ when present (otherwise on freshly initialised
 of the same shape: speed does not depend on the weights), with Euclidean distance measured
 in the same run as the yardstick. Single-pair latency is the median of many calls of
 ``SVModel.predict`` on one pair; throughput is pairs per second for batches of 100 000.
-Set the number of threads with --threads (default: torch's default, all cores).
+Set the number of threads with --threads (default: torch's default, all cores). The last
+column is how much serving the later layers' weights as float16 (NumpyMLP) moves the
+predictions from the float32 torch network's, in %, mean and max over the batch.
 """
 
 from __future__ import annotations
@@ -102,6 +104,14 @@ def main():
             "single_us": _latency(model.predict, a1, b1, repeats) * 1e6,
             "pairs_per_s": _throughput(model.predict, ab, bb),
         }
+        # what serving the later layers' weights as float16 does to the predictions
+        served = model.predict(ab, bb)
+        with torch.no_grad():
+            exact = model.predict_torch(torch.tensor(ab).float(), torch.tensor(bb).float())
+            exact = exact.double().numpy()
+        change = np.abs(served - exact) / exact
+        entry["float16_change_mean"] = float(change.mean())
+        entry["float16_change_max"] = float(change.max())
         if args.device != "cpu":
             dev = torch.device(args.device)
             model.net.to(dev)
@@ -122,13 +132,18 @@ def main():
     )
     print(
         f"{'metric':10} {'hidden':16} {'params':>8} {'single µs':>10} {'× Euclid':>9} "
-        f"{'pairs/s':>12}"
+        f"{'pairs/s':>12} {'float16 Δ mean/max %':>21}"
     )
     for name, r in rows.items():
         hidden = "-".join(map(str, r.get("hidden", []))) or "-"
+        change = (
+            f"{100 * r['float16_change_mean']:.4f}/{100 * r['float16_change_max']:.4f}"
+            if "float16_change_mean" in r
+            else "-"
+        )
         print(
             f"{name:10} {hidden:16} {r.get('parameters', 0):8d} {r['single_us']:10.1f} "
-            f"{r['single_us'] / eu:9.1f} {r['pairs_per_s']:12.3g}"
+            f"{r['single_us'] / eu:9.1f} {r['pairs_per_s']:12.3g} {change:>21}"
         )
     if args.json:
         print(json.dumps({"robot": robot.name, "batch": batch, "rows": rows}))
