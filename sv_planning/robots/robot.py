@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import ConfigurationError
-from .kinematics import ChainKinematics
+from .kinematics import ChainKinematics, compose
 
 #: Configurations this far outside the bounds (rounding in user code) are still accepted.
 BOUNDS_TOLERANCE = 1e-9
@@ -169,11 +169,22 @@ class Robot:
 
         """
         rot, pos = self.joint_placements(q)
-        jr, jp = rot[:, self._geom_joint], pos[:, self._geom_joint]
-        out = np.empty(jr.shape[:2] + (3, 4))
-        out[..., :3] = jr @ self._geom_rot
-        out[..., 3] = jp + np.einsum("ngij,gj->ngi", jr, self._geom_pos)
+        joint, mount_rot, mount_pos = self.geometry_mounts
+        r, p = compose(rot[:, joint], pos[:, joint], mount_rot, mount_pos)
+        out = np.empty(r.shape[:2] + (3, 4))
+        out[..., :3] = r
+        out[..., 3] = p
         return out
+
+    @property
+    def kinematics(self) -> ChainKinematics:
+        """The batched forward kinematics behind :meth:`joint_placements`."""
+        return self._kinematics
+
+    @property
+    def geometry_mounts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Where each collision geometry sits: its joint (G,), rotation (G, 3, 3), offset (G, 3)."""
+        return self._geom_joint, self._geom_rot, self._geom_pos
 
     def sample_uniform(self, n: int, rng: np.random.Generator | int | None = None) -> np.ndarray:
         """``n`` configurations drawn uniformly within the bounds, shape (n, dof)."""

@@ -13,6 +13,10 @@ conservative within Δ/250 for cylinders (see :mod:`.shapes`).
 Cost: each pose costs one interval per grid column that the shape's shadow covers, so a
 label costs O(N · A / Δ²) for a robot of projected area A, plus O(Δ⁻³) bits of the
 motion's bounding box to clear; ``benchmarks/label_speed.py`` measures it.
+
+Two backends compute the same labels: by default the C kernel (``_voxel.c``), one motion
+at a time on one core; with ``device="cuda"`` (or ``"cpu"``) the same arithmetic in torch
+(:mod:`._torch`), many motions at once. Their cube counts are identical, bit for bit.
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import LabelerSettingsError
+from ..robots.kinematics import compose
 from ..robots.robot import Robot
 from . import _voxel
 from .shapes import Parts, pack_robot
@@ -49,9 +54,16 @@ class SweptVolumeLabeler:
         robot: the robot whose collision geometry sweeps.
         resolution: Δ, the cube side in metres (paper: 0.025).
         steps: N, the motion is sampled at N + 1 configurations (paper: 100).
+        device: None for the C kernel; a torch device (``"cuda"``, ``"cuda:1"``, ``"cpu"``)
+            for the torch backend, which labels many motions at once and gives the same
+            counts as the C kernel, bit for bit.
+        batch_memory: the torch backend's scratch budget in bytes, which bounds its peak
+            memory to about this much (default: 8 GiB on a GPU, 512 MiB on the CPU).
 
     Raises:
-        LabelerSettingsError: a non-positive or non-finite resolution, or steps < 1.
+        LabelerSettingsError: a non-positive or non-finite resolution, steps < 1, or a
+            device that cannot be used (torch missing, no CUDA, not a CPU or CUDA device),
+            or a batch_memory below 1 MiB.
 
     Example:
         >>> labeler = SweptVolumeLabeler(load_robot("lshape"))
@@ -59,7 +71,14 @@ class SweptVolumeLabeler:
 
     """
 
-    def __init__(self, robot: Robot, resolution: float = 0.025, steps: int = 100):
+    def __init__(
+        self,
+        robot: Robot,
+        resolution: float = 0.025,
+        steps: int = 100,
+        device=None,
+        batch_memory: int | None = None,
+    ):
         if not isinstance(robot, Robot):
             raise LabelerSettingsError(f"robot must be a Robot (see load_robot), got {robot!r}")
         try:
@@ -76,11 +95,24 @@ class SweptVolumeLabeler:
         self.resolution = resolution
         self.steps = int(steps)
         self.parts: Parts = pack_robot(robot, resolution)
+        self.device = None
+        self._torch = None
+        if device is not None:
+            from ._torch import TorchSweep, check_memory, resolve_device
+
+            self.device = resolve_device(device)
+            memory = check_memory(batch_memory, self.device)
+            self._torch = TorchSweep(robot, self.parts, resolution, self.steps, self.device, memory)
+        elif batch_memory is not None:
+            raise LabelerSettingsError(
+                "batch_memory applies to the torch backend only; pass device='cuda' or 'cpu'"
+            )
 
     def __repr__(self) -> str:
+        device = "" if self.device is None else f", device={str(self.device)!r}"
         return (
             f"SweptVolumeLabeler({self.robot.name!r}, resolution={self.resolution}, "
-            f"steps={self.steps})"
+            f"steps={self.steps}{device})"
         )
 
     @property
@@ -94,10 +126,10 @@ class SweptVolumeLabeler:
         """Kernel placements of every part, (n, parts, 12): row-major rotation, translation."""
         geo = self.robot.geometry_placements(q)[:, self.parts.geometry_index]  # (n, P, 3, 4)
         off = self.parts.offsets
+        rot, pos = compose(geo[..., :3], geo[..., 3], off[:, :, :3], off[:, :, 3])
         out = np.empty(geo.shape[:2] + (12,))
-        rot = geo[..., :3] @ off[:, :, :3]
         out[..., :9] = rot.reshape(rot.shape[:2] + (9,))
-        out[..., 9:] = geo[..., 3] + np.einsum("npij,pj->npi", geo[..., :3], off[:, :, 3])
+        out[..., 9:] = pos
         return out
 
     def _motion_placements(self, q1: np.ndarray, q2: np.ndarray, steps: int) -> np.ndarray:
@@ -118,13 +150,20 @@ class SweptVolumeLabeler:
             progress: show a progress bar (tqdm).
         """
         q1, q2 = self._pairs(q1, q2)
-        cells = np.empty(len(q1), dtype=np.int64)
-        touched = np.empty(len(q1), dtype=np.int64)
         bar = None
         if progress:
             from tqdm import tqdm
 
             bar = tqdm(total=len(q1), unit="label", desc=f"SV {self.robot.name}")
+        if self._torch is not None:
+            try:
+                cells, touched = self._torch.stats(q1, q2, None if bar is None else bar.update)
+            finally:
+                if bar is not None:
+                    bar.close()
+            return SweepStats(cells=cells, cells_touched=touched)
+        cells = np.empty(len(q1), dtype=np.int64)
+        touched = np.empty(len(q1), dtype=np.int64)
         for lo, hi in _chunks(len(q1), CHUNK):
             place = self._motion_placements(q1[lo:hi], q2[lo:hi], self.steps)
             # slices of the contiguous outputs: the kernel writes into them directly
@@ -174,6 +213,8 @@ class SweptVolumeLabeler:
         a, b = self._pairs(q1, q2)
         if len(a) != 1:
             raise LabelerSettingsError(f"cells() takes one motion, got {len(a)}")
+        if self._torch is not None:
+            return self._torch.cells(a, b)
         place = self._motion_placements(a, b, self.steps)[0]
         (i0, j0, k0), (ni, nj, nk), words, raw, count = _voxel.sweep_grid(
             self.parts.buffers, np.ascontiguousarray(place), self.steps + 1, self.resolution
