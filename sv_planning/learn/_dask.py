@@ -134,9 +134,15 @@ def label_on_cluster(
     try:
         for future, result in running:
             k = shard_of.pop(future)
-            if future.status != "finished":
+            if future.status == "error":
                 exc = future.exception()
                 raise DatasetError(_failure_message(k, exc)) from exc
+            if future.status != "finished":  # cancelled: the scheduler is gone, or restarted
+                raise DatasetError(
+                    f"shard {k} ({_dataset.shard_name(k)}) was {future.status} on the Dask "
+                    "cluster: is the scheduler still running? The shards completed so far are "
+                    "kept, and the same command resumes from them"
+                )
             future.release()
             yield k, result
             del result
