@@ -15,6 +15,10 @@ success over time).
 The table gives, per scene and planner, the share of attempts solved, and collision checks
 per solved attempt, for each metric; ``--json`` prints every summary row as one JSON
 object on the last line. ``--quick``: one problem, one run, 1 s, one scene per robot.
+``--metrics`` picks the metrics (``prefilter``: SV′ on the candidates a weighted
+Euclidean pass keeps), ``--no-reference`` leaves out OMPL's planners, and ``--also DIR``
+adds the databases of an earlier run (same layout) to the table, so a second run with other
+metrics joins the first.
 """
 
 from __future__ import annotations
@@ -52,6 +56,9 @@ def main() -> None:
     p.add_argument("--time", type=float, default=5.0)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default="bench/comparison")
+    p.add_argument("--metrics", default="sv,euclidean")
+    p.add_argument("--no-reference", action="store_true")
+    p.add_argument("--also", nargs="*", default=[], help="output folders of earlier runs")
     p.add_argument("--quick", action="store_true")
     p.add_argument("--json", action="store_true")
     args = p.parse_args()
@@ -63,12 +70,17 @@ def main() -> None:
         scenes = SCENES[robot][:1] if args.quick else SCENES[robot]
         out = Path(args.out) / robot
         db = run_benchmark(
-            robot, scenes, ["prm", "rrt", "rrtconnect"], ["sv", "euclidean"], args.time,
+            robot, scenes, ["prm", "rrt", "rrtconnect"], args.metrics.split(","), args.time,
             args.runs, out, seed=args.seed, problems=args.problems,
+            reference=not args.no_reference,
         )  # fmt: skip
         plot(db, out / f"{robot}_time.png")
         plot_success(db, out / f"{robot}_success.png")
         rows += [{"robot": robot, **r} for r in summary(db)]
+        for folder in args.also:
+            earlier = Path(folder) / robot / f"{robot}.db"
+            if earlier.is_file():
+                rows += [{"robot": robot, **r} for r in summary(earlier)]
     print(
         f"\n{args.problems} problems per scene (seeds {args.seed}..), {args.runs} runs each, "
         f"{args.time} s per run; {platform.processor() or platform.machine()}, "
@@ -76,16 +88,15 @@ def main() -> None:
         f"{time.perf_counter() - started:.0f} s in all"
     )
     print("solved / attempts, collision checks per solved attempt\n")
-    head = "| robot | scene | planner | SV′ | Euclidean | OMPL C++ (Euclidean) |"
-    print(head + "\n|" + "---|" * 6)
     index = {(r["robot"], r["scene"], r["planner"]): r for r in rows}
+    metrics = [m for m in ("sv", "prefilter", "euclidean") if any(f"[{m}]" in k[2] for k in index)]
+    names = {"sv": "SV′", "prefilter": "SV′ prefiltered", "euclidean": "Euclidean"}
+    head = "| robot | scene | planner | " + " | ".join(names[m] for m in metrics)
+    print(head + " | OMPL C++ (Euclidean) |\n|" + "---|" * (4 + len(metrics)))
     for robot, scene in sorted({(r["robot"], r["scene"]) for r in rows}):
         for planner in ("PRM", "RRT", "RRTConnect"):
-            cells = [
-                _cell(index.get((robot, scene, f"{planner}[sv]"))),
-                _cell(index.get((robot, scene, f"{planner}[euclidean]"))),
-                _cell(index.get((robot, scene, planner))),
-            ]
+            cells = [_cell(index.get((robot, scene, f"{planner}[{m}]"))) for m in metrics]
+            cells.append(_cell(index.get((robot, scene, planner))))
             print(f"| {robot} | {scene} | {planner} | " + " | ".join(cells) + " |")
     if args.json:
         print(json.dumps({"settings": vars(args), "summary": rows}))
