@@ -257,10 +257,13 @@ def success_curves(db: str | Path) -> dict[str, dict[str, tuple[np.ndarray, np.n
     """
     con = sqlite3.connect(str(db))
     limit = max((r[0] for r in con.execute("select timelimit from experiments")), default=1.0)
-    grid = np.linspace(0.0, float(limit), 201)
+    runs = _runs(con, [])
+    # a run may finish a little past the limit; the curves reach its success all the same
+    last = max([float(limit)] + [r[3] for r in runs if r[2]])
+    grid = np.linspace(0.0, last, 201)
     curves: dict[str, dict[str, tuple[np.ndarray, np.ndarray]]] = {}
     groups: dict[tuple[str, str], list] = {}
-    for scene, planner, solved, time, *_ in _runs(con, []):
+    for scene, planner, solved, time, *_ in runs:
         groups.setdefault((scene, planner), []).append(time if solved else np.inf)
     for (scene, planner), times in sorted(groups.items()):
         t = np.sort(np.asarray(times, dtype=float))

@@ -136,5 +136,5 @@ def test_benchmark_pools_the_problems_of_a_scene(tmp_path, capsys):
     seeds = sorted(int(r[0]) for r in con.execute("select problem_seed from experiments"))
     assert seeds == [0, 1]
     t, share = success_curves(out / "lshape.db")["window"]["RRTConnect[euclidean]"]
-    assert t[0] == 0 and t[-1] == 2.0 and (np.diff(share) >= 0).all()
+    assert t[0] == 0 and t[-1] >= 2.0 and (np.diff(share) >= 0).all()
     assert share[-1] == result["summary"][0]["solved"] / 4
