@@ -31,7 +31,7 @@ import numpy as np
 from ..errors import LabelerSettingsError
 from ..robots.kinematics import chain_placements, compose
 from ..robots.robot import Robot
-from .shapes import KIND_SPHERE, Parts
+from .shapes import KIND_SPHERE, Parts, part_mounts
 
 #: Default scratch memory of one chunk, bytes: the peak use stays near this.
 DEFAULT_MEMORY = {"cpu": 512 << 20, "cuda": 8 << 30}
@@ -253,12 +253,9 @@ class TorchSweep:
         self.joints = robot.kinematics.converted(f64)
         self.njoints = len(self.joints)
         self.eye = f64(np.eye(3))
-        joint, mount_rot, mount_pos = robot.geometry_mounts
+        joint, mount_rot, mount_pos = part_mounts(robot, parts)
         self.mount_joint = i64(joint)
         self.mount_rot, self.mount_pos = f64(mount_rot), f64(mount_pos)
-        self.part_geometry = i64(parts.geometry_index)
-        self.offset_rot = f64(parts.offsets[:, :, :3])
-        self.offset_pos = f64(parts.offsets[:, :, 3])
         kind, radius, vert_off, verts, face_off, faces, edge_off, edges = parts.buffers
         self.shapes: list[_Shape] = []
         for p in range(len(parts)):
@@ -306,7 +303,8 @@ class TorchSweep:
     def placements(self, path: np.ndarray):
         """Rotations (n, P, 9) and translations (n, P, 3) of every part at configurations (n, dof).
 
-        The operations of ``SweptVolumeLabeler.part_placements`` on numpy arrays, so its bits.
+        The operations of ``SweptVolumeLabeler.part_placements`` on numpy arrays, so its bits:
+        the joints' placements (:func:`chain_placements`), then each part's mount.
         """
         torch = self.torch
         n = len(path)
@@ -317,8 +315,6 @@ class TorchSweep:
         chain_placements(self.joints, q, sines, cosines, self.eye, rot, pos)
         j = self.mount_joint
         r, p = compose(rot[:, j], pos[:, j], self.mount_rot, self.mount_pos)
-        g = self.part_geometry
-        r, p = compose(r[:, g], p[:, g], self.offset_rot, self.offset_pos)
         return r.reshape(n, -1, 9), p
 
     # ---- one chunk of motions ------------------------------------------------------------------

@@ -30,7 +30,7 @@ from ..errors import LabelerSettingsError
 from ..robots.kinematics import compose
 from ..robots.robot import Robot
 from . import _voxel
-from .shapes import Parts, pack_robot
+from .shapes import Parts, pack_robot, part_mounts
 
 #: The version of the labeling semantics, recorded with every dataset.
 LABELER_VERSION = "1"
@@ -124,10 +124,10 @@ class SweptVolumeLabeler:
 
     def part_placements(self, q: np.ndarray) -> np.ndarray:
         """Kernel placements of every part, (n, parts, 12): row-major rotation, translation."""
-        geo = self.robot.geometry_placements(q)[:, self.parts.geometry_index]  # (n, P, 3, 4)
-        off = self.parts.offsets
-        rot, pos = compose(geo[..., :3], geo[..., 3], off[:, :, :3], off[:, :, 3])
-        out = np.empty(geo.shape[:2] + (12,))
+        joint, mount_rot, mount_pos = part_mounts(self.robot, self.parts)
+        rot, pos = self.robot.joint_placements(q)
+        rot, pos = compose(rot[:, joint], pos[:, joint], mount_rot, mount_pos)
+        out = np.empty(rot.shape[:2] + (12,))
         out[..., :9] = rot.reshape(rot.shape[:2] + (9,))
         out[..., 9:] = pos
         return out

@@ -35,6 +35,7 @@ import numpy as np
 from scipy.spatial import ConvexHull
 
 from ..errors import RobotDescriptionError
+from ..robots.kinematics import compose
 
 KIND_POLYTOPE = 0
 KIND_SPHERE = 1
@@ -252,3 +253,15 @@ def pack_robot(robot, resolution: float) -> Parts:
     if not parts:
         raise RobotDescriptionError(f"robot {robot.name!r} has no collision geometry")
     return pack_parts(parts, excess)
+
+
+def part_mounts(robot, parts: Parts) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each part's joint (P,) and its placement in that joint's frame, (P, 3, 3) and (P, 3).
+
+    The geometry's placement on its joint composed with the part's offset on the geometry,
+    once, so that a pose costs one composition per part (the torch backend uses it too).
+    """
+    joint, rot, pos = robot.geometry_mounts
+    g = parts.geometry_index
+    rot, pos = compose(rot[g], pos[g], parts.offsets[:, :, :3], parts.offsets[:, :, 3])
+    return joint[g], rot, pos
