@@ -134,8 +134,9 @@ def _cmd_label(args) -> int:
     )
     start = time.perf_counter()
     manifest = build_dataset(
-        spec, args.out, workers=args.workers, progress=not args.quiet, scheduler=args.scheduler
-    )
+        spec, args.out, workers=args.workers, progress=not args.quiet, scheduler=args.scheduler,
+        device=args.device,
+    )  # fmt: skip
     elapsed = time.perf_counter() - start
     print(
         f"{args.out}: {manifest['rows']} rows in {len(manifest['shards'])} shards "
@@ -465,6 +466,11 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="ADDRESS",
         help="label on this dask.distributed scheduler (tcp://host:8786) instead of local "
         "processes; needs sv-planning[dask]",
+    )
+    p.add_argument(
+        "--device",
+        help="label in this process with the torch backend on this device (cuda, cuda:1, cpu); "
+        "the same labels as the default C kernel",
     )
     p.add_argument(
         "--local-fraction", type=float, default=0.0, help="share of short motions (c2 near c1)"

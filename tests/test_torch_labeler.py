@@ -170,3 +170,22 @@ def test_bad_batch_memory(lshape, memory):
 def test_batch_memory_needs_the_torch_backend(lshape):
     with pytest.raises(sv.SVPlanningError, match="batch_memory applies to the torch backend"):
         sv.SweptVolumeLabeler(lshape, batch_memory=1 << 30)
+
+
+def test_label_command_on_torch_writes_the_same_shards(tmp_path, capsys):
+    from sv_planning.cli import main
+
+    common = ["label", "--robot", "panda", "--pairs", "6", "--shard-size", "3", "--steps", "4"]
+    common += ["--resolution", "0.05", "--local-fraction", "0.5", "--quiet"]
+    assert main(common + ["--out", str(tmp_path / "c"), "--workers", "1"]) == 0
+    assert main(common + ["--out", str(tmp_path / "t"), "--device", "cpu"]) == 0
+    for k in range(2):
+        name = f"shard-{k:05d}.npz"
+        with np.load(tmp_path / "c" / name) as a, np.load(tmp_path / "t" / name) as b:
+            for key in ("q1", "q2", "sv", "cells", "local"):
+                np.testing.assert_array_equal(a[key], b[key])
+    assert main(common + ["--out", str(tmp_path / "x"), "--device", "tpu"]) == 2
+    assert "device must be" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+    assert main(common + ["--out", str(tmp_path / "y"), "--device", "cpu", "--workers", "2"]) == 2
+    assert "does not combine" in capsys.readouterr().err

@@ -259,6 +259,7 @@ def build_dataset(
     progress: bool = True,
     scheduler: str | Client | None = None,
     scheduler_timeout: float = 5.0,
+    device: str | None = None,
 ) -> dict:
     """Label ``spec`` into the folder ``out``, resuming whatever an earlier run completed.
 
@@ -275,6 +276,10 @@ def build_dataset(
             this process writes the shards and the manifest, so the workers need no
             shared filesystem.
         scheduler_timeout: seconds to wait for the scheduler to answer.
+        device: label with the labeler's torch backend on this device (``"cuda"``,
+            ``"cpu"``), in this process, a shard per batch; the labels are the C kernel's,
+            bit for bit, so a dataset may be resumed with another device. Not with
+            ``scheduler`` or ``workers``.
 
     Returns:
         The manifest.
@@ -282,22 +287,33 @@ def build_dataset(
     Raises:
         DatasetError: ``out`` holds a dataset made with other settings, or is unwritable;
             ``scheduler`` is given but Dask is not installed, the scheduler cannot be
-            reached, or a shard failed on the cluster on every attempt.
+            reached, or a shard failed on the cluster on every attempt; ``device`` with
+            ``scheduler`` or ``workers``.
+        LabelerSettingsError: a ``device`` that cannot be used.
     """
     if scheduler is not None and workers is not None:
         raise DatasetError(
             f"workers={workers!r} sets local processes; with scheduler={scheduler!r} the "
             "cluster's workers label: pass one of the two"
         )
+    if device is not None:
+        if scheduler is not None or workers not in (None, 1):
+            raise DatasetError(
+                f"device={device!r} labels in this process; it does not combine with "
+                f"workers={workers!r} or scheduler={scheduler!r}"
+            )
+        from ..sweep.labeler import check_device
+
+        check_device(device)  # a bad device fails before any folder is made
     if scheduler is None:
-        return _build(spec, out, workers, progress, None)
+        return _build(spec, out, workers, progress, None, device)
     from ._dask import connect
 
     with connect(scheduler, scheduler_timeout) as client:
         return _build(spec, out, workers, progress, client)
 
 
-def _build(spec, out, workers, progress, client) -> dict:
+def _build(spec, out, workers, progress, client, device=None) -> dict:
     out = Path(out)
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -325,7 +341,7 @@ def _build(spec, out, workers, progress, client) -> dict:
         _check_same_spec(manifest, settings, out)
     lock = _lock(out)
     try:
-        return _build_locked(spec, out, robot, manifest, workers, progress, client)
+        return _build_locked(spec, out, robot, manifest, workers, progress, client, device)
     finally:
         lock.close()
 
@@ -343,7 +359,7 @@ def _lock(out: Path):
     return handle
 
 
-def _build_locked(spec, out, robot, manifest, workers, progress, client) -> dict:
+def _build_locked(spec, out, robot, manifest, workers, progress, client, device=None) -> dict:
     for stale in out.glob(".*.tmp"):  # debris of an interrupted write
         stale.unlink(missing_ok=True)
 
@@ -386,7 +402,7 @@ def _build_locked(spec, out, robot, manifest, workers, progress, client) -> dict
 
             shards = label_on_cluster(client, spec, todo)
         else:
-            shards = _label_locally(spec, robot, todo, workers)
+            shards = _label_locally(spec, robot, todo, workers, device)
         for k, arrays in shards:
             record(k, arrays)
     finally:
@@ -397,11 +413,15 @@ def _build_locked(spec, out, robot, manifest, workers, progress, client) -> dict
     return manifest
 
 
-def _label_locally(spec: DatasetSpec, robot: Robot, todo: list[int], workers: int | None):
+def _label_locally(
+    spec: DatasetSpec, robot: Robot, todo: list[int], workers: int | None, device=None
+):
     """Yield ``(k, arrays)`` for the shards ``todo``, labeled in local processes."""
     workers = workers or os.cpu_count() or 1
-    if workers == 1 or len(todo) <= 1:
-        labeler = SweptVolumeLabeler(robot, resolution=spec.resolution, steps=spec.steps)
+    if device is not None or workers == 1 or len(todo) <= 1:
+        labeler = SweptVolumeLabeler(
+            robot, resolution=spec.resolution, steps=spec.steps, device=device
+        )
         for k in todo:
             yield k, label_shard(spec, k, labeler)
     else:

@@ -238,6 +238,13 @@ class SweptVolumeLabeler:
         return a, b
 
 
+def check_device(device):
+    """The torch device that ``device`` names, or a LabelerSettingsError saying why not."""
+    from ._torch import resolve_device
+
+    return resolve_device(device)
+
+
 def _chunks(n: int, size: int) -> Iterator[tuple[int, int]]:
     for lo in range(0, n, size):
         yield lo, min(n, lo + size)
