@@ -1,6 +1,6 @@
 """Labeling speed: seconds per swept-volume label, and how it grows with 1/Δ and with N.
 
-    python benchmarks/label_speed.py [--pairs 200] [--quick] [--json]
+    python benchmarks/label_speed.py [--pairs 200] [--quick] [--json] [--device cpu|cuda]
 
 Pairs are uniformly random within each robot's bounds (seeded). The process is pinned to
 one CPU core and numpy to one thread, so the figures are single-core. For each robot the
@@ -9,6 +9,12 @@ forward kinematics and placement in numpy ("place") and the C rasteriser ("kerne
 cubes occupied and the cube runs written per label (the work no voxel labeler of this
 resolution can skip: each pose's own cubes must be visited), and the speed-up over the
 paper's labeler (0.46 s for the rigid body, 4.06 s for the arm).
+
+With ``--device``, the labeler's torch backend labels ``--torch-pairs`` pairs (the C path's
+pairs first, then more from another seed) on that device, in batches, after a warm-up; the
+table gives its labels per second next to the C kernel's, and checks that its cube counts
+on the C path's pairs are identical. On the CPU it runs on the same single core, one
+thread.
 """
 
 from __future__ import annotations
@@ -69,6 +75,37 @@ def machine() -> str:
     return f"{name}, {os.cpu_count()} cores"
 
 
+def _time_torch(robot, device, q1, q2, batch_memory):
+    """Labels per second of the torch backend (best of two runs after a warm-up), counts."""
+    import torch
+
+    lab = sv.SweptVolumeLabeler(
+        robot, resolution=0.025, steps=100, device=device, batch_memory=batch_memory
+    )
+    lab.counts(q1[:4], q2[:4])  # warm-up: CUDA context, kernels, allocator
+    if lab.device.type == "cuda":
+        torch.cuda.reset_peak_memory_stats(lab.device)
+    best, cells = None, None
+    for _ in range(2):
+        t0 = time.perf_counter()
+        cells = lab.counts(q1, q2)  # back on the host: the device has finished
+        elapsed = time.perf_counter() - t0
+        best = elapsed if best is None else min(best, elapsed)
+    info = {
+        "device": str(lab.device),
+        "pairs": len(q1),
+        "labels_per_second": len(q1) / best,
+        "seconds_per_label": best / len(q1),
+        "batch_memory_bytes": lab._torch.memory,
+    }
+    if lab.device.type == "cuda":
+        info["device_name"] = torch.cuda.get_device_name(lab.device)
+        info["peak_memory_bytes"] = torch.cuda.max_memory_allocated(lab.device)
+    else:
+        info["threads"] = torch.get_num_threads()
+    return info, cells
+
+
 def _slope(xs, ys):
     return float(np.polyfit(np.log(xs), np.log(ys), 1)[0])
 
@@ -80,13 +117,32 @@ def main():
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--quick", action="store_true", help="a smoke run: few pairs, small sweeps")
     parser.add_argument("--json", action="store_true", help="print one JSON object last")
+    parser.add_argument(
+        "--device", choices=["cpu", "cuda"], help="also time the torch backend on this device"
+    )
+    parser.add_argument(
+        "--torch-pairs",
+        type=int,
+        help="pairs per robot for the torch backend (default: --pairs on cpu, 4000 on cuda)",
+    )
+    parser.add_argument(
+        "--batch-memory", type=int, help="torch backend scratch budget, MiB (its default)"
+    )
     args = parser.parse_args()
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
+    if args.device:
+        import torch
+
+        torch.set_num_threads(1)  # the process has one core
     pairs = 10 if args.quick else args.pairs
     scan_pairs = 5 if args.quick else max(20, args.pairs // 5)
     deltas = (0.05, 0.025) if args.quick else (0.05, 0.025, 0.0125)
     steps_list = (25, 100) if args.quick else (25, 50, 100, 200)
+    torch_pairs = args.torch_pairs or (
+        (40 if args.quick else 4000) if args.device == "cuda" else pairs
+    )
+    batch_memory = args.batch_memory << 20 if args.batch_memory else None
 
     report = {
         "machine": f"{machine()}, 1 used",
@@ -94,6 +150,10 @@ def main():
         "pairs": pairs,
         "robots": {},
     }
+    if args.device:
+        import torch
+
+        report["torch"] = torch.__version__
     rows = []
     for name in args.robots.split(","):
         robot = sv.load_robot(name)
@@ -128,7 +188,19 @@ def main():
             ),
             "seconds_by_steps": {str(n): t for n, t in by_steps.items()},
             "exponent_steps": _slope(list(by_steps), list(by_steps.values())),
+            "labels_per_second": 1 / total,
         }
+        if args.device:
+            extra = max(0, torch_pairs - pairs)
+            more = np.random.default_rng(args.seed + 1)
+            t1 = np.vstack([q1, robot.sample_uniform(extra, more)])[:torch_pairs]
+            t2 = np.vstack([q2, robot.sample_uniform(extra, more)])[:torch_pairs]
+            info, counts = _time_torch(robot, args.device, t1, t2, batch_memory)
+            common = min(pairs, torch_pairs)
+            info["identical_to_c"] = bool(np.array_equal(counts[:common], cells[:common]))
+            info["compared_pairs"] = common
+            info["speedup_vs_c"] = info["labels_per_second"] * total
+            entry["torch"] = info
         report["robots"][name] = entry
         rows.append((name, entry))
 
@@ -147,6 +219,22 @@ def main():
             f"{e['cells_occupied']:9.0f} {e['cells_touched']:9.0f} "
             f"{e['ns_per_cell_touched']:9.1f} {e['speedup_vs_paper']:8.0f}"
         )
+    if args.device:
+        first = rows[0][1]["torch"]
+        where = first.get("device_name", f"{first['device']}, {first.get('threads')} thread")
+        print(
+            f"\ntorch backend on {where}, torch {report['torch']}, Δ = 0.025 m, N = 100, "
+            f"{torch_pairs} uniform pairs per robot in batches of "
+            f"{first['batch_memory_bytes'] >> 20} MiB"
+        )
+        print(f"{'robot':8} {'C labels/s':>11} {'torch labels/s':>15} {'× C':>6} {'identical':>10}")
+        for name, e in rows:
+            t = e["torch"]
+            same = f"{t['identical_to_c']} ({t['compared_pairs']})"
+            print(
+                f"{name:8} {e['labels_per_second']:11.1f} {t['labels_per_second']:15.1f} "
+                f"{t['speedup_vs_c']:6.2f} {same:>10}"
+            )
     print(
         "\ngrowth: ms/label against Δ (N = 100) and against N (Δ = 0.025); exponent = log-log slope"
     )

@@ -117,7 +117,8 @@ class _Shape:
         if self.sphere:
             return 64
         v, f, e = len(self.verts), len(self.faces), self.edges.shape[1]
-        return 8 * (8 * v + 8 * f + 40 * e + 12 * (f + 4 + 3 * e))
+        candidates = f + 4 + 3 * e // 4  # facets, the cube's sides, silhouettes (a few)
+        return 8 * (4 * v + 8 * f + 4 * e + 12 * candidates)
 
 
 @dataclass(frozen=True)
