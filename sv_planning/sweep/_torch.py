@@ -117,7 +117,7 @@ class _Shape:
         if self.sphere:
             return 64
         v, f, e = len(self.verts), len(self.faces), self.edges.shape[1]
-        candidates = f + 4 + 3 * e // 4  # facets, the cube's sides, silhouettes (a few)
+        candidates = f + 4 + 3 * e // 4  # facets, the cube's sides, silhouettes (generously)
         return 8 * (4 * v + 8 * f + 4 * e + 12 * candidates)
 
 
