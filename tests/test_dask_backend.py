@@ -1,8 +1,9 @@
 """The Dask backend of build_dataset / `sv-planning label --scheduler` on a LocalCluster.
 
 Needs the `dask` extra (CI installs `.[dev,dask]`). Worker processes are real processes, so
-a test changes what they run through `client.run`, which patches `label_shard` in every
-worker's module; a worker started later (after a crash) runs the real one.
+a test changes what they run with a worker plugin that replaces `label_shard` in the
+worker's module, on every worker present or started later (after a crash), until the
+plugin is unregistered.
 """
 
 import json
@@ -12,7 +13,7 @@ import time
 
 import numpy as np
 import pytest
-from distributed import Client, LocalCluster
+from distributed import Client, LocalCluster, WorkerPlugin
 
 import sv_planning.learn.dataset as dataset_mod
 from sv_planning import SVPlanningError
@@ -35,7 +36,8 @@ def client(cluster):
     with Client(cluster, set_as_default=False) as c:
         c.wait_for_workers(2, timeout=60)
         yield c
-        c.run(_restore_label_shard)
+        if _Patch.name in c.run_on_scheduler(_worker_plugin_names):
+            c.unregister_worker_plugin(_Patch.name)
 
 
 @pytest.fixture(scope="module")
@@ -54,7 +56,26 @@ def _manifest(path):
     return json.loads((path / "manifest.json").read_text())
 
 
-# ---- what the workers run instead of label_shard, installed with client.run ------------------
+# ---- what the workers run instead of label_shard, installed with a worker plugin -------------
+
+
+class _Patch(WorkerPlugin):
+    """Replaces label_shard on each worker by `install(*args)`; restores it on teardown."""
+
+    name = "sv-planning-test-patch"
+
+    def __init__(self, install, *args):
+        self.install, self.args = install, args
+
+    def setup(self, worker):
+        self.install(*self.args)
+
+    def teardown(self, worker):
+        _restore_label_shard()
+
+
+def _worker_plugin_names(dask_scheduler=None):
+    return list(dask_scheduler.worker_plugins)
 
 
 def _restore_label_shard():
@@ -132,7 +153,7 @@ def test_started_locally_resumed_on_cluster_and_back(client, reference, tmp_path
 
 def test_worker_killed_mid_shard_leaves_nothing_and_retries(client, reference, tmp_path):
     marker = tmp_path / "crashed"
-    client.run(_crash_once_on, 4, str(marker))
+    client.register_plugin(_Patch(_crash_once_on, 4, str(marker)))
     out = tmp_path / "d"
     manifest = build_dataset(SPEC, out, scheduler=client, progress=False)
     assert marker.exists(), "no worker died: the test did not test anything"
@@ -148,7 +169,7 @@ def test_worker_killed_mid_shard_leaves_nothing_and_retries(client, reference, t
 
 
 def test_shard_failing_for_good_keeps_completed_shards(client, reference, tmp_path):
-    client.run(_always_fail_on, 2)
+    client.register_plugin(_Patch(_always_fail_on, 2))
     out = tmp_path / "d"
     with pytest.raises(DatasetError, match=r"shard 2 \(shard-00002.npz\) failed.*RuntimeError"):
         build_dataset(SPEC, out, scheduler=client, progress=False)
@@ -157,7 +178,7 @@ def test_shard_failing_for_good_keeps_completed_shards(client, reference, tmp_pa
     assert not (out / "shard-00002.npz").exists()
     for name, entry in partial["shards"].items():  # what was recorded is whole
         assert dataset_mod._checksum(out / name) == entry["sha256"]
-    client.run(_restore_label_shard)
+    client.unregister_worker_plugin(_Patch.name)
     assert build_dataset(SPEC, out, scheduler=client, progress=False)["complete"]
     np.testing.assert_array_equal(_rows(out), _rows(reference))
 

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import itertools
 import time
+import uuid
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import TYPE_CHECKING
@@ -108,9 +109,11 @@ def label_on_cluster(
     Raises:
         DatasetError: a shard failed on every attempt.
     """
-    from dask.base import tokenize
     from distributed import as_completed
 
+    # keys new to each run: a task cancelled by an earlier run on the same client may still
+    # be cancelling on the scheduler, and would cancel a new task of the same key with it
+    run = uuid.uuid4().hex
     pending = iter(todo)
     shard_of = {}  # future -> shard index, for the tasks in flight
     running = as_completed(with_results=True, raise_errors=False, loop=client.loop)
@@ -122,7 +125,7 @@ def label_on_cluster(
                 spec,
                 k,
                 LABELER_VERSION,
-                key=f"label_shard-{k:05d}-{tokenize(spec, k, LABELER_VERSION)}",
+                key=f"label_shard-{k:05d}-{run}",
                 retries=TASK_RETRIES,
             )
             shard_of[future] = k
