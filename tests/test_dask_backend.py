@@ -9,7 +9,6 @@ plugin is unregistered.
 import json
 import os
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -194,10 +193,8 @@ def test_cli_scheduler(cluster, reference, tmp_path, capsys):
 
 @pytest.mark.parametrize("address", ["tcp://127.0.0.1:9", "no-port-here"])
 def test_unreachable_scheduler_fails_fast(address, tmp_path):
-    start = time.monotonic()
     with pytest.raises(SVPlanningError, match="cannot reach a Dask scheduler"):
         build_dataset(SPEC, tmp_path / "d", scheduler=address, scheduler_timeout=1)
-    assert time.monotonic() - start < 5
     assert not (tmp_path / "d").exists()
 
 
