@@ -96,7 +96,7 @@ def _cmd_demo(args) -> int:
     table = summarize(runs)
     print(
         f"\n2. planning, {args.time} s budget per run, {len(runs)} runs (Panda: the shipped "
-        "table problem x seeds, generated shelf and box; L-shape: generated window)"
+        "table problem x seeds, generated bookshelf and box_pick; L-shape: generated window)"
     )
     print(
         f"{'robot':7} {'planner':11} {'metric':10} {'solved':>7} {'median s':>9} {'checks':>7} "

@@ -6,9 +6,9 @@ few minutes:
 1. for each built-in robot, a few random motions labeled by the voxel labeler beside the
    pretrained network's prediction;
 2. PRM and RRT-Connect with SV′ (the pretrained small networks) and with Euclidean
-   distance on the shipped Panda table problem, generated Panda shelf and box problems and
-   L-shape window problems, a few seeds each, with a comparison table and a PNG of time to
-   solution and collision checks.
+   distance on the shipped Panda table problem, generated Panda pick problems (bookshelf,
+   box_pick) and L-shape window problems, a few seeds each, with a comparison table and a
+   PNG of time to solution and collision checks.
 """
 
 from __future__ import annotations
@@ -73,7 +73,7 @@ def planning_comparison(seeds: int, budget: float, quiet: bool) -> list[dict]:
             *read_request(DATA / "panda_table_request.yaml", panda),
         )
     ]
-    for robot, scenes in ((panda, ("shelf", "box")), (lshape, ("window",))):
+    for robot, scenes in ((panda, ("bookshelf", "box_pick")), (lshape, ("window",))):
         for scene in scenes:
             for seed in range(seeds):
                 p = generate_problem(robot, scene, seed=seed)
