@@ -36,21 +36,10 @@ import time  # noqa: E402
 from contextlib import contextmanager  # noqa: E402
 from pathlib import Path  # noqa: E402
 
+from sv_planning.benchmarking import machine  # noqa: E402
 from sv_planning.learn.dataset import DatasetSpec, build_dataset, load_dataset  # noqa: E402
 
 _TRIM = "MALLOC_TRIM_THRESHOLD_"
-
-
-def machine() -> str:
-    """The CPU's model name and core count."""
-    name = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as f:
-            lines = [line for line in f if line.startswith("model name")]
-        name = lines[0].split(":", 1)[1].strip()
-    except (OSError, IndexError):
-        pass
-    return f"{name}, {os.cpu_count()} cores"
 
 
 def _cpu_seconds() -> float:

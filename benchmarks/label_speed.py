@@ -32,6 +32,7 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 import sv_planning as sv  # noqa: E402
+from sv_planning.benchmarking import machine  # noqa: E402
 from sv_planning.sweep import _voxel  # noqa: E402
 
 PAPER_SECONDS = {"lshape": 0.46, "iiwa14": 4.06, "panda": 4.06}
@@ -61,18 +62,6 @@ def _time_labels(labeler, q1, q2, repeats=3):
         if best is None or sum(run) < sum(best):
             best = run
     return best, cells, touched
-
-
-def machine() -> str:
-    """The CPU's model name and core count, for the table's header."""
-    name = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as f:
-            lines = [line for line in f if line.startswith("model name")]
-        name = lines[0].split(":", 1)[1].strip()
-    except (OSError, IndexError):
-        pass
-    return f"{name}, {os.cpu_count()} cores"
 
 
 def _time_torch(robot, device, q1, q2, batch_memory):

@@ -25,13 +25,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import time
 from importlib.metadata import version
 from pathlib import Path
 
-from sv_planning.benchmarking import plot, plot_success, run_benchmark, summary
+from sv_planning.benchmarking import machine, plot, plot_success, run_benchmark, summary
 
 SCENES = {
     "lshape": ["window", "windows", "room"],
@@ -83,8 +81,7 @@ def main() -> None:
                 rows += [{"robot": robot, **r} for r in summary(earlier)]
     print(
         f"\n{args.problems} problems per scene (seeds {args.seed}..), {args.runs} runs each, "
-        f"{args.time} s per run; {platform.processor() or platform.machine()}, "
-        f"{os.cpu_count()} cores, OMPL {version('ompl')}; "
+        f"{args.time} s per run; {machine()}, OMPL {version('ompl')}; "
         f"{time.perf_counter() - started:.0f} s in all"
     )
     print("solved / attempts, collision checks per solved attempt\n")

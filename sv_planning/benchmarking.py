@@ -21,6 +21,23 @@ from .learn.checkpoint import load_pretrained
 from .robots import load_robot
 
 METRICS = ("sv", "euclidean", "prefilter")
+
+
+def machine() -> str:
+    """The CPU's model name and core count, for the headers of benchmark tables."""
+    import os
+    import platform
+
+    name = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            lines = [line for line in f if line.startswith("model name")]
+        name = lines[0].split(":", 1)[1].strip()
+    except (OSError, IndexError):
+        pass
+    return f"{name}, {os.cpu_count()} cores"
+
+
 PLANNERS = ("prm", "rrt", "rrtconnect")
 
 

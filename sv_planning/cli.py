@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
 from pathlib import Path
@@ -395,7 +394,7 @@ def _cmd_plan(args) -> int:
 def _cmd_benchmark(args) -> int:
     import platform
 
-    from .benchmarking import plot, plot_success, run_benchmark, summary
+    from .benchmarking import machine, plot, plot_success, run_benchmark, summary
 
     db = run_benchmark(
         args.robot, args.scenes, args.planners.split(","), args.metrics.split(","), args.time,
@@ -408,7 +407,7 @@ def _cmd_benchmark(args) -> int:
     print(
         f"\n{args.robot}: {args.problems} problem(s) per scene from seed {args.seed}, "
         f"{args.runs} runs per planner and problem, {args.time} s each; "
-        f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+        f"{machine()}, "
         f"Python {platform.python_version()}, OMPL {version('ompl')}"
     )
     print(

@@ -256,9 +256,7 @@ def _table_under(rng: np.random.Generator):
     return obs, over, under
 
 
-def generate_scene(
-    robot: Robot, name: str, seed: int = 0, redraw: int = 0
-) -> tuple[Scene, dict]:
+def generate_scene(robot: Robot, name: str, seed: int = 0, redraw: int = 0) -> tuple[Scene, dict]:
     """The obstacles of a built-in scene, and hints for sampling its start and goal.
 
     ``redraw`` > 0 draws another scene from the same seed (``generate_problem`` does when
