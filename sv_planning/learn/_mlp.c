@@ -15,6 +15,10 @@
  * - each block of VW * VB outputs accumulates in registers while the weight rows stream
  *   past once.
  * Skipping a zero changes no bit of the result: the sums run over the inputs in order.
+ *
+ * Unlike the labeler's kernel, this file is built with -ffp-contract=fast: each
+ * multiply-add is one fused instruction where the CPU has FMA (a quarter to a third less
+ * time); the results differ from an FMA-less build in the last bits of float32.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
