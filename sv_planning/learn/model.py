@@ -253,9 +253,10 @@ class NumpyMLP:
     the later layers' weights are rounded to float16 once, here, and every batch size uses
     the rounded values (the C loop for a few rows reads them as float16, BLAS as float32).
     Half the bytes let a paper-size network's weights stay in a core's L2 cache, which
-    makes a single pair about 4x faster; the rounding moves predictions of the pretrained
-    networks by 0.002 % on average and 0.02 % at most (``benchmarks/inference_speed.py``
-    measures it), far below their error and the labels' own noise.
+    makes a single pair several times faster; the rounding moves predictions of the
+    pretrained networks by 0.002-0.008 % on average and 0.06 % at most
+    (``benchmarks/inference_speed.py`` measures it), far below their error and the labels'
+    own noise.
     """
 
     def __init__(self, net: SVNet):
@@ -288,10 +289,10 @@ class NumpyMLP:
             )
             bias = b1 - (c / r) @ wm
         half = [np.ascontiguousarray(w, dtype=np.float16) for w, _ in weights[1:]]
-        self.weights = [(np.ascontiguousarray(first, dtype=np.float32), bias)] + [
-            (h.astype(np.float32), b) for h, (_, b) in zip(half, weights[1:])
+        self.weights = [
+            (np.ascontiguousarray(w, dtype=np.float32), np.asarray(b, dtype=np.float32))
+            for w, b in [(first, bias)] + [(h, b) for h, (_, b) in zip(half, weights[1:])]
         ]
-        self.weights = [(w, np.asarray(b, dtype=np.float32)) for w, b in self.weights]
         self._combos = self.arch.combinations().T
         # what the C loop needs to build trig and path features itself
         self._periodic = np.asarray(
@@ -310,11 +311,11 @@ class NumpyMLP:
         self._flat_b = np.concatenate([b for _, b in self.weights]).astype(np.float32)
         self.target_mean = float(net.norm.target_mean)
         self.target_std = float(net.norm.target_std)
+        self._large = int(self._dims[:-1] @ self._dims[1:]) > LARGE_NETWORK
 
     def _small_batch(self) -> int:
         """Up to how many pairs the C loop is faster than BLAS for this network."""
-        large = int(self._dims[:-1] @ self._dims[1:]) > LARGE_NETWORK
-        return min(SMALL_BATCH, LARGE_SMALL_BATCH) if large else SMALL_BATCH
+        return min(SMALL_BATCH, LARGE_SMALL_BATCH) if self._large else SMALL_BATCH
 
     @classmethod
     def from_net(cls, net: SVNet) -> NumpyMLP:

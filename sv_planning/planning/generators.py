@@ -307,7 +307,7 @@ def _turned(region, yaw: float):
 
 def tool_points(robot: Robot, q: np.ndarray) -> np.ndarray:
     """Where the robot's tool is, (n, 3): the origin of its last collision geometry."""
-    return robot.geometry_placements(q)[:, -1, :, 3]
+    return robot.geometry_placements(q, [-1])[:, 0, :, 3]
 
 
 def generate_problem(

@@ -158,11 +158,12 @@ class Robot:
         """World placements of the joint frames, batched (see :class:`ChainKinematics`)."""
         return self._kinematics.joint_placements(np.atleast_2d(np.asarray(q, dtype=np.float64)))
 
-    def geometry_placements(self, q) -> np.ndarray:
-        """World placements of every collision geometry for many configurations at once.
+    def geometry_placements(self, q, geometries=None) -> np.ndarray:
+        """World placements of the collision geometries for many configurations at once.
 
         Args:
             q: configurations (n, dof); not validated here (callers validate once).
+            geometries: indices of the geometries wanted (default: all, in order).
 
         Returns:
             Array (n, ngeoms, 3, 4): rotation in ``[..., :3]``, translation in ``[..., 3]``.
@@ -170,6 +171,12 @@ class Robot:
         """
         rot, pos = self.joint_placements(q)
         joint, mount_rot, mount_pos = self.geometry_mounts
+        if geometries is not None:
+            joint, mount_rot, mount_pos = (
+                joint[geometries],
+                mount_rot[geometries],
+                mount_pos[geometries],
+            )
         r, p = compose(rot[:, joint], pos[:, joint], mount_rot, mount_pos)
         out = np.empty(r.shape[:2] + (3, 4))
         out[..., :3] = r
