@@ -82,6 +82,8 @@ def run_benchmark(
     for name in metrics:
         if name not in METRICS:
             raise PlanningError(f"unknown metric {name!r}: expected {', '.join(METRICS)}")
+    if problems < 1:
+        raise PlanningError(f"problems must be >= 1, got {problems}")
     ou.setLogLevel(ou.LOG_ERROR)
     ou.RNG.setSeed(seed + 1)
     robot = load_robot(robot_name)
@@ -89,8 +91,6 @@ def run_benchmark(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     logs = []
-    if problems < 1:
-        raise PlanningError(f"problems must be >= 1, got {problems}")
     for scene, name, problem_seed, problem in _problems(
         robot, scenes, seed, problems, generate_problem
     ):

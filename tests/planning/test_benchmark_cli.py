@@ -138,3 +138,11 @@ def test_benchmark_pools_the_problems_of_a_scene(tmp_path, capsys):
     t, share = success_curves(out / "lshape.db")["window"]["RRTConnect[euclidean]"]
     assert t[0] == 0 and t[-1] >= 2.0 and (np.diff(share) >= 0).all()
     assert share[-1] == result["summary"][0]["solved"] / 4
+
+
+def test_benchmark_needs_a_problem_per_scene(tmp_path, capsys):
+    out = tmp_path / "bench"
+    args = ["benchmark", "--robot", "lshape", "--scenes", "window", "--problems", "0"]
+    assert main(args + ["--out", str(out), "--quiet"]) == 2
+    assert "problems must be >= 1" in capsys.readouterr().err
+    assert not out.exists()
