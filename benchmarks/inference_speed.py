@@ -6,7 +6,10 @@ For the paper-size network (1024-512-256) and the small planning network, measur
 pretrained checkpoints in models/ when present (otherwise on freshly initialised networks
 of the same shape: speed does not depend on the weights), with Euclidean distance measured
 in the same run as the yardstick. Single-pair latency is the median of many calls of
-``SVModel.predict`` on one pair; throughput is pairs per second for batches of 100 000.
+``SVModel.predict``, each on a new pair (as a planner asks: the same pair over and over
+lets the CPU's branch predictor learn which activations are zero, and reads 20-40 % too
+fast); a 64-query is one configuration against 64 new ones (what the prefiltered metric
+asks per nearest-neighbour query); throughput is pairs per second for batches of 100 000.
 Set the number of threads with --threads (default: torch's default, all cores). The last
 column is how much serving the later layers' weights as float16 (NumpyMLP) moves the
 predictions from the float32 torch network's, in %, mean and max over the batch.
@@ -45,13 +48,14 @@ def _model(robot, variant, hidden):
         return SVModel(net, meta), "untrained (same shape)"
 
 
-def _latency(fn, a, b, repeats):
-    for _ in range(50):
-        fn(a, b)
-    times = np.empty(repeats)
-    for i in range(repeats):
+def _latency(fn, a, b):
+    """Median seconds of ``fn(a[i], b[i])`` over the (new) inputs ``a[i]``, ``b[i]``."""
+    for i in range(min(50, len(a))):
+        fn(a[i], b[i])
+    times = np.empty(len(a))
+    for i in range(len(a)):
         t0 = time.perf_counter()
-        fn(a, b)
+        fn(a[i], b[i])
         times[i] = time.perf_counter() - t0
     return float(np.median(times))
 
@@ -86,12 +90,17 @@ def main():
     rng = np.random.default_rng(0)
     batch = 10_000 if args.quick else 100_000
     repeats = 200 if args.quick else 2000
-    a1, b1 = robot.sample_uniform(1, rng), robot.sample_uniform(1, rng)
+    # a new pair for every call, and a new query with 64 new candidates for every 64-query
+    a1 = robot.sample_uniform(repeats, rng)[:, None]
+    b1 = robot.sample_uniform(repeats, rng)[:, None]
+    q64 = robot.sample_uniform(repeats, rng)
+    c64 = robot.sample_uniform(repeats * 64, rng).reshape(repeats, 64, robot.dof)
     ab, bb = robot.sample_uniform(batch, rng), robot.sample_uniform(batch, rng)
 
     rows = {
         "euclidean": {
-            "single_us": _latency(euclid, a1, b1, repeats) * 1e6,
+            "single_us": _latency(euclid, a1, b1) * 1e6,
+            "query64_us": _latency(euclid, q64[:, None], c64) * 1e6,
             "pairs_per_s": _throughput(euclid, ab, bb),
         }
     }
@@ -101,7 +110,8 @@ def main():
             "source": source,
             "hidden": list(model.net.arch.hidden),
             "parameters": model.net.parameter_count(),
-            "single_us": _latency(model.predict, a1, b1, repeats) * 1e6,
+            "single_us": _latency(model.predict, a1, b1) * 1e6,
+            "query64_us": _latency(model.predict, q64, c64) * 1e6,
             "pairs_per_s": _throughput(model.predict, ab, bb),
         }
         # what serving the later layers' weights as float16 does to the predictions
@@ -132,7 +142,7 @@ def main():
     )
     print(
         f"{'metric':10} {'hidden':16} {'params':>8} {'single µs':>10} {'× Euclid':>9} "
-        f"{'pairs/s':>12} {'float16 Δ mean/max %':>21}"
+        f"{'64-query µs':>12} {'pairs/s':>12} {'float16 Δ mean/max %':>21}"
     )
     for name, r in rows.items():
         hidden = "-".join(map(str, r.get("hidden", []))) or "-"
@@ -143,7 +153,8 @@ def main():
         )
         print(
             f"{name:10} {hidden:16} {r.get('parameters', 0):8d} {r['single_us']:10.1f} "
-            f"{r['single_us'] / eu:9.1f} {r['pairs_per_s']:12.3g} {change:>21}"
+            f"{r['single_us'] / eu:9.1f} {r['query64_us']:12.1f} {r['pairs_per_s']:12.3g} "
+            f"{change:>21}"
         )
     if args.json:
         print(json.dumps({"robot": robot.name, "batch": batch, "rows": rows}))

@@ -5,8 +5,9 @@
 Label time: seconds per SV label at Δ = 0.025 m, N = 100, one core, uniform pairs (as
 benchmarks/label_speed.py). Training time: the seconds recorded in each pretrained
 checkpoint (models/ROBOT/default/checkpoint.json), with its epochs and rows. Inference:
-median single-pair latency of SVModel.predict for the paper-size checkpoint, with its
-spread (median absolute deviation), as the paper reports mean ± deviation.
+median single-pair latency of SVModel.predict for the paper-size checkpoint, a new pair
+on every call, with its spread (median absolute deviation), as the paper reports mean ±
+deviation.
 """
 
 from __future__ import annotations
@@ -55,13 +56,16 @@ def main():
                 epochs=tr.get("epochs_run"),
                 train_rows=tr.get("train_rows"),
             )
-            a, b = q1[:1], q2[:1]
-            for _ in range(50):
-                model.predict(a, b)
+            # a new pair on every call, as a planner asks (the same pair over and over lets
+            # the branch predictor learn the network's zero activations and reads too fast)
+            calls = 200 if args.quick else 2000
+            a, b = robot.sample_uniform(calls, rng), robot.sample_uniform(calls, rng)
+            for i in range(50):
+                model.predict(a[i], b[i])
             times = []
-            for _ in range(200 if args.quick else 2000):
+            for i in range(calls):
                 t0 = time.perf_counter()
-                model.predict(a, b)
+                model.predict(a[i], b[i])
                 times.append(time.perf_counter() - t0)
             times = np.array(times) * 1e6
             med = float(np.median(times))

@@ -34,6 +34,8 @@
    GROUP * VB accumulators and VB loaded weight vectors must fit the registers (32 with
    AVX-512, 16 with AVX2 or SSE). */
 #define GROUP 2
+/* Pairs per pass through the layers in predict (a multiple of GROUP rows either way). */
+#define BLOCK 8
 #if defined(__AVX512F__)
 #define VW 16
 #define VB 8
@@ -76,10 +78,11 @@ typedef float wt;
             const float *hr[GROUP];                                                                \
             for (int r = 0; r < GROUP; ++r) hr[r] = r0 + r < rows ? h + (r0 + r) * widest : zero;  \
             int32_t nnz = 0;                                                                       \
-            for (int32_t i = 0; i < in; ++i) {                                                     \
+            for (int32_t i = 0; i < in; ++i) { /* branch-free: which inputs are zero is data */  \
                 int any = 0;                                                                       \
                 for (int r = 0; r < GROUP; ++r) any |= hr[r][i] != 0.0f;                           \
-                if (any) nz[nnz++] = i;                                                            \
+                nz[nnz] = i;                                                                       \
+                nnz += any;                                                                        \
             }                                                                                      \
             int32_t j = 0;                                                                         \
             for (; j + VW * VB <= on; j += VW * VB) {                                              \
@@ -279,25 +282,31 @@ static PyObject *py_predict(PyObject *self, PyObject *args) {
         goto done;
     }
     const int orders = symmetric ? 2 : 1;
-    Py_ssize_t rows = orders * n;
+    /* pairs go through all layers BLOCK at a time, so that a block's activations stay in
+       the L1 cache beside the weights they meet (a whole batch's did not, from about 20
+       pairs on) */
+    const Py_ssize_t block = n < BLOCK ? n : BLOCK, rows = orders * block;
     float *buf = scratch(widest, rows);
     if (!buf) goto done;
-    float *o = NULL;
+    float *o = buf;
     Py_BEGIN_ALLOW_THREADS
     const double *A = q1.buf, *Bq = q2.buf;
+    double *res = out.buf;
     float *h = buf, *g = buf + (size_t)widest * rows, *zero = g + (size_t)widest * rows;
-    for (Py_ssize_t k = 0; k < n; ++k)
-        for (int order = 0; order < orders; ++order)
-            input_row(h + (orders * k + order) * widest, order ? Bq + k * M : A + k * M,
-                      order ? A + k * M : Bq + k * M, M, features, per.buf, P, comb.buf, nk);
-    o = run_layers(d, layers, widest, w1.buf, wh.buf, b.buf, h, g, zero, rows);
-    if (o) {
-        double *res = out.buf;
-        for (Py_ssize_t k = 0; k < n; ++k) {
+    for (Py_ssize_t k0 = 0; k0 < n && o; k0 += block) {
+        const Py_ssize_t m = n - k0 < block ? n - k0 : block;
+        for (Py_ssize_t k = 0; k < m; ++k)
+            for (int order = 0; order < orders; ++order)
+                input_row(h + (orders * k + order) * widest,
+                          order ? Bq + (k0 + k) * M : A + (k0 + k) * M,
+                          order ? A + (k0 + k) * M : Bq + (k0 + k) * M, M, features, per.buf,
+                          P, comb.buf, nk);
+        o = run_layers(d, layers, widest, w1.buf, wh.buf, b.buf, h, g, zero, orders * m);
+        for (Py_ssize_t k = 0; k < m && o; ++k) {
             double raw = symmetric ? 0.5 * ((double)o[2 * k * widest] + (double)o[(2 * k + 1) * widest])
                                    : (double)o[k * widest];
             double yv = raw * std + mean;
-            res[k] = log_target ? exp(yv) : yv;
+            res[k0 + k] = log_target ? exp(yv) : yv;
         }
     }
     Py_END_ALLOW_THREADS

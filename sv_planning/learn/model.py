@@ -44,10 +44,12 @@ from . import _mlp
 FEATURES = ("pair", "midpoint", "trig", "path")
 
 #: Up to this many pairs go through the C loop instead of numpy's BLAS; at most
-#: LARGE_SMALL_BATCH for networks of more than LARGE_NETWORK parameters (the crossovers
-#: measured on a 2-core Xeon: about 20 pairs for 128-128, about 7 for 1024-512-256).
-SMALL_BATCH = 16
-LARGE_SMALL_BATCH = 6
+#: LARGE_SMALL_BATCH for networks of more than LARGE_NETWORK parameters. The crossovers,
+#: measured on a 2-core Xeon with new pairs on every call (as a planner asks): about 80
+#: pairs for 128-128 (96 with one BLAS thread), about 20 for 1024-512-256 (about 56 with
+#: one BLAS thread, as in a planner's solve).
+SMALL_BATCH = 64
+LARGE_SMALL_BATCH = 24
 LARGE_NETWORK = 200_000
 
 #: Pairs per BLAS pass for large batches (a symmetric network runs twice as many rows).

@@ -30,10 +30,19 @@ How ``ob.Planner`` subclassing works in OMPL 2.0.1's nanobind bindings (found by
 - An exception escaping a Python ``solve`` propagates through ``SimpleSetup.solve``, but
   inside ``ompl.tools.Benchmark`` it aborts the interpreter; ``solve`` therefore catches it,
   logs it with ``OMPL_ERROR``, keeps it in :attr:`last_error` and returns ``CRASH``.
+
+While a planner solves, BLAS runs on :data:`BLAS_THREADS` thread (``threadpoolctl``). A
+planner asks the metric one small question after another (a few hundred rows through a
+128-wide network), and OpenBLAS splits such products over all cores; when another process
+keeps a core busy, each product then waits for a time slice, and nearest queries that take
+0.1 ms took several: on the 2-core machine of ``docs/results.md`` with one core busy, a
+prefiltered SV′ query averaged 316 µs (longest 4.2 ms) with two BLAS threads and 115 µs
+(longest 0.3 ms) with one. On an idle machine one thread is as fast for these sizes.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import time
 from collections.abc import Iterator
@@ -42,6 +51,7 @@ import numpy as np
 from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
+from threadpoolctl import ThreadpoolController
 
 from ..errors import PlanningError
 from .metric import EuclideanDistance, Metric
@@ -51,6 +61,21 @@ Status = ob.PlannerStatus
 
 #: OMPL's default range of tree planners: this share of the space's maximum extent.
 RANGE_FRACTION = 0.2
+
+#: BLAS threads while a planner solves (see the module docstring); None leaves BLAS alone.
+BLAS_THREADS: int | None = 1
+
+_threadpools: ThreadpoolController | None = None
+
+
+def blas_threads(limit: int | None):
+    """A context manager that limits BLAS to ``limit`` threads (None: no limit)."""
+    global _threadpools
+    if limit is None:
+        return contextlib.nullcontext()
+    if _threadpools is None:  # inspecting the loaded libraries costs ~0.3 ms: do it once
+        _threadpools = ThreadpoolController()
+    return _threadpools.limit(limits=int(limit), user_api="blas")
 
 
 def resolve_options(cls, options, overrides: dict, what: str):
@@ -108,7 +133,8 @@ class MetricPlanner(ob.Planner):
         checks0, calls0, secs0 = self._checks(), self.metric.calls, self.metric.seconds
         start = time.perf_counter()
         try:
-            return self._solve(ptc)
+            with blas_threads(BLAS_THREADS):
+                return self._solve(ptc)
         except Exception as exc:  # an exception must not cross into C++ (see module doc)
             self.last_error = exc
             ou.OMPL_ERROR(f"{self.getName()}: {type(exc).__name__}: {exc}")

@@ -218,15 +218,17 @@ def test_neighbour_recall():
     assert neighbour_recall(sv_, -sv_, 20) == 0.0
 
 
-@pytest.mark.parametrize("rows", [1, 3, 16, 17, 100])
-def test_small_batch_c_loop_matches_blas(rows, monkeypatch):
+@pytest.mark.parametrize("symmetric", [True, False])
+@pytest.mark.parametrize("rows", [1, 3, 8, 9, 16, 17, 64, 65, 100])  # the C loop's blocks of 8
+def test_small_batch_c_loop_matches_blas(rows, symmetric, monkeypatch):
     import sv_planning.learn.model as mod
 
-    net = _net(features="midpoint", target="log", symmetric=True)
+    net = _net(features="midpoint", target="log", symmetric=symmetric)
     f = NumpyMLP(net)
     a, b = np.random.default_rng(1).uniform(-1, 2, (2, rows, 6))
+    monkeypatch.setattr(mod, "SMALL_BATCH", 10**6)  # every row through the C loop
     got = f(a, b)
-    monkeypatch.setattr(mod, "SMALL_BATCH", -1)
+    monkeypatch.setattr(mod, "SMALL_BATCH", -1)  # every row through BLAS
     np.testing.assert_allclose(got, f(a, b), rtol=1e-5)
 
 

@@ -151,3 +151,34 @@ def test_robot_setup_plans_through_the_window(lshape):
     assert ss.solve(20.0).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
     path = ss.solution()
     assert all(ss.is_valid(q) for q in path)
+
+
+class _BlasThreadsSeen(EuclideanDistance):
+    """Euclidean distance that records how many BLAS threads each query could use."""
+
+    def __init__(self, dof):
+        super().__init__(dof)
+        self.seen = set()
+
+    def _distances(self, q, Q):
+        from threadpoolctl import threadpool_info
+
+        self.seen.update(p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas")
+        return super()._distances(q, Q)
+
+
+@pytest.mark.parametrize("name", PLANNERS)
+def test_blas_runs_on_one_thread_while_solving(name):
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    from sv_planning.planning import planner as planner_module
+
+    ss = toy_setup()
+    metric = _BlasThreadsSeen(2)
+    ss.setPlanner(PLANNERS[name](ss.getSpaceInformation(), metric))
+    with threadpool_limits(2, user_api="blas"):  # what numpy gets on a 2-core machine
+        assert ss.solve(5.0).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
+        after = {p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"}
+    assert planner_module.BLAS_THREADS == 1
+    assert metric.seen == {1}
+    assert after == {2}  # the limit ends with solve
