@@ -3,7 +3,7 @@
     python benchmarks/planning_comparison.py [--problems 5] [--runs 2] [--time 5]
         [--out bench/comparison] [--robots lshape,panda,iiwa14] [--quick] [--json]
 
-Runs ``sv-planning benchmark`` (``run_benchmark``) for each robot on its three scenes:
+Runs ``sv-planning benchmark`` for each robot, in a process of its own, on its three scenes:
 the L-shape in ``window``, ``windows`` and ``room``; each arm in the pick problems
 ``bookshelf``, ``box_pick`` and ``table_under_pick``. Each scene gives ``--problems``
 seeded problems and each planner runs ``--runs`` times on each, so a cell pools
@@ -17,19 +17,30 @@ per solved attempt, for each metric; ``--json`` prints every summary row as one 
 object on the last line. ``--quick``: one problem, one run, 1 s, one scene per robot.
 ``--metrics`` picks the metrics (``prefilter``: SV′ on the candidates a weighted
 Euclidean pass keeps), ``--no-reference`` leaves out OMPL's planners, and ``--also DIR``
-adds the databases of an earlier run (same layout) to the table, so a second run with other
-metrics joins the first.
+adds the databases of earlier runs (same layout): cells of the same robot, scene and
+planner are pooled, so a second run with other metrics or problems joins the first.
+``--no-run`` only reports the ``--also`` folders.
+
+A second table pools each robot's scenes: runs solved per planner and metric, and SV′'s
+collision checks against Euclidean distance's on the same problems: over the problems
+that both solved (at least one run each), the geometric mean of the ratio of their mean
+checks per solved run, and on how many of those problems SV′ needed fewer. Checks per
+solved run pooled over a scene would favour the metric that solves fewer hard problems.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
+import sqlite3
+import subprocess
+import sys
 import time
 from importlib.metadata import version
 from pathlib import Path
 
-from sv_planning.benchmarking import machine, plot, plot_success, run_benchmark, summary
+from sv_planning.benchmarking import machine, summary
 
 SCENES = {
     "lshape": ["window", "windows", "room"],
@@ -38,12 +49,59 @@ SCENES = {
 }
 
 
+PLANNERS = ("PRM", "LazyPRM", "RRT", "RRTConnect")
+
+
 def _cell(row: dict | None) -> str:
     if row is None:
         return "-"
     share = f"{row['solved']}/{row['runs']}"
     checks = row.get("checks_per_solved")
     return share + (", " + f"{checks:,.0f}".replace(",", " ") if checks is not None else "")
+
+
+def _pool(rows: list[dict]) -> dict:
+    """Summary rows pooled per (robot, scene, planner): runs, solved, checks per solved."""
+    cells: dict = {}
+    for r in rows:
+        c = cells.setdefault((r["robot"], r["scene"], r["planner"]), [0, 0, 0.0, False])
+        c[0] += r["runs"]
+        c[1] += r["solved"]
+        if r.get("checks_per_solved") is not None:
+            c[2] += r["checks_per_solved"] * r["solved"]
+            c[3] = True
+    return {
+        k: {"runs": n, "solved": s, "checks_per_solved": checks / s if has and s else None}
+        for k, (n, s, checks, has) in cells.items()
+    }
+
+
+def _problem_checks(db: Path) -> dict:
+    """{(problem, planner): mean collision checks of its solved runs} of one database."""
+    con = sqlite3.connect(str(db))
+    runs: dict = {}
+    query = (
+        "select e.name, p.name, r.solved, r.collision_checks from runs r"
+        " join experiments e on r.experimentid = e.id"
+        " join plannerConfigs p on r.plannerid = p.id"
+    )
+    for problem, planner, solved, checks in con.execute(query):
+        if solved and checks is not None:
+            runs.setdefault((problem, planner.removeprefix("geometric_")), []).append(checks)
+    con.close()
+    return {k: sum(v) / len(v) for k, v in runs.items()}
+
+
+def _paired(checks: dict, planner: str, metric: str) -> str:
+    """``metric`` against Euclidean on the problems both solved: geometric mean, fewer/all."""
+    logs = []
+    for (problem, name), c in checks.items():
+        if name == f"{planner}[{metric}]" and (problem, f"{planner}[euclidean]") in checks:
+            logs.append(math.log(c / checks[(problem, f"{planner}[euclidean]")]))
+    if not logs:
+        return "-"
+    fewer = sum(v < 0 for v in logs)
+    return f"{math.exp(sum(logs) / len(logs)):.2f}x, {fewer}/{len(logs)}"
 
 
 def main() -> None:
@@ -55,46 +113,82 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default="bench/comparison")
     p.add_argument("--metrics", default="sv,euclidean")
+    p.add_argument("--planners", default="prm,rrt,rrtconnect", help="of prm, lazyprm, rrt, ...")
     p.add_argument("--no-reference", action="store_true")
     p.add_argument("--also", nargs="*", default=[], help="output folders of earlier runs")
+    p.add_argument("--no-run", action="store_true", help="only report the --also folders")
     p.add_argument("--quick", action="store_true")
     p.add_argument("--json", action="store_true")
     args = p.parse_args()
     if args.quick:
         args.problems, args.runs, args.time = 1, 1, 1.0
     rows = []
+    checks: dict = {}  # robot -> {(problem, planner): mean checks of solved runs}
     started = time.perf_counter()
     for robot in args.robots.split(","):
         scenes = SCENES[robot][:1] if args.quick else SCENES[robot]
         out = Path(args.out) / robot
-        db = run_benchmark(
-            robot, scenes, ["prm", "rrt", "rrtconnect"], args.metrics.split(","), args.time,
-            args.runs, out, seed=args.seed, problems=args.problems,
-            reference=not args.no_reference,
-        )  # fmt: skip
-        plot(db, out / f"{robot}_time.png")
-        plot_success(db, out / f"{robot}_success.png")
-        rows += [{"robot": robot, **r} for r in summary(db)]
         for folder in args.also:
             earlier = Path(folder) / robot / f"{robot}.db"
             if earlier.is_file():
                 rows += [{"robot": robot, **r} for r in summary(earlier)]
-    print(
-        f"\n{args.problems} problems per scene (seeds {args.seed}..), {args.runs} runs each, "
-        f"{args.time} s per run; {machine()}, OMPL {version('ompl')}; "
-        f"{time.perf_counter() - started:.0f} s in all"
-    )
+                checks.setdefault(robot, {}).update(_problem_checks(earlier))
+        if args.no_run:
+            continue
+        # one process per robot: OMPL's RNG takes a seed only before its first use, so a
+        # second robot in the same process would not run from --seed
+        subprocess.run(
+            [
+                sys.executable, "-m", "sv_planning", "benchmark", "--robot", robot,
+                "--scenes", *scenes, "--planners", args.planners,
+                "--metrics", args.metrics, "--time", str(args.time), "--runs", str(args.runs),
+                "--problems", str(args.problems), "--seed", str(args.seed), "--out", str(out),
+                *(["--no-reference"] if args.no_reference else []),
+            ],
+            check=True,
+            stdout=sys.stderr,
+        )  # fmt: skip
+        rows += [{"robot": robot, **r} for r in summary(out / f"{robot}.db")]
+        checks.setdefault(robot, {}).update(_problem_checks(out / f"{robot}.db"))
+    if not args.no_run:
+        print(
+            f"\n{args.problems} problems per scene (seeds {args.seed}..), {args.runs} runs "
+            f"each, {args.time} s per run; {machine()}, OMPL {version('ompl')}; "
+            f"{time.perf_counter() - started:.0f} s in all"
+        )
+    if args.also:
+        print(f"pooled with {', '.join(args.also)}")
     print("solved / attempts, collision checks per solved attempt\n")
-    index = {(r["robot"], r["scene"], r["planner"]): r for r in rows}
+    index = _pool(rows)
     metrics = [m for m in ("sv", "prefilter", "euclidean") if any(f"[{m}]" in k[2] for k in index)]
     names = {"sv": "SV′", "prefilter": "SV′ prefiltered", "euclidean": "Euclidean"}
     head = "| robot | scene | planner | " + " | ".join(names[m] for m in metrics)
     print(head + " | OMPL C++ (Euclidean) |\n|" + "---|" * (4 + len(metrics)))
     for robot, scene in sorted({(r["robot"], r["scene"]) for r in rows}):
-        for planner in ("PRM", "RRT", "RRTConnect"):
+        for planner in PLANNERS:
+            if not any(k[2].startswith(f"{planner}[") for k in index):
+                continue
             cells = [_cell(index.get((robot, scene, f"{planner}[{m}]"))) for m in metrics]
             cells.append(_cell(index.get((robot, scene, planner))))
             print(f"| {robot} | {scene} | {planner} | " + " | ".join(cells) + " |")
+    print("\nEach robot's scenes pooled: runs solved; collision checks against Euclidean's on")
+    print("the problems both solved (geometric mean of the ratio, problems with fewer / all)\n")
+    ratios = [m for m in metrics if m != "euclidean"]
+    head = "| robot | planner | " + " | ".join(names[m] for m in metrics) + " | OMPL C++ | "
+    print(head + " | ".join(f"checks {names[m]} / Euclidean" for m in ratios) + " |")
+    print("|" + "---|" * (3 + len(metrics) + len(ratios)))
+    for robot in sorted({k[0] for k in index}):
+        scenes = sorted({k[1] for k in index if k[0] == robot})
+        for planner in PLANNERS:
+            if not any(k[2].startswith(f"{planner}[") for k in index):
+                continue
+            cells = []
+            for name in [f"{planner}[{m}]" for m in metrics] + [planner]:
+                got = [index[(robot, sc, name)] for sc in scenes if (robot, sc, name) in index]
+                solved, runs = sum(c["solved"] for c in got), sum(c["runs"] for c in got)
+                cells.append(f"{solved}/{runs}" if runs else "-")
+            cells += [_paired(checks.get(robot, {}), planner, m) for m in ratios]
+            print(f"| {robot} | {planner} | " + " | ".join(cells) + " |")
     if args.json:
         print(json.dumps({"settings": vars(args), "summary": rows}))
 

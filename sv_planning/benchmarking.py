@@ -1,7 +1,8 @@
 """``sv-planning benchmark``: our planners with each metric, through ``ompl.tools.Benchmark``.
 
-For every problem, one ``ot.Benchmark`` runs our PRM / RRT / RRT-Connect with each metric,
-beside OMPL's own C++ PRM and RRT-Connect with Euclidean distance as the reference, with
+For every problem, one ``ot.Benchmark`` runs our PRM / Lazy PRM / RRT / RRT-Connect with each
+metric, beside OMPL's own C++ PRM and RRT-Connect with Euclidean distance as the reference
+(OMPL 2.0.1's Python bindings have no ``LazyPRM``), with
 the experiment parameters ``robot``, ``scene`` and ``problem_seed``. A generated scene gives
 ``problems`` problems (seeds ``seed``, ``seed + 1``, ...), a MotionBenchMaker folder one per
 scene and request file; the summary and the plots pool the problems of each scene.
@@ -38,7 +39,7 @@ def machine() -> str:
     return f"{name}, {os.cpu_count()} cores"
 
 
-PLANNERS = ("prm", "rrt", "rrtconnect")
+PLANNERS = ("prm", "lazyprm", "rrt", "rrtconnect")
 
 
 def run_benchmark(
@@ -113,7 +114,7 @@ def run_benchmark(
                 bench.addPlanner(make_planner(planner, si, metric))
         if reference:
             bench.addPlanner(og.PRM(si))
-            bench.addPlanner(og.RRTConnect(si))
+            bench.addPlanner(og.RRTConnect(si))  # the bindings have no og.LazyPRM
 
         hook: dict = {}
 

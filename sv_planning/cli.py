@@ -532,8 +532,10 @@ def build_parser() -> argparse.ArgumentParser:
         required=True,
         help="generated scene names, or MotionBenchMaker folders (sceneNNNN + requestNNNN.yaml)",
     )
-    p.add_argument("--planners", default="prm,rrt,rrtconnect")
-    p.add_argument("--metrics", default="sv,euclidean")
+    p.add_argument(
+        "--planners", default="prm,rrt,rrtconnect", help="of prm, lazyprm, rrt, rrtconnect"
+    )
+    p.add_argument("--metrics", default="sv,euclidean", help="of sv, prefilter, euclidean")
     p.add_argument("--time", type=float, default=5.0, help="seconds per run")
     p.add_argument("--runs", type=int, default=10, help="runs per planner and problem")
     p.add_argument(
@@ -545,7 +547,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="folder for logs, database and plots")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(
-        "--no-reference", action="store_true", help="leave out OMPL's C++ PRM and RRT-Connect"
+        "--no-reference",
+        action="store_true",
+        help="leave out OMPL's C++ PRM and RRT-Connect",
     )
     p.add_argument("--quiet", action="store_true")
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")

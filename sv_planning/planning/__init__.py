@@ -17,6 +17,7 @@ from .benchmark import PropertyRecorder
 from .collision import CollisionChecker
 from .generators import available_scenes, generate_problem, generate_scene
 from .graph import Roadmap, Tree
+from .lazy_prm import LazyPRM, LazyPRMOptions
 from .metric import EuclideanDistance, Metric, SVDistance, path_sv
 from .moveit import read_request, read_scene, write_request, write_scene
 from .objective import SVMotionCostObjective
@@ -33,6 +34,8 @@ from .states import StateConverter
 
 __all__ = [
     "PRM",
+    "LazyPRM",
+    "LazyPRMOptions",
     "RRT",
     "Box",
     "CollisionChecker",

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import dijkstra
+from scipy.sparse.csgraph import connected_components, dijkstra
 
 
 class NodeArray:
@@ -146,13 +146,35 @@ class Roadmap(NodeArray):
         """Edge weights, (m,)."""
         return self._weights[: self._edges.n]
 
-    def shortest_path(self, sources, targets) -> list[int] | None:
-        """Node indices of the lightest path from any of ``sources`` to any of ``targets``."""
-        if self._edges.n == 0:
+    def recompute_components(self, usable=None) -> None:
+        """Rebuild the components from the edges that ``usable`` (m,) marks (all if None).
+
+        Edges are never deleted; a planner that finds an edge invalid (Lazy PRM) marks it
+        and rebuilds the components from the others.
+        """
+        e = self.edges if usable is None else self.edges[np.asarray(usable, dtype=bool)]
+        graph = coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(self.n, self.n))
+        _, labels = connected_components(graph, directed=False)
+        rep = np.full(labels.max() + 1 if self.n else 0, self.n, dtype=np.int64)
+        np.minimum.at(rep, labels, np.arange(self.n))
+        self._component.values[:, 0] = rep[labels]
+
+    def shortest_path(self, sources, targets, usable=None) -> list[int] | None:
+        """Node indices of the lightest path from any of ``sources`` to any of ``targets``.
+
+        Args:
+            sources: node indices the path may start from.
+            targets: node indices it may end at.
+            usable: which edges (m,) the path may use; all when None.
+        """
+        e, w = self.edges, np.maximum(self.weights, 1e-12)
+        if usable is not None:
+            usable = np.asarray(usable, dtype=bool)
+            e, w = e[usable], w[usable]
+        if len(e) == 0:
             return None
         # csgraph treats explicit zeros as missing edges; COO sums repeated entries, and each
         # pair is connected once, so the sum is the weight
-        e, w = self.edges, np.maximum(self.weights, 1e-12)
         graph = coo_matrix((w, (e[:, 0], e[:, 1])), shape=(self.n, self.n)).tocsr()
         dist, pred, _ = dijkstra(
             graph, directed=False, indices=list(sources), return_predecessors=True, min_only=True

@@ -6,19 +6,25 @@ from ompl import base as ob
 from ompl import geometric as og
 
 from ..errors import PlanningError
+from .lazy_prm import LazyPRM
 from .metric import Metric
 from .planner import MetricPlanner
 from .prm import PRM
 from .rrt import RRT
 from .rrt_connect import RRTConnect
 
-PLANNERS: dict[str, type[MetricPlanner]] = {"prm": PRM, "rrt": RRT, "rrtconnect": RRTConnect}
+PLANNERS: dict[str, type[MetricPlanner]] = {
+    "prm": PRM,
+    "lazyprm": LazyPRM,
+    "rrt": RRT,
+    "rrtconnect": RRTConnect,
+}
 
 
 def make_planner(
     name: str, si: ob.SpaceInformation, metric: Metric | None = None, **options
 ) -> MetricPlanner:
-    """One of our planners by name (``prm``, ``prmradius``, ``rrt``, ``rrtconnect``).
+    """One of our planners by name (``prm``, ``prmradius``, ``lazyprm``, ``rrt``, ``rrtconnect``).
 
     Raises:
         PlanningError: an unknown name or option.
@@ -28,7 +34,7 @@ def make_planner(
         return PRM(si, metric, connection="radius", **options)
     if key not in PLANNERS:
         raise PlanningError(
-            f"unknown planner {name!r}; expected one of prm, prmradius, rrt, rrtconnect"
+            f"unknown planner {name!r}; expected one of prm, prmradius, lazyprm, rrt, rrtconnect"
         )
     return PLANNERS[key](si, metric, **options)
 

@@ -1,3 +1,4 @@
+import numpy as np
 import pytest
 from ompl import base as ob
 from ompl import tools as ot
@@ -8,6 +9,7 @@ from sv_planning.planning import (
     PRM,
     RRT,
     EuclideanDistance,
+    LazyPRM,
     PropertyRecorder,
     RRTConnect,
     SVDistance,
@@ -22,6 +24,7 @@ from sv_planning.planning import (
 PLANNERS = {
     "prm": lambda si, m: PRM(si, m, seed=1),
     "prmradius": lambda si, m: PRM(si, m, connection="radius", radius=0.6, seed=1),
+    "lazyprm": lambda si, m: LazyPRM(si, m, seed=1),
     "rrt": lambda si, m: RRT(si, m, seed=1, goal_bias=0.2),
     "rrtconnect": lambda si, m: RRTConnect(si, m, seed=1),
 }
@@ -59,7 +62,7 @@ def test_invalid_start_and_goal_give_ompl_statuses(name):
     assert ss.solve(0.5).getStatus() == ob.PlannerStatus.INVALID_GOAL
 
 
-@pytest.mark.parametrize("name", ["prm", "rrtconnect"])
+@pytest.mark.parametrize("name", ["prm", "lazyprm", "rrtconnect"])
 def test_respects_the_termination_condition(name):
     ss = toy_setup(goal=(0.5, 0.0))
     wall = ss.getSpaceInformation()
@@ -89,7 +92,7 @@ def test_a_failing_metric_gives_crash_not_an_abort():
     assert "exploded" in str(planner.last_error)
 
 
-@pytest.mark.parametrize("name", ["prm", "rrt", "rrtconnect"])
+@pytest.mark.parametrize("name", ["prm", "lazyprm", "rrt", "rrtconnect"])
 def test_planners_take_the_sv_metric(name):
     model = anisotropic_model([10.0, 0.1])
     ss = toy_setup()
@@ -97,7 +100,7 @@ def test_planners_take_the_sv_metric(name):
     assert planner.getName().endswith("[sv]")
     assert ss.solve(5.0)
     assert planner.metric.calls == planner.counters["metric_calls"] > 0
-    if name == "prm":  # edges are weighted by SV′, and the path is the lightest one
+    if name in ("prm", "lazyprm"):  # edges are weighted by SV′, the path is the lightest one
         rm = planner.roadmap
         e = rm.edges
         assert rm.weights == pytest.approx(model.predict(rm.states[e[:, 0]], rm.states[e[:, 1]]))
@@ -182,3 +185,39 @@ def test_blas_runs_on_one_thread_while_solving(name):
     assert planner_module.BLAS_THREADS == 1
     assert metric.seen == {1}
     assert after == {2}  # the limit ends with solve
+
+
+def test_lazy_prm_checks_only_the_edges_of_candidate_paths():
+    ss = toy_setup()
+    planner = LazyPRM(ss.getSpaceInformation(), seed=2)
+    ss.setPlanner(planner)
+    assert ss.solve(5.0).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
+    state = planner.edge_state
+    c = planner.counters
+    # every edge was made unchecked; only those on some lightest path were checked, once each
+    assert (state == 0).any() and (state != 0).sum() == c["local_attempts"]
+    assert (state == -1).sum() == c["local_failures"] > 0
+    path = solution_path(ss, 2)
+    assert ss.getSolutionPath().check()
+    rm = planner.roadmap
+    valid = {tuple(sorted(e)) for e in rm.edges[state == 1].tolist()}
+    nodes = [int(np.flatnonzero((rm.states == q).all(axis=1))[0]) for q in path]
+    assert all(tuple(sorted(e)) in valid for e in zip(nodes[:-1], nodes[1:]))
+    # the lightest path over the edges not found invalid is the one returned
+    assert rm.shortest_path(planner._start_ids, planner._goal_ids, usable=state != -1) == nodes
+    # its planner data holds no invalid edge
+    assert planner.planner_data().numEdges() == 2 * (state != -1).sum()
+
+
+def test_lazy_prm_finds_an_edge_invalid_once():
+    ss = toy_setup()
+    planner = LazyPRM(ss.getSpaceInformation(), seed=5)
+    ss.setPlanner(planner)
+    ss.solve(5.0)
+    checked = planner.counters["local_attempts"]
+    # solving again from the same roadmap checks no edge twice
+    ss.getProblemDefinition().clearSolutionPaths()
+    assert ss.solve(5.0).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
+    assert planner.counters["local_attempts"] == checked
+    with pytest.raises(PlanningError, match="k must be >= 1"):
+        LazyPRM(ss.getSpaceInformation(), k=0)

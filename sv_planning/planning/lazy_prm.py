@@ -1,0 +1,163 @@
+"""Lazy PRM with any metric: edges are checked only when a shortest path needs them.
+
+Bohlin and Kavraki's Lazy PRM (ICRA 2000), as OMPL's ``og.LazyPRM`` does it: each
+iteration samples a valid configuration and joins it to its ``k`` nearest roadmap nodes
+under the metric *without* checking the motions. Once start and goal share a component,
+the lightest roadmap path (edges weighted by the metric) is checked edge by edge, from
+the start; an edge that fails is removed and the next lightest path is tried, until a
+path is valid or start and goal fall apart again. An edge is checked at most once.
+
+With :class:`SVDistance` the candidate path is the one of least total SV′, the one least
+likely to hit anything, so few edges are checked in vain; with Euclidean distance it is
+the shortest in C-space. Nodes are checked when sampled (one state check each), edges
+lazily.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from ompl import base as ob
+
+from ..errors import PlanningError
+from .graph import Roadmap
+from .metric import Metric
+from .planner import MetricPlanner, Status, resolve_options, status
+
+UNKNOWN, VALID, INVALID = 0, 1, -1
+
+
+@dataclass(frozen=True)
+class LazyPRMOptions:
+    """Options of :class:`LazyPRM`.
+
+    Attributes:
+        k: neighbours joined per new node (OMPL's default: 10).
+        seed: the sampler's seed; None draws one from OMPL's RNG.
+        capacity: nodes preallocated (the arrays double when full).
+    """
+
+    k: int = 10
+    seed: int | None = None
+    capacity: int = 1024
+
+    def __post_init__(self) -> None:
+        if self.k < 1:
+            raise PlanningError(f"k must be >= 1, got {self.k}")
+
+
+class LazyPRM(MetricPlanner):
+    """Lazy probabilistic roadmap whose neighbours and edge weights come from ``metric``.
+
+    Args:
+        si: the SpaceInformation.
+        metric: any :class:`Metric` (default: Euclidean).
+        options: a :class:`LazyPRMOptions`; keyword arguments override its fields.
+
+    Attributes:
+        roadmap: nodes and every edge made (checked or not); ``edge_state`` says which
+            are valid (1), invalid (-1) or not yet checked (0).
+    """
+
+    def __init__(
+        self,
+        si: ob.SpaceInformation,
+        metric: Metric | None = None,
+        options: LazyPRMOptions | None = None,
+        **overrides,
+    ):
+        options = resolve_options(LazyPRMOptions, options, overrides, "LazyPRM")
+        name = f"LazyPRM[{(metric and metric.name) or 'euclidean'}]"
+        super().__init__(si, metric, options, name)
+        self.roadmap = Roadmap(self.dof, options.capacity)
+        self._state: list[int] = []  # per edge: UNKNOWN, VALID or INVALID
+        self._edge: dict[tuple[int, int], int] = {}  # (i, j), i < j -> edge index
+        self._start_ids: list[int] = []
+        self._goal_ids: list[int] = []
+
+    def _clear(self) -> None:
+        super()._clear()
+        self.roadmap.clear()
+        self._state = []
+        self._edge = {}
+        self._start_ids, self._goal_ids = [], []
+
+    @property
+    def edge_state(self) -> np.ndarray:
+        """Per edge of ``roadmap.edges``: 1 valid, -1 invalid, 0 not checked, (m,)."""
+        return np.array(self._state, dtype=np.int64)
+
+    def _graph(self):
+        keep = self.edge_state != INVALID
+        e = self.roadmap.edges[keep]
+        both = np.concatenate([e, e[:, ::-1]]) if len(e) else e
+        return self.roadmap.states, both, self._start_ids, self._goal_ids
+
+    def add_milestone(self, q: np.ndarray) -> int:
+        """Add a valid configuration and join it, unchecked, to its k nearest nodes."""
+        rm = self.roadmap
+        if rm.n:
+            d = self.metric.distances(q, rm.states)
+            k = min(self.options.k, len(d))
+            idx = np.argpartition(d, k - 1)[:k] if k < len(d) else np.arange(len(d))
+            idx = idx[np.isfinite(d[idx])]
+        else:
+            idx, d = np.empty(0, dtype=np.int64), np.empty(0)
+        i = rm.add(q)
+        for j in idx:
+            self._edge[(int(j), i)] = len(self._state)
+            rm.connect(int(j), i, float(d[j]))
+            self._state.append(UNKNOWN)
+        return i
+
+    def _connected(self) -> bool:
+        rm = self.roadmap
+        starts = {rm.component(s) for s in self._start_ids}
+        return any(rm.component(g) in starts for g in self._goal_ids)
+
+    def _checked_path(self, ptc) -> list[int] | None:
+        """A lightest start-goal path whose edges all check valid; None if none is left."""
+        rm = self.roadmap
+        while not ptc():
+            usable = self.edge_state != INVALID
+            path = rm.shortest_path(self._start_ids, self._goal_ids, usable=usable)
+            if path is None:
+                return None
+            for a, b in zip(path[:-1], path[1:]):
+                k = self._edge[(min(a, b), max(a, b))]
+                if self._state[k] == VALID:
+                    continue
+                if self.check_motion(rm[a], rm[b]):
+                    self._state[k] = VALID
+                    continue
+                self._state[k] = INVALID
+                rm.recompute_components(self.edge_state != INVALID)
+                if not self._connected():
+                    return None
+                break
+            else:
+                return path
+        return None
+
+    def _solve(self, ptc):
+        if not self.goal_is_sampleable():
+            return status(Status.UNRECOGNIZED_GOAL_TYPE)
+        new_starts = [self.add_milestone(q) for q in self.starts()]
+        self._start_ids = new_starts or self._start_ids
+        new_goals = [self.add_milestone(q) for q in self.goals()]
+        self._goal_ids = new_goals or self._goal_ids
+        invalid = self.input_status(self._start_ids, self._goal_ids)
+        if invalid is not None:
+            return invalid
+        while not ptc():
+            if self._connected():
+                path = self._checked_path(ptc)
+                if path is not None:
+                    return self.add_solution(self.roadmap.states[path])
+                continue
+            self._counters["iterations"] += 1
+            q = self.sample()
+            if self.is_valid(q):
+                self.add_milestone(q)
+        return status(Status.TIMEOUT)
