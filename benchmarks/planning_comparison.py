@@ -21,11 +21,12 @@ adds the databases of earlier runs (same layout): cells of the same robot, scene
 planner are pooled, so a second run with other metrics or problems joins the first.
 ``--no-run`` only reports the ``--also`` folders.
 
-A second table pools each robot's scenes: runs solved per planner and metric, and SV′'s
-collision checks against Euclidean distance's on the same problems: over the problems
-that both solved (at least one run each), the geometric mean of the ratio of their mean
-checks per solved run, and on how many of those problems SV′ needed fewer. Checks per
-solved run pooled over a scene would favour the metric that solves fewer hard problems.
+A second table pools each robot's scenes: runs solved and collision checks per solved run
+per planner and metric, and SV′'s checks against Euclidean distance's on the same
+problems: over the problems that both solved (at least one run each), the geometric mean
+of the ratio of their mean checks per solved run, and on how many of those problems SV′
+needed fewer. Checks per solved run alone favour the metric that solves fewer hard
+problems.
 """
 
 from __future__ import annotations
@@ -171,8 +172,9 @@ def main() -> None:
             cells = [_cell(index.get((robot, scene, f"{planner}[{m}]"))) for m in metrics]
             cells.append(_cell(index.get((robot, scene, planner))))
             print(f"| {robot} | {scene} | {planner} | " + " | ".join(cells) + " |")
-    print("\nEach robot's scenes pooled: runs solved; collision checks against Euclidean's on")
-    print("the problems both solved (geometric mean of the ratio, problems with fewer / all)\n")
+    print("\nEach robot's scenes pooled: runs solved, collision checks per solved run; and")
+    print("checks against Euclidean's on the problems both solved (geometric mean of the ratio,")
+    print("problems with fewer / all)\n")
     ratios = [m for m in metrics if m != "euclidean"]
     head = "| robot | planner | " + " | ".join(names[m] for m in metrics) + " | OMPL C++ | "
     print(head + " | ".join(f"checks {names[m]} / Euclidean" for m in ratios) + " |")
@@ -186,7 +188,11 @@ def main() -> None:
             for name in [f"{planner}[{m}]" for m in metrics] + [planner]:
                 got = [index[(robot, sc, name)] for sc in scenes if (robot, sc, name) in index]
                 solved, runs = sum(c["solved"] for c in got), sum(c["runs"] for c in got)
-                cells.append(f"{solved}/{runs}" if runs else "-")
+                total = sum(c["solved"] * (c["checks_per_solved"] or 0) for c in got)
+                cell = f"{solved}/{runs}" if runs else "-"
+                if solved and any(c["checks_per_solved"] for c in got):
+                    cell += ", " + f"{total / solved:,.0f}".replace(",", " ")
+                cells.append(cell)
             cells += [_paired(checks.get(robot, {}), planner, m) for m in ratios]
             print(f"| {robot} | {planner} | " + " | ".join(cells) + " |")
     if args.json:
