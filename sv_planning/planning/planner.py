@@ -35,9 +35,10 @@ While a planner solves, BLAS runs on :data:`BLAS_THREADS` thread (``threadpoolct
 planner asks the metric one small question after another (a few hundred rows through a
 128-wide network), and OpenBLAS splits such products over all cores; when another process
 keeps a core busy, each product then waits for a time slice, and nearest queries that take
-0.1 ms took several: on the 2-core machine of ``docs/results.md`` with one core busy, a
-prefiltered SV′ query averaged 316 µs (longest 4.2 ms) with two BLAS threads and 115 µs
-(longest 0.3 ms) with one. On an idle machine one thread is as fast for these sizes.
+0.3 ms took several: on the 2-core machine of ``docs/results.md`` with one core busy, SV′
+against 200 states averaged 1 018 µs (longest 12 ms) with two BLAS threads and 276 µs
+(longest 0.5 ms) with one (``benchmarks/blas_threads.py``). On an idle machine one thread
+is as fast at 200 states and 12 % slower at 1 000.
 """
 
 from __future__ import annotations
