@@ -33,7 +33,7 @@ class LazyPRMOptions:
     """Options of :class:`LazyPRM`.
 
     Attributes:
-        k: neighbours joined per new node (OMPL's default: 10).
+        k: neighbours joined per new node (10, as for our PRM).
         seed: the sampler's seed; None draws one from OMPL's RNG.
         capacity: nodes preallocated (the arrays double when full).
     """
