@@ -11,7 +11,8 @@ the problem's), with each way of choosing the neighbours a new node is joined to
 - ``prefilter``: by SV′ among the 64 nearest by the fitted weighted Euclidean distance;
 - ``sv-in-15``, ``sv-in-20``: by SV′ among the 15 or 20 nearest by Euclidean distance;
 - the first three again with ``skip_same_component=True`` (no edge into the new node's own
-  component), and with our Lazy PRM (edges checked only on candidate paths).
+  component), and with our Lazy PRM (edges checked only on candidate paths), which checks
+  a path's edges from the start (``path``, as OMPL's) or heaviest first (``heaviest``).
 
 Per variant: runs solved, collision checks per solved run, checks per local-planner
 attempt, and the share of attempts that failed. The motion validator places its checks
@@ -97,7 +98,7 @@ def main() -> None:
         )
     variants = [("PRM", m) for m in metrics] + [
         (planner, m)
-        for planner in ("PRM skip", "LazyPRM")
+        for planner in ("PRM skip", "LazyPRM path", "LazyPRM heaviest")
         for m in ("euclidean", "sv", "prefilter")
     ]
     rows = {f"{planner} {m}": [] for planner, m in variants}
@@ -107,8 +108,9 @@ def main() -> None:
             for planner, m in variants:
                 ss = make_setup(robot, problem.scene, start=problem.start, goal=problem.goal)
                 si = ss.getSpaceInformation()
-                if planner == "LazyPRM":
-                    plan = LazyPRM(si, metrics[m](), seed=seed)
+                if planner.startswith("LazyPRM"):
+                    order = planner.split()[1]
+                    plan = LazyPRM(si, metrics[m](), seed=seed, check_order=order)
                 else:
                     plan = PRM(si, metrics[m](), seed=seed, skip_same_component=planner != "PRM")
                 ss.setPlanner(plan)

@@ -4,8 +4,9 @@ Bohlin and Kavraki's Lazy PRM (ICRA 2000), as OMPL's ``og.LazyPRM`` does it: eac
 iteration samples a valid configuration and joins it to its ``k`` nearest roadmap nodes
 under the metric *without* checking the motions. Once start and goal share a component,
 the lightest roadmap path (edges weighted by the metric) is checked edge by edge, from
-the start; an edge that fails is removed and the next lightest path is tried, until a
-path is valid or start and goal fall apart again. An edge is checked at most once.
+the start (or heaviest edge first, ``check_order="heaviest"``); an edge that fails is
+removed and the next lightest path is tried, until a path is valid or start and goal fall
+apart again. An edge is checked at most once.
 
 With :class:`SVDistance` the candidate path is the one of least total SV′, the one least
 likely to hit anything, so few edges are checked in vain; with Euclidean distance it is
@@ -26,6 +27,7 @@ from .metric import Metric
 from .planner import MetricPlanner, Status, resolve_options, status
 
 UNKNOWN, VALID, INVALID = 0, 1, -1
+CHECK_ORDERS = ("path", "heaviest")
 
 
 @dataclass(frozen=True)
@@ -34,17 +36,26 @@ class LazyPRMOptions:
 
     Attributes:
         k: neighbours joined per new node (10, as for our PRM).
+        check_order: the order in which a candidate path's unchecked edges are checked:
+            ``"path"`` from start to goal (as OMPL's LazyPRM), or ``"heaviest"`` first, the
+            edge of largest metric weight (with SV′, the one that sweeps most and is most
+            likely to collide, so that an invalid path is found invalid sooner).
         seed: the sampler's seed; None draws one from OMPL's RNG.
         capacity: nodes preallocated (the arrays double when full).
     """
 
     k: int = 10
+    check_order: str = "path"
     seed: int | None = None
     capacity: int = 1024
 
     def __post_init__(self) -> None:
         if self.k < 1:
             raise PlanningError(f"k must be >= 1, got {self.k}")
+        if self.check_order not in CHECK_ORDERS:
+            raise PlanningError(
+                f"check_order must be one of {', '.join(CHECK_ORDERS)}, got {self.check_order!r}"
+            )
 
 
 class LazyPRM(MetricPlanner):
@@ -124,8 +135,11 @@ class LazyPRM(MetricPlanner):
             path = rm.shortest_path(self._start_ids, self._goal_ids, usable=usable)
             if path is None:
                 return None
-            for a, b in zip(path[:-1], path[1:]):
-                k = self._edge[(min(a, b), max(a, b))]
+            edges = [self._edge[(min(a, b), max(a, b))] for a, b in zip(path[:-1], path[1:])]
+            if self.options.check_order == "heaviest":
+                edges.sort(key=lambda k: -rm.weights[k])
+            for k in edges:
+                a, b = (int(x) for x in rm.edges[k])
                 if self._state[k] == VALID:
                     continue
                 if self.check_motion(rm[a], rm[b]):

@@ -221,3 +221,32 @@ def test_lazy_prm_finds_an_edge_invalid_once():
     assert planner.counters["local_attempts"] == checked
     with pytest.raises(PlanningError, match="k must be >= 1"):
         LazyPRM(ss.getSpaceInformation(), k=0)
+
+
+def test_lazy_prm_checks_the_heaviest_edge_first():
+    checked = []
+
+    class Recording(LazyPRM):
+        def check_motion(self, q1, q2):
+            rm = self.roadmap
+            i = int(np.flatnonzero((rm.states == q1).all(axis=1))[0])
+            j = int(np.flatnonzero((rm.states == q2).all(axis=1))[0])
+            checked.append(self._edge[(min(i, j), max(i, j))])
+            return super().check_motion(q1, q2)
+
+    ss = toy_setup()
+    planner = Recording(ss.getSpaceInformation(), seed=2, check_order="heaviest")
+    ss.setPlanner(planner)
+    assert ss.solve(5.0).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
+    assert len(checked) == planner.counters["local_attempts"] > 1
+    # within each candidate path, unchecked edges go heaviest first: every failure is the
+    # heaviest edge its path had left, so the weights checked before it are not lighter
+    w = planner.roadmap.weights
+    state = planner.edge_state
+    fails = [n for n, k in enumerate(checked) if state[k] == -1]
+    start = 0
+    for f in fails:
+        assert all(w[checked[n]] >= w[checked[f]] for n in range(start, f))
+        start = f + 1
+    with pytest.raises(PlanningError, match="check_order must be one of"):
+        LazyPRM(ss.getSpaceInformation(), check_order="random")
