@@ -125,7 +125,7 @@ def main() -> None:
         f"{args.time} s, k = 10"
     )
     print(
-        f"{'variant':24} {'solved':>8} {'checks/solved':>14} {'checks/attempt':>15} {'fail %':>7}"
+        f"{'variant':28} {'solved':>8} {'checks/solved':>14} {'checks/attempt':>15} {'fail %':>7}"
     )
     for name, runs in rows.items():
         r = np.array(runs, dtype=float)
@@ -140,7 +140,7 @@ def main() -> None:
         out[name] = entry
         per_solved = f"{entry['checks_per_solved']:14.0f}" if ok.any() else f"{'-':>14}"
         print(
-            f"{name:24} {entry['solved']:4d}/{entry['runs']:<3d} {per_solved} "
+            f"{name:28} {entry['solved']:4d}/{entry['runs']:<3d} {per_solved} "
             f"{entry['checks_per_attempt']:15.1f} {100 * entry['failure_fraction']:7.1f}"
         )
     if args.json:

@@ -135,11 +135,10 @@ class LazyPRM(MetricPlanner):
             path = rm.shortest_path(self._start_ids, self._goal_ids, usable=usable)
             if path is None:
                 return None
-            edges = [self._edge[(min(a, b), max(a, b))] for a, b in zip(path[:-1], path[1:])]
+            edges = [(self._edge[(min(a, b), max(a, b))], a, b) for a, b in zip(path, path[1:])]
             if self.options.check_order == "heaviest":
-                edges.sort(key=lambda k: -rm.weights[k])
-            for k in edges:
-                a, b = (int(x) for x in rm.edges[k])
+                edges.sort(key=lambda e: -rm.weights[e[0]])
+            for k, a, b in edges:  # each motion in the direction the path takes it
                 if self._state[k] == VALID:
                     continue
                 if self.check_motion(rm[a], rm[b]):
