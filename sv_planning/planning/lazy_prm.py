@@ -22,9 +22,9 @@ import numpy as np
 from ompl import base as ob
 
 from ..errors import PlanningError
-from .graph import Roadmap
 from .metric import Metric
-from .planner import MetricPlanner, Status, resolve_options, status
+from .planner import Status, resolve_options, status
+from .prm import RoadmapPlanner
 
 UNKNOWN, VALID, INVALID = 0, 1, -1
 CHECK_ORDERS = ("path", "heaviest")
@@ -58,7 +58,7 @@ class LazyPRMOptions:
             )
 
 
-class LazyPRM(MetricPlanner):
+class LazyPRM(RoadmapPlanner):
     """Lazy probabilistic roadmap whose neighbours and edge weights come from ``metric``.
 
     Args:
@@ -79,20 +79,14 @@ class LazyPRM(MetricPlanner):
         **overrides,
     ):
         options = resolve_options(LazyPRMOptions, options, overrides, "LazyPRM")
-        name = f"LazyPRM[{(metric and metric.name) or 'euclidean'}]"
-        super().__init__(si, metric, options, name)
-        self.roadmap = Roadmap(self.dof, options.capacity)
         self._state: list[int] = []  # per edge: UNKNOWN, VALID or INVALID
         self._edge: dict[tuple[int, int], int] = {}  # (i, j), i < j -> edge index
-        self._start_ids: list[int] = []
-        self._goal_ids: list[int] = []
+        super().__init__(si, metric, options, "LazyPRM")
 
     def _clear(self) -> None:
         super()._clear()
-        self.roadmap.clear()
         self._state = []
         self._edge = {}
-        self._start_ids, self._goal_ids = [], []
 
     @property
     def edge_state(self) -> np.ndarray:
@@ -100,10 +94,9 @@ class LazyPRM(MetricPlanner):
         return np.array(self._state, dtype=np.int64)
 
     def _graph(self):
-        keep = self.edge_state != INVALID
-        e = self.roadmap.edges[keep]
-        both = np.concatenate([e, e[:, ::-1]]) if len(e) else e
-        return self.roadmap.states, both, self._start_ids, self._goal_ids
+        nodes, both, starts, goals = super()._graph()
+        keep = np.tile(self.edge_state != INVALID, 2)
+        return nodes, both[keep], starts, goals
 
     def add_milestone(self, q: np.ndarray) -> int:
         """Add a valid configuration and join it, unchecked, to its k nearest nodes."""
@@ -121,11 +114,6 @@ class LazyPRM(MetricPlanner):
             rm.connect(int(j), i, float(d[j]))
             self._state.append(UNKNOWN)
         return i
-
-    def _connected(self) -> bool:
-        rm = self.roadmap
-        starts = {rm.component(s) for s in self._start_ids}
-        return any(rm.component(g) in starts for g in self._goal_ids)
 
     def _checked_path(self, ptc) -> list[int] | None:
         """A lightest start-goal path whose edges all check valid; None if none is left."""
@@ -154,15 +142,9 @@ class LazyPRM(MetricPlanner):
         return None
 
     def _solve(self, ptc):
-        if not self.goal_is_sampleable():
-            return status(Status.UNRECOGNIZED_GOAL_TYPE)
-        new_starts = [self.add_milestone(q) for q in self.starts()]
-        self._start_ids = new_starts or self._start_ids
-        new_goals = [self.add_milestone(q) for q in self.goals()]
-        self._goal_ids = new_goals or self._goal_ids
-        invalid = self.input_status(self._start_ids, self._goal_ids)
-        if invalid is not None:
-            return invalid
+        stop = self._begin_query()
+        if stop is not None:
+            return stop
         while not ptc():
             if self._connected():
                 path = self._checked_path(ptc)

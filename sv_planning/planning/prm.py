@@ -55,7 +55,51 @@ class PRMOptions:
             )
 
 
-class PRM(MetricPlanner):
+class RoadmapPlanner(MetricPlanner):
+    """What PRM and Lazy PRM share: a multi-query roadmap, its start and goal nodes.
+
+    Subclasses implement :meth:`add_milestone` and :meth:`_solve`; :meth:`_begin_query`
+    adds the query's new starts and goals to the roadmap (they replace the old ones).
+    """
+
+    def __init__(self, si: ob.SpaceInformation, metric: Metric | None, options, name: str):
+        super().__init__(si, metric, options, f"{name}[{(metric and metric.name) or 'euclidean'}]")
+        self.roadmap = Roadmap(self.dof, options.capacity)
+        self._start_ids: list[int] = []
+        self._goal_ids: list[int] = []
+
+    def _clear(self) -> None:
+        super()._clear()
+        self.roadmap.clear()
+        self._start_ids, self._goal_ids = [], []
+
+    def _graph(self):
+        e = self.roadmap.edges
+        both = np.concatenate([e, e[:, ::-1]]) if len(e) else e
+        return self.roadmap.states, both, self._start_ids, self._goal_ids
+
+    def add_milestone(self, q: np.ndarray) -> int:
+        """Add a valid configuration to the roadmap and connect it; returns its index."""
+        raise NotImplementedError
+
+    def _begin_query(self) -> ob.PlannerStatus | None:
+        """Add the new starts and goals; a status to return at once, or None to plan."""
+        if not self.goal_is_sampleable():
+            return status(Status.UNRECOGNIZED_GOAL_TYPE)
+        # the roadmap is kept across queries; new starts or goals replace the old ones
+        new_starts = [self.add_milestone(q) for q in self.starts()]
+        self._start_ids = new_starts or self._start_ids
+        new_goals = [self.add_milestone(q) for q in self.goals()]
+        self._goal_ids = new_goals or self._goal_ids
+        return self.input_status(self._start_ids, self._goal_ids)
+
+    def _connected(self) -> bool:
+        rm = self.roadmap
+        starts = {rm.component(s) for s in self._start_ids}
+        return any(rm.component(g) in starts for g in self._goal_ids)
+
+
+class PRM(RoadmapPlanner):
     """Probabilistic roadmap whose neighbours and edge weights come from ``metric``.
 
     Args:
@@ -72,21 +116,7 @@ class PRM(MetricPlanner):
         **overrides,
     ):
         options = resolve_options(PRMOptions, options, overrides, "PRM")
-        name = "PRM" if options.connection == "k" else "PRMradius"
-        super().__init__(si, metric, options, f"{name}[{(metric and metric.name) or 'euclidean'}]")
-        self.roadmap = Roadmap(self.dof, options.capacity)
-        self._start_ids: list[int] = []
-        self._goal_ids: list[int] = []
-
-    def _clear(self) -> None:
-        super()._clear()
-        self.roadmap.clear()
-        self._start_ids, self._goal_ids = [], []
-
-    def _graph(self):
-        e = self.roadmap.edges
-        both = np.concatenate([e, e[:, ::-1]]) if len(e) else e
-        return self.roadmap.states, both, self._start_ids, self._goal_ids
+        super().__init__(si, metric, options, "PRM" if options.connection == "k" else "PRMradius")
 
     def _neighbours(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Indices and distances of the nodes to try, nearest first."""
@@ -118,22 +148,10 @@ class PRM(MetricPlanner):
                 rm.connect(int(j), i, float(w))
         return i
 
-    def _connected(self) -> bool:
-        rm = self.roadmap
-        starts = {rm.component(s) for s in self._start_ids}
-        return any(rm.component(g) in starts for g in self._goal_ids)
-
     def _solve(self, ptc):
-        if not self.goal_is_sampleable():
-            return status(Status.UNRECOGNIZED_GOAL_TYPE)
-        # the roadmap is kept across queries; new starts or goals replace the old ones
-        new_starts = [self.add_milestone(q) for q in self.starts()]
-        self._start_ids = new_starts or self._start_ids
-        new_goals = [self.add_milestone(q) for q in self.goals()]
-        self._goal_ids = new_goals or self._goal_ids
-        invalid = self.input_status(self._start_ids, self._goal_ids)
-        if invalid is not None:
-            return invalid
+        stop = self._begin_query()
+        if stop is not None:
+            return stop
         while not self._connected():
             if ptc():
                 return status(Status.TIMEOUT)
