@@ -50,7 +50,7 @@ SCENES = {
 }
 
 
-PLANNERS = ("PRM", "LazyPRM", "RRT", "RRTConnect")
+PLANNERS = ("PRM", "LazyPRM", "LazyPRMheaviest", "RRT", "RRTConnect")
 
 
 def _cell(row: dict | None) -> str:

@@ -39,7 +39,7 @@ def machine() -> str:
     return f"{name}, {os.cpu_count()} cores"
 
 
-PLANNERS = ("prm", "lazyprm", "rrt", "rrtconnect")
+PLANNERS = ("prm", "lazyprm", "lazyprmheaviest", "rrt", "rrtconnect")
 
 
 def run_benchmark(

@@ -533,7 +533,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="generated scene names, or MotionBenchMaker folders (sceneNNNN + requestNNNN.yaml)",
     )
     p.add_argument(
-        "--planners", default="prm,rrt,rrtconnect", help="of prm, lazyprm, rrt, rrtconnect"
+        "--planners",
+        default="prm,rrt,rrtconnect",
+        help="of prm, lazyprm, lazyprmheaviest, rrt, rrtconnect",
     )
     p.add_argument("--metrics", default="sv,euclidean", help="of sv, prefilter, euclidean")
     p.add_argument("--time", type=float, default=5.0, help="seconds per run")

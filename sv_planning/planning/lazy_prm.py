@@ -81,7 +81,8 @@ class LazyPRM(RoadmapPlanner):
         options = resolve_options(LazyPRMOptions, options, overrides, "LazyPRM")
         self._state: list[int] = []  # per edge: UNKNOWN, VALID or INVALID
         self._edge: dict[tuple[int, int], int] = {}  # (i, j), i < j -> edge index
-        super().__init__(si, metric, options, "LazyPRM")
+        name = "LazyPRM" if options.check_order == "path" else "LazyPRMheaviest"
+        super().__init__(si, metric, options, name)
 
     def _clear(self) -> None:
         super()._clear()

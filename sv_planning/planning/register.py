@@ -24,7 +24,10 @@ PLANNERS: dict[str, type[MetricPlanner]] = {
 def make_planner(
     name: str, si: ob.SpaceInformation, metric: Metric | None = None, **options
 ) -> MetricPlanner:
-    """One of our planners by name (``prm``, ``prmradius``, ``lazyprm``, ``rrt``, ``rrtconnect``).
+    """One of our planners by name.
+
+    Names: ``prm``, ``prmradius``, ``lazyprm``, ``lazyprmheaviest`` (Lazy PRM checking the
+    heaviest edge first), ``rrt``, ``rrtconnect``.
 
     Raises:
         PlanningError: an unknown name or option.
@@ -32,9 +35,12 @@ def make_planner(
     key = str(name).lower().replace("-", "").replace("_", "")
     if key == "prmradius":
         return PRM(si, metric, connection="radius", **options)
+    if key == "lazyprmheaviest":
+        return LazyPRM(si, metric, check_order="heaviest", **options)
     if key not in PLANNERS:
         raise PlanningError(
-            f"unknown planner {name!r}; expected one of prm, prmradius, lazyprm, rrt, rrtconnect"
+            f"unknown planner {name!r}; expected one of prm, prmradius, lazyprm, "
+            "lazyprmheaviest, rrt, rrtconnect"
         )
     return PLANNERS[key](si, metric, **options)
 

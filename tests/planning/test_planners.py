@@ -250,3 +250,11 @@ def test_lazy_prm_checks_the_heaviest_edge_first():
         start = f + 1
     with pytest.raises(PlanningError, match="check_order must be one of"):
         LazyPRM(ss.getSpaceInformation(), check_order="random")
+
+
+def test_make_planner_names_the_heaviest_first_lazy_prm():
+    si = toy_setup().getSpaceInformation()
+    p = make_planner("lazyprm-heaviest", si, EuclideanDistance(2))
+    assert isinstance(p, LazyPRM) and p.options.check_order == "heaviest"
+    assert p.getName() == "LazyPRMheaviest[euclidean]"
+    assert make_planner("lazyprm", si).getName() == "LazyPRM[euclidean]"
