@@ -104,9 +104,7 @@ class LazyPRM(RoadmapPlanner):
         rm = self.roadmap
         if rm.n:
             d = self.metric.distances(q, rm.states)
-            k = min(self.options.k, len(d))
-            idx = np.argpartition(d, k - 1)[:k] if k < len(d) else np.arange(len(d))
-            idx = idx[np.isfinite(d[idx])]
+            idx = self._k_nearest(d, self.options.k)
         else:
             idx, d = np.empty(0, dtype=np.int64), np.empty(0)
         i = rm.add(q)

@@ -98,6 +98,13 @@ class RoadmapPlanner(MetricPlanner):
         starts = {rm.component(s) for s in self._start_ids}
         return any(rm.component(g) in starts for g in self._goal_ids)
 
+    @staticmethod
+    def _k_nearest(d: np.ndarray, k: int) -> np.ndarray:
+        """Indices of the ``k`` smallest finite distances in ``d``, in no order."""
+        k = min(k, len(d))
+        idx = np.argpartition(d, k - 1)[:k] if k < len(d) else np.arange(len(d))
+        return idx[np.isfinite(d[idx])]
+
 
 class PRM(RoadmapPlanner):
     """Probabilistic roadmap whose neighbours and edge weights come from ``metric``.
@@ -126,11 +133,10 @@ class PRM(RoadmapPlanner):
         d = self.metric.distances(q, rm.states)
         opts = self.options
         if opts.connection == "k":
-            k = min(opts.k, len(d))
-            idx = np.argpartition(d, k - 1)[:k] if k < len(d) else np.arange(len(d))
+            idx = self._k_nearest(d, opts.k)
         else:
             idx = np.flatnonzero(d <= opts.radius)
-        idx = idx[np.isfinite(d[idx])]
+            idx = idx[np.isfinite(d[idx])]
         idx = idx[np.argsort(d[idx], kind="stable")]
         if opts.connection == "radius":
             idx = idx[: opts.max_neighbors]
