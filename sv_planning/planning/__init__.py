@@ -19,6 +19,7 @@ from .generators import available_scenes, generate_problem, generate_scene
 from .graph import Roadmap, Tree
 from .lazy_prm import LazyPRM, LazyPRMOptions
 from .metric import EuclideanDistance, Metric, SVDistance, path_sv
+from .motion import DisplacementBound, WorkspaceMotionValidator
 from .moveit import read_request, read_scene, write_request, write_scene
 from .objective import SVMotionCostObjective
 from .planner import MetricPlanner, solution_path
@@ -39,6 +40,7 @@ __all__ = [
     "RRT",
     "Box",
     "CollisionChecker",
+    "DisplacementBound",
     "Cylinder",
     "EuclideanDistance",
     "Metric",
@@ -62,6 +64,7 @@ __all__ = [
     "Sphere",
     "StateConverter",
     "Tree",
+    "WorkspaceMotionValidator",
     "available_scenes",
     "fit_weights",
     "generate_problem",

@@ -3,8 +3,10 @@
 The state space is a ``RealVectorStateSpace(dof)`` with the robot's bounds, so OMPL's
 straight-line interpolation is exactly the motion the swept-volume labels describe. The
 validity checker is a Python ``ob.StateValidityChecker`` (self-collision and scene collision
-through :class:`CollisionChecker`); motions are checked by OMPL's own discrete motion
-validator at the checking resolution.
+through :class:`CollisionChecker`). Motions are checked by OMPL's own discrete motion
+validator at the checking resolution (states a fixed C-space distance apart), or, with
+``workspace_resolution=δ``, by a :class:`~sv_planning.planning.motion.WorkspaceMotionValidator`
+at states between which no point of the robot moves more than δ metres.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from ompl import geometric as og
 from ..errors import PlanningError, SceneError
 from ..robots import Robot
 from .collision import CollisionChecker
+from .motion import WorkspaceMotionValidator
 from .scene import PlanningProblem, Scene
 from .states import StateConverter
 
@@ -49,6 +52,8 @@ class RobotSetup(og.SimpleSetup):
         checker: the collision checker behind the validity checker (its ``checks`` counts
             every state OMPL or a planner validated).
         convert: numpy <-> OMPL state conversions for this space.
+        motion_validator: the :class:`WorkspaceMotionValidator` when one was asked for,
+            else None (OMPL's discrete validator).
     """
 
     def __init__(self, space: ob.StateSpace, robot: Robot, scene: Scene):
@@ -60,6 +65,7 @@ class RobotSetup(og.SimpleSetup):
         self.checker = CollisionChecker(robot, scene)
         self.validity_checker = RobotValidityChecker(self.getSpaceInformation(), self.checker)
         self.setStateValidityChecker(self.validity_checker)
+        self.motion_validator: WorkspaceMotionValidator | None = None
 
     def state(self, q) -> ob.State:
         """A new OMPL state holding configuration ``q`` (checked against the bounds)."""
@@ -105,6 +111,7 @@ def make_setup(
     goal=None,
     resolution: float = RESOLUTION,
     space: ob.RealVectorStateSpace | None = None,
+    workspace_resolution: float | None = None,
 ) -> RobotSetup:
     """An ``og.SimpleSetup`` for ``robot`` among the obstacles of ``scene``.
 
@@ -118,14 +125,17 @@ def make_setup(
             space's maximum extent.
         space: a ``RealVectorStateSpace`` subclass to use (e.g. :class:`SVStateSpace`);
             its bounds are set to the robot's.
+        workspace_resolution: δ in metres: check motions at states between which no point
+            of the robot moves more than δ (a :class:`WorkspaceMotionValidator`), instead of
+            at ``resolution`` steps in C-space. None (the default) keeps OMPL's validator.
 
     Returns:
         A :class:`RobotSetup` (an ``og.SimpleSetup``); call ``setPlanner`` and ``solve``.
 
     Raises:
         SceneError: a scene argument that is neither a Scene nor a readable YAML file.
-        PlanningError: a bad resolution, a space of the wrong dimension, or only one of
-            ``start`` and ``goal``.
+        PlanningError: a bad resolution or workspace resolution, a space of the wrong
+            dimension, or only one of ``start`` and ``goal``.
     """
     from .moveit import read_scene
 
@@ -157,7 +167,11 @@ def make_setup(
             )
         _bound(space, robot)
     ss = RobotSetup(space, robot, scene)
-    ss.getSpaceInformation().setStateValidityCheckingResolution(float(resolution))
+    si = ss.getSpaceInformation()
+    si.setStateValidityCheckingResolution(float(resolution))
+    if workspace_resolution is not None:
+        ss.motion_validator = WorkspaceMotionValidator(si, ss.checker, workspace_resolution)
+        si.setMotionValidator(ss.motion_validator)
     if start is not None:
         ss.set_start_and_goal(start, goal)
     return ss

@@ -1,0 +1,197 @@
+"""Motion checking spaced by how far the robot moves in the workspace, not in C-space.
+
+OMPL's discrete motion validator checks a motion at states a fixed C-space distance apart
+(``resolution`` × the space's maximum extent). One radian of the first joint of an arm
+moves its hand by a metre; one radian of the last joint moves it by centimetres; both get
+the same number of checks. So the validator spends most of its checks where the robot
+hardly moves, and SV′, which prefers motions that sweep little space, gains nothing from
+them: its edges are cheap to check only if checks are spaced by how far the robot moves.
+
+:class:`DisplacementBound` bounds how far any point of the robot's collision geometry moves
+along the straight line from ``q1`` to ``q2``. For a chain of revolute and prismatic joints,
+a point ``p`` moves at speed at most ``Σ_i |q̇_i| w_i(p)``, where ``w_i`` is 1 for a prismatic
+joint and, for a revolute one, the distance from ``p`` to the joint's axis, itself at most
+the distance from the joint's origin. Bounding that distance over all configurations (the
+lengths of the links between the joint and the geometry, the travel of prismatic joints
+between them, and the geometry's bounding box) gives, for each geometry ``g``, a row of
+constant weights ``W[g]`` with
+
+    max displacement along q1 -> q2  <=  max_g  W[g] · |q2 - q1|.
+
+The bound holds for every configuration, so it is also a bound on every sub-segment: with
+``n = ceil(bound / δ)`` equally spaced checks, no point of the robot moves more than ``δ``
+metres between two checked states. This is the spacing of the adaptive checkers of
+Schwarzer, Saha and Latombe (2005) without their distance queries.
+
+:class:`WorkspaceMotionValidator` is an ``ob.MotionValidator`` that checks motions so;
+``make_setup(..., workspace_resolution=δ)`` installs it.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+from ompl import base as ob
+
+from ..errors import PlanningError
+from ..robots import Robot
+from .collision import CollisionChecker
+from .states import StateConverter
+
+
+def _corners(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """The 8 corners of the box [lo, hi], (8, 3)."""
+    idx = np.array([[(k >> b) & 1 for b in range(3)] for k in range(8)], dtype=bool)
+    return np.where(idx, hi, lo)
+
+
+class DisplacementBound:
+    """An upper bound on how far any point of a robot moves along a straight C-space line.
+
+    Args:
+        robot: the robot; its joints must be revolute or prismatic (every :class:`Robot` is).
+
+    Attributes:
+        weights: (G, dof) array, one row per moving collision geometry: metres moved per
+            unit of each coordinate (radians or metres), an upper bound over all
+            configurations. Geometries fixed to the world are left out.
+        names: the geometry of each row.
+    """
+
+    def __init__(self, robot: Robot):
+        model = robot.model
+        joints = robot.kinematics.joints  # joints[j - 1] is Pinocchio joint j
+        reach = np.maximum(np.abs(robot.lower), np.abs(robot.upper))
+        # length[j]: the most the origin of joint j can be from the origin of its parent
+        length = np.zeros(model.njoints)
+        for j in range(1, model.njoints):
+            jt = joints[j - 1]
+            length[j] = np.linalg.norm(jt.translation)
+            if not jt.revolute:
+                length[j] += reach[jt.coordinate]
+        rows, names = [], []
+        for g in robot.collision_model.geometryObjects:
+            k = int(g.parentJoint)
+            if k == 0:
+                continue
+            shape = g.geometry
+            shape.computeLocalAABB()
+            box = _corners(np.asarray(shape.aabb_local.min_), np.asarray(shape.aabb_local.max_))
+            mount = g.placement
+            points = box @ np.asarray(mount.rotation).T + np.asarray(mount.translation)
+            # a box's farthest point from any point is one of its corners
+            radius = float(np.max(np.linalg.norm(points, axis=1)))
+            row = np.zeros(robot.dof)
+            chain = 0.0  # the most joint k's origin can be from joint i's origin
+            i = k
+            while i != 0:
+                jt = joints[i - 1]
+                row[jt.coordinate] = chain + radius if jt.revolute else 1.0
+                chain += length[i]
+                i = int(model.parents[i])
+            rows.append(row)
+            names.append(g.name)
+        if not rows:
+            raise PlanningError(f"{robot.name} has no moving collision geometry")
+        self.robot = robot
+        self.weights = np.array(rows)
+        self.weights.flags.writeable = False
+        self.names = tuple(names)
+
+    def __call__(self, q1, q2) -> np.ndarray | float:
+        """The bound in metres for motions ``q1 -> q2``: a float for (dof,), else (n,)."""
+        d = np.abs(np.asarray(q2, dtype=np.float64) - np.asarray(q1, dtype=np.float64))
+        out = np.max(np.atleast_2d(d) @ self.weights.T, axis=1)
+        return float(out[0]) if d.ndim == 1 else out
+
+
+@lru_cache(maxsize=4096)
+def _check_order(n: int) -> np.ndarray:
+    """Interpolation fractions k/n of the intermediate states 1..n-1, midpoints first.
+
+    The order of OMPL's ``DiscreteMotionValidator``: the middle of the motion, then the
+    middles of the two halves, and so on (a collision is usually found sooner).
+    """
+    order, queue = [], [(1, n - 1)]
+    while queue:
+        lo, hi = queue.pop(0)
+        if lo > hi:
+            continue
+        mid = (lo + hi) // 2
+        order.append(mid)
+        queue.append((lo, mid - 1))
+        queue.append((mid + 1, hi))
+    out = np.array(order, dtype=np.float64) / n
+    out.flags.writeable = False
+    return out
+
+
+class WorkspaceMotionValidator(ob.MotionValidator):
+    """Checks a motion at states between which no point of the robot moves more than δ.
+
+    As OMPL's discrete validator, it assumes the first state valid, checks the last one,
+    then the intermediate ones midpoints first, and stops at the first invalid state.
+
+    Args:
+        si: the space information (a real-vector space over the robot's coordinates).
+        checker: the collision checker that validates each state (its ``checks`` counts
+            them, as for every other check).
+        resolution: δ in metres.
+
+    Attributes:
+        bound: the :class:`DisplacementBound` that spaces the checks.
+        resolution: δ in metres.
+        checked: motions checked so far; ``invalid``: how many of them were invalid.
+
+    Raises:
+        PlanningError: δ not a positive finite number, or a space of the wrong dimension.
+    """
+
+    def __init__(self, si: ob.SpaceInformation, checker: CollisionChecker, resolution: float):
+        super().__init__(si)
+        if not (
+            isinstance(resolution, (int, float)) and np.isfinite(resolution) and resolution > 0
+        ):
+            raise PlanningError(
+                f"workspace resolution must be a positive number of metres, got {resolution!r}"
+            )
+        robot = checker.robot
+        space = si.getStateSpace()
+        if space.getDimension() != robot.dof:
+            raise PlanningError(
+                f"the state space has {space.getDimension()} dimensions, {robot.name} has "
+                f"{robot.dof} degrees of freedom"
+            )
+        self.checker = checker
+        self.bound = DisplacementBound(robot)
+        self.resolution = float(resolution)
+        self._convert = StateConverter(space)
+        self.checked = 0
+        self.invalid = 0
+
+    def segment_count(self, q1, q2) -> int:
+        """Number of segments the motion ``q1 -> q2`` is checked in (states checked)."""
+        return max(1, int(np.ceil(self.bound(q1, q2) / self.resolution)))
+
+    def motion_valid(self, q1: np.ndarray, q2: np.ndarray) -> bool:
+        """The check of :meth:`checkMotion` on configurations (dof,) (``q1`` assumed valid)."""
+        self.checked += 1
+        is_valid = self.checker.is_valid
+        if is_valid(q2):
+            n = self.segment_count(q1, q2)
+            if n > 1:
+                d = q2 - q1
+                for t in _check_order(n):
+                    if not is_valid(q1 + t * d):
+                        break
+                else:
+                    return True
+            else:
+                return True
+        self.invalid += 1
+        return False
+
+    def checkMotion(self, s1: ob.State, s2: ob.State) -> bool:  # noqa: N802 (OMPL's name)
+        """True if the straight line from ``s1`` to ``s2`` is valid at every checked state."""
+        return self.motion_valid(self._convert.to_array(s1), self._convert.to_array(s2))
