@@ -1,7 +1,8 @@
 """Why the eager PRM does not turn SV′ into fewer collision checks: neighbour choices compared.
 
     python benchmarks/prm_neighbours.py [--robot lshape] [--scenes window,windows]
-        [--problems 10] [--time 5] [--quick] [--json]
+        [--problems 10] [--time 5] [--workspace-resolution M] [--variants A,B] [--quick]
+        [--json]
 
 Our PRM (k = 10) on generated problems (seeds 5, 6, ...; one run each, the PRM's seed is
 the problem's), with each way of choosing the neighbours a new node is joined to:
@@ -15,11 +16,17 @@ the problem's), with each way of choosing the neighbours a new node is joined to
   a path's edges from the start (``path``, as OMPL's) or heaviest first (``heaviest``).
 
 Per variant: runs solved, collision checks per solved run, checks per local-planner
-attempt, and the share of attempts that failed. The motion validator places its checks
-by C-space length, so an edge's cost is its length; a metric whose edges succeed more
-often but are longer can cost more checks. For the L-shape the script first labels how
-much a translation and a rotation of the same C-space length (0.5) sweep beyond the body
-(300 random orientations each, the labeler at Δ = 0.025 m, N = 100).
+attempt, the share of attempts that failed, and the roadmap's nodes when solved. OMPL's
+motion validator places its checks by C-space length, so an edge's cost is its length; a
+metric whose edges succeed more often but are longer can cost more checks.
+``--workspace-resolution M`` checks motions instead at states between which no point of
+the robot moves more than M metres (:class:`~sv_planning.planning.WorkspaceMotionValidator`),
+so an edge costs what it moves the robot. ``--variants`` runs only the named rows (e.g.
+``"PRM euclidean,PRM sv"``): any of the four planners with any of the five metrics.
+
+For the L-shape the script first labels how much a translation and a rotation of the same
+C-space length (0.5) sweep beyond the body (300 random orientations each, the labeler at
+Δ = 0.025 m, N = 100).
 """
 
 from __future__ import annotations
@@ -79,6 +86,13 @@ def main() -> None:
     p.add_argument("--scenes", default="window,windows")
     p.add_argument("--problems", type=int, default=10)
     p.add_argument("--time", type=float, default=5.0)
+    p.add_argument(
+        "--workspace-resolution",
+        type=float,
+        default=None,
+        help="check motions every M metres of robot displacement (default: C-space spacing)",
+    )
+    p.add_argument("--variants", default=None, help="comma-separated rows to run (default: all)")
     p.add_argument("--quick", action="store_true")
     p.add_argument("--json", action="store_true")
     args = p.parse_args()
@@ -101,12 +115,29 @@ def main() -> None:
         for planner in ("PRM skip", "LazyPRM path", "LazyPRM heaviest")
         for m in ("euclidean", "sv", "prefilter")
     ]
+    if args.variants:
+        known = {
+            f"{planner} {m}": (planner, m)
+            for planner in ("PRM", "PRM skip", "LazyPRM path", "LazyPRM heaviest")
+            for m in metrics
+        }
+        wanted = [v.strip() for v in args.variants.split(",")]
+        unknown = [v for v in wanted if v not in known]
+        if unknown:
+            p.error(f"unknown variants {unknown}; expected some of {list(known)}")
+        variants = [known[v] for v in wanted]
     rows = {f"{planner} {m}": [] for planner, m in variants}
     for scene in args.scenes.split(","):
         for seed in range(5, 5 + args.problems):
             problem = generate_problem(robot, scene, seed=seed)
             for planner, m in variants:
-                ss = make_setup(robot, problem.scene, start=problem.start, goal=problem.goal)
+                ss = make_setup(
+                    robot,
+                    problem.scene,
+                    start=problem.start,
+                    goal=problem.goal,
+                    workspace_resolution=args.workspace_resolution,
+                )
                 si = ss.getSpaceInformation()
                 if planner.startswith("LazyPRM"):
                     order = planner.split()[1]
@@ -117,15 +148,27 @@ def main() -> None:
                 solved = ss.solve(args.time).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
                 c = plan.counters
                 rows[f"{planner} {m}"].append(
-                    (solved, c["collision_checks"], c["local_attempts"], c["local_failures"])
+                    (
+                        solved,
+                        c["collision_checks"],
+                        c["local_attempts"],
+                        c["local_failures"],
+                        plan.roadmap.n,
+                    )
                 )
     out = {}
     print(
         f"{robot.name}, {args.scenes}: {args.problems} problems each, one run of at most "
-        f"{args.time} s, k = 10"
+        f"{args.time} s, k = 10; "
+        + (
+            f"motions checked every {args.workspace_resolution} m of displacement"
+            if args.workspace_resolution
+            else "motions checked at C-space steps"
+        )
     )
     print(
-        f"{'variant':28} {'solved':>8} {'checks/solved':>14} {'checks/attempt':>15} {'fail %':>7}"
+        f"{'variant':28} {'solved':>8} {'checks/solved':>14} {'checks/attempt':>15} "
+        f"{'fail %':>7} {'nodes/solved':>13}"
     )
     for name, runs in rows.items():
         r = np.array(runs, dtype=float)
@@ -136,12 +179,14 @@ def main() -> None:
             "checks_per_solved": float(r[ok, 1].mean()) if ok.any() else None,
             "checks_per_attempt": float(r[:, 1].sum() / max(r[:, 2].sum(), 1)),
             "failure_fraction": float(r[:, 3].sum() / max(r[:, 2].sum(), 1)),
+            "nodes_per_solved": float(r[ok, 4].mean()) if ok.any() else None,
         }
         out[name] = entry
         per_solved = f"{entry['checks_per_solved']:14.0f}" if ok.any() else f"{'-':>14}"
+        nodes = f"{entry['nodes_per_solved']:13.0f}" if ok.any() else f"{'-':>13}"
         print(
             f"{name:28} {entry['solved']:4d}/{entry['runs']:<3d} {per_solved} "
-            f"{entry['checks_per_attempt']:15.1f} {100 * entry['failure_fraction']:7.1f}"
+            f"{entry['checks_per_attempt']:15.1f} {100 * entry['failure_fraction']:7.1f} {nodes}"
         )
     if args.json:
         print(
