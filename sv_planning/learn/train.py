@@ -9,6 +9,20 @@ Two named recipes:
     the recipe measured best in ``docs/learning.md``: midpoint/difference inputs, a
     symmetric network, log-SV target (so squared error weighs relative error), AdamW with a
     cosine schedule, and early stopping on a validation split.
+
+A recipe with ``rank_weight > 0`` adds a ranking term, trained on a :class:`RankingSet`:
+groups of short motions that share their start (a query and its candidates, as
+``DatasetSpec(group_size=...)`` makes them). A planner asks the metric which of a node's
+neighbours is nearest, so what matters there is the order of SV′ among motions from one
+configuration, not its absolute error. Each step draws ``rank_groups`` groups and adds,
+for every pair (i, j) of a group whose labels differ by more than ``rank_tie`` (relative)
+and whose smaller one is among the group's ``rank_top`` smallest,
+
+    τ · softplus((f_i - f_j) / τ),     f = the network's encoded (standardised log) output,
+
+with ``sv_i < sv_j``: a smoothed hinge on the pairs the network orders wrongly, in the
+units of the squared-error term; ``τ`` is ``rank_temperature`` relative SV in those
+units.
 """
 
 from __future__ import annotations
@@ -47,6 +61,12 @@ class TrainConfig:
         val_fraction: share of the rows held out for validation and early stopping.
         patience: epochs without a better validation error before stopping (None: never).
         seed: seeds the split, the initialisation and the batch order.
+        rank_weight: weight of the ranking term (0: none; it needs a :class:`RankingSet`).
+        rank_groups: groups drawn for the ranking term at each step.
+        rank_top: only pairs whose smaller label is among the group's ``rank_top``
+            smallest count (the neighbours a planner would pick); None for all pairs.
+        rank_tie: pairs whose labels differ by less than this relative amount are ties.
+        rank_temperature: τ, as a relative SV difference.
     """
 
     hidden: tuple[int, ...] = (1024, 512, 256)
@@ -63,6 +83,11 @@ class TrainConfig:
     val_fraction: float = 0.1
     patience: int | None = 25
     seed: int = 0
+    rank_weight: float = 0.0
+    rank_groups: int = 8
+    rank_top: int | None = 20
+    rank_tie: float = 0.01
+    rank_temperature: float = 0.02
 
     def to_dict(self) -> dict:
         """JSON-ready form."""
@@ -103,6 +128,52 @@ def resolve_device(device: str | None) -> torch.device:
         raise SVPlanningError(f"unknown device {device!r}: {exc}") from exc
 
 
+@dataclass(frozen=True)
+class RankingSet:
+    """Groups of labeled motions that share their start, for the ranking term.
+
+    Attributes:
+        q1: start configurations (n, M); rows ``g·size .. (g+1)·size - 1`` share theirs.
+        q2: end configurations (n, M).
+        sv: labels in m³ (n,).
+        size: rows per group (the dataset's ``group_size``).
+    """
+
+    q1: np.ndarray
+    q2: np.ndarray
+    sv: np.ndarray
+    size: int
+
+    @classmethod
+    def from_dataset(cls, ds) -> RankingSet:
+        """The groups of a dataset made with ``group_size > 1``."""
+        size = int(ds.manifest["spec"].get("group_size", 1))
+        if size < 2:
+            raise SVPlanningError(
+                "a ranking set needs groups of motions that share their start: label it "
+                "with a group size of at least 2"
+            )
+        return cls(ds.q1, ds.q2, ds.sv, size)
+
+    def check(self, dof: int) -> None:
+        """Raise :class:`SVPlanningError` unless the arrays are groups of ``dof`` motions."""
+        q1, q2, sv = self.q1, self.q2, self.sv
+        if q1.shape != q2.shape or q1.ndim != 2 or q1.shape[1] != dof or len(sv) != len(q1):
+            raise SVPlanningError(
+                f"ranking set: q1 {q1.shape}, q2 {q2.shape} and sv {np.shape(sv)} do not "
+                f"match {dof} degrees of freedom"
+            )
+        if self.size < 2 or len(sv) % self.size or len(sv) == 0:
+            raise SVPlanningError(
+                f"ranking set: {len(sv)} rows are not whole groups of {self.size} (>= 2)"
+            )
+        if not np.all(np.asarray(sv) > 0):
+            raise SVPlanningError("ranking set: swept volumes must be positive")
+        starts = np.asarray(q1).reshape(-1, self.size, dof)
+        if not np.all(starts == starts[:, :1]):
+            raise SVPlanningError("ranking set: the motions of a group must share their start")
+
+
 @dataclass
 class TrainResult:
     """A trained network with its history and timing."""
@@ -132,6 +203,7 @@ def train(
     periodic: tuple[int, ...] = (),
     invariant: tuple[int, ...] = (),
     state_dir: str | os.PathLike | None = None,
+    ranking: RankingSet | None = None,
 ) -> TrainResult:
     """Fit an :class:`SVNet` to labeled motions.
 
@@ -151,6 +223,7 @@ def train(
         state_dir: a folder for the training state, written after every epoch; a run
             given a folder that holds the state of the same recipe on the same data
             continues from it, to the same weights as an uninterrupted run.
+        ranking: the groups of the ranking term (needed when ``config.rank_weight > 0``).
 
     Returns:
         The network holding the weights of its best validation epoch (the last epoch
@@ -164,6 +237,19 @@ def train(
         raise SVPlanningError(f"q1 {q1.shape}, q2 {q2.shape} and sv {sv.shape} do not match")
     if not np.all(sv > 0):
         raise SVPlanningError("swept volumes must be positive")
+    if config.rank_weight < 0 or not math.isfinite(config.rank_weight):
+        raise SVPlanningError(f"rank_weight must be >= 0, got {config.rank_weight}")
+    if config.rank_weight > 0:
+        if config.target != "log":
+            raise SVPlanningError("the ranking term needs the log target (target='log')")
+        if ranking is None:
+            raise SVPlanningError("rank_weight > 0 needs a ranking set (groups of motions)")
+        ranking.check(q1.shape[1])
+        if config.rank_groups < 1 or config.rank_temperature <= 0 or config.rank_tie < 0:
+            raise SVPlanningError(
+                "rank_groups must be >= 1, rank_temperature > 0 and rank_tie >= 0, got "
+                f"{config.rank_groups}, {config.rank_temperature}, {config.rank_tie}"
+            )
     rng = np.random.default_rng(config.seed)
     torch.manual_seed(config.seed)
     order = rng.permutation(len(sv))
@@ -190,6 +276,9 @@ def train(
     tsv = t(sv[train_idx].astype(np.float32))
     target = net.encode_target(tsv)
     vq1, vq2, vsv = t(q1[val_idx]), t(q2[val_idx]), t(sv[val_idx].astype(np.float32))
+    rank_term = None
+    if config.rank_weight > 0:
+        rank_term = _RankTerm(ranking, net, config, t)
 
     if config.optimizer == "adamw":
         opt = torch.optim.AdamW(net.parameters(), lr=config.lr, weight_decay=config.weight_decay)
@@ -220,7 +309,9 @@ def train(
     history: list[dict] = []
     best = (math.inf, 0, None)
     first = 1
-    fingerprint = _fingerprint(config, q1, q2, sv)
+    fingerprint = _fingerprint(
+        config, q1, q2, sv, *((ranking.q1, ranking.q2, ranking.sv) if rank_term is not None else ())
+    )
     if state_dir is not None:
         restored = _load_state(Path(state_dir), fingerprint, net, opt, dev)
         if restored is not None:
@@ -244,10 +335,14 @@ def train(
         # draws the same batches as an uninterrupted one
         gen = torch.Generator(device="cpu").manual_seed(config.seed * 1_000_003 + epoch)
         perm = torch.randperm(len(train_idx), generator=gen).to(dev)
-        running, seen = 0.0, 0
+        running, seen, rank_running = 0.0, 0, 0.0
         for s in range(steps_per_epoch):
             idx = perm[s * config.batch_size : (s + 1) * config.batch_size]
             loss = torch.nn.functional.mse_loss(net.raw(tq1[idx], tq2[idx]), target[idx])
+            if rank_term is not None:
+                rank_loss = rank_term(gen)
+                rank_running += float(rank_loss.detach())
+                loss = loss + config.rank_weight * rank_loss
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()
@@ -258,6 +353,8 @@ def train(
         if not math.isfinite(running):
             raise SVPlanningError(f"training diverged at epoch {epoch} (loss is not finite)")
         record = {"epoch": epoch, "train_loss": running / seen, "lr": opt.param_groups[0]["lr"]}
+        if rank_term is not None:
+            record["rank_loss"] = rank_running / steps_per_epoch
         if n_val:
             net.eval()
             with torch.no_grad():
@@ -299,9 +396,41 @@ STATE_WEIGHTS = "state.safetensors"
 STATE_META = "state.json"
 
 
-def _fingerprint(config: TrainConfig, q1, q2, sv) -> str:
+class _RankTerm:
+    """The ranking term of the module docstring, over groups drawn from a :class:`RankingSet`."""
+
+    def __init__(self, ranking: RankingSet, net: SVNet, config: TrainConfig, t):
+        size = ranking.size
+        self.q1 = t(np.asarray(ranking.q1, dtype=np.float32).reshape(-1, size, ranking.q1.shape[1]))
+        self.q2 = t(np.asarray(ranking.q2, dtype=np.float32).reshape(self.q1.shape))
+        sv = t(np.asarray(ranking.sv, dtype=np.float32).reshape(-1, size))
+        self.target = net.encode_target(sv.reshape(-1)).reshape(sv.shape)
+        # relative SV differences as differences of the encoded target (log SV / std)
+        unit = float(
+            net.encode_target(sv.new_tensor([math.e])) - net.encode_target(sv.new_tensor([1.0]))
+        )
+        self.tie = unit * math.log1p(config.rank_tie)
+        self.tau = unit * math.log1p(config.rank_temperature)
+        order = torch.argsort(torch.argsort(self.target, dim=1), dim=1)  # rank within group
+        top = config.rank_top if config.rank_top is not None else size
+        self.in_top = order < top
+        self.net, self.groups = net, min(config.rank_groups, sv.shape[0])
+
+    def __call__(self, gen: torch.Generator) -> torch.Tensor:
+        pick = torch.randperm(self.q1.shape[0], generator=gen)[: self.groups].to(self.q1.device)
+        q1, q2, target = self.q1[pick], self.q2[pick], self.target[pick]
+        dof = q1.shape[-1]
+        f = self.net.raw(q1.reshape(-1, dof), q2.reshape(-1, dof)).reshape(target.shape)
+        dt = target[:, :, None] - target[:, None, :]
+        df = f[:, :, None] - f[:, None, :]
+        mask = (dt < -self.tie) & self.in_top[pick][:, :, None]  # i is smaller, and in the top
+        hinge = self.tau * torch.nn.functional.softplus(df / self.tau)
+        return (hinge * mask).sum() / mask.sum().clamp(min=1)
+
+
+def _fingerprint(config: TrainConfig, q1, q2, sv, *ranking) -> str:
     h = hashlib.sha256(json.dumps(config.to_dict(), sort_keys=True).encode())
-    for a in (q1, q2, sv):
+    for a in (q1, q2, sv, *ranking):
         h.update(np.ascontiguousarray(a).tobytes())
     return h.hexdigest()
 
