@@ -1,7 +1,8 @@
 """The planning comparison of docs/results.md: SV′ against Euclidean distance, three robots.
 
     python benchmarks/planning_comparison.py [--problems 5] [--runs 2] [--time 5]
-        [--out bench/comparison] [--robots lshape,panda,iiwa14] [--quick] [--json]
+        [--out bench/comparison] [--robots lshape,panda,iiwa14] [--workspace-resolution M]
+        [--quick] [--json]
 
 Runs ``sv-planning benchmark`` for each robot, in a process of its own, on its three scenes:
 the L-shape in ``window``, ``windows`` and ``room``; each arm in the pick problems
@@ -19,7 +20,9 @@ object on the last line. ``--quick``: one problem, one run, 1 s, one scene per r
 Euclidean pass keeps), ``--no-reference`` leaves out OMPL's planners, and ``--also DIR``
 adds the databases of earlier runs (same layout): cells of the same robot, scene and
 planner are pooled, so a second run with other metrics or problems joins the first.
-``--no-run`` only reports the ``--also`` folders.
+``--no-run`` only reports the ``--also`` folders. ``--workspace-resolution M`` checks
+motions at states between which no point of the robot moves more than M metres, instead of
+OMPL's C-space steps; databases checked by different validators are not pooled.
 
 A second table pools each robot's scenes: runs solved and collision checks per solved run
 per planner and metric, and SV′'s checks against Euclidean distance's on the same
@@ -93,6 +96,18 @@ def _problem_checks(db: Path) -> dict:
     return {k: sum(v) / len(v) for k, v in runs.items()}
 
 
+def _validators(db: Path) -> set[str]:
+    """The motion validators a database's experiments ran with (older ones: C-space)."""
+    con = sqlite3.connect(str(db))
+    columns = {r[1] for r in con.execute("pragma table_info(experiments)")}
+    if "motion_validator" in columns:
+        found = {r[0] for r in con.execute("select distinct motion_validator from experiments")}
+    else:
+        found = {"C-space 0.005"}  # the default before the parameter was recorded
+    con.close()
+    return found
+
+
 def _paired(checks: dict, planner: str, metric: str) -> str:
     """``metric`` against Euclidean on the problems both solved: geometric mean, fewer/all."""
     logs = []
@@ -116,6 +131,7 @@ def main() -> None:
     p.add_argument("--metrics", default="sv,euclidean")
     p.add_argument("--planners", default="prm,rrt,rrtconnect", help="of prm, lazyprm, rrt, ...")
     p.add_argument("--no-reference", action="store_true")
+    p.add_argument("--workspace-resolution", type=float, default=None, metavar="M")
     p.add_argument("--also", nargs="*", default=[], help="output folders of earlier runs")
     p.add_argument("--no-run", action="store_true", help="only report the --also folders")
     p.add_argument("--quick", action="store_true")
@@ -125,6 +141,16 @@ def main() -> None:
         args.problems, args.runs, args.time = 1, 1, 1.0
     rows = []
     checks: dict = {}  # robot -> {(problem, planner): mean checks of solved runs}
+    validators: dict = {}  # validator -> the databases that used it
+
+    def read(db: Path) -> None:
+        for v in _validators(db):
+            validators.setdefault(v, []).append(str(db))
+        if len(validators) > 1:
+            p.error(f"databases checked motions differently, not pooled: {validators}")
+        rows.extend({"robot": robot, **r} for r in summary(db))
+        checks.setdefault(robot, {}).update(_problem_checks(db))
+
     started = time.perf_counter()
     for robot in args.robots.split(","):
         scenes = SCENES[robot][:1] if args.quick else SCENES[robot]
@@ -132,8 +158,7 @@ def main() -> None:
         for folder in args.also:
             earlier = Path(folder) / robot / f"{robot}.db"
             if earlier.is_file():
-                rows += [{"robot": robot, **r} for r in summary(earlier)]
-                checks.setdefault(robot, {}).update(_problem_checks(earlier))
+                read(earlier)
         if args.no_run:
             continue
         # one process per robot: OMPL's RNG takes a seed only before its first use, so a
@@ -145,12 +170,16 @@ def main() -> None:
                 "--metrics", args.metrics, "--time", str(args.time), "--runs", str(args.runs),
                 "--problems", str(args.problems), "--seed", str(args.seed), "--out", str(out),
                 *(["--no-reference"] if args.no_reference else []),
+                *(
+                    ["--workspace-resolution", str(args.workspace_resolution)]
+                    if args.workspace_resolution
+                    else []
+                ),
             ],
             check=True,
             stdout=sys.stderr,
         )  # fmt: skip
-        rows += [{"robot": robot, **r} for r in summary(out / f"{robot}.db")]
-        checks.setdefault(robot, {}).update(_problem_checks(out / f"{robot}.db"))
+        read(out / f"{robot}.db")
     if not args.no_run:
         print(
             f"\n{args.problems} problems per scene (seeds {args.seed}..), {args.runs} runs "
@@ -159,6 +188,7 @@ def main() -> None:
         )
     if args.also:
         print(f"pooled with {', '.join(args.also)}")
+    print(f"motions checked: {', '.join(validators)}")
     print("solved / attempts, collision checks per solved attempt\n")
     index = _pool(rows)
     metrics = [m for m in ("sv", "prefilter", "euclidean") if any(f"[{m}]" in k[2] for k in index)]

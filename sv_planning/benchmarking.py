@@ -42,6 +42,13 @@ def machine() -> str:
 PLANNERS = ("prm", "lazyprm", "lazyprmheaviest", "rrt", "rrtconnect")
 
 
+def validator_name(ss) -> str:
+    """How a setup checks motions, e.g. ``"C-space 0.005"`` or ``"workspace 0.07 m"``."""
+    if ss.motion_validator is not None:
+        return f"workspace {ss.motion_validator.resolution:g} m"
+    return f"C-space {ss.getSpaceInformation().getStateValidityCheckingResolution():g}"
+
+
 def run_benchmark(
     robot_name: str,
     scenes: list[str],
@@ -54,11 +61,15 @@ def run_benchmark(
     progress: bool = True,
     reference: bool = True,
     problems: int = 1,
+    workspace_resolution: float | None = None,
 ) -> Path:
     """Benchmark every planner x metric on every problem; returns the database path.
 
     ``scenes`` holds generated scene names (each giving ``problems`` problems, seeded
     ``seed``, ``seed + 1``, ...) or MotionBenchMaker-style problem folders.
+    ``workspace_resolution`` (metres) checks motions with a
+    :class:`~sv_planning.planning.WorkspaceMotionValidator` instead of OMPL's discrete
+    validator; the experiment parameter ``motion_validator`` says which one ran.
     """
     from ompl import _benchmark_statistics as stats
     from ompl import geometric as og
@@ -95,12 +106,19 @@ def run_benchmark(
     for scene, name, problem_seed, problem in _problems(
         robot, scenes, seed, problems, generate_problem
     ):
-        ss = make_setup(robot, problem.scene, start=problem.start, goal=problem.goal)
+        ss = make_setup(
+            robot,
+            problem.scene,
+            start=problem.start,
+            goal=problem.goal,
+            workspace_resolution=workspace_resolution,
+        )
         si = ss.getSpaceInformation()
         bench = ot.Benchmark(ss, f"{robot.name}-{name}")
         bench.addExperimentParameter("robot", "STRING", robot.name)
         bench.addExperimentParameter("scene", "STRING", scene)
         bench.addExperimentParameter("problem_seed", "INTEGER", str(problem_seed))
+        bench.addExperimentParameter("motion_validator", "STRING", validator_name(ss))
         for metric_name in metrics:
             for planner in planners:
                 if metric_name == "euclidean":

@@ -175,6 +175,20 @@ def _cmd_train(args) -> int:
         ds_rows = slice(None)
     if args.features:
         changes["features"] = args.features
+    ranking = None
+    if args.rank_data:
+        from .learn.train import RankingSet
+
+        rank_ds = load_dataset(args.rank_data)
+        if rank_ds.manifest["robot"]["name"] != ds.manifest["robot"]["name"]:
+            raise SVPlanningError(
+                f"the ranking set {args.rank_data} is for {rank_ds.manifest['robot']['name']}, "
+                f"the training set for {ds.manifest['robot']['name']}"
+            )
+        ranking = RankingSet.from_dataset(rank_ds)
+        changes["rank_weight"] = args.rank_weight
+    elif args.rank_weight:
+        raise SVPlanningError("--rank-weight needs --rank-data (groups of short motions)")
     config = replace(config, **changes)
     robot = ds.manifest["robot"]
     described = load_robot(robot["ref"])
@@ -208,6 +222,7 @@ def _cmd_train(args) -> int:
         periodic=described.revolute_coordinates,
         invariant=described.shift_invariant,
         state_dir=state_dir,
+        ranking=ranking,
     )
     spec = ds.manifest["spec"]
     path = save_checkpoint(
@@ -219,7 +234,16 @@ def _cmd_train(args) -> int:
             "steps": spec["steps"],
             "labeler_version": ds.manifest["labeler_version"],
         },
-        dataset={"digest": ds.digest, "rows": len(ds.sv[ds_rows]), "spec": spec},
+        dataset={
+            "digest": ds.digest,
+            "rows": len(ds.sv[ds_rows]),
+            "spec": spec,
+            **(
+                {"ranking": {"digest": rank_ds.digest, "spec": rank_ds.manifest["spec"]}}
+                if ranking is not None
+                else {}
+            ),
+        },
         training={
             "recipe": args.recipe,
             "config": config.to_dict(),
@@ -400,14 +424,20 @@ def _cmd_benchmark(args) -> int:
         args.robot, args.scenes, args.planners.split(","), args.metrics.split(","), args.time,
         args.runs, args.out, seed=args.seed, progress=not args.quiet,
         reference=not args.no_reference, problems=args.problems,
+        workspace_resolution=args.workspace_resolution,
     )  # fmt: skip
     rows = summary(db)
     from importlib.metadata import version
 
     print(
         f"\n{args.robot}: {args.problems} problem(s) per scene from seed {args.seed}, "
-        f"{args.runs} runs per planner and problem, {args.time} s each; "
-        f"{machine()}, "
+        f"{args.runs} runs per planner and problem, {args.time} s each; motions checked "
+        + (
+            f"every {args.workspace_resolution:g} m of displacement; "
+            if args.workspace_resolution
+            else "at C-space steps; "
+        )
+        + f"{machine()}, "
         f"Python {platform.python_version()}, OMPL {version('ompl')}"
     )
     print(
@@ -504,6 +534,16 @@ def build_parser() -> argparse.ArgumentParser:
         help="input features (overrides the recipe)",
     )
     p.add_argument("--rows", type=int, help="use only the first ROWS rows")
+    p.add_argument(
+        "--rank-data",
+        help="a dataset of groups of short motions sharing their start (label --group-size)",
+    )
+    p.add_argument(
+        "--rank-weight",
+        type=float,
+        default=0.0,
+        help="weight of the ranking term on --rank-data (0: none)",
+    )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--device", help="cpu or cuda (default: cuda when present)")
     p.add_argument("--log-every", type=int, default=1, help="print every Nth epoch's losses")
@@ -548,6 +588,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--out", required=True, help="folder for logs, database and plots")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--workspace-resolution",
+        type=float,
+        default=None,
+        metavar="M",
+        help="check motions at states no point of the robot moves more than M metres between "
+        "(default: OMPL's validator, C-space steps)",
+    )
     p.add_argument(
         "--no-reference",
         action="store_true",

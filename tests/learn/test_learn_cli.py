@@ -145,3 +145,21 @@ def test_evaluate_refuses_data_of_another_robot(data, tmp_path, capsys):
     capsys.readouterr()
     assert main(["evaluate", "--model", str(ck), "--data", str(data / "test")]) == 2
     assert "holds motions of 'lshape'; the model was made for 'other'" in capsys.readouterr().err
+
+
+def test_train_with_a_ranking_set(data, tmp_path, capsys):
+    ck = tmp_path / "ck"
+    base = ["train", "--data", str(data / "train"), "--out", str(ck), "--recipe", "fast",
+            "--hidden", "8", "--epochs", "2", "--quiet"]  # fmt: skip
+    assert main([*base, "--rank-data", str(data / "recall"), "--rank-weight", "1.0"]) == 0
+    meta = json.loads((ck / "checkpoint.json").read_text())
+    assert meta["training"]["config"]["rank_weight"] == 1.0
+    assert meta["dataset"]["ranking"]["spec"]["group_size"] == 20
+    assert all(r["rank_loss"] >= 0 for r in meta["training"]["history"])
+    capsys.readouterr()
+    assert main([*base[:4], str(tmp_path / "ck2"), *base[5:], "--rank-weight", "1"]) == 2
+    assert "--rank-weight needs --rank-data" in capsys.readouterr().err
+    # a set whose motions do not share their start cannot rank
+    assert main([*base[:4], str(tmp_path / "ck3"), *base[5:], "--rank-data", str(data / "test"),
+                 "--rank-weight", "1"]) == 2  # fmt: skip
+    assert "group size of at least 2" in capsys.readouterr().err

@@ -41,6 +41,26 @@ def test_benchmark_writes_logs_database_and_summary(tmp_path, capsys):
     params = {r[0] for r in con.execute("select * from experiments").description}
     assert "scene" in params and "robot" in params
     assert con.execute("select count(*) from runs").fetchone()[0] == 8
+    assert con.execute("select motion_validator from experiments").fetchone()[0] == "C-space 0.005"
+
+
+def test_benchmark_with_the_workspace_validator(tmp_path, capsys):
+    out = tmp_path / "bench"
+    args = ["benchmark", "--robot", "lshape", "--scenes", "window", "--planners", "rrtconnect",
+            "--metrics", "euclidean", "--runs", "1", "--time", "2", "--out", str(out),
+            "--quiet", "--no-reference", "--workspace-resolution", "0.05", "--json"]  # fmt: skip
+    assert main(args) == 0
+    printed = capsys.readouterr().out
+    assert "every 0.05 m of displacement" in printed
+    (row,) = json.loads(printed.strip().splitlines()[-1])["summary"]
+    assert row["solved"] == 1 and row["checks_per_solved"] > 0
+    con = sqlite3.connect(out / "lshape.db")
+    assert con.execute("select motion_validator from experiments").fetchone()[0] == (
+        "workspace 0.05 m"
+    )
+    args[-2] = "0"
+    assert main(args) == 2
+    assert "workspace resolution must be a positive number" in capsys.readouterr().err
 
 
 def test_benchmark_unknown_metric(tmp_path, capsys):
