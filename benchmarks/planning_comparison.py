@@ -53,7 +53,7 @@ SCENES = {
 }
 
 
-PLANNERS = ("PRM", "LazyPRM", "LazyPRMheaviest", "RRT", "RRTConnect")
+PLANNERS = ("PRM", "PRMcomponents", "LazyPRM", "LazyPRMheaviest", "RRT", "RRTConnect")
 
 
 def _cell(row: dict | None) -> str:

@@ -12,8 +12,10 @@ the problem's), with each way of choosing the neighbours a new node is joined to
 - ``prefilter``: by SV′ among the 64 nearest by the fitted weighted Euclidean distance;
 - ``sv-in-15``, ``sv-in-20``: by SV′ among the 15 or 20 nearest by Euclidean distance;
 - the first three again with ``skip_same_component=True`` (no edge into the new node's own
-  component), and with our Lazy PRM (edges checked only on candidate paths), which checks
-  a path's edges from the start (``path``, as OMPL's) or heaviest first (``heaviest``).
+  component), with ``connection="components"`` (the ``--max-neighbors`` nearest looked
+  at, nodes of the new node's component skipped, at most 10 motions), and with our Lazy
+  PRM (edges checked only on candidate paths), which checks a path's edges from the start
+  (``path``, as OMPL's) or heaviest first (``heaviest``).
 
 Per variant: runs solved, collision checks per solved run, checks per local-planner
 attempt, the share of attempts that failed, and the roadmap's nodes when solved. OMPL's
@@ -92,6 +94,12 @@ def main() -> None:
         default=None,
         help="check motions every M metres of robot displacement (default: C-space spacing)",
     )
+    p.add_argument(
+        "--max-neighbors",
+        type=int,
+        default=30,
+        help="nodes the components PRM looks at per new node (30)",
+    )
     p.add_argument("--variants", default=None, help="comma-separated rows to run (default: all)")
     p.add_argument("--quick", action="store_true")
     p.add_argument("--json", action="store_true")
@@ -112,13 +120,13 @@ def main() -> None:
         )
     variants = [("PRM", m) for m in metrics] + [
         (planner, m)
-        for planner in ("PRM skip", "LazyPRM path", "LazyPRM heaviest")
+        for planner in ("PRM skip", "PRM components", "LazyPRM path", "LazyPRM heaviest")
         for m in ("euclidean", "sv", "prefilter")
     ]
     if args.variants:
         known = {
             f"{planner} {m}": (planner, m)
-            for planner in ("PRM", "PRM skip", "LazyPRM path", "LazyPRM heaviest")
+            for planner in ("PRM", "PRM skip", "PRM components", "LazyPRM path", "LazyPRM heaviest")
             for m in metrics
         }
         wanted = [v.strip() for v in args.variants.split(",")]
@@ -142,6 +150,14 @@ def main() -> None:
                 if planner.startswith("LazyPRM"):
                     order = planner.split()[1]
                     plan = LazyPRM(si, metrics[m](), seed=seed, check_order=order)
+                elif planner == "PRM components":
+                    plan = PRM(
+                        si,
+                        metrics[m](),
+                        seed=seed,
+                        connection="components",
+                        max_neighbors=args.max_neighbors,
+                    )
                 else:
                     plan = PRM(si, metrics[m](), seed=seed, skip_same_component=planner != "PRM")
                 ss.setPlanner(plan)

@@ -39,7 +39,7 @@ def machine() -> str:
     return f"{name}, {os.cpu_count()} cores"
 
 
-PLANNERS = ("prm", "lazyprm", "lazyprmheaviest", "rrt", "rrtconnect")
+PLANNERS = ("prm", "prmcomponents", "lazyprm", "lazyprmheaviest", "rrt", "rrtconnect")
 
 
 def validator_name(ss) -> str:

@@ -2,7 +2,9 @@
 
 Each iteration samples a valid configuration, asks the metric for its distance to every
 roadmap node in one call, and tries straight-line connections to the ``k`` nearest (or to
-those within ``radius``, nearest first, at most ``max_neighbors``). Edges are weighted by
+those within ``radius``, nearest first, at most ``max_neighbors``; or, with
+``connection="components"``, to the nearest of the ``max_neighbors`` nearest that are not
+yet in the new node's component, at most ``k`` of them). Edges are weighted by
 the metric, so with :class:`SVDistance` the returned path is the roadmap path of least total
 SV′. The roadmap is kept across ``solve`` calls (multi-query) until ``clear()``.
 """
@@ -25,11 +27,19 @@ class PRMOptions:
     """Options of :class:`PRM`.
 
     Attributes:
-        connection: ``"k"`` (k-nearest) or ``"radius"``.
-        k: neighbours tried per new node with ``"k"`` (OMPL's PRM default: 10).
+        connection: ``"k"`` (k-nearest), ``"radius"``, or ``"components"``: the new node
+            looks at its ``max_neighbors`` nearest nodes and tries them nearest first,
+            skipping every node already in its own component, until it has tried ``k``
+            motions. Each motion tried can join a component the node is not yet in, and
+            nodes of a component it already joined cost nothing, so it spends its ``k``
+            attempts on connectivity (with SV′, the nearest by SV′ are often the same
+            place at other orientations, one component).
+        k: neighbours tried per new node with ``"k"`` (OMPL's PRM default: 10), and the
+            most motions tried per new node with ``"components"``.
         radius: with ``"radius"``, connect to nodes whose metric distance is at most this
             (in the metric's unit: m³ for SV′).
-        max_neighbors: with ``"radius"``, at most this many, nearest first.
+        max_neighbors: with ``"radius"``, at most this many, nearest first; with
+            ``"components"``, how many of the nearest nodes are looked at.
         skip_same_component: try no edge to a node already in the new node's component
             (a sparser roadmap, fewer motion checks, paths less short).
         seed: the sampler's seed; None draws one from OMPL's RNG.
@@ -45,8 +55,10 @@ class PRMOptions:
     capacity: int = 1024
 
     def __post_init__(self) -> None:
-        if self.connection not in ("k", "radius"):
-            raise PlanningError(f"connection must be 'k' or 'radius', got {self.connection!r}")
+        if self.connection not in ("k", "radius", "components"):
+            raise PlanningError(
+                f"connection must be 'k', 'radius' or 'components', got {self.connection!r}"
+            )
         if self.connection == "radius" and not (self.radius and self.radius > 0):
             raise PlanningError(f"the radius variant needs a positive radius, got {self.radius!r}")
         if self.k < 1 or self.max_neighbors < 1:
@@ -123,7 +135,8 @@ class PRM(RoadmapPlanner):
         **overrides,
     ):
         options = resolve_options(PRMOptions, options, overrides, "PRM")
-        super().__init__(si, metric, options, "PRM" if options.connection == "k" else "PRMradius")
+        names = {"k": "PRM", "radius": "PRMradius", "components": "PRMcomponents"}
+        super().__init__(si, metric, options, names[options.connection])
 
     def _neighbours(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Indices and distances of the nodes to try, nearest first."""
@@ -134,6 +147,8 @@ class PRM(RoadmapPlanner):
         opts = self.options
         if opts.connection == "k":
             idx = self._k_nearest(d, opts.k)
+        elif opts.connection == "components":
+            idx = self._k_nearest(d, opts.max_neighbors)
         else:
             idx = np.flatnonzero(d <= opts.radius)
             idx = idx[np.isfinite(d[idx])]
@@ -147,9 +162,15 @@ class PRM(RoadmapPlanner):
         idx, dist = self._neighbours(q)
         rm = self.roadmap
         i = rm.add(q)
+        opts = self.options
+        skip = opts.skip_same_component or opts.connection == "components"
+        budget = opts.k if opts.connection == "components" else len(idx)
         for j, w in zip(idx, dist):
-            if self.options.skip_same_component and rm.component(int(j)) == rm.component(i):
+            if budget == 0:
+                break
+            if skip and rm.component(int(j)) == rm.component(i):
                 continue
+            budget -= 1
             if self.check_motion(rm[int(j)], q):
                 rm.connect(int(j), i, float(w))
         return i

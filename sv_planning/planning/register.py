@@ -26,7 +26,8 @@ def make_planner(
 ) -> MetricPlanner:
     """One of our planners by name.
 
-    Names: ``prm``, ``prmradius``, ``lazyprm``, ``lazyprmheaviest`` (Lazy PRM checking the
+    Names: ``prm``, ``prmradius``, ``prmcomponents`` (PRM spending its k motions per node
+    on components it is not in yet), ``lazyprm``, ``lazyprmheaviest`` (Lazy PRM checking the
     heaviest edge first), ``rrt``, ``rrtconnect``.
 
     Raises:
@@ -35,12 +36,14 @@ def make_planner(
     key = str(name).lower().replace("-", "").replace("_", "")
     if key == "prmradius":
         return PRM(si, metric, connection="radius", **options)
+    if key == "prmcomponents":
+        return PRM(si, metric, connection="components", **options)
     if key == "lazyprmheaviest":
         return LazyPRM(si, metric, check_order="heaviest", **options)
     if key not in PLANNERS:
         raise PlanningError(
-            f"unknown planner {name!r}; expected one of prm, prmradius, lazyprm, "
-            "lazyprmheaviest, rrt, rrtconnect"
+            f"unknown planner {name!r}; expected one of prm, prmradius, prmcomponents, "
+            "lazyprm, lazyprmheaviest, rrt, rrtconnect"
         )
     return PLANNERS[key](si, metric, **options)
 

@@ -24,6 +24,7 @@ from sv_planning.planning import (
 PLANNERS = {
     "prm": lambda si, m: PRM(si, m, seed=1),
     "prmradius": lambda si, m: PRM(si, m, connection="radius", radius=0.6, seed=1),
+    "prmcomponents": lambda si, m: PRM(si, m, connection="components", seed=1),
     "lazyprm": lambda si, m: LazyPRM(si, m, seed=1),
     "rrt": lambda si, m: RRT(si, m, seed=1, goal_bias=0.2),
     "rrtconnect": lambda si, m: RRTConnect(si, m, seed=1),
@@ -258,3 +259,41 @@ def test_make_planner_names_the_heaviest_first_lazy_prm():
     assert isinstance(p, LazyPRM) and p.options.check_order == "heaviest"
     assert p.getName() == "LazyPRMheaviest[euclidean]"
     assert make_planner("lazyprm", si).getName() == "LazyPRM[euclidean]"
+
+
+def test_components_prm_spends_its_k_motions_on_other_components():
+    tried = []
+
+    class Recording(PRM):
+        def check_motion(self, q1, q2):
+            rm = self.roadmap
+            i = rm.n - 1  # the new node, already added
+            j = int(np.flatnonzero((rm.states[:i] == q1).all(axis=1))[0])
+            d = np.linalg.norm(rm.states[:i] - rm.states[i], axis=1)
+            rank = int((d < d[j]).sum())  # 0: the nearest earlier node
+            tried.append((i, rank, rm.component(j) == rm.component(i)))
+            return super().check_motion(q1, q2)
+
+    ss = toy_setup()
+    planner = Recording(ss.getSpaceInformation(), seed=2, connection="components", k=3,
+                        max_neighbors=12)  # fmt: skip
+    ss.setPlanner(planner)
+    assert ss.solve(5.0).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
+    assert planner.getName() == "PRMcomponents[euclidean]"
+    rng = np.random.default_rng(0)
+    grown = 0
+    while grown < 150:  # grow the roadmap on, so that most near nodes share a component
+        q = rng.uniform(-1, 1, 2)
+        if planner.is_valid(q):
+            planner.add_milestone(q)
+            grown += 1
+    assert len(tried) == planner.counters["local_attempts"] > 0
+    assert not any(same for _, _, same in tried)  # never into its own component
+    nodes, per_node = np.unique([i for i, _, _ in tried], return_counts=True)
+    assert per_node.max() <= 3  # at most k motions per new node
+    ranks = [r for _, r, _ in tried]
+    assert max(ranks) < 12 and max(ranks) >= 3  # it looks past the 3 nearest, not past 12
+    p = make_planner("prm-components", ss.getSpaceInformation(), max_neighbors=5)
+    assert p.options.connection == "components" and p.options.max_neighbors == 5
+    with pytest.raises(PlanningError, match="'k', 'radius' or 'components'"):
+        PRM(ss.getSpaceInformation(), connection="nearest")
