@@ -12,7 +12,7 @@ the problem's), with each way of choosing the neighbours a new node is joined to
 - ``prefilter``: by SV′ among the 64 nearest by the fitted weighted Euclidean distance;
 - ``sv-in-15``, ``sv-in-20``: by SV′ among the 15 or 20 nearest by Euclidean distance;
 - the first three again with ``skip_same_component=True`` (no edge into the new node's own
-  component), with ``connection="components"`` (the ``--max-neighbors`` nearest looked
+  component), with ``connection="components"`` (the ``--candidates`` nearest looked
   at, nodes of the new node's component skipped, at most 10 motions), and with our Lazy
   PRM (edges checked only on candidate paths), which checks a path's edges from the start
   (``path``, as OMPL's) or heaviest first (``heaviest``).
@@ -95,10 +95,10 @@ def main() -> None:
         help="check motions every M metres of robot displacement (default: C-space spacing)",
     )
     p.add_argument(
-        "--max-neighbors",
+        "--candidates",
         type=int,
-        default=30,
-        help="nodes the components PRM looks at per new node (30)",
+        default=60,
+        help="nearest nodes the components PRM looks at per new node (60)",
     )
     p.add_argument("--variants", default=None, help="comma-separated rows to run (default: all)")
     p.add_argument("--quick", action="store_true")
@@ -156,7 +156,7 @@ def main() -> None:
                         metrics[m](),
                         seed=seed,
                         connection="components",
-                        max_neighbors=args.max_neighbors,
+                        candidates=args.candidates,
                     )
                 else:
                     plan = PRM(si, metrics[m](), seed=seed, skip_same_component=planner != "PRM")

@@ -66,7 +66,8 @@ def main() -> None:
         FAST, hidden=tuple(int(h) for h in args.hidden.split(",")), epochs=epochs, seed=args.seed
     )
     print(
-        f"{robot.name}: {rows} training rows, ranking set of {len(rank_ds) // ranking.size} "
+        f"{robot.name}: {rows} training rows and the ranking set's {len(rank_ds)}; its "
+        f"{len(rank_ds) // ranking.size} "
         f"groups of {ranking.size}, {epochs} epochs, hidden {base.hidden}",
         flush=True,
     )

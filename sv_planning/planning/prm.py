@@ -3,7 +3,7 @@
 Each iteration samples a valid configuration, asks the metric for its distance to every
 roadmap node in one call, and tries straight-line connections to the ``k`` nearest (or to
 those within ``radius``, nearest first, at most ``max_neighbors``; or, with
-``connection="components"``, to the nearest of the ``max_neighbors`` nearest that are not
+``connection="components"``, to the nearest of the ``candidates`` nearest that are not
 yet in the new node's component, at most ``k`` of them). Edges are weighted by
 the metric, so with :class:`SVDistance` the returned path is the roadmap path of least total
 SV′. The roadmap is kept across ``solve`` calls (multi-query) until ``clear()``.
@@ -28,7 +28,7 @@ class PRMOptions:
 
     Attributes:
         connection: ``"k"`` (k-nearest), ``"radius"``, or ``"components"``: the new node
-            looks at its ``max_neighbors`` nearest nodes and tries them nearest first,
+            looks at its ``candidates`` nearest nodes and tries them nearest first,
             skipping every node already in its own component, until it has tried ``k``
             motions. Each motion tried can join a component the node is not yet in, and
             nodes of a component it already joined cost nothing, so it spends its ``k``
@@ -38,8 +38,9 @@ class PRMOptions:
             most motions tried per new node with ``"components"``.
         radius: with ``"radius"``, connect to nodes whose metric distance is at most this
             (in the metric's unit: m³ for SV′).
-        max_neighbors: with ``"radius"``, at most this many, nearest first; with
-            ``"components"``, how many of the nearest nodes are looked at.
+        max_neighbors: with ``"radius"``, at most this many, nearest first.
+        candidates: with ``"components"``, how many of the nearest nodes are looked at
+            (``benchmarks/prm_neighbours.py --candidates`` measures 15 to 100).
         skip_same_component: try no edge to a node already in the new node's component
             (a sparser roadmap, fewer motion checks, paths less short).
         seed: the sampler's seed; None draws one from OMPL's RNG.
@@ -50,6 +51,7 @@ class PRMOptions:
     k: int = 10
     radius: float | None = None
     max_neighbors: int = 30
+    candidates: int = 60
     skip_same_component: bool = False
     seed: int | None = None
     capacity: int = 1024
@@ -61,9 +63,10 @@ class PRMOptions:
             )
         if self.connection == "radius" and not (self.radius and self.radius > 0):
             raise PlanningError(f"the radius variant needs a positive radius, got {self.radius!r}")
-        if self.k < 1 or self.max_neighbors < 1:
+        if self.k < 1 or self.max_neighbors < 1 or self.candidates < 1:
             raise PlanningError(
-                f"k and max_neighbors must be >= 1, got {self.k}, {self.max_neighbors}"
+                f"k, max_neighbors and candidates must be >= 1, got {self.k}, "
+                f"{self.max_neighbors}, {self.candidates}"
             )
 
 
@@ -148,7 +151,7 @@ class PRM(RoadmapPlanner):
         if opts.connection == "k":
             idx = self._k_nearest(d, opts.k)
         elif opts.connection == "components":
-            idx = self._k_nearest(d, opts.max_neighbors)
+            idx = self._k_nearest(d, opts.candidates)
         else:
             idx = np.flatnonzero(d <= opts.radius)
             idx = idx[np.isfinite(d[idx])]

@@ -276,7 +276,7 @@ def test_components_prm_spends_its_k_motions_on_other_components():
 
     ss = toy_setup()
     planner = Recording(ss.getSpaceInformation(), seed=2, connection="components", k=3,
-                        max_neighbors=12)  # fmt: skip
+                        candidates=12)  # fmt: skip
     ss.setPlanner(planner)
     assert ss.solve(5.0).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
     assert planner.getName() == "PRMcomponents[euclidean]"
@@ -293,7 +293,9 @@ def test_components_prm_spends_its_k_motions_on_other_components():
     assert per_node.max() <= 3  # at most k motions per new node
     ranks = [r for _, r, _ in tried]
     assert max(ranks) < 12 and max(ranks) >= 3  # it looks past the 3 nearest, not past 12
-    p = make_planner("prm-components", ss.getSpaceInformation(), max_neighbors=5)
-    assert p.options.connection == "components" and p.options.max_neighbors == 5
+    p = make_planner("prm-components", ss.getSpaceInformation(), candidates=5)
+    assert p.options.connection == "components" and p.options.candidates == 5
+    with pytest.raises(PlanningError, match="candidates must be >= 1"):
+        PRM(ss.getSpaceInformation(), connection="components", candidates=0)
     with pytest.raises(PlanningError, match="'k', 'radius' or 'components'"):
         PRM(ss.getSpaceInformation(), connection="nearest")
