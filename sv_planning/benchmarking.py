@@ -317,7 +317,14 @@ def plot_success(db: str | Path, path: str | Path) -> Path:
     curves = success_curves(db)
     scenes = sorted(curves)
     fig, axes = plt.subplots(1, len(scenes), figsize=(5 * len(scenes), 4), squeeze=False)
-    colours = {"PRM": "tab:blue", "RRT": "tab:orange", "RRTConnect": "tab:green"}
+    colours = {
+        "PRM": "tab:blue",
+        "PRMcomponents": "tab:purple",
+        "LazyPRM": "tab:gray",
+        "LazyPRMheaviest": "tab:brown",
+        "RRT": "tab:orange",
+        "RRTConnect": "tab:green",
+    }
     for ax, scene in zip(axes[0], scenes):
         for planner, (t, share) in curves[scene].items():
             base, _, metric = planner.partition("[")
