@@ -245,11 +245,14 @@ def train(
         if ranking is None:
             raise SVPlanningError("rank_weight > 0 needs a ranking set (groups of motions)")
         ranking.check(q1.shape[1])
-        if config.rank_groups < 1 or config.rank_temperature <= 0 or config.rank_tie < 0:
+        top_ok = config.rank_top is None or config.rank_top >= 1
+        if config.rank_groups < 1 or not top_ok or config.rank_temperature <= 0:
             raise SVPlanningError(
-                "rank_groups must be >= 1, rank_temperature > 0 and rank_tie >= 0, got "
-                f"{config.rank_groups}, {config.rank_temperature}, {config.rank_tie}"
+                "rank_groups and rank_top must be >= 1 and rank_temperature > 0, got "
+                f"{config.rank_groups}, {config.rank_top}, {config.rank_temperature}"
             )
+        if config.rank_tie < 0:
+            raise SVPlanningError(f"rank_tie must be >= 0, got {config.rank_tie}")
     rng = np.random.default_rng(config.seed)
     torch.manual_seed(config.seed)
     order = rng.permutation(len(sv))

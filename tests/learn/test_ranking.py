@@ -1,5 +1,7 @@
 """The ranking term of training: groups of short motions that share their start."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import torch
@@ -69,7 +71,9 @@ def test_ranking_set_is_checked(panda):
     with pytest.raises(SVPlanningError, match="positive"):
         fit(RankingSet(q1, q2, -sv, 10))
     with pytest.raises(SVPlanningError, match="log target"):
-        from dataclasses import replace
-
         fit(RankingSet(q1, q2, sv, 10), replace(cfg, target="linear"))
+    with pytest.raises(SVPlanningError, match="rank_top must be >= 1"):
+        fit(RankingSet(q1, q2, sv, 10), replace(cfg, rank_top=0))
+    with pytest.raises(SVPlanningError, match="rank_weight must be >= 0"):
+        fit(RankingSet(q1, q2, sv, 10), replace(cfg, rank_weight=float("nan")))
     assert fit(RankingSet(q1, q2, sv, 10)).history[0]["rank_loss"] >= 0
