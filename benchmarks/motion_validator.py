@@ -27,29 +27,16 @@ import numpy as np
 
 from sv_planning import load_robot
 from sv_planning.planning import DisplacementBound, make_setup
-from sv_planning.planning.motion import _corners
-
-
-def _corner_positions(robot, path, moving):
-    placements = robot.geometry_placements(path, moving)
-    boxes = []
-    for k in moving:
-        shape = robot.collision_model.geometryObjects[k].geometry
-        shape.computeLocalAABB()
-        boxes.append(_corners(np.asarray(shape.aabb_local.min_), np.asarray(shape.aabb_local.max_)))
-    boxes = np.array(boxes)
-    return np.einsum("ngij,gkj->ngki", placements[..., :3], boxes) + placements[:, :, None, :, 3]
 
 
 def measure(robot, pairs: int, resolutions: list[float], rng) -> dict:
     bound = DisplacementBound(robot)
-    moving = [k for k, g in enumerate(robot.collision_model.geometryObjects) if g.parentJoint]
     q1 = robot.sample_uniform(pairs, rng)
     q2 = np.clip(q1 + 0.1 * (robot.sample_uniform(pairs, rng) - q1), robot.lower, robot.upper)
     limits = bound(q1, q2)
     ratio = []
     for a, b, limit in zip(q1, q2, limits):
-        pts = _corner_positions(robot, robot.interpolate(a, b, 100)[0], moving)
+        pts = bound.corner_positions(robot.interpolate(a, b, 100)[0])
         ratio.append(np.linalg.norm(pts - pts[:1], axis=-1).max() / limit)
     ss = make_setup(robot)
     si = ss.getSpaceInformation()

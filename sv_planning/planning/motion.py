@@ -57,6 +57,8 @@ class DisplacementBound:
             unit of each coordinate (radians or metres), an upper bound over all
             configurations. Geometries fixed to the world are left out.
         names: the geometry of each row.
+        geometries: its index in the robot's collision model.
+        corners: (G, 8, 3) the corners of each geometry's bounding box, in its own frame.
     """
 
     def __init__(self, robot: Robot):
@@ -70,14 +72,16 @@ class DisplacementBound:
             length[j] = np.linalg.norm(jt.translation)
             if not jt.revolute:
                 length[j] += reach[jt.coordinate]
-        rows, names = [], []
-        for g in robot.collision_model.geometryObjects:
+        rows, names, geometries, corners = [], [], [], []
+        for index, g in enumerate(robot.collision_model.geometryObjects):
             k = int(g.parentJoint)
             if k == 0:
                 continue
             shape = g.geometry
             shape.computeLocalAABB()
             box = _corners(np.asarray(shape.aabb_local.min_), np.asarray(shape.aabb_local.max_))
+            geometries.append(index)
+            corners.append(box)
             mount = g.placement
             points = box @ np.asarray(mount.rotation).T + np.asarray(mount.translation)
             # a box's farthest point from any point is one of its corners
@@ -98,6 +102,20 @@ class DisplacementBound:
         self.weights = np.array(rows)
         self.weights.flags.writeable = False
         self.names = tuple(names)
+        self.geometries = np.array(geometries, dtype=np.intp)
+        self.corners = np.array(corners)
+        self.corners.flags.writeable = False
+
+    def corner_positions(self, q) -> np.ndarray:
+        """World positions (n, G, 8, 3) of the bounding-box corners at configurations (n, dof).
+
+        A point of a rigid box moves by an affine function of its position in the box, so
+        the corners move at least as far as any other point of it: the bound is checked
+        against these.
+        """
+        placements = self.robot.geometry_placements(np.atleast_2d(q), self.geometries)
+        rot, pos = placements[..., :3], placements[..., 3]
+        return np.einsum("ngij,gkj->ngki", rot, self.corners) + pos[:, :, None, :]
 
     def __call__(self, q1, q2) -> np.ndarray | float:
         """The bound in metres for motions ``q1 -> q2``: a float for (dof,), else (n,)."""

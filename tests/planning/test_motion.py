@@ -15,43 +15,25 @@ from sv_planning.planning import (
     generate_problem,
     make_setup,
 )
-from sv_planning.planning.motion import _check_order, _corners
+from sv_planning.planning.motion import _check_order
 
 WALL = Scene((Box("wall", Pose((0.0, 0.0, 0.0)), size=(0.1, 3.0, 3.0)),), name="wall")
-
-
-def _corner_positions(robot, q, moving):
-    """World positions (n, G, 8, 3) of the bounding-box corners of the moving geometries."""
-    placements = robot.geometry_placements(q, moving)
-    corners = []
-    for k in moving:
-        shape = robot.collision_model.geometryObjects[k].geometry
-        shape.computeLocalAABB()
-        corners.append(
-            _corners(np.asarray(shape.aabb_local.min_), np.asarray(shape.aabb_local.max_))
-        )
-    corners = np.array(corners)  # (G, 8, 3)
-    rot, pos = placements[..., :3], placements[..., 3]
-    return np.einsum("ngij,gkj->ngki", rot, corners) + pos[:, :, None, :]
-
-
-def _moving(robot):
-    return [k for k, g in enumerate(robot.collision_model.geometryObjects) if g.parentJoint != 0]
 
 
 def test_bound_exceeds_every_displacement_along_the_motion(any_robot, rng):
     """No corner of any geometry's bounding box (so no point of it) moves farther than the bound."""
     robot = any_robot
     bound = DisplacementBound(robot)
-    moving = _moving(robot)
+    moving = [k for k, g in enumerate(robot.collision_model.geometryObjects) if g.parentJoint]
     assert bound.weights.shape == (len(moving), robot.dof)
+    assert list(bound.geometries) == moving
     for scale in (0.02, 0.3, 1.0):
         q1 = robot.sample_uniform(20, rng)
         q2 = np.clip(q1 + scale * (robot.sample_uniform(20, rng) - q1), robot.lower, robot.upper)
         limits = bound(q1, q2)
         for a, b, limit in zip(q1, q2, limits):
             path = robot.interpolate(a, b, 200)[0]
-            pts = _corner_positions(robot, path, moving)
+            pts = bound.corner_positions(path)
             moved = np.linalg.norm(pts - pts[:1], axis=-1).max()
             assert moved <= limit * (1 + 1e-9)
             assert moved >= 0.05 * limit  # and it is not vacuous
@@ -61,7 +43,7 @@ def test_bound_of_rigid_body_motions(lshape):
     bound = DisplacementBound(lshape)
     radius = bound.weights[:, 3].max()  # over the two bars
     # the farthest corner of the L from its centre of mass
-    corners = _corner_positions(lshape, np.zeros((1, 6)), _moving(lshape))[0].reshape(-1, 3)
+    corners = bound.corner_positions(np.zeros(6))[0].reshape(-1, 3)
     assert radius == pytest.approx(np.linalg.norm(corners, axis=1).max())
     q = np.zeros(6)
     assert bound(q, q + [0.3, 0, 0, 0, 0, 0]) == pytest.approx(0.3)
