@@ -143,7 +143,7 @@ def main() -> None:
     checks: dict = {}  # robot -> {(problem, planner): mean checks of solved runs}
     validators: dict = {}  # validator -> the databases that used it
 
-    def read(db: Path) -> None:
+    def read(robot: str, db: Path) -> None:
         for v in _validators(db):
             validators.setdefault(v, []).append(str(db))
         if len(validators) > 1:
@@ -158,7 +158,7 @@ def main() -> None:
         for folder in args.also:
             earlier = Path(folder) / robot / f"{robot}.db"
             if earlier.is_file():
-                read(earlier)
+                read(robot, earlier)
         if args.no_run:
             continue
         # one process per robot: OMPL's RNG takes a seed only before its first use, so a
@@ -179,7 +179,7 @@ def main() -> None:
             check=True,
             stdout=sys.stderr,
         )  # fmt: skip
-        read(out / f"{robot}.db")
+        read(robot, out / f"{robot}.db")
     if not args.no_run:
         print(
             f"\n{args.problems} problems per scene (seeds {args.seed}..), {args.runs} runs "
