@@ -53,14 +53,11 @@ def measure(robot, pairs: int, resolutions: list[float], rng) -> dict:
     if robot.name == "lshape":
         q = np.array([0.0, 0.0, 0.0, 0.3, 0.2, 0.1])
         turn, shift = np.array([0, 0, 0, 0.5, 0, 0]), np.array([0.5, 0, 0, 0, 0, 0])
-        out["rotation_0.5"] = {
-            "cspace": int(np.ceil(0.5 / step)),
-            **{str(r): int(np.ceil(bound(q, q + turn) / r)) for r in resolutions},
-        }
-        out["translation_0.5"] = {
-            "cspace": int(np.ceil(0.5 / step)),
-            **{str(r): int(np.ceil(bound(q, q + shift) / r)) for r in resolutions},
-        }
+        for kind, move in (("rotation_0.5", turn), ("translation_0.5", shift)):
+            out[kind] = {
+                "cspace": int(np.ceil(0.5 / step)),
+                **{str(r): int(np.ceil(bound(q, q + move) / r)) for r in resolutions},
+            }
     return out
 
 

@@ -195,20 +195,14 @@ class WorkspaceMotionValidator(ob.MotionValidator):
     def motion_valid(self, q1: np.ndarray, q2: np.ndarray) -> bool:
         """The check of :meth:`checkMotion` on configurations (dof,) (``q1`` assumed valid)."""
         self.checked += 1
-        is_valid = self.checker.is_valid
-        if is_valid(q2):
-            n = self.segment_count(q1, q2)
-            if n > 1:
-                d = q2 - q1
-                for t in _check_order(n):
-                    if not is_valid(q1 + t * d):
-                        break
-                else:
-                    return True
-            else:
-                return True
-        self.invalid += 1
-        return False
+        is_valid, d = self.checker.is_valid, q2 - q1
+        # the end first, then the intermediate states midpoints first; stop at the first
+        # invalid one (a one-segment motion has no intermediate states)
+        ok = is_valid(q2) and all(
+            is_valid(q1 + t * d) for t in _check_order(self.segment_count(q1, q2))
+        )
+        self.invalid += not ok
+        return ok
 
     def checkMotion(self, s1: ob.State, s2: ob.State) -> bool:  # noqa: N802 (OMPL's name)
         """True if the straight line from ``s1`` to ``s2`` is valid at every checked state."""
