@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import time
 
@@ -29,13 +30,19 @@ import sv_planning as sv
 from sv_planning.learn.checkpoint import CheckpointError, SVModel, load_pretrained
 from sv_planning.learn.model import Architecture, Normalization, SVNet
 from sv_planning.learn.train import DEFAULT, FAST
+from sv_planning.planning.planner import blas_threads
+
+#: States of the grown tree (--quick: 200).
+TREE = 2000
 
 
-def _model(robot, variant, hidden):
+def _model(robot, variant, config):
     try:
         return load_pretrained(robot.name, variant), "pretrained"
     except CheckpointError:
-        arch = Architecture(robot.dof, hidden, DEFAULT.features, DEFAULT.symmetric, DEFAULT.target)
+        arch = Architecture(
+            robot.dof, config.hidden, DEFAULT.features, DEFAULT.symmetric, DEFAULT.target
+        )
         net = SVNet(arch, Normalization(robot.lower, robot.upper, -1.5, 0.5))
         meta = {
             "robot": {
@@ -58,6 +65,16 @@ def _latency(fn, a, b):
         fn(a[i], b[i])
         times[i] = time.perf_counter() - t0
     return float(np.median(times))
+
+
+def _growing(fn, queries, states):
+    """Mean seconds of ``fn(queries[i], states[: i + 1])`` over i, with one BLAS thread."""
+    with blas_threads(1):
+        fn(queries[0], states[:1])
+        t0 = time.perf_counter()
+        for i in range(len(states)):
+            fn(queries[i], states[: i + 1])
+        return (time.perf_counter() - t0) / len(states)
 
 
 def _throughput(fn, a, b, repeats=3):
@@ -95,17 +112,22 @@ def main():
     b1 = robot.sample_uniform(repeats, rng)[:, None]
     q64 = robot.sample_uniform(repeats, rng)
     c64 = robot.sample_uniform(repeats * 64, rng).reshape(repeats, 64, robot.dof)
+    tree = robot.sample_uniform(200 if args.quick else TREE, rng)
+    tree_q = robot.sample_uniform(len(tree), rng)
     ab, bb = robot.sample_uniform(batch, rng), robot.sample_uniform(batch, rng)
 
+    models = {v: _model(robot, v, h) for v, h in (("default", DEFAULT), ("fast", FAST))}
+    # first, as in a planner's process: no large batch has run yet
+    fast_tree = _growing(models["fast"][0].predict, tree_q, tree) * 1e6
     rows = {
         "euclidean": {
             "single_us": _latency(euclid, a1, b1) * 1e6,
             "query64_us": _latency(euclid, q64[:, None], c64) * 1e6,
+            "tree_query_us": _growing(lambda q, c: euclid(q[None], c), tree_q, tree) * 1e6,
             "pairs_per_s": _throughput(euclid, ab, bb),
         }
     }
-    for variant, hidden in (("default", DEFAULT.hidden), ("fast", FAST.hidden)):
-        model, source = _model(robot, variant, hidden)
+    for variant, (model, source) in models.items():
         entry = {
             "source": source,
             "hidden": list(model.net.arch.hidden),
@@ -114,6 +136,8 @@ def main():
             "query64_us": _latency(model.predict, q64, c64) * 1e6,
             "pairs_per_s": _throughput(model.predict, ab, bb),
         }
+        if variant == "fast":
+            entry["tree_query_us"] = fast_tree
         # what serving the later layers' weights as float16 does to the predictions
         served = model.predict(ab, bb)
         with torch.no_grad():
@@ -142,7 +166,7 @@ def main():
     )
     print(
         f"{'metric':10} {'hidden':16} {'params':>8} {'single µs':>10} {'× Euclid':>9} "
-        f"{'64-query µs':>12} {'pairs/s':>12} {'float16 Δ mean/max %':>21}"
+        f"{'64-query µs':>12} {'tree µs':>8} {'pairs/s':>12} {'float16 Δ mean/max %':>21}"
     )
     for name, r in rows.items():
         hidden = "-".join(map(str, r.get("hidden", []))) or "-"
@@ -151,10 +175,11 @@ def main():
             if "float16_change_mean" in r
             else "-"
         )
+        tree = r.get("tree_query_us", math.nan)
         print(
             f"{name:10} {hidden:16} {r.get('parameters', 0):8d} {r['single_us']:10.1f} "
-            f"{r['single_us'] / eu:9.1f} {r['query64_us']:12.1f} {r['pairs_per_s']:12.3g} "
-            f"{change:>21}"
+            f"{r['single_us'] / eu:9.1f} {r['query64_us']:12.1f} {tree:8.0f} "
+            f"{r['pairs_per_s']:12.3g} {change:>21}"
         )
     if args.json:
         print(json.dumps({"robot": robot.name, "batch": batch, "rows": rows}))

@@ -52,8 +52,13 @@ SMALL_BATCH = 64
 LARGE_SMALL_BATCH = 24
 LARGE_NETWORK = 200_000
 
-#: Pairs per BLAS pass for large batches (a symmetric network runs twice as many rows).
+#: Pairs whose features are built at once for large batches.
 CHUNK = 2048
+
+#: Rows per BLAS pass through the layers, through buffers allocated once per call: a pass
+#: over thousands of rows at once allocates megabytes of temporaries per layer, and their
+#: page faults cost more than the products (docs/learning.md, "Speed").
+ROWS = 1024
 TARGETS = ("linear", "log")
 
 
@@ -340,20 +345,28 @@ class NumpyMLP:
         return np.concatenate(parts, axis=-1, dtype=np.float32)
 
     def _layers(self, x: np.ndarray) -> np.ndarray:
-        if len(x) <= 2 * self._small_batch():  # per-call overhead dominates: one C loop
-            out = np.empty(len(x), dtype=np.float32)
+        n = len(x)
+        out = np.empty(n, dtype=np.float32)
+        if n <= 2 * self._small_batch():  # per-call overhead dominates: one C loop
             _mlp.forward(
                 self._dims, self._first_w, self._half_w, self._flat_b,
                 np.ascontiguousarray(x), out,
             )  # fmt: skip
             return out
-        last = len(self.weights) - 1
-        for i, (w, b) in enumerate(self.weights):
-            x = x @ w
-            x += b
-            if i < last:
-                np.maximum(x, 0.0, out=x)
-        return x[:, 0]
+        rows = min(ROWS, n)
+        *hidden, (w_out, b_out) = self.weights
+        buffers = [np.empty((rows, w.shape[1]), dtype=np.float32) for w, _ in hidden]
+        for lo in range(0, n, rows):
+            h = x[lo : lo + rows]
+            for (w, b), buf in zip(hidden, buffers):
+                y = buf[: len(h)]
+                np.matmul(h, w, out=y)
+                y += b
+                np.maximum(y, 0.0, out=y)
+                h = y
+            np.matmul(h, w_out[:, 0], out=out[lo : lo + len(h)])
+        out += b_out[0]
+        return out
 
     def __call__(self, q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
         """SV′ in m³ for configurations (n, M); float64 result."""

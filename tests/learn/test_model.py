@@ -36,7 +36,7 @@ def test_symmetric_network_is_exactly_symmetric(kw, target):
 
 
 @pytest.mark.parametrize("kw", FEATURE_SETS)
-@pytest.mark.parametrize("rows", [1, 3, 40])  # the C path for few rows, BLAS for many
+@pytest.mark.parametrize("rows", [1, 3, 40, 300])  # the C path up to SMALL_BATCH, then BLAS
 @pytest.mark.parametrize("symmetric", [True, False])
 def test_numpy_forward_matches_torch(kw, rows, symmetric):
     net = _net(target="log", symmetric=symmetric, **kw)
@@ -269,9 +269,12 @@ def test_chunked_batches_match_one_pass(symmetric, monkeypatch):
     import sv_planning.learn.model as mod
 
     f = NumpyMLP(_net(features="path", periodic=(3, 4, 5), symmetric=symmetric))
-    a, b = np.random.default_rng(2).uniform(-1, 2, (2, 50, 6))
+    a, b = np.random.default_rng(2).uniform(-1, 2, (2, 300, 6))
+    monkeypatch.setattr(mod, "ROWS", 10_000)
     whole = f(a, b)
-    monkeypatch.setattr(mod, "CHUNK", 7)
+    # features 90 pairs at a time (past SMALL_BATCH, so BLAS), layers 64 rows a pass
+    monkeypatch.setattr(mod, "CHUNK", 90)
+    monkeypatch.setattr(mod, "ROWS", 64)
     np.testing.assert_allclose(f(a, b), whole, rtol=1e-6)
 
 
