@@ -29,7 +29,9 @@ per planner and metric, and SV′'s checks against Euclidean distance's on the s
 problems: over the problems that both solved (at least one run each), the geometric mean
 of the ratio of their mean checks per solved run, and on how many of those problems SV′
 needed fewer. Checks per solved run alone favour the metric that solves fewer hard
-problems.
+problems. Success is paired the same way: on how many problems SV′ solved a larger (+) or
+a smaller (−) share of its runs than Euclidean distance. Runs of the same problem in
+different databases (``--also``) are pooled before either comparison.
 """
 
 from __future__ import annotations
@@ -80,8 +82,8 @@ def _pool(rows: list[dict]) -> dict:
     }
 
 
-def _problem_checks(db: Path) -> dict:
-    """{(problem, planner): mean collision checks of its solved runs} of one database."""
+def _problem_runs(db: Path) -> dict:
+    """{(problem, planner): [(solved, collision checks), ...]} of one database's runs."""
     con = sqlite3.connect(str(db))
     runs: dict = {}
     query = (
@@ -90,10 +92,10 @@ def _problem_checks(db: Path) -> dict:
         " join plannerConfigs p on r.plannerid = p.id"
     )
     for problem, planner, solved, checks in con.execute(query):
-        if solved and checks is not None:
-            runs.setdefault((problem, planner.removeprefix("geometric_")), []).append(checks)
+        key = (problem, planner.removeprefix("geometric_"))
+        runs.setdefault(key, []).append((bool(solved), checks))
     con.close()
-    return {k: sum(v) / len(v) for k, v in runs.items()}
+    return runs
 
 
 def _validators(db: Path) -> set[str]:
@@ -108,16 +110,40 @@ def _validators(db: Path) -> set[str]:
     return found
 
 
-def _paired(checks: dict, planner: str, metric: str) -> str:
+def _paired(problems: dict, planner: str, metric: str) -> str:
     """``metric`` against Euclidean on the problems both solved: geometric mean, fewer/all."""
     logs = []
-    for (problem, name), c in checks.items():
-        if name == f"{planner}[{metric}]" and (problem, f"{planner}[euclidean]") in checks:
-            logs.append(math.log(c / checks[(problem, f"{planner}[euclidean]")]))
+    for (problem, name), runs in problems.items():
+        other = problems.get((problem, f"{planner}[euclidean]"))
+        if name != f"{planner}[{metric}]" or other is None:
+            continue
+        mine, theirs = _mean_checks(runs), _mean_checks(other)
+        if mine is not None and theirs is not None:
+            logs.append(math.log(mine / theirs))
     if not logs:
         return "-"
     fewer = sum(v < 0 for v in logs)
     return f"{math.exp(sum(logs) / len(logs)):.2f}x, {fewer}/{len(logs)}"
+
+
+def _paired_success(problems: dict, planner: str, metric: str) -> str:
+    """On how many problems ``metric`` solved a larger / smaller share of runs than Euclidean."""
+    more = fewer = both = 0
+    for (problem, name), runs in problems.items():
+        other = problems.get((problem, f"{planner}[euclidean]"))
+        if name != f"{planner}[{metric}]" or other is None:
+            continue
+        both += 1
+        mine = sum(solved for solved, _ in runs) / len(runs)
+        theirs = sum(solved for solved, _ in other) / len(other)
+        more += mine > theirs
+        fewer += mine < theirs
+    return f"+{more} −{fewer} of {both}" if both else "-"
+
+
+def _mean_checks(runs: list) -> float | None:
+    checks = [c for solved, c in runs if solved and c is not None]
+    return sum(checks) / len(checks) if checks else None
 
 
 def main() -> None:
@@ -140,7 +166,7 @@ def main() -> None:
     if args.quick:
         args.problems, args.runs, args.time = 1, 1, 1.0
     rows = []
-    checks: dict = {}  # robot -> {(problem, planner): mean checks of solved runs}
+    problems: dict = {}  # robot -> {(problem, planner): [(solved, checks) of every run]}
     validators: dict = {}  # validator -> the databases that used it
 
     def read(robot: str, db: Path) -> None:
@@ -149,7 +175,8 @@ def main() -> None:
         if len(validators) > 1:
             p.error(f"databases checked motions differently, not pooled: {validators}")
         rows.extend({"robot": robot, **r} for r in summary(db))
-        checks.setdefault(robot, {}).update(_problem_checks(db))
+        for key, runs in _problem_runs(db).items():  # databases may share problems: pool
+            problems.setdefault(robot, {}).setdefault(key, []).extend(runs)
 
     started = time.perf_counter()
     for robot in args.robots.split(","):
@@ -202,13 +229,20 @@ def main() -> None:
             cells = [_cell(index.get((robot, scene, f"{planner}[{m}]"))) for m in metrics]
             cells.append(_cell(index.get((robot, scene, planner))))
             print(f"| {robot} | {scene} | {planner} | " + " | ".join(cells) + " |")
-    print("\nEach robot's scenes pooled: runs solved, collision checks per solved run; and")
-    print("checks against Euclidean's on the problems both solved (geometric mean of the ratio,")
-    print("problems with fewer / all)\n")
+    print("\nEach robot's scenes pooled: runs solved, collision checks per solved run; checks")
+    print("against Euclidean's on the problems both solved (geometric mean of the ratio,")
+    print("problems with fewer / all); and the problems on which a larger (+) or smaller (−)")
+    print("share of runs was solved than with Euclidean distance, of those both ran\n")
     ratios = [m for m in metrics if m != "euclidean"]
     head = "| robot | planner | " + " | ".join(names[m] for m in metrics) + " | OMPL C++ | "
-    print(head + " | ".join(f"checks {names[m]} / Euclidean" for m in ratios) + " |")
-    print("|" + "---|" * (3 + len(metrics) + len(ratios)))
+    print(
+        head
+        + " | ".join(f"checks {names[m]} / Euclidean" for m in ratios)
+        + "".join(f" | solved {names[m]} vs Euclidean" for m in ratios)
+        + " |"
+    )
+    print("|" + "---|" * (3 + len(metrics) + 2 * len(ratios)))
+    paired = []
     for robot in sorted({k[0] for k in index}):
         scenes = sorted({k[1] for k in index if k[0] == robot})
         for planner in PLANNERS:
@@ -223,10 +257,22 @@ def main() -> None:
                 if solved and any(c["checks_per_solved"] for c in got):
                     cell += ", " + f"{total / solved:,.0f}".replace(",", " ")
                 cells.append(cell)
-            cells += [_paired(checks.get(robot, {}), planner, m) for m in ratios]
+            mine = problems.get(robot, {})
+            for m in ratios:
+                paired.append(
+                    {
+                        "robot": robot,
+                        "planner": planner,
+                        "metric": m,
+                        "checks": _paired(mine, planner, m),
+                        "solved": _paired_success(mine, planner, m),
+                    }
+                )
+            cells += [_paired(mine, planner, m) for m in ratios]
+            cells += [_paired_success(mine, planner, m) for m in ratios]
             print(f"| {robot} | {planner} | " + " | ".join(cells) + " |")
     if args.json:
-        print(json.dumps({"settings": vars(args), "summary": rows}))
+        print(json.dumps({"settings": vars(args), "summary": rows, "paired": paired}))
 
 
 if __name__ == "__main__":
