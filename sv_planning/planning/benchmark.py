@@ -68,7 +68,9 @@ class PropertyRecorder:
                 for r in lines[k + 1 : k + 1 + n_runs]
             ]
             k += 1 + n_runs
-            extra = [p for p in (recorded[0] if recorded else {}) if p not in props]
+            # every property any run recorded: one only some runs have (the path's SV,
+            # for solved runs) must not be lost when the first run lacks it
+            extra = [p for p in dict.fromkeys(k for r in recorded for k in r) if p not in props]
             columns = props + extra
             out.append(f"{len(columns)} properties for each run")
             out.extend(columns)

@@ -148,6 +148,37 @@ def test_benchmark_records_our_counters(tmp_path):
     assert len(rows) == 4 and all(r[0] and r[0] > 0 for r in rows)
 
 
+def test_merged_log_keeps_a_property_that_only_later_runs_have(tmp_path):
+    ss = toy_setup()
+    bench = ot.Benchmark(ss, "toy")
+    planner = PRM(ss.getSpaceInformation(), seed=1)
+    bench.addPlanner(planner)
+
+    seen = []
+
+    def later_runs_only(p, run):  # like a path's SV, which only solved runs record
+        seen.append(run)
+        if len(seen) > 1:
+            recorder.runs[p.getName()][-1]["path sv REAL"] = f"{len(seen)}.5"
+
+    recorder = PropertyRecorder(bench, then=later_runs_only)
+    request = ot.Request(0.5, 256.0, 3)
+    request.displayProgress = False
+    request.saveConsoleOutput = False
+    bench.benchmark(request)
+    log = tmp_path / "toy.log"
+    bench.saveResultsToFile(str(log))
+    recorder.merge(log)
+    import sqlite3
+
+    from ompl import _benchmark_statistics as stats
+
+    db = tmp_path / "toy.db"
+    stats.readBenchmarkLog(str(db), [str(log)], moveitformat=False)
+    rows = sqlite3.connect(db).execute("select path_sv from runs order by id").fetchall()
+    assert [r[0] for r in rows] == [None, 2.5, 3.5]
+
+
 def test_robot_setup_plans_through_the_window(lshape):
     problem = generate_problem(lshape, "window", seed=0)
     ss = make_setup(lshape, problem, resolution=0.01)
