@@ -6,14 +6,19 @@ metric, beside OMPL's own C++ PRM and RRT-Connect with Euclidean distance as the
 the experiment parameters ``robot``, ``scene`` and ``problem_seed``. A generated scene gives
 ``problems`` problems (seeds ``seed``, ``seed + 1``, ...), a MotionBenchMaker folder one per
 scene and request file; the summary and the plots pool the problems of each scene.
+Run ``r`` of each of our planners on a problem draws its samples from the same seed,
+:func:`run_seed`, whatever its metric (common random numbers: metrics are compared on the
+same samples, which takes the sampling luck out of their paired differences).
 Our planners' counters (collision checks, local-planner attempts and failures, metric calls
-and time) and the solution path's SV′ join OMPL's per-run properties in the ``.log``
-files, which ``ompl_benchmark_statistics`` turns into one SQLite database that Planner Arena opens.
+and time, the sampler seed) and the solution path's SV′ join OMPL's per-run properties in
+the ``.log`` files, which ``ompl_benchmark_statistics`` turns into one SQLite database
+that Planner Arena opens.
 """
 
 from __future__ import annotations
 
 import sqlite3
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -49,6 +54,16 @@ def validator_name(ss) -> str:
     return f"C-space {ss.getSpaceInformation().getStateValidityCheckingResolution():g}"
 
 
+def run_seed(problem: str, run: int) -> int:
+    """The sampler seed of run ``run`` of every one of our planners on ``problem``.
+
+    ``problem`` names it stably: ``SCENE-SEED`` for a generated problem (however many
+    problems the benchmark asks for), the file stem for a MotionBenchMaker one.
+    """
+    key = zlib.crc32(problem.encode())
+    return int(np.random.SeedSequence([key, int(run)]).generate_state(1)[0])
+
+
 def run_benchmark(
     robot_name: str,
     scenes: list[str],
@@ -79,6 +94,7 @@ def run_benchmark(
     from .errors import PlanningError
     from .planning import (
         EuclideanDistance,
+        MetricPlanner,
         PrefilterDistance,
         PropertyRecorder,
         SVDistance,
@@ -103,7 +119,7 @@ def run_benchmark(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     logs = []
-    for scene, name, problem_seed, problem in _problems(
+    for scene, name, problem_seed, key, problem in _problems(
         robot, scenes, seed, problems, generate_problem
     ):
         ss = make_setup(
@@ -127,8 +143,6 @@ def run_benchmark(
                     metric = SVDistance(model, robot)
                 else:
                     metric = PrefilterDistance(model, robot=robot, seed=seed)
-                # no per-planner seed: each run draws from OMPL's RNG, seeded once above, so
-                # runs differ from one another and the whole benchmark is reproducible
                 bench.addPlanner(make_planner(planner, si, metric))
         if reference:
             bench.addPlanner(og.PRM(si))
@@ -143,6 +157,17 @@ def run_benchmark(
                 recorded[-1]["path sv REAL"] = f"{path_sv(model, solution[0]):.6f}"
 
         hook["recorder"] = recorder = PropertyRecorder(bench, then=add_path_sv)
+        # common random numbers: run r of every one of our planners on this problem draws
+        # its samples from run_seed(problem, r), whatever its metric, so metrics are
+        # compared on the same samples; OMPL's C++ planners draw from OMPL's RNG
+        started: dict[str, int] = {}
+
+        def same_samples(planner, key=key, started=started):
+            if isinstance(planner, MetricPlanner):
+                r = started[planner.getName()] = started.get(planner.getName(), -1) + 1
+                planner.reseed(run_seed(key, r))
+
+        bench.setPreRunEvent(same_samples)
         request = ot.Request(float(time_limit), 4096.0, int(runs))
         request.displayProgress = progress
         request.saveConsoleOutput = False
@@ -158,7 +183,9 @@ def run_benchmark(
 
 
 def _problems(robot, scenes, seed, problems, generate_problem):
-    """(scene, problem name, seed, PlanningProblem) for each problem of ``scenes``.
+    """(scene, problem name, seed, key, PlanningProblem) for each problem of ``scenes``.
+
+    ``key`` names the problem whatever else the benchmark runs (see :func:`run_seed`).
 
     An entry is a generated scene's name (``problems`` problems, seeds from ``seed`` on),
     or a folder laid out as MotionBenchMaker does: ``sceneNNNN.yaml`` (MoveIt
@@ -172,7 +199,8 @@ def _problems(robot, scenes, seed, problems, generate_problem):
         if not folder.is_dir():
             for k in range(problems):
                 name = entry if problems == 1 else f"{entry}-{seed + k}"
-                yield entry, name, seed + k, generate_problem(robot, entry, seed=seed + k)
+                problem = generate_problem(robot, entry, seed=seed + k)
+                yield entry, name, seed + k, f"{entry}-{seed + k}", problem
             continue
         pairs = sorted(folder.glob("scene*.yaml"))
         if not pairs:
@@ -184,7 +212,7 @@ def _problems(robot, scenes, seed, problems, generate_problem):
                 raise SceneError(f"{scene_file} has no {request.name} beside it")
             start, goal = read_request(request, robot)
             problem = PlanningProblem(read_scene(scene_file), start, goal, robot.name)
-            yield folder.name, f"{folder.name}{number}", seed, problem
+            yield folder.name, f"{folder.name}{number}", seed, scene_file.stem, problem
 
 
 def _runs(con: sqlite3.Connection, extra: list[str]) -> list[tuple]:

@@ -123,6 +123,8 @@ class MetricPlanner(ob.Planner):
         self._upper = np.array(bounds.high, dtype=np.float64)
         self._a, self._b = si.allocState(), si.allocState()
         self._rng: np.random.Generator | None = None
+        self._reseed: int | None = None
+        self.sampler_seed: int | None = None
         self.last_error: Exception | None = None
         self.last_solution: tuple[np.ndarray, bool] | None = None  # (waypoints, approximate)
         self._counters = self._zero_counters()
@@ -158,6 +160,7 @@ class MetricPlanner(ob.Planner):
 
     def _clear(self) -> None:
         self._rng = None
+        self.sampler_seed = None
         self.last_solution = None
         self._counters = self._zero_counters()
 
@@ -166,16 +169,32 @@ class MetricPlanner(ob.Planner):
         raise NotImplementedError
 
     def rng(self) -> np.random.Generator:
-        """The sampler's generator: ``options.seed``, else a seed drawn from OMPL's RNG.
+        """The sampler's generator, made at the first draw after a clear.
 
-        So ``ompl.util.RNG.setSeed(s)`` before planning makes runs repeatable.
+        Its seed (kept in :attr:`sampler_seed`): the one given to :meth:`reseed`, else
+        ``options.seed``, else one drawn from OMPL's RNG, so ``ompl.util.RNG.setSeed(s)``
+        before planning makes runs repeatable.
         """
         if self._rng is None:
-            seed = getattr(self.options, "seed", None)
+            seed = self._reseed if self._reseed is not None else getattr(self.options, "seed", None)
             if seed is None:
                 seed = ou.RNG().uniformInt(0, 2**31 - 2)
+            self.sampler_seed = int(seed)
             self._rng = np.random.default_rng(seed)
         return self._rng
+
+    def reseed(self, seed: int | None) -> None:
+        """Seed the sampler of the next solve, and of every solve after a clear, with ``seed``.
+
+        Two planners reseeded alike draw the same samples (and goal-bias coin flips), so
+        their runs differ only by what they do with them, e.g. by metric: what a benchmark
+        comparing metrics wants (common random numbers). None goes back to
+        ``options.seed`` or OMPL's RNG.
+        """
+        if seed is not None and not (isinstance(seed, (int, np.integer)) and seed >= 0):
+            raise PlanningError(f"seed must be a non-negative integer or None, got {seed!r}")
+        self._reseed = None if seed is None else int(seed)
+        self._rng = None
 
     def sample(self) -> np.ndarray:
         """A configuration drawn uniformly within the bounds."""
@@ -297,6 +316,7 @@ class MetricPlanner(ob.Planner):
         (``RobotValidityChecker`` does); OMPL's C++ checkers are not counted.
         """
         c = self.counters
+        seed = {} if self.sampler_seed is None else {"sampler seed INTEGER": str(self.sampler_seed)}
         return {
             "iterations INTEGER": str(c["iterations"]),
             "collision checks INTEGER": str(c["collision_checks"]),
@@ -306,6 +326,7 @@ class MetricPlanner(ob.Planner):
             "metric time REAL": f"{c['metric_seconds']:.6f}",
             "graph states INTEGER": str(c["graph_states"]),
             "graph motions INTEGER": str(c["graph_motions"]),
+            **seed,
         }
 
     def fillPlannerData(self, data: ob.PlannerData) -> None:  # noqa: N802 (OMPL style)

@@ -42,6 +42,13 @@ def test_benchmark_writes_logs_database_and_summary(tmp_path, capsys):
     assert "scene" in params and "robot" in params
     assert con.execute("select count(*) from runs").fetchone()[0] == 8
     assert con.execute("select motion_validator from experiments").fetchone()[0] == "C-space 0.005"
+    # common random numbers: run r of each metric's planner draws from the same seed
+    seeds: dict = {}
+    query = "select p.name, r.sampler_seed from runs r join plannerConfigs p on r.plannerid = p.id"
+    for name, seed in con.execute(query + " order by r.id"):
+        seeds.setdefault(name, []).append(seed)
+    sv, eu = seeds["geometric_RRTConnect[sv]"], seeds["geometric_RRTConnect[euclidean]"]
+    assert sv == eu and len(set(sv)) == 2 and None not in sv
 
 
 def test_benchmark_with_the_workspace_validator(tmp_path, capsys):
@@ -158,6 +165,14 @@ def test_benchmark_pools_the_problems_of_a_scene(tmp_path, capsys):
     t, share = success_curves(out / "lshape.db")["window"]["RRTConnect[euclidean]"]
     assert t[0] == 0 and t[-1] >= 2.0 and (np.diff(share) >= 0).all()
     assert share[-1] == result["summary"][0]["solved"] / 4
+
+
+def test_run_seeds_name_the_problem_and_the_run():
+    from sv_planning.benchmarking import run_seed
+
+    seeds = {run_seed(p, r) for p in ("window-0", "window-1", "room-0") for r in (0, 1)}
+    assert len(seeds) == 6
+    assert run_seed("window-1", 1) == run_seed("window-1", 1)
 
 
 def test_benchmark_needs_a_problem_per_scene(tmp_path, capsys):

@@ -148,6 +148,35 @@ def test_benchmark_records_our_counters(tmp_path):
     assert len(rows) == 4 and all(r[0] and r[0] > 0 for r in rows)
 
 
+class _Renamed(EuclideanDistance):
+    """Euclidean distance under another name: a second metric that ranks alike."""
+
+    name = "renamed"
+
+
+def test_planners_reseeded_alike_draw_the_same_samples():
+    ss = toy_setup()
+    si = ss.getSpaceInformation()
+    a, b = RRT(si, EuclideanDistance(2), seed=1), RRT(si, _Renamed(2), seed=2)
+    a.reseed(7)
+    b.reseed(7)
+    trees = []
+    for planner in (a, b, a):  # a again: the seed outlives clear()
+        planner.clear()
+        ss.setPlanner(planner)
+        assert ss.solve(2.0)
+        assert planner.sampler_seed == 7 and planner.properties()["sampler seed INTEGER"] == "7"
+        trees.append(planner.tree.states.copy())
+    np.testing.assert_array_equal(trees[0], trees[1])
+    np.testing.assert_array_equal(trees[0], trees[2])
+    a.reseed(None)  # back to options.seed
+    a.clear()
+    a.sample()
+    assert a.sampler_seed == 1
+    with pytest.raises(PlanningError, match="non-negative integer"):
+        a.reseed(-3)
+
+
 def test_merged_log_keeps_a_property_that_only_later_runs_have(tmp_path):
     ss = toy_setup()
     bench = ot.Benchmark(ss, "toy")
