@@ -28,10 +28,12 @@ A second table pools each robot's scenes: runs solved and collision checks per s
 per planner and metric, and SV′'s checks against Euclidean distance's on the same
 problems: over the problems that both solved (at least one run each), the geometric mean
 of the ratio of their mean checks per solved run, and on how many of those problems SV′
-needed fewer. Checks per solved run alone favour the metric that solves fewer hard
-problems. Success is paired the same way: on how many problems SV′ solved a larger (+) or
-a smaller (−) share of its runs than Euclidean distance. Runs of the same problem in
-different databases (``--also``) are pooled before either comparison.
+needed fewer (and, in brackets, exactly as many: with the benchmark's common random
+numbers, runs that no metric decision told apart). Checks per solved run alone favour the
+metric that solves fewer hard problems. Success is paired the same way: on how many
+problems SV′ solved a larger (+) or a smaller (−) share of its runs than Euclidean
+distance. Runs of the same problem in different databases (``--also``) are pooled before
+either comparison.
 """
 
 from __future__ import annotations
@@ -122,8 +124,9 @@ def _paired(problems: dict, planner: str, metric: str) -> str:
             logs.append(math.log(mine / theirs))
     if not logs:
         return "-"
-    fewer = sum(v < 0 for v in logs)
-    return f"{math.exp(sum(logs) / len(logs)):.2f}x, {fewer}/{len(logs)}"
+    fewer, equal = sum(v < 0 for v in logs), sum(v == 0 for v in logs)
+    ties = f" ({equal} equal)" if equal else ""
+    return f"{math.exp(sum(logs) / len(logs)):.2f}x, {fewer}/{len(logs)}{ties}"
 
 
 def _paired_success(problems: dict, planner: str, metric: str) -> str:
@@ -231,8 +234,8 @@ def main() -> None:
             print(f"| {robot} | {scene} | {planner} | " + " | ".join(cells) + " |")
     print("\nEach robot's scenes pooled: runs solved, collision checks per solved run; checks")
     print("against Euclidean's on the problems both solved (geometric mean of the ratio,")
-    print("problems with fewer / all); and the problems on which a larger (+) or smaller (−)")
-    print("share of runs was solved than with Euclidean distance, of those both ran\n")
+    print("problems with fewer / all, and with as many); and the problems on which a larger")
+    print("(+) or smaller (−) share of runs was solved than with Euclidean distance\n")
     ratios = [m for m in metrics if m != "euclidean"]
     head = "| robot | planner | " + " | ".join(names[m] for m in metrics) + " | OMPL C++ | "
     print(
