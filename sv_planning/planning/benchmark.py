@@ -70,7 +70,8 @@ class PropertyRecorder:
             k += 1 + n_runs
             # every property any run recorded: one only some runs have (the path's SV,
             # for solved runs) must not be lost when the first run lacks it
-            extra = [p for p in dict.fromkeys(k for r in recorded for k in r) if p not in props]
+            seen = dict.fromkeys(key for run in recorded for key in run)
+            extra = [p for p in seen if p not in props]
             columns = props + extra
             out.append(f"{len(columns)} properties for each run")
             out.extend(columns)
