@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import time
 
@@ -175,10 +174,10 @@ def main():
             if "float16_change_mean" in r
             else "-"
         )
-        tree = r.get("tree_query_us", math.nan)
+        tree = f"{r['tree_query_us']:8.0f}" if "tree_query_us" in r else f"{'-':>8}"
         print(
             f"{name:10} {hidden:16} {r.get('parameters', 0):8d} {r['single_us']:10.1f} "
-            f"{r['single_us'] / eu:9.1f} {r['query64_us']:12.1f} {tree:8.0f} "
+            f"{r['single_us'] / eu:9.1f} {r['query64_us']:12.1f} {tree} "
             f"{r['pairs_per_s']:12.3g} {change:>21}"
         )
     if args.json:
