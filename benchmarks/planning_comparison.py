@@ -112,13 +112,18 @@ def _validators(db: Path) -> set[str]:
     return found
 
 
+def _pairs(problems: dict, planner: str, metric: str):
+    """(runs with ``metric``, runs with Euclidean distance) of each problem both ran."""
+    for (problem, name), runs in problems.items():
+        other = problems.get((problem, f"{planner}[euclidean]"))
+        if name == f"{planner}[{metric}]" and other is not None:
+            yield runs, other
+
+
 def _paired(problems: dict, planner: str, metric: str) -> str:
     """``metric`` against Euclidean on the problems both solved: geometric mean, fewer/all."""
     logs = []
-    for (problem, name), runs in problems.items():
-        other = problems.get((problem, f"{planner}[euclidean]"))
-        if name != f"{planner}[{metric}]" or other is None:
-            continue
+    for runs, other in _pairs(problems, planner, metric):
         mine, theirs = _mean_checks(runs), _mean_checks(other)
         if mine is not None and theirs is not None:
             logs.append(math.log(mine / theirs))
@@ -132,10 +137,7 @@ def _paired(problems: dict, planner: str, metric: str) -> str:
 def _paired_success(problems: dict, planner: str, metric: str) -> str:
     """On how many problems ``metric`` solved a larger / smaller share of runs than Euclidean."""
     more = fewer = both = 0
-    for (problem, name), runs in problems.items():
-        other = problems.get((problem, f"{planner}[euclidean]"))
-        if name != f"{planner}[{metric}]" or other is None:
-            continue
+    for runs, other in _pairs(problems, planner, metric):
         both += 1
         mine = sum(solved for solved, _ in runs) / len(runs)
         theirs = sum(solved for solved, _ in other) / len(other)
@@ -261,18 +263,18 @@ def main() -> None:
                     cell += ", " + f"{total / solved:,.0f}".replace(",", " ")
                 cells.append(cell)
             mine = problems.get(robot, {})
-            for m in ratios:
-                paired.append(
-                    {
-                        "robot": robot,
-                        "planner": planner,
-                        "metric": m,
-                        "checks": _paired(mine, planner, m),
-                        "solved": _paired_success(mine, planner, m),
-                    }
-                )
-            cells += [_paired(mine, planner, m) for m in ratios]
-            cells += [_paired_success(mine, planner, m) for m in ratios]
+            entries = [
+                {
+                    "robot": robot,
+                    "planner": planner,
+                    "metric": m,
+                    "checks": _paired(mine, planner, m),
+                    "solved": _paired_success(mine, planner, m),
+                }
+                for m in ratios
+            ]
+            paired += entries
+            cells += [e["checks"] for e in entries] + [e["solved"] for e in entries]
             print(f"| {robot} | {planner} | " + " | ".join(cells) + " |")
     if args.json:
         print(json.dumps({"settings": vars(args), "summary": rows, "paired": paired}))
