@@ -57,7 +57,7 @@ SCENES = {
 }
 
 
-PLANNERS = ("PRM", "PRMcomponents", "LazyPRM", "LazyPRMheaviest", "RRT", "RRTConnect")
+PLANNERS = ("PRM", "PRMcomponents", "LazyPRM", "LazyPRMheaviest", "RRT", "RRTretry", "RRTConnect")
 
 
 def _cell(row: dict | None) -> str:

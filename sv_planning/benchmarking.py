@@ -44,7 +44,7 @@ def machine() -> str:
     return f"{name}, {os.cpu_count()} cores"
 
 
-PLANNERS = ("prm", "prmcomponents", "lazyprm", "lazyprmheaviest", "rrt", "rrtconnect")
+PLANNERS = ("prm", "prmcomponents", "lazyprm", "lazyprmheaviest", "rrt", "rrtretry", "rrtconnect")
 
 
 def validator_name(ss) -> str:
@@ -351,6 +351,7 @@ def plot_success(db: str | Path, path: str | Path) -> Path:
         "LazyPRM": "tab:gray",
         "LazyPRMheaviest": "tab:brown",
         "RRT": "tab:orange",
+        "RRTretry": "tab:red",
         "RRTConnect": "tab:green",
     }
     for ax, scene in zip(axes[0], scenes):

@@ -575,7 +575,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--planners",
         default="prm,rrt,rrtconnect",
-        help="of prm, prmcomponents, lazyprm, lazyprmheaviest, rrt, rrtconnect",
+        help="of prm, prmcomponents, lazyprm, lazyprmheaviest, rrt, rrtretry, rrtconnect",
     )
     p.add_argument("--metrics", default="sv,euclidean", help="of sv, prefilter, euclidean")
     p.add_argument("--time", type=float, default=5.0, help="seconds per run")

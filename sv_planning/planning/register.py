@@ -28,7 +28,8 @@ def make_planner(
 
     Names: ``prm``, ``prmradius``, ``prmcomponents`` (PRM spending its k motions per node
     on components it is not in yet), ``lazyprm``, ``lazyprmheaviest`` (Lazy PRM checking the
-    heaviest edge first), ``rrt``, ``rrtconnect``.
+    heaviest edge first), ``rrt``, ``rrtretry`` (RRT whose goal samples always steer from
+    the nearest node, as OMPL's RRT), ``rrtconnect``.
 
     Raises:
         PlanningError: an unknown name or option.
@@ -40,10 +41,12 @@ def make_planner(
         return PRM(si, metric, connection="components", **options)
     if key == "lazyprmheaviest":
         return LazyPRM(si, metric, check_order="heaviest", **options)
+    if key == "rrtretry":
+        return RRT(si, metric, retry_goal=True, **options)
     if key not in PLANNERS:
         raise PlanningError(
             f"unknown planner {name!r}; expected one of prm, prmradius, prmcomponents, "
-            "lazyprm, lazyprmheaviest, rrt, rrtconnect"
+            "lazyprm, lazyprmheaviest, rrt, rrtretry, rrtconnect"
         )
     return PLANNERS[key](si, metric, **options)
 

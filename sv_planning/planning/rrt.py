@@ -5,6 +5,12 @@ tree node nearest to it under the metric (one batched call over the whole tree),
 most ``range`` (Euclidean, in C-space) along the straight line towards it, and adds the new
 node if the motion validator accepts the step. Without an exact solution when time runs
 out, the branch ending nearest (Euclidean) to a goal state is returned as approximate.
+
+A goal sample goes to the nearest node that has not yet stepped towards that goal. The step
+from a node towards a fixed goal is always the same motion, so OMPL's RRT, which always
+takes the nearest node, tests a motion that failed once again at every later goal sample
+until a nearer node appears; near a goal behind an obstacle that can be most of the goal
+bias. ``RRTOptions(retry_goal=True)`` restores that behaviour.
 """
 
 from __future__ import annotations
@@ -29,12 +35,17 @@ class RRTOptions:
         goal_bias: probability of steering towards a goal state (OMPL's default 0.05).
         seed: the sampler's seed; None draws one from OMPL's RNG.
         capacity: nodes preallocated (the arrays double when full).
+        retry_goal: True: a goal sample always steers from the nearest node, as OMPL's RRT
+            does, even when that node's step towards the goal was already tested. False: each
+            node steps towards each goal at most once, a goal sample going to the nearest
+            node not yet tried (a uniform sample once every node has been).
     """
 
     range: float | None = None
     goal_bias: float = 0.05
     seed: int | None = None
     capacity: int = 1024
+    retry_goal: bool = False
 
     def __post_init__(self) -> None:
         if self.range is not None and not self.range > 0:
@@ -60,14 +71,31 @@ class RRT(MetricPlanner):
         **overrides,
     ):
         options = resolve_options(RRTOptions, options, overrides, "RRT")
-        super().__init__(si, metric, options, f"RRT[{(metric and metric.name) or 'euclidean'}]")
+        name = "RRTretry" if options.retry_goal else "RRT"
+        super().__init__(si, metric, options, f"{name}[{(metric and metric.name) or 'euclidean'}]")
         self.tree = Tree(self.dof, options.capacity)
         self._goal_qs: list[np.ndarray] = []
+        self._tried: dict[int, list[int]] = {}  # goal index -> nodes that stepped towards it
 
     def _clear(self) -> None:
         super()._clear()
         self.tree.clear()
         self._goal_qs = []
+        self._tried = {}
+
+    def _nearest_to_goal(self, goal: int) -> int | None:
+        """The nearest node to goal ``goal`` not yet tried towards it (None: every node was)."""
+        d = np.array(self.metric.distances(self._goal_qs[goal], self.tree.states), float)
+        if self.options.retry_goal:
+            return int(np.argmin(d))
+        tried = self._tried.setdefault(goal, [])
+        if tried:
+            d[np.asarray(tried)] = np.inf
+        near = int(np.argmin(d))
+        if not np.isfinite(d[near]):
+            return None
+        tried.append(near)
+        return near
 
     def _graph(self):
         parents = self.tree.parents
@@ -96,12 +124,14 @@ class RRT(MetricPlanner):
         step, bias, rng = self.range(), self.options.goal_bias, self.rng()
         while not ptc():
             self._counters["iterations"] += 1
+            near = None
             if self._goal_qs and rng.random() < bias:
-                target = self._goal_qs[rng.integers(len(self._goal_qs))]
-            else:
+                goal = int(rng.integers(len(self._goal_qs)))
+                near = self._nearest_to_goal(goal)
+                target = self._goal_qs[goal]
+            if near is None:
                 target = self.sample()
-            d = self.metric.distances(target, tree.states)
-            near = int(np.argmin(d))
+                near = int(np.argmin(self.metric.distances(target, tree.states)))
             q_new, _ = self.steer(tree[near], target, step)
             if not self.check_motion(tree[near], q_new):
                 continue

@@ -81,6 +81,39 @@ def test_rrt_returns_an_approximate_solution_when_blocked():
     assert ss.solve(0.2).getStatus() == ob.PlannerStatus.APPROXIMATE_SOLUTION
 
 
+class MotionLog(RRT):
+    """An RRT that keeps every motion it tests."""
+
+    def check_motion(self, q1, q2):
+        self.motions.append((tuple(q1), tuple(q2)))
+        return super().check_motion(q1, q2)
+
+
+@pytest.mark.parametrize("retry", [False, True])
+def test_rrt_steps_from_each_node_towards_the_goal_once(retry):
+    ss = toy_setup()
+    ss.setStateValidityChecker(lambda s: abs(s[0]) >= 0.2)  # the goal is out of reach
+    si = ss.getSpaceInformation()
+    planner = MotionLog(si, seed=0, goal_bias=0.5, range=5.0, retry_goal=retry)  # steps reach the goal
+    planner.motions = []
+    ss.setPlanner(planner)
+    ss.solve(0.3)
+    to_goal = [m for m in planner.motions if m[1] == (0.5, 0.0)]
+    repeated = len(to_goal) - len(set(to_goal))
+    assert len(to_goal) > 20
+    assert (repeated > 0) == retry  # OMPL's RRT tests the nearest node's failed step again
+
+
+@pytest.mark.parametrize("retry", [False, True])
+def test_rrt_samples_uniformly_once_every_node_tried_the_goal(retry):
+    ss = toy_setup()
+    ss.setStateValidityChecker(lambda s: abs(s[0]) >= 0.2)
+    planner = RRT(ss.getSpaceInformation(), seed=0, goal_bias=1.0, retry_goal=retry)
+    ss.setPlanner(planner)
+    ss.solve(0.2)
+    assert (planner.tree.n > 10) != retry  # retrying, the start steps at the goal forever
+
+
 def test_a_failing_metric_gives_crash_not_an_abort():
     class Broken(EuclideanDistance):
         def _distances(self, q, Q):
@@ -319,6 +352,13 @@ def test_make_planner_names_the_heaviest_first_lazy_prm():
     assert isinstance(p, LazyPRM) and p.options.check_order == "heaviest"
     assert p.getName() == "LazyPRMheaviest[euclidean]"
     assert make_planner("lazyprm", si).getName() == "LazyPRM[euclidean]"
+
+
+def test_make_planner_names_the_retrying_rrt():
+    si = toy_setup().getSpaceInformation()
+    p = make_planner("rrt-retry", si, EuclideanDistance(2))
+    assert isinstance(p, RRT) and p.options.retry_goal and p.getName() == "RRTretry[euclidean]"
+    assert not make_planner("rrt", si).options.retry_goal
 
 
 def test_components_prm_spends_its_k_motions_on_other_components():
