@@ -84,16 +84,21 @@ class RRT(MetricPlanner):
         self._tried = {}
 
     def _nearest_to_goal(self, goal: int) -> int | None:
-        """The nearest node to goal ``goal`` not yet tried towards it (None: every node was)."""
-        d = np.array(self.metric.distances(self._goal_qs[goal], self.tree.states), float)
+        """The nearest node to goal ``goal`` not yet tried towards it (None: every node was).
+
+        The metric ranks only the untried nodes, so a prefiltered metric picks its
+        candidates among them.
+        """
+        states, target = self.tree.states, self._goal_qs[goal]
         if self.options.retry_goal:
-            return int(np.argmin(d))
+            return int(np.argmin(self.metric.distances(target, states)))
         tried = self._tried.setdefault(goal, [])
-        if tried:
-            d[np.asarray(tried)] = np.inf
-        near = int(np.argmin(d))
-        if not np.isfinite(d[near]):
+        untried = np.ones(len(states), bool)
+        untried[tried] = False
+        index = np.flatnonzero(untried)
+        if not len(index):
             return None
+        near = int(index[np.argmin(self.metric.distances(target, states[index]))])
         tried.append(near)
         return near
 

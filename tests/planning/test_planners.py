@@ -104,6 +104,29 @@ def test_rrt_steps_from_each_node_towards_the_goal_once(retry):
     assert (repeated > 0) == retry  # OMPL's RRT tests the nearest node's failed step again
 
 
+class TwoNearest(EuclideanDistance):
+    """Euclidean distance to the two nearest rows, +inf beyond (a prefilter of width 2)."""
+
+    def _distances(self, q, Q):
+        d = super()._distances(q, Q)
+        d[np.argsort(d)[2:]] = np.inf
+        return d
+
+
+def test_rrt_ranks_only_untried_nodes_towards_the_goal():
+    ss = toy_setup()
+    ss.setStateValidityChecker(lambda s: abs(s[0]) >= 0.2)
+    si = ss.getSpaceInformation()
+    planner = MotionLog(si, TwoNearest(2), seed=0, goal_bias=0.5, range=5.0)
+    planner.motions = []
+    ss.setPlanner(planner)
+    ss.solve(0.3)
+    to_goal = [m for m in planner.motions if m[1] == (0.5, 0.0)]
+    # a prefiltered metric's candidates come from the untried nodes, so every goal sample
+    # steps from a new node, not only the first time a node enters the two nearest
+    assert len(to_goal) == len(set(to_goal)) > 0.1 * planner.counters["iterations"]
+
+
 @pytest.mark.parametrize("retry", [False, True])
 def test_rrt_samples_uniformly_once_every_node_tried_the_goal(retry):
     ss = toy_setup()
