@@ -22,7 +22,9 @@ adds the databases of earlier runs (same layout): cells of the same robot, scene
 planner are pooled, so a second run with other metrics or problems joins the first.
 ``--no-run`` only reports the ``--also`` folders. ``--workspace-resolution M`` checks
 motions at states between which no point of the robot moves more than M metres, instead of
-OMPL's C-space steps; databases checked by different validators are not pooled.
+OMPL's C-space steps; ``--range R`` sets RRT's and RRT-Connect's longest step (a C-space
+length, or ``N%`` of the maximum extent; OMPL's 20 % by default). Databases checked by
+different validators or run with different ranges are not pooled.
 
 A second table pools each robot's scenes: runs solved and collision checks per solved run
 per planner and metric, and SV′'s checks against Euclidean distance's on the same
@@ -100,16 +102,26 @@ def _problem_runs(db: Path) -> dict:
     return runs
 
 
-def _validators(db: Path) -> set[str]:
-    """The motion validators a database's experiments ran with (older ones: C-space)."""
+def _settings(db: Path, column: str, default: str) -> set[str]:
+    """The values of an experiment parameter in a database (``default`` where not recorded)."""
     con = sqlite3.connect(str(db))
     columns = {r[1] for r in con.execute("pragma table_info(experiments)")}
-    if "motion_validator" in columns:
-        found = {r[0] for r in con.execute("select distinct motion_validator from experiments")}
+    if column in columns:
+        found = {r[0] for r in con.execute(f"select distinct {column} from experiments")}
     else:
-        found = {"C-space 0.005"}  # the default before the parameter was recorded
+        found = {default}  # the default before the parameter was recorded
     con.close()
     return found
+
+
+def _validators(db: Path) -> set[str]:
+    """The motion validators a database's experiments ran with (older ones: C-space)."""
+    return _settings(db, "motion_validator", "C-space 0.005")
+
+
+def _ranges(db: Path) -> set[str]:
+    """The tree planners' ranges a database's experiments ran with (older ones: 20 %)."""
+    return _settings(db, "tree_range", "20%")
 
 
 def _pairs(problems: dict, planner: str, metric: str):
@@ -163,6 +175,7 @@ def main() -> None:
     p.add_argument("--planners", default="prm,rrt,rrtconnect", help="of prm, lazyprm, rrt, ...")
     p.add_argument("--no-reference", action="store_true")
     p.add_argument("--workspace-resolution", type=float, default=None, metavar="M")
+    p.add_argument("--range", default=None, metavar="R", help="RRT's step: length or N%% of extent")
     p.add_argument("--also", nargs="*", default=[], help="output folders of earlier runs")
     p.add_argument("--no-run", action="store_true", help="only report the --also folders")
     p.add_argument("--quick", action="store_true")
@@ -173,12 +186,17 @@ def main() -> None:
     rows = []
     problems: dict = {}  # robot -> {(problem, planner): [(solved, checks) of every run]}
     validators: dict = {}  # validator -> the databases that used it
+    ranges: dict = {}  # tree planners' range -> the databases that used it
 
     def read(robot: str, db: Path) -> None:
         for v in _validators(db):
             validators.setdefault(v, []).append(str(db))
         if len(validators) > 1:
             p.error(f"databases checked motions differently, not pooled: {validators}")
+        for r in _ranges(db):
+            ranges.setdefault(r, []).append(str(db))
+        if len(ranges) > 1:
+            p.error(f"databases ran RRT with different ranges, not pooled: {ranges}")
         rows.extend({"robot": robot, **r} for r in summary(db))
         for key, runs in _problem_runs(db).items():  # databases may share problems: pool
             problems.setdefault(robot, {}).setdefault(key, []).extend(runs)
@@ -207,6 +225,7 @@ def main() -> None:
                     if args.workspace_resolution
                     else []
                 ),
+                *(["--range", args.range] if args.range else []),
             ],
             check=True,
             stdout=sys.stderr,
@@ -220,7 +239,7 @@ def main() -> None:
         )
     if args.also:
         print(f"pooled with {', '.join(args.also)}")
-    print(f"motions checked: {', '.join(validators)}")
+    print(f"motions checked: {', '.join(validators)}; tree planners' range {', '.join(ranges)}")
     print("solved / attempts, collision checks per solved attempt\n")
     index = _pool(rows)
     metrics = [m for m in ("sv", "prefilter", "euclidean") if any(f"[{m}]" in k[2] for k in index)]

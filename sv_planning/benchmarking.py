@@ -54,6 +54,36 @@ def validator_name(ss) -> str:
     return f"C-space {ss.getSpaceInformation().getStateValidityCheckingResolution():g}"
 
 
+#: Planners that take a ``range`` (their longest step).
+TREE_PLANNERS = ("rrt", "rrtretry", "rrtconnect")
+
+
+def tree_range(spec: str | float | None, si=None) -> tuple[str, float | None]:
+    """The tree planners' longest step: ``(spec, C-space length)``.
+
+    ``spec`` is a C-space length (``"1.3"``) or a share of ``si``'s maximum extent
+    (``"10%"``); None is OMPL's default, ``"20%"``. Without ``si`` a share's length is None
+    (the spec is only checked).
+
+    Raises:
+        PlanningError: not a positive finite length or share.
+    """
+    from .errors import PlanningError
+
+    text = "20%" if spec is None else str(spec).strip()
+    try:
+        value = float(text.removesuffix("%"))
+    except ValueError:
+        value = float("nan")
+    if not (np.isfinite(value) and value > 0):
+        raise PlanningError(
+            f"range must be a positive C-space length or a share such as '10%', got {spec!r}"
+        )
+    if not text.endswith("%"):
+        return f"{value:g}", value
+    return f"{value:g}%", value / 100 * si.getMaximumExtent() if si is not None else None
+
+
 def run_seed(problem: str, run: int) -> int:
     """The sampler seed of run ``run`` of every one of our planners on ``problem``.
 
@@ -77,6 +107,7 @@ def run_benchmark(
     reference: bool = True,
     problems: int = 1,
     workspace_resolution: float | None = None,
+    planner_range: str | float | None = None,
 ) -> Path:
     """Benchmark every planner x metric on every problem; returns the database path.
 
@@ -85,6 +116,9 @@ def run_benchmark(
     ``workspace_resolution`` (metres) checks motions with a
     :class:`~sv_planning.planning.WorkspaceMotionValidator` instead of OMPL's discrete
     validator; the experiment parameter ``motion_validator`` says which one ran.
+    ``planner_range`` is RRT's and RRT-Connect's longest step (ours and OMPL's), a C-space length
+    or a share of the maximum extent such as ``"10%"`` (:func:`tree_range`; default OMPL's
+    20 %), recorded as the experiment parameter ``tree_range``.
     """
     from ompl import _benchmark_statistics as stats
     from ompl import geometric as og
@@ -112,6 +146,7 @@ def run_benchmark(
             raise PlanningError(f"unknown metric {name!r}: expected {', '.join(METRICS)}")
     if problems < 1:
         raise PlanningError(f"problems must be >= 1, got {problems}")
+    tree_range(planner_range)
     ou.setLogLevel(ou.LOG_ERROR)
     ou.RNG.setSeed(seed + 1)
     robot = load_robot(robot_name)
@@ -135,6 +170,8 @@ def run_benchmark(
         bench.addExperimentParameter("scene", "STRING", scene)
         bench.addExperimentParameter("problem_seed", "INTEGER", str(problem_seed))
         bench.addExperimentParameter("motion_validator", "STRING", validator_name(ss))
+        range_spec, step = tree_range(planner_range, si)
+        bench.addExperimentParameter("tree_range", "STRING", range_spec)
         for metric_name in metrics:
             for planner in planners:
                 if metric_name == "euclidean":
@@ -143,10 +180,13 @@ def run_benchmark(
                     metric = SVDistance(model, robot)
                 else:
                     metric = PrefilterDistance(model, robot=robot, seed=seed)
-                bench.addPlanner(make_planner(planner, si, metric))
+                options = {"range": step} if planner in TREE_PLANNERS else {}
+                bench.addPlanner(make_planner(planner, si, metric, **options))
         if reference:
             bench.addPlanner(og.PRM(si))
-            bench.addPlanner(og.RRTConnect(si))  # the bindings have no og.LazyPRM
+            connect = og.RRTConnect(si)  # the bindings have no og.LazyPRM
+            connect.setRange(step)
+            bench.addPlanner(connect)
 
         hook: dict = {}
 

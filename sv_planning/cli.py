@@ -418,13 +418,13 @@ def _cmd_plan(args) -> int:
 def _cmd_benchmark(args) -> int:
     import platform
 
-    from .benchmarking import machine, plot, plot_success, run_benchmark, summary
+    from .benchmarking import machine, plot, plot_success, run_benchmark, summary, tree_range
 
     db = run_benchmark(
         args.robot, args.scenes, args.planners.split(","), args.metrics.split(","), args.time,
         args.runs, args.out, seed=args.seed, progress=not args.quiet,
         reference=not args.no_reference, problems=args.problems,
-        workspace_resolution=args.workspace_resolution,
+        workspace_resolution=args.workspace_resolution, planner_range=args.range,
     )  # fmt: skip
     rows = summary(db)
     from importlib.metadata import version
@@ -437,7 +437,7 @@ def _cmd_benchmark(args) -> int:
             if args.workspace_resolution
             else "at C-space steps; "
         )
-        + f"{machine()}, "
+        + f"tree planners' range {tree_range(args.range)[0]}; {machine()}, "
         f"Python {platform.python_version()}, OMPL {version('ompl')}"
     )
     print(
@@ -595,6 +595,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="M",
         help="check motions at states no point of the robot moves more than M metres between "
         "(default: OMPL's validator, C-space steps)",
+    )
+    p.add_argument(
+        "--range",
+        default=None,
+        metavar="R",
+        help="longest step of RRT and RRT-Connect (ours and OMPL's): a C-space length, or N%% "
+        "of the space's maximum extent (default 20%%, OMPL's)",
     )
     p.add_argument(
         "--no-reference",

@@ -2,6 +2,7 @@ import json
 import sqlite3
 
 import numpy as np
+import pytest
 
 from sv_planning.cli import main
 
@@ -181,3 +182,44 @@ def test_benchmark_needs_a_problem_per_scene(tmp_path, capsys):
     assert main(args + ["--out", str(out), "--quiet"]) == 2
     assert "problems must be >= 1" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_benchmark_sets_the_tree_planners_range(tmp_path, capsys, monkeypatch):
+    import sv_planning.planning as planning
+
+    made, make = [], planning.make_planner
+
+    def recording(name, si, metric=None, **options):
+        made.append(make(name, si, metric, **options))
+        return made[-1]
+
+    monkeypatch.setattr(planning, "make_planner", recording)
+    out = tmp_path / "bench"
+    args = ["benchmark", "--robot", "lshape", "--scenes", "window", "--planners", "rrt",
+            "--metrics", "euclidean", "--runs", "1", "--time", "1", "--out", str(out),
+            "--quiet", "--range=5%", "--json"]  # fmt: skip
+    assert main(args) == 0
+    assert "tree planners' range 5%" in capsys.readouterr().out
+    con = sqlite3.connect(out / "lshape.db")
+    assert con.execute("select tree_range from experiments").fetchone()[0] == "5%"
+    # OMPL's RRT-Connect (it logs its settings) got 5 % of the L-shape's maximum extent
+    (settings,) = con.execute(
+        "select settings from plannerConfigs where name = 'geometric_RRTConnect'"
+    ).fetchone()
+    (extent,) = [float(v) for k, v in _settings(settings) if k == "range"]
+    assert extent == pytest.approx(0.05 * 12.0597, rel=1e-4)
+    (ours,) = made  # and so did ours
+    assert ours.range() == pytest.approx(extent, rel=1e-5)
+    for bad in ("0", "-3%", "wide", "nan", "inf%"):
+        args[args.index("--range=5%")] = f"--range={bad}"
+        assert main(args) == 2
+        assert "range must be a positive C-space length" in capsys.readouterr().err
+        args[args.index(f"--range={bad}")] = "--range=5%"
+
+
+def _settings(text: str):
+    """OMPL's ``key = value\n;`` planner settings."""
+    for item in text.split(";"):
+        if "=" in item:
+            key, value = item.split("=", 1)
+            yield key.strip(), value.strip()
