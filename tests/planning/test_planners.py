@@ -94,7 +94,8 @@ def test_rrt_steps_from_each_node_towards_the_goal_once(retry):
     ss = toy_setup()
     ss.setStateValidityChecker(lambda s: abs(s[0]) >= 0.2)  # the goal is out of reach
     si = ss.getSpaceInformation()
-    planner = MotionLog(si, seed=0, goal_bias=0.5, range=5.0, retry_goal=retry)  # steps reach the goal
+    # range 5: every step reaches its sample
+    planner = MotionLog(si, seed=0, goal_bias=0.5, range=5.0, retry_goal=retry)
     planner.motions = []
     ss.setPlanner(planner)
     ss.solve(0.3)
