@@ -29,12 +29,13 @@ different validators or run with different ranges are not pooled.
 A second table pools each robot's scenes: runs solved and collision checks per solved run
 per planner and metric, and SV′'s checks against Euclidean distance's on the same
 problems: over the problems that both solved (at least one run each), the geometric mean
-of the ratio of their mean checks per solved run, and on how many of those problems SV′
-needed fewer (and, in brackets, exactly as many: with the benchmark's common random
-numbers, runs that no metric decision told apart). Checks per solved run alone favour the
-metric that solves fewer hard problems. Success is paired the same way: on how many
-problems SV′ solved a larger (+) or a smaller (−) share of its runs than Euclidean
-distance. Runs of the same problem in different databases (``--also``) are pooled before
+of the ratio of their mean checks per solved run with a 95 % bootstrap interval (problems
+resampled), and on how many of those problems SV′ needed fewer (and, in brackets, exactly
+as many: with the benchmark's common random numbers, runs that no metric decision told
+apart). Checks per solved run alone favour the metric that solves fewer hard problems.
+Success is paired the same way: on how many problems SV′ solved a larger (+) or a smaller
+(−) share of its runs than Euclidean distance, with the two-sided sign test's p of that
+split. Runs of the same problem in different databases (``--also``) are pooled before
 either comparison.
 """
 
@@ -49,6 +50,8 @@ import sys
 import time
 from importlib.metadata import version
 from pathlib import Path
+
+import numpy as np
 
 from sv_planning.benchmarking import machine, summary
 
@@ -133,7 +136,10 @@ def _pairs(problems: dict, planner: str, metric: str):
 
 
 def _paired(problems: dict, planner: str, metric: str) -> str:
-    """``metric`` against Euclidean on the problems both solved: geometric mean, fewer/all."""
+    """``metric`` against Euclidean on the problems both solved: geometric mean, fewer/all.
+
+    The brackets hold a 95 % bootstrap interval of the geometric mean (problems resampled).
+    """
     logs = []
     for runs, other in _pairs(problems, planner, metric):
         mine, theirs = _mean_checks(runs), _mean_checks(other)
@@ -143,11 +149,34 @@ def _paired(problems: dict, planner: str, metric: str) -> str:
         return "-"
     fewer, equal = sum(v < 0 for v in logs), sum(v == 0 for v in logs)
     ties = f" ({equal} equal)" if equal else ""
-    return f"{math.exp(sum(logs) / len(logs)):.2f}x, {fewer}/{len(logs)}{ties}"
+    low, high = np.exp(_bootstrap_mean(np.array(logs)))
+    mean = math.exp(sum(logs) / len(logs))
+    return f"{mean:.2f}x [{low:.2f}, {high:.2f}], {fewer}/{len(logs)}{ties}"
+
+
+def _bootstrap_mean(values: np.ndarray, resamples: int = 10_000) -> tuple[float, float]:
+    """95 % percentile-bootstrap interval of the mean of ``values`` (fixed seed)."""
+    rng = np.random.default_rng(0)
+    means = values[rng.integers(0, len(values), (resamples, len(values)))].mean(axis=1)
+    low, high = np.percentile(means, [2.5, 97.5])
+    return float(low), float(high)
+
+
+def sign_test(more: int, fewer: int) -> float:
+    """Two-sided exact sign test: the chance of a split at least this uneven, both equal."""
+    n = more + fewer
+    if n == 0:
+        return 1.0
+    tail = sum(math.comb(n, k) for k in range(min(more, fewer) + 1)) / 2**n
+    return min(1.0, 2 * tail)
 
 
 def _paired_success(problems: dict, planner: str, metric: str) -> str:
-    """On how many problems ``metric`` solved a larger / smaller share of runs than Euclidean."""
+    """On how many problems ``metric`` solved a larger / smaller share of runs than Euclidean.
+
+    ``p``: the two-sided sign test of that split (the chance of one at least as uneven if
+    neither metric solved more often).
+    """
     more = fewer = both = 0
     for runs, other in _pairs(problems, planner, metric):
         both += 1
@@ -155,7 +184,9 @@ def _paired_success(problems: dict, planner: str, metric: str) -> str:
         theirs = sum(solved for solved, _ in other) / len(other)
         more += mine > theirs
         fewer += mine < theirs
-    return f"+{more} −{fewer} of {both}" if both else "-"
+    if not both:
+        return "-"
+    return f"+{more} −{fewer} of {both}, p {sign_test(more, fewer):.2f}"
 
 
 def _mean_checks(runs: list) -> float | None:
@@ -255,8 +286,9 @@ def main() -> None:
             print(f"| {robot} | {scene} | {planner} | " + " | ".join(cells) + " |")
     print("\nEach robot's scenes pooled: runs solved, collision checks per solved run; checks")
     print("against Euclidean's on the problems both solved (geometric mean of the ratio,")
-    print("problems with fewer / all, and with as many); and the problems on which a larger")
-    print("(+) or smaller (−) share of runs was solved than with Euclidean distance\n")
+    print("[95 % bootstrap interval], problems with fewer / all, and with as many); and the")
+    print("problems on which a larger (+) or smaller (−) share of runs was solved than with")
+    print("Euclidean distance, with the sign test's two-sided p\n")
     ratios = [m for m in metrics if m != "euclidean"]
     head = "| robot | planner | " + " | ".join(names[m] for m in metrics) + " | OMPL C++ | "
     print(
