@@ -23,8 +23,10 @@ planner are pooled, so a second run with other metrics or problems joins the fir
 ``--no-run`` only reports the ``--also`` folders. ``--workspace-resolution M`` checks
 motions at states between which no point of the robot moves more than M metres, instead of
 OMPL's C-space steps; ``--range R`` sets RRT's and RRT-Connect's longest step (a C-space
-length, or ``N%`` of the maximum extent; OMPL's 20 % by default). Databases checked by
-different validators or run with different ranges are not pooled.
+length, or ``N%`` of the maximum extent; OMPL's 20 % by default); ``--model`` names the
+SV′ network (a pretrained variant such as ``fast1``, or a checkpoint folder; ``fast`` by
+default). Databases checked by different validators, or run with different ranges or
+networks, are not pooled.
 
 A second table pools each robot's scenes: runs solved and collision checks per solved run
 per planner and metric, and SV′'s checks against Euclidean distance's on the same
@@ -122,6 +124,11 @@ def _validators(db: Path) -> set[str]:
     return _settings(db, "motion_validator", "C-space 0.005")
 
 
+def _models(db: Path) -> set[str]:
+    """The SV′ networks a database's experiments ran with (older ones: the fast one)."""
+    return _settings(db, "sv_model", "fast")
+
+
 def _ranges(db: Path) -> set[str]:
     """The tree planners' ranges a database's experiments ran with (older ones: 20 %)."""
     return _settings(db, "tree_range", "20%")
@@ -207,6 +214,7 @@ def main() -> None:
     p.add_argument("--no-reference", action="store_true")
     p.add_argument("--workspace-resolution", type=float, default=None, metavar="M")
     p.add_argument("--range", default=None, metavar="R", help="RRT's step: length or N%% of extent")
+    p.add_argument("--model", default="fast", help="SV′ network: pretrained variant or folder")
     p.add_argument("--also", nargs="*", default=[], help="output folders of earlier runs")
     p.add_argument("--no-run", action="store_true", help="only report the --also folders")
     p.add_argument("--quick", action="store_true")
@@ -218,6 +226,7 @@ def main() -> None:
     problems: dict = {}  # robot -> {(problem, planner): [(solved, checks) of every run]}
     validators: dict = {}  # validator -> the databases that used it
     ranges: dict = {}  # tree planners' range -> the databases that used it
+    models: dict = {}  # SV′ network -> the databases that used it
 
     def read(robot: str, db: Path) -> None:
         for v in _validators(db):
@@ -228,6 +237,10 @@ def main() -> None:
             ranges.setdefault(r, []).append(str(db))
         if len(ranges) > 1:
             p.error(f"databases ran RRT with different ranges, not pooled: {ranges}")
+        for m in _models(db):
+            models.setdefault(m, []).append(str(db))
+        if len(models) > 1:
+            p.error(f"databases ran different SV′ networks, not pooled: {models}")
         rows.extend({"robot": robot, **r} for r in summary(db))
         for key, runs in _problem_runs(db).items():  # databases may share problems: pool
             problems.setdefault(robot, {}).setdefault(key, []).extend(runs)
@@ -257,6 +270,7 @@ def main() -> None:
                     else []
                 ),
                 *(["--range", args.range] if args.range else []),
+                "--model", args.model,
             ],
             check=True,
             stdout=sys.stderr,
@@ -270,7 +284,10 @@ def main() -> None:
         )
     if args.also:
         print(f"pooled with {', '.join(args.also)}")
-    print(f"motions checked: {', '.join(validators)}; tree planners' range {', '.join(ranges)}")
+    print(
+        f"motions checked: {', '.join(validators)}; tree planners' range {', '.join(ranges)}; "
+        f"SV′ network {', '.join(models)}"
+    )
     print("solved / attempts, collision checks per solved attempt\n")
     index = _pool(rows)
     metrics = [m for m in ("sv", "prefilter", "euclidean") if any(f"[{m}]" in k[2] for k in index)]

@@ -84,6 +84,20 @@ def tree_range(spec: str | float | None, si=None) -> tuple[str, float | None]:
     return f"{value:g}%", value / 100 * si.getMaximumExtent() if si is not None else None
 
 
+def load_model(robot, model: str):
+    """The SV′ network ``model`` names: a checkpoint folder, else a pretrained variant.
+
+    Raises:
+        CheckpointError: no such variant, or a checkpoint for another robot.
+    """
+    path = Path(model)
+    if path.is_dir():
+        from .learn.checkpoint import SVModel
+
+        return SVModel.load(path, robot)
+    return load_pretrained(robot, model)
+
+
 def run_seed(problem: str, run: int) -> int:
     """The sampler seed of run ``run`` of every one of our planners on ``problem``.
 
@@ -108,6 +122,7 @@ def run_benchmark(
     problems: int = 1,
     workspace_resolution: float | None = None,
     planner_range: str | float | None = None,
+    model: str = "fast",
 ) -> Path:
     """Benchmark every planner x metric on every problem; returns the database path.
 
@@ -118,7 +133,9 @@ def run_benchmark(
     validator; the experiment parameter ``motion_validator`` says which one ran.
     ``planner_range`` is RRT's and RRT-Connect's longest step (ours and OMPL's), a C-space length
     or a share of the maximum extent such as ``"10%"`` (:func:`tree_range`; default OMPL's
-    20 %), recorded as the experiment parameter ``tree_range``.
+    20 %), recorded as the experiment parameter ``tree_range``. ``model`` is the SV′
+    network: a pretrained variant of the robot's (``"fast"``, ``"fast1"``, ``"default"``) or
+    a checkpoint folder, recorded as ``sv_model``.
     """
     from ompl import _benchmark_statistics as stats
     from ompl import geometric as og
@@ -150,7 +167,8 @@ def run_benchmark(
     ou.setLogLevel(ou.LOG_ERROR)
     ou.RNG.setSeed(seed + 1)
     robot = load_robot(robot_name)
-    model = load_pretrained(robot, "fast")
+    model_name = str(model)
+    model = load_model(robot, model_name)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     logs = []
@@ -172,6 +190,7 @@ def run_benchmark(
         bench.addExperimentParameter("motion_validator", "STRING", validator_name(ss))
         range_spec, step = tree_range(planner_range, si)
         bench.addExperimentParameter("tree_range", "STRING", range_spec)
+        bench.addExperimentParameter("sv_model", "STRING", model_name)
         for metric_name in metrics:
             for planner in planners:
                 if metric_name == "euclidean":

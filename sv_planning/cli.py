@@ -425,6 +425,7 @@ def _cmd_benchmark(args) -> int:
         args.runs, args.out, seed=args.seed, progress=not args.quiet,
         reference=not args.no_reference, problems=args.problems,
         workspace_resolution=args.workspace_resolution, planner_range=args.range,
+        model=args.model,
     )  # fmt: skip
     rows = summary(db)
     from importlib.metadata import version
@@ -437,7 +438,8 @@ def _cmd_benchmark(args) -> int:
             if args.workspace_resolution
             else "at C-space steps; "
         )
-        + f"tree planners' range {tree_range(args.range)[0]}; {machine()}, "
+        + f"tree planners' range {tree_range(args.range)[0]}; SV′ network {args.model}; "
+        + f"{machine()}, "
         f"Python {platform.python_version()}, OMPL {version('ompl')}"
     )
     print(
@@ -525,7 +527,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("train", help="train an SVNet on a dataset and save a checkpoint")
     p.add_argument("--data", required=True, help="dataset folder (from `sv-planning label`)")
     p.add_argument("--out", required=True, help="checkpoint folder to write")
-    p.add_argument("--recipe", choices=["default", "paper", "fast"], default="default")
+    p.add_argument(
+        "--recipe",
+        choices=["default", "paper", "fast", "fast1"],
+        default="default",
+        help="fast1: the fast network in one order of the pair, trained on both (half the cost)",
+    )
     p.add_argument("--hidden", help="hidden widths, e.g. 1024,512,256 (overrides the recipe)")
     p.add_argument("--epochs", type=int, help="epochs (overrides the recipe)")
     p.add_argument(
@@ -595,6 +602,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="M",
         help="check motions at states no point of the robot moves more than M metres between "
         "(default: OMPL's validator, C-space steps)",
+    )
+    p.add_argument(
+        "--model",
+        default="fast",
+        help="the SV′ network: a pretrained variant (fast, fast1, default) or a checkpoint "
+        "folder (default: fast)",
     )
     p.add_argument(
         "--range",

@@ -50,6 +50,10 @@ class TrainConfig:
         hidden: hidden layer widths.
         features: ``"pair"`` or ``"midpoint"``.
         symmetric: average the network over both orders of the pair.
+        both_orders: train on every training pair in both orders (SV(c1, c2) =
+            SV(c2, c1)), so that a network evaluated in one order, half the cost of the
+            symmetric average, learns to give either order the same value; an epoch then
+            passes over twice the rows.
         target: ``"linear"`` or ``"log"``.
         standardize: standardise the target with the training set's mean and deviation.
         optimizer: ``"adamw"`` or ``"sgd"``.
@@ -72,6 +76,7 @@ class TrainConfig:
     hidden: tuple[int, ...] = (1024, 512, 256)
     features: str = "midpoint"
     symmetric: bool = True
+    both_orders: bool = False
     target: str = "log"
     standardize: bool = True
     optimizer: str = "adamw"
@@ -113,7 +118,10 @@ PAPER = TrainConfig(
 )
 #: The small network for planning (see docs/learning.md for how it was chosen).
 FAST = replace(DEFAULT, hidden=(128, 128))
-RECIPES = {"default": DEFAULT, "paper": PAPER, "fast": FAST}
+#: FAST evaluated in one order of the pair, trained on both: half its cost per query. Half
+#: the epochs over twice the rows: as many steps.
+FAST_ONE_ORDER = replace(FAST, symmetric=False, both_orders=True, epochs=50, patience=13)
+RECIPES = {"default": DEFAULT, "paper": PAPER, "fast": FAST, "fast1": FAST_ONE_ORDER}
 
 
 def resolve_device(device: str | None) -> torch.device:
@@ -277,6 +285,8 @@ def train(
     t = lambda a: torch.as_tensor(a, device=dev)  # noqa: E731
     tq1, tq2 = t(q1[train_idx]), t(q2[train_idx])
     tsv = t(sv[train_idx].astype(np.float32))
+    if config.both_orders:
+        tq1, tq2, tsv = torch.cat([tq1, tq2]), torch.cat([tq2, tq1]), torch.cat([tsv, tsv])
     target = net.encode_target(tsv)
     vq1, vq2, vsv = t(q1[val_idx]), t(q2[val_idx]), t(sv[val_idx].astype(np.float32))
     rank_term = None
@@ -289,7 +299,7 @@ def train(
         opt = torch.optim.SGD(net.parameters(), lr=config.lr)
     else:
         raise SVPlanningError(f"optimizer must be 'adamw' or 'sgd', got {config.optimizer!r}")
-    steps_per_epoch = math.ceil(len(train_idx) / config.batch_size)
+    steps_per_epoch = math.ceil(len(tsv) / config.batch_size)
     total = steps_per_epoch * config.epochs
     warmup = max(1, int(0.02 * total))
     if config.schedule == "cosine":
@@ -337,7 +347,7 @@ def train(
         # each epoch's order depends on the seed and the epoch only, so a resumed run
         # draws the same batches as an uninterrupted one
         gen = torch.Generator(device="cpu").manual_seed(config.seed * 1_000_003 + epoch)
-        perm = torch.randperm(len(train_idx), generator=gen).to(dev)
+        perm = torch.randperm(len(tsv), generator=gen).to(dev)
         running, seen, rank_running = 0.0, 0, 0.0
         for s in range(steps_per_epoch):
             idx = perm[s * config.batch_size : (s + 1) * config.batch_size]

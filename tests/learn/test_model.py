@@ -282,3 +282,24 @@ def test_chunked_batches_match_one_pass(symmetric, monkeypatch):
 def test_no_pairs_give_no_predictions(kw):
     f = NumpyMLP(_net(symmetric=True, **kw))
     assert f(np.zeros((0, 6)), np.zeros((0, 6))).shape == (0,)
+
+
+def test_training_on_both_orders_makes_a_one_order_network_nearly_symmetric():
+    # a symmetric target, and pairs all ordered with q1[0] < q2[0]: a one-order network
+    # trained on them never sees the other order; trained on both orders it learns it
+    rng = np.random.default_rng(0)
+    lower, upper = -np.ones(3), np.ones(3)
+    q1, q2 = rng.uniform(-1, 1, (2, 2000, 3))
+    flip = q1[:, 0] > q2[:, 0]
+    q1[flip], q2[flip] = q2[flip].copy(), q1[flip].copy()
+    y = 0.05 + np.abs(q2 - q1) @ [0.3, 0.2, 0.1] + 0.05 * np.sin(2 * (q1 + q2)).sum(1) ** 2
+    a, b = (torch.tensor(q, dtype=torch.float32) for q in rng.uniform(-1, 1, (2, 500, 3)))
+    gaps = {}
+    for both in (False, True):
+        cfg = TrainConfig(hidden=(32, 32), symmetric=False, both_orders=both, epochs=20,
+                          batch_size=64, lr=3e-3, patience=None, val_fraction=0.1)  # fmt: skip
+        net = train(q1, q2, y, lower, upper, cfg, progress=False).net
+        with torch.no_grad():
+            ab, ba = net(a, b), net(b, a)
+        gaps[both] = float(((ab - ba).abs() / ab).mean())
+    assert gaps[True] < 0.5 * gaps[False]

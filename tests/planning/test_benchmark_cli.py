@@ -223,3 +223,25 @@ def _settings(text: str):
         if "=" in item:
             key, value = item.split("=", 1)
             yield key.strip(), value.strip()
+
+
+def test_benchmark_takes_the_sv_network_by_variant_or_folder(tmp_path, capsys):
+    from sv_planning.learn.checkpoint import MODELS_DIR
+
+    out = tmp_path / "bench"
+    args = ["benchmark", "--robot", "lshape", "--scenes", "window", "--planners", "rrt",
+            "--metrics", "sv", "--runs", "1", "--time", "1", "--out", str(out), "--quiet",
+            "--no-reference", "--model", str(MODELS_DIR / "lshape" / "fast")]  # fmt: skip
+    assert main(args) == 0
+    con = sqlite3.connect(out / "lshape.db")
+    assert con.execute("select sv_model from experiments").fetchone()[0].endswith("lshape/fast")
+    con.close()
+    capsys.readouterr()
+    args[-1] = str(MODELS_DIR / "panda" / "fast")  # another robot's checkpoint
+    assert main(args) == 2
+    assert "panda" in capsys.readouterr().err
+    args[-1] = "no-such-variant"
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "no pretrained 'no-such-variant' model for 'lshape'" in err and "lshape/fast" in err
+    assert (out / "lshape.db").exists()  # the first run's database is still there
