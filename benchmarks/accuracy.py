@@ -3,7 +3,7 @@
     python benchmarks/accuracy.py [--robots lshape,iiwa14,panda] [--data data] [--quick]
         [--json]
 
-For each robot and each checkpoint in models/ROBOT/{default,fast}: mean relative error, R²
+For each robot and each checkpoint in models/ROBOT/{default,fast,fast1}: mean relative error, R²
 and Spearman ρ on uniform and on short motions, and neighbour recall@10 among 200
 candidates (uniform and nearby), with Euclidean C-space distance's ρ and recall beside.
 The held-out sets are the ones scripts/make_datasets.sh labels (same seeds and sizes):
@@ -63,7 +63,7 @@ def main() -> None:
     rows = []
     for robot in args.robots.split(","):
         data = _datasets(robot, root, args.quick)
-        for variant in ("default", "fast"):
+        for variant in ("default", "fast", "fast1"):
             try:
                 model = load_pretrained(robot, variant)
             except CheckpointError as exc:
@@ -86,6 +86,7 @@ def main() -> None:
     for r in rows:
         u, s, ru, rs = (r[k] for k in SETS)
         net = "-".join(map(str, r["hidden"])) + ("" if r["features"] != "path" else " path")
+        net += " one order" if r["variant"] == "fast1" else ""
         print(
             f"{r['robot']:7} {net:22} {100 * u['mre']:10.2f}% {u['r2']:6.3f} "
             f"{u['spearman']:6.3f} ({u['spearman_euclidean']:.3f}) {100 * s['mre']:8.2f}% "

@@ -2,7 +2,8 @@
 
     python benchmarks/inference_speed.py [--robot panda] [--quick] [--json] [--device cpu]
 
-For the paper-size network (1024-512-256) and the small planning network, measured on the
+For the paper-size network (1024-512-256), the small planning network and its one-order
+twin (``fast1``: the same 128-128 evaluated in one order of the pair), measured on the
 pretrained checkpoints in models/ when present (otherwise on freshly initialised networks
 of the same shape: speed does not depend on the weights), with Euclidean distance measured
 in the same run as the yardstick. Single-pair latency is the median of many calls of
@@ -12,7 +13,9 @@ fast); a 64-query is one configuration against 64 new ones (what the prefiltered
 asks per nearest-neighbour query); throughput is pairs per second for batches of 100 000.
 Set the number of threads with --threads (default: torch's default, all cores). The last
 column is how much serving the later layers' weights as float16 (NumpyMLP) moves the
-predictions from the float32 torch network's, in %, mean and max over the batch.
+predictions from the float32 torch network's, in %, mean and max over the batch; the one
+before it how far apart the two orders of a pair are, mean over the batch (0 for the
+symmetric networks).
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ import torch
 import sv_planning as sv
 from sv_planning.learn.checkpoint import CheckpointError, SVModel, load_pretrained
 from sv_planning.learn.model import Architecture, Normalization, SVNet
-from sv_planning.learn.train import DEFAULT, FAST
+from sv_planning.learn.train import DEFAULT, FAST, FAST_ONE_ORDER
 from sv_planning.planning.planner import blas_threads
 
 #: States of the grown tree (--quick: 200).
@@ -39,9 +42,8 @@ def _model(robot, variant, config):
     try:
         return load_pretrained(robot.name, variant), "pretrained"
     except CheckpointError:
-        arch = Architecture(
-            robot.dof, config.hidden, DEFAULT.features, DEFAULT.symmetric, DEFAULT.target
-        )
+        c = config
+        arch = Architecture(robot.dof, c.hidden, c.features, c.symmetric, c.target)
         net = SVNet(arch, Normalization(robot.lower, robot.upper, -1.5, 0.5))
         meta = {
             "robot": {
@@ -115,9 +117,10 @@ def main():
     tree_q = robot.sample_uniform(len(tree), rng)
     ab, bb = robot.sample_uniform(batch, rng), robot.sample_uniform(batch, rng)
 
-    models = {v: _model(robot, v, h) for v, h in (("default", DEFAULT), ("fast", FAST))}
+    recipes = (("default", DEFAULT), ("fast", FAST), ("fast1", FAST_ONE_ORDER))
+    models = {v: _model(robot, v, config) for v, config in recipes}
     # first, as in a planner's process: no large batch has run yet
-    fast_tree = _growing(models["fast"][0].predict, tree_q, tree) * 1e6
+    trees = {v: _growing(models[v][0].predict, tree_q, tree) * 1e6 for v in ("fast", "fast1")}
     rows = {
         "euclidean": {
             "single_us": _latency(euclid, a1, b1) * 1e6,
@@ -135,8 +138,8 @@ def main():
             "query64_us": _latency(model.predict, q64, c64) * 1e6,
             "pairs_per_s": _throughput(model.predict, ab, bb),
         }
-        if variant == "fast":
-            entry["tree_query_us"] = fast_tree
+        if variant in trees:
+            entry["tree_query_us"] = trees[variant]
         # what serving the later layers' weights as float16 does to the predictions
         served = model.predict(ab, bb)
         with torch.no_grad():
@@ -145,6 +148,9 @@ def main():
         change = np.abs(served - exact) / exact
         entry["float16_change_mean"] = float(change.mean())
         entry["float16_change_max"] = float(change.max())
+        # how far apart the two orders of a pair are (0 for a symmetric network)
+        swapped = model.predict(bb, ab)
+        entry["order_gap_mean"] = float(np.mean(np.abs(served - swapped) / served))
         if args.device != "cpu":
             dev = torch.device(args.device)
             model.net.to(dev)
@@ -165,7 +171,8 @@ def main():
     )
     print(
         f"{'metric':10} {'hidden':16} {'params':>8} {'single µs':>10} {'× Euclid':>9} "
-        f"{'64-query µs':>12} {'tree µs':>8} {'pairs/s':>12} {'float16 Δ mean/max %':>21}"
+        f"{'64-query µs':>12} {'tree µs':>8} {'pairs/s':>12} {'orders Δ %':>10} "
+        f"{'float16 Δ mean/max %':>21}"
     )
     for name, r in rows.items():
         hidden = "-".join(map(str, r.get("hidden", []))) or "-"
@@ -175,10 +182,11 @@ def main():
             else "-"
         )
         tree = f"{r['tree_query_us']:8.0f}" if "tree_query_us" in r else f"{'-':>8}"
+        gap = f"{100 * r['order_gap_mean']:10.2f}" if "order_gap_mean" in r else f"{'-':>10}"
         print(
             f"{name:10} {hidden:16} {r.get('parameters', 0):8d} {r['single_us']:10.1f} "
             f"{r['single_us'] / eu:9.1f} {r['query64_us']:12.1f} {tree} "
-            f"{r['pairs_per_s']:12.3g} {change:>21}"
+            f"{r['pairs_per_s']:12.3g} {gap} {change:>21}"
         )
     if args.json:
         print(json.dumps({"robot": robot.name, "batch": batch, "rows": rows}))

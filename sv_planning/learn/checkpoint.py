@@ -242,7 +242,8 @@ def load_pretrained(robot: str | Robot, variant: str = "default") -> SVModel:
 
     Args:
         robot: ``"lshape"``, ``"iiwa14"`` or ``"panda"``, or the loaded robot.
-        variant: ``"default"`` (paper-size network) or ``"fast"`` (the small one).
+        variant: ``"default"`` (paper-size network), ``"fast"`` (the small one) or
+            ``"fast1"`` (the small one evaluated in one order of the pair: half the cost).
     """
     name = robot.name if isinstance(robot, Robot) else str(robot)
     path = MODELS_DIR / name / variant
