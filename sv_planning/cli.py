@@ -319,7 +319,7 @@ def _cmd_plan(args) -> int:
     from ompl import util as ou
 
     from .errors import PlanningError
-    from .learn.checkpoint import CheckpointError, SVModel, load_pretrained
+    from .learn.checkpoint import CheckpointError, load_pretrained
     from .planning import (
         EuclideanDistance,
         PrefilterDistance,
@@ -346,9 +346,12 @@ def _cmd_plan(args) -> int:
         if args.request:
             start, goal = read_request(args.request, robot)
 
+    from .benchmarking import TREE_PLANNERS, load_model, tree_range, validator_name
+
+    tree_range(args.range)  # a bad range fails before the planning starts
     model = None
     if args.model:
-        model = SVModel.load(args.model, robot)
+        model = load_model(robot, args.model)
     elif args.metric != "euclidean":
         model = load_pretrained(robot)
     else:
@@ -363,8 +366,15 @@ def _cmd_plan(args) -> int:
     else:
         metric = PrefilterDistance(model, width=args.width, robot=robot, seed=args.seed)
 
-    ss = make_setup(robot, scene, start=start, goal=goal)
-    planner = register_metric(ss, metric, args.planner, seed=args.seed)
+    ss = make_setup(
+        robot, scene, start=start, goal=goal, workspace_resolution=args.workspace_resolution
+    )
+    options = {"seed": args.seed}
+    if args.planner in TREE_PLANNERS:
+        options["range"] = tree_range(args.range, ss.getSpaceInformation())[1]
+    elif args.range is not None:
+        raise PlanningError(f"--range is for {', '.join(TREE_PLANNERS)}, not {args.planner}")
+    planner = register_metric(ss, metric, args.planner, **options)
     begin = time.perf_counter()
     status = ss.solve(args.time)
     elapsed = time.perf_counter() - begin
@@ -381,6 +391,7 @@ def _cmd_plan(args) -> int:
         "scene": scene.name or args.scene,
         "planner": planner.getName(),
         "metric": args.metric,
+        "motion_validator": validator_name(ss),
         "status": status.asString(),
         "solved": solved,
         "exact": exact,
@@ -400,7 +411,10 @@ def _cmd_plan(args) -> int:
         f"robot        {robot.name} ({robot.dof} DOF), scene {result['scene']} "
         f"({len(scene)} obstacles)"
     )
-    print(f"planner      {planner.getName()}, time limit {args.time} s, seed {args.seed}")
+    print(
+        f"planner      {planner.getName()}, time limit {args.time} s, seed {args.seed}, "
+        f"motions checked {result['motion_validator']}"
+    )
     print(f"status       {result['status']} in {elapsed:.3f} s")
     if solved:
         sv_text = f"{sv:.4f} m³" if sv is not None else "n/a (no model)"
@@ -640,15 +654,39 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--scene",
         required=True,
-        help="a MoveIt PlanningScene YAML file, or a built-in scene "
-        "(arms: table, shelf, cage, box; lshape: room, window)",
+        help="a MoveIt PlanningScene YAML file, or a built-in scene (arms: table, shelf, "
+        "cage, box, bookshelf, box_pick, table_under_pick; lshape: room, window, windows)",
     )
     p.add_argument("--request", help="MoveIt MotionPlanRequest YAML (start and goal)")
-    p.add_argument("--planner", choices=["prm", "rrt", "rrtconnect"], default="prm")
+    p.add_argument(
+        "--planner",
+        choices=["prm", "prmcomponents", "lazyprm", "lazyprmheaviest", "rrt", "rrtretry",
+                 "rrtconnect"],
+        default="prm",
+    )  # fmt: skip
     p.add_argument("--metric", choices=["sv", "euclidean", "prefilter"], default="sv")
     p.add_argument("--width", type=int, default=64, help="prefilter candidates per query (64)")
     p.add_argument("--time", type=float, default=5.0, help="time limit in seconds (5)")
-    p.add_argument("--model", help="checkpoint folder (default: the pretrained model)")
+    p.add_argument(
+        "--model",
+        help="checkpoint folder, or a pretrained variant (default, fast, fast1) of a built-in "
+        "robot (default: default)",
+    )
+    p.add_argument(
+        "--workspace-resolution",
+        type=float,
+        default=None,
+        metavar="M",
+        help="check motions at states no point of the robot moves more than M metres between "
+        "(default: OMPL's validator, C-space steps)",
+    )
+    p.add_argument(
+        "--range",
+        default=None,
+        metavar="R",
+        help="longest step of RRT and RRT-Connect: a C-space length, or N%% of the space's "
+        "maximum extent (default 20%%)",
+    )
     p.add_argument("--seed", type=int, default=0, help="seed of the scene and the planner")
     p.add_argument("--quiet", action="store_true", help="only OMPL's errors")
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")

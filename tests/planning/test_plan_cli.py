@@ -112,3 +112,33 @@ def test_plan_errors(capsys, tmp_path):
         == 2
     )
     assert "needs --request" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("planner", ["lazyprmheaviest", "prmcomponents", "rrtretry"])
+def test_plan_with_every_planner_and_the_workspace_validator(planner, capsys):
+    args = ["plan", "--robot", "lshape", "--scene", "window", "--planner", planner,
+            "--metric", "sv", "--model", "fast1", "--time", "20", "--quiet",
+            "--workspace-resolution", "0.05", "--json"]  # fmt: skip
+    assert main(args) == 0
+    result = _last_json(capsys)
+    assert result["exact"] and result["collision_checks"] > 0 and result["metric_calls"] > 0
+    assert result["motion_validator"] == "workspace 0.05 m"
+    assert result["planner"].lower() == f"{planner}[sv]"
+
+
+def test_plan_range(capsys):
+    base = ["plan", "--robot", "lshape", "--scene", "window", "--metric", "euclidean",
+            "--time", "20", "--quiet", "--json"]  # fmt: skip
+    assert main(base + ["--planner", "rrt", "--range", "2%"]) == 0
+    short = _last_json(capsys)
+    assert main(base + ["--planner", "rrt"]) == 0
+    default = _last_json(capsys)
+    # the path is the tree's branch: no step longer than 2 % of the L-shape's extent
+    assert short["exact"] and default["exact"]
+    step = short["path_length"] / (short["waypoints"] - 1)
+    assert step <= 0.02 * 12.0597 + 1e-9
+    assert default["path_length"] / (default["waypoints"] - 1) > 0.02 * 12.0597
+    assert main(base + ["--planner", "prm", "--range", "2%"]) == 2
+    assert "--range is for rrt, rrtretry, rrtconnect, not prm" in capsys.readouterr().err
+    assert main(base + ["--planner", "rrt", "--range=-1"]) == 2
+    assert "range must be a positive C-space length" in capsys.readouterr().err
