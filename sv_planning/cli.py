@@ -485,6 +485,25 @@ def _cmd_benchmark(args) -> int:
     return 0
 
 
+def _motion_args(p: argparse.ArgumentParser, tree_planners: str) -> None:
+    """``--workspace-resolution`` and ``--range``, shared by ``plan`` and ``benchmark``."""
+    p.add_argument(
+        "--workspace-resolution",
+        type=float,
+        default=None,
+        metavar="M",
+        help="check motions at states no point of the robot moves more than M metres between "
+        "(default: OMPL's validator, C-space steps)",
+    )
+    p.add_argument(
+        "--range",
+        default=None,
+        metavar="R",
+        help=f"longest step of {tree_planners}: a C-space length, or N%% of the space's "
+        "maximum extent (default 20%%, OMPL's)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``sv-planning``."""
     parser = argparse.ArgumentParser(
@@ -610,26 +629,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="folder for logs, database and plots")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(
-        "--workspace-resolution",
-        type=float,
-        default=None,
-        metavar="M",
-        help="check motions at states no point of the robot moves more than M metres between "
-        "(default: OMPL's validator, C-space steps)",
-    )
-    p.add_argument(
         "--model",
         default="fast",
         help="the SV′ network: a pretrained variant (fast, fast1, default) or a checkpoint "
         "folder (default: fast)",
     )
-    p.add_argument(
-        "--range",
-        default=None,
-        metavar="R",
-        help="longest step of RRT and RRT-Connect (ours and OMPL's): a C-space length, or N%% "
-        "of the space's maximum extent (default 20%%, OMPL's)",
-    )
+    _motion_args(p, "RRT and RRT-Connect (ours and OMPL's)")
     p.add_argument(
         "--no-reference",
         action="store_true",
@@ -672,21 +677,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="checkpoint folder, or a pretrained variant (default, fast, fast1) of a built-in "
         "robot (default: default)",
     )
-    p.add_argument(
-        "--workspace-resolution",
-        type=float,
-        default=None,
-        metavar="M",
-        help="check motions at states no point of the robot moves more than M metres between "
-        "(default: OMPL's validator, C-space steps)",
-    )
-    p.add_argument(
-        "--range",
-        default=None,
-        metavar="R",
-        help="longest step of RRT and RRT-Connect: a C-space length, or N%% of the space's "
-        "maximum extent (default 20%%)",
-    )
+    _motion_args(p, "RRT and RRT-Connect")
     p.add_argument("--seed", type=int, default=0, help="seed of the scene and the planner")
     p.add_argument("--quiet", action="store_true", help="only OMPL's errors")
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
