@@ -349,6 +349,8 @@ def _cmd_plan(args) -> int:
     from .benchmarking import TREE_PLANNERS, load_model, tree_range, validator_name
 
     tree_range(args.range)  # a bad range fails before the planning starts
+    if args.range is not None and args.planner not in TREE_PLANNERS:
+        raise PlanningError(f"--range is for {', '.join(TREE_PLANNERS)}, not {args.planner}")
     model = None
     if args.model:
         model = load_model(robot, args.model)
@@ -372,8 +374,6 @@ def _cmd_plan(args) -> int:
     options = {"seed": args.seed}
     if args.planner in TREE_PLANNERS:
         options["range"] = tree_range(args.range, ss.getSpaceInformation())[1]
-    elif args.range is not None:
-        raise PlanningError(f"--range is for {', '.join(TREE_PLANNERS)}, not {args.planner}")
     planner = register_metric(ss, metric, args.planner, **options)
     begin = time.perf_counter()
     status = ss.solve(args.time)

@@ -71,3 +71,16 @@ def test_demo_runs_both_parts(capsys, tmp_path):
     assert all(rows[("panda", p, m)]["runs"] == 3 for _, p, m in rows)
     assert all(rows[("lshape", p, m)]["runs"] == 1 for _, p, m in rows)
     assert (tmp_path / "demo_planning.png").stat().st_size > 1000
+
+
+def test_literal_choices_match_the_registries():
+    # the parser names planners and recipes literally (it imports neither torch nor OMPL)
+    from sv_planning.benchmarking import PLANNERS
+    from sv_planning.cli import build_parser
+    from sv_planning.learn.train import RECIPES
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    choices = {a.dest: a.choices for a in sub.choices["plan"]._actions if a.choices}
+    assert list(choices["planner"]) == list(PLANNERS)
+    recipes = {a.dest: a.choices for a in sub.choices["train"]._actions if a.choices}
+    assert list(recipes["recipe"]) == list(RECIPES)
