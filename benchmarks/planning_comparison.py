@@ -107,31 +107,25 @@ def _problem_runs(db: Path) -> dict:
     return runs
 
 
-def _settings(db: Path, column: str, default: str) -> set[str]:
-    """The values of an experiment parameter in a database (``default`` where not recorded)."""
+#: Experiment parameters that databases must share to be pooled: (value in databases made
+#: before the parameter was recorded, how the report names it).
+POOLED_ALIKE = {
+    "motion_validator": ("C-space 0.005", "motions checked"),
+    "tree_range": ("20%", "tree planners' range"),
+    "sv_model": ("fast", "SV′ network"),
+}
+
+
+def _settings(db: Path, column: str) -> set[str]:
+    """The values of an experiment parameter in a database (its default where not recorded)."""
     con = sqlite3.connect(str(db))
     columns = {r[1] for r in con.execute("pragma table_info(experiments)")}
     if column in columns:
         found = {r[0] for r in con.execute(f"select distinct {column} from experiments")}
     else:
-        found = {default}  # the default before the parameter was recorded
+        found = {POOLED_ALIKE[column][0]}
     con.close()
     return found
-
-
-def _validators(db: Path) -> set[str]:
-    """The motion validators a database's experiments ran with (older ones: C-space)."""
-    return _settings(db, "motion_validator", "C-space 0.005")
-
-
-def _models(db: Path) -> set[str]:
-    """The SV′ networks a database's experiments ran with (older ones: the fast one)."""
-    return _settings(db, "sv_model", "fast")
-
-
-def _ranges(db: Path) -> set[str]:
-    """The tree planners' ranges a database's experiments ran with (older ones: 20 %)."""
-    return _settings(db, "tree_range", "20%")
 
 
 def _pairs(problems: dict, planner: str, metric: str):
@@ -224,23 +218,14 @@ def main() -> None:
         args.problems, args.runs, args.time = 1, 1, 1.0
     rows = []
     problems: dict = {}  # robot -> {(problem, planner): [(solved, checks) of every run]}
-    validators: dict = {}  # validator -> the databases that used it
-    ranges: dict = {}  # tree planners' range -> the databases that used it
-    models: dict = {}  # SV′ network -> the databases that used it
+    settings: dict = {k: {} for k in POOLED_ALIKE}  # parameter -> value -> its databases
 
     def read(robot: str, db: Path) -> None:
-        for v in _validators(db):
-            validators.setdefault(v, []).append(str(db))
-        if len(validators) > 1:
-            p.error(f"databases checked motions differently, not pooled: {validators}")
-        for r in _ranges(db):
-            ranges.setdefault(r, []).append(str(db))
-        if len(ranges) > 1:
-            p.error(f"databases ran RRT with different ranges, not pooled: {ranges}")
-        for m in _models(db):
-            models.setdefault(m, []).append(str(db))
-        if len(models) > 1:
-            p.error(f"databases ran different SV′ networks, not pooled: {models}")
+        for column, seen in settings.items():
+            for value in _settings(db, column):
+                seen.setdefault(value, []).append(str(db))
+            if len(seen) > 1:
+                p.error(f"databases differ in {column}, not pooled: {seen}")
         rows.extend({"robot": robot, **r} for r in summary(db))
         for key, runs in _problem_runs(db).items():  # databases may share problems: pool
             problems.setdefault(robot, {}).setdefault(key, []).extend(runs)
@@ -284,10 +269,7 @@ def main() -> None:
         )
     if args.also:
         print(f"pooled with {', '.join(args.also)}")
-    print(
-        f"motions checked: {', '.join(validators)}; tree planners' range {', '.join(ranges)}; "
-        f"SV′ network {', '.join(models)}"
-    )
+    print("; ".join(f"{POOLED_ALIKE[k][1]} {', '.join(v)}" for k, v in settings.items()))
     print("solved / attempts, collision checks per solved attempt\n")
     index = _pool(rows)
     metrics = [m for m in ("sv", "prefilter", "euclidean") if any(f"[{m}]" in k[2] for k in index)]

@@ -35,3 +35,19 @@ def test_paired_checks_and_success():
     assert mean == "1.00" and counts == "1/3 (1 equal)"
     assert 0.5 <= float(low) < 1.0 < float(high) <= 2.0
     assert comparison._paired_success(problems, "RRT", "sv") == "+0 −1 of 4, p 1.00"
+
+
+def test_settings_read_defaults_for_databases_that_predate_them(tmp_path):
+    import sqlite3
+
+    old, new = tmp_path / "old.db", tmp_path / "new.db"
+    with sqlite3.connect(old) as con:
+        con.execute("create table experiments (id integer, name text)")
+    with sqlite3.connect(new) as con:
+        con.execute("create table experiments (id integer, sv_model text, tree_range text)")
+        con.executemany("insert into experiments values (?, ?, ?)", [(1, "fast1", "10%")] * 2)
+    assert comparison._settings(old, "sv_model") == {"fast"}
+    assert comparison._settings(old, "tree_range") == {"20%"}
+    assert comparison._settings(old, "motion_validator") == {"C-space 0.005"}
+    assert comparison._settings(new, "sv_model") == {"fast1"}
+    assert comparison._settings(new, "tree_range") == {"10%"}
