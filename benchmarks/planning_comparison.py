@@ -64,7 +64,10 @@ SCENES = {
 }
 
 
-PLANNERS = ("PRM", "PRMcomponents", "LazyPRM", "LazyPRMheaviest", "RRT", "RRTretry", "RRTConnect")
+PLANNERS = (
+    "PRM", "PRMcomponents", "LazyPRM", "LazyPRMheaviest", "RRT", "RRTretry", "RRTConnect",
+    "RRTConnectBackoff",
+)  # fmt: skip
 
 
 def _cell(row: dict | None) -> str:

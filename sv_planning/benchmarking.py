@@ -44,7 +44,10 @@ def machine() -> str:
     return f"{name}, {os.cpu_count()} cores"
 
 
-PLANNERS = ("prm", "prmcomponents", "lazyprm", "lazyprmheaviest", "rrt", "rrtretry", "rrtconnect")
+PLANNERS = (
+    "prm", "prmcomponents", "lazyprm", "lazyprmheaviest", "rrt", "rrtretry", "rrtconnect",
+    "rrtconnectbackoff",
+)  # fmt: skip
 
 
 def validator_name(ss) -> str:
@@ -55,7 +58,7 @@ def validator_name(ss) -> str:
 
 
 #: Planners that take a ``range`` (their longest step).
-TREE_PLANNERS = ("rrt", "rrtretry", "rrtconnect")
+TREE_PLANNERS = ("rrt", "rrtretry", "rrtconnect", "rrtconnectbackoff")
 
 
 def tree_range(spec: str | float | None, si=None) -> tuple[str, float | None]:
@@ -412,6 +415,7 @@ def plot_success(db: str | Path, path: str | Path) -> Path:
         "RRT": "tab:orange",
         "RRTretry": "tab:red",
         "RRTConnect": "tab:green",
+        "RRTConnectBackoff": "tab:olive",
     }
     for ax, scene in zip(axes[0], scenes):
         for planner, (t, share) in curves[scene].items():

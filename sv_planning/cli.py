@@ -615,7 +615,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--planners",
         default="prm,rrt,rrtconnect",
-        help="of prm, prmcomponents, lazyprm, lazyprmheaviest, rrt, rrtretry, rrtconnect",
+        help="of prm, prmcomponents, lazyprm, lazyprmheaviest, rrt, rrtretry, rrtconnect, "
+        "rrtconnectbackoff",
     )
     p.add_argument("--metrics", default="sv,euclidean", help="of sv, prefilter, euclidean")
     p.add_argument("--time", type=float, default=5.0, help="seconds per run")
@@ -666,7 +667,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--planner",
         choices=["prm", "prmcomponents", "lazyprm", "lazyprmheaviest", "rrt", "rrtretry",
-                 "rrtconnect"],
+                 "rrtconnect", "rrtconnectbackoff"],
         default="prm",
     )  # fmt: skip
     p.add_argument("--metric", choices=["sv", "euclidean", "prefilter"], default="sv")

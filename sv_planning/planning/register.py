@@ -11,7 +11,7 @@ from .metric import Metric
 from .planner import MetricPlanner
 from .prm import PRM
 from .rrt import RRT
-from .rrt_connect import RRTConnect
+from .rrt_connect import BACKOFF, RRTConnect
 
 PLANNERS: dict[str, type[MetricPlanner]] = {
     "prm": PRM,
@@ -29,7 +29,8 @@ def make_planner(
     Names: ``prm``, ``prmradius``, ``prmcomponents`` (PRM spending its k motions per node
     on components it is not in yet), ``lazyprm``, ``lazyprmheaviest`` (Lazy PRM checking the
     heaviest edge first), ``rrt``, ``rrtretry`` (RRT whose goal samples always steer from
-    the nearest node, as OMPL's RRT), ``rrtconnect``.
+    the nearest node, as OMPL's RRT), ``rrtconnect``, ``rrtconnectbackoff`` (RRT-Connect
+    trying a step a quarter as long when a step collides).
 
     Raises:
         PlanningError: an unknown name or option.
@@ -43,10 +44,12 @@ def make_planner(
         return LazyPRM(si, metric, check_order="heaviest", **options)
     if key == "rrtretry":
         return RRT(si, metric, retry_goal=True, **options)
+    if key == "rrtconnectbackoff":
+        return RRTConnect(si, metric, **{"backoff": BACKOFF, **options})
     if key not in PLANNERS:
         raise PlanningError(
             f"unknown planner {name!r}; expected one of prm, prmradius, prmcomponents, "
-            "lazyprm, lazyprmheaviest, rrt, rrtretry, rrtconnect"
+            "lazyprm, lazyprmheaviest, rrt, rrtretry, rrtconnect, rrtconnectbackoff"
         )
     return PLANNERS[key](si, metric, **options)
 

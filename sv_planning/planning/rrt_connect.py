@@ -6,6 +6,13 @@ node: the other tree's nearest node (one more call) is extended step after step 
 straight line until it reaches the node or is blocked. The connect phase keeps extending
 from the node it just added instead of searching again (Kuffner and LaValle's CONNECT), which
 saves metric calls: on a straight line the last node added is the natural one to go on from.
+
+A step is a whole ``range`` unless its target is nearer, and OMPL's RRT-Connect adds nothing
+when that step collides. A tree whose root sits in a pocket (an arm reaching into a shelf)
+can then stay at one node for thousands of iterations, every full step from it colliding,
+until the other tree happens to reach it. ``RRTConnectOptions(backoff=f)`` tries one more,
+shorter step from the same node when a step collides, ``f × range`` long, so such a tree
+creeps out of its pocket and a connect creeps closer to its target.
 """
 
 from __future__ import annotations
@@ -20,6 +27,9 @@ from .graph import Tree
 from .metric import Metric
 from .planner import MetricPlanner, Status, resolve_options, status
 
+#: the ``backoff`` of ``make_planner("rrtconnectbackoff")``
+BACKOFF = 0.25
+
 
 @dataclass(frozen=True)
 class RRTConnectOptions:
@@ -29,15 +39,21 @@ class RRTConnectOptions:
         range: longest step (C-space, Euclidean); None: 0.2 × the space's maximum extent.
         seed: the sampler's seed; None draws one from OMPL's RNG.
         capacity: nodes preallocated per tree (the arrays double when full).
+        backoff: when a step collides, one more step from the same node towards the same
+            target, ``backoff × range`` long (0 < backoff < 1), unless the failed step was
+            no longer; None: no second step, as OMPL's RRT-Connect.
     """
 
     range: float | None = None
     seed: int | None = None
     capacity: int = 1024
+    backoff: float | None = None
 
     def __post_init__(self) -> None:
         if self.range is not None and not self.range > 0:
             raise PlanningError(f"range must be positive, got {self.range!r}")
+        if self.backoff is not None and not 0.0 < self.backoff < 1.0:
+            raise PlanningError(f"backoff must be in (0, 1) or None, got {self.backoff!r}")
 
 
 class RRTConnect(MetricPlanner):
@@ -57,8 +73,8 @@ class RRTConnect(MetricPlanner):
         **overrides,
     ):
         options = resolve_options(RRTConnectOptions, options, overrides, "RRTConnect")
-        name = f"RRTConnect[{(metric and metric.name) or 'euclidean'}]"
-        super().__init__(si, metric, options, name)
+        name = "RRTConnectBackoff" if options.backoff else "RRTConnect"
+        super().__init__(si, metric, options, f"{name}[{(metric and metric.name) or 'euclidean'}]")
         self.start_tree = Tree(self.dof, options.capacity)
         self.goal_tree = Tree(self.dof, options.capacity)
 
@@ -78,9 +94,22 @@ class RRTConnect(MetricPlanner):
         return nodes, edges, starts, goals
 
     def _extend(self, tree: Tree, near: int, target: np.ndarray, step: float):
-        """One step from node ``near`` towards ``target``: (new index or None, reached)."""
-        q_new, reached = self.steer(tree[near], target, step)
-        if not self.check_motion(tree[near], q_new):
+        """One step from node ``near`` towards ``target``: (new index or None, reached).
+
+        With ``backoff``, a colliding step is followed by one ``backoff × step`` long.
+        """
+        q_near = tree[near]
+        q_new, reached = self.steer(q_near, target, step)
+        if self.check_motion(q_near, q_new):
+            return tree.add(q_new, near), reached
+        if not self.options.backoff:
+            return None, False
+        short = self.options.backoff * step
+        d = q_new - q_near
+        if float(np.sqrt(d @ d)) <= short:  # the failed step was no longer than a short one
+            return None, False
+        q_new, reached = self.steer(q_near, target, short)
+        if not self.check_motion(q_near, q_new):
             return None, False
         return tree.add(q_new, near), reached
 

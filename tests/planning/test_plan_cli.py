@@ -139,6 +139,9 @@ def test_plan_range(capsys):
     assert step <= 0.02 * 12.0597 + 1e-9
     assert default["path_length"] / (default["waypoints"] - 1) > 0.02 * 12.0597
     assert main(base + ["--planner", "prm", "--range", "2%"]) == 2
-    assert "--range is for rrt, rrtretry, rrtconnect, not prm" in capsys.readouterr().err
+    assert (
+        "--range is for rrt, rrtretry, rrtconnect, rrtconnectbackoff, not prm"
+        in capsys.readouterr().err
+    )
     assert main(base + ["--planner", "rrt", "--range=-1"]) == 2
     assert "range must be a positive C-space length" in capsys.readouterr().err

@@ -28,6 +28,7 @@ PLANNERS = {
     "lazyprm": lambda si, m: LazyPRM(si, m, seed=1),
     "rrt": lambda si, m: RRT(si, m, seed=1, goal_bias=0.2),
     "rrtconnect": lambda si, m: RRTConnect(si, m, seed=1),
+    "rrtconnectbackoff": lambda si, m: RRTConnect(si, m, seed=1, backoff=0.25),
 }
 
 
@@ -63,7 +64,7 @@ def test_invalid_start_and_goal_give_ompl_statuses(name):
     assert ss.solve(0.5).getStatus() == ob.PlannerStatus.INVALID_GOAL
 
 
-@pytest.mark.parametrize("name", ["prm", "lazyprm", "rrtconnect"])
+@pytest.mark.parametrize("name", ["prm", "lazyprm", "rrtconnect", "rrtconnectbackoff"])
 def test_respects_the_termination_condition(name):
     ss = toy_setup(goal=(0.5, 0.0))
     wall = ss.getSpaceInformation()
@@ -383,6 +384,56 @@ def test_make_planner_names_the_retrying_rrt():
     p = make_planner("rrt-retry", si, EuclideanDistance(2))
     assert isinstance(p, RRT) and p.options.retry_goal and p.getName() == "RRTretry[euclidean]"
     assert not make_planner("rrt", si).options.retry_goal
+
+
+def test_make_planner_names_the_backing_off_rrt_connect():
+    si = toy_setup().getSpaceInformation()
+    p = make_planner("rrtconnect-backoff", si, EuclideanDistance(2), range=0.3)
+    assert isinstance(p, RRTConnect) and p.options.backoff == 0.25 and p.options.range == 0.3
+    assert p.getName() == "RRTConnectBackoff[euclidean]"
+    assert make_planner("rrtconnect", si).options.backoff is None
+    for bad in (0.0, 1.0, -0.5, float("nan")):
+        with pytest.raises(PlanningError, match="backoff must be in"):
+            RRTConnect(si, backoff=bad)
+
+
+class ConnectLog(RRTConnect):
+    """An RRT-Connect that keeps every motion it tests and its outcome."""
+
+    def check_motion(self, q1, q2):
+        ok = super().check_motion(q1, q2)
+        self.motions.append((np.array(q1), np.array(q2), ok))
+        return ok
+
+
+@pytest.mark.parametrize("backoff", [None, 0.25])
+def test_rrt_connect_backs_off_to_a_shorter_step_when_a_step_collides(backoff):
+    ss = toy_setup()
+    planner = ConnectLog(ss.getSpaceInformation(), seed=0, backoff=backoff)
+    planner.motions = []
+    ss.setPlanner(planner)
+    assert ss.solve(5.0).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
+    assert ss.getSolutionPath().check()
+    step = planner.range()
+    log = planner.motions
+    length = [float(np.linalg.norm(b - a)) for a, b, _ in log]
+    short = [i for i, n in enumerate(length) if n == pytest.approx(0.25 * step, rel=1e-9)]
+    if backoff is None:
+        assert not short  # a step is a whole range or reaches its target
+        return
+    assert len(short) > 5
+    for i in short:  # each follows a longer colliding step from the same node, same direction
+        a, b, ok = log[i - 1]
+        assert not ok and length[i - 1] > 0.25 * step * 1.001
+        assert np.allclose(log[i][0], a)
+        assert np.allclose((log[i][1] - a) / length[i], (b - a) / length[i - 1])
+    # every collision of a step longer than the short one was followed by a short step
+    longer = [i for i, (_, _, ok) in enumerate(log) if not ok and length[i] > 0.25 * step * 1.001]
+    assert longer and all(i + 1 in short for i in longer[:-1])
+    # and a short step that succeeded is a node of a tree
+    nodes = np.concatenate([planner.start_tree.states, planner.goal_tree.states])
+    added = [log[i][1] for i in short if log[i][2]]
+    assert added and all(np.min(np.linalg.norm(nodes - q, axis=1)) < 1e-12 for q in added)
 
 
 def test_components_prm_spends_its_k_motions_on_other_components():
