@@ -114,7 +114,9 @@ def test_plan_errors(capsys, tmp_path):
     assert "needs --request" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("planner", ["lazyprmheaviest", "prmcomponents", "rrtretry"])
+@pytest.mark.parametrize(
+    "planner", ["lazyprmheaviest", "prmcomponents", "rrtretry", "rrtconnectbackoff"]
+)
 def test_plan_with_every_planner_and_the_workspace_validator(planner, capsys):
     args = ["plan", "--robot", "lshape", "--scene", "window", "--planner", planner,
             "--metric", "sv", "--model", "fast1", "--time", "20", "--quiet",
