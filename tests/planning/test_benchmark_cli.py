@@ -195,9 +195,9 @@ def test_benchmark_sets_the_tree_planners_range(tmp_path, capsys, monkeypatch):
 
     monkeypatch.setattr(planning, "make_planner", recording)
     out = tmp_path / "bench"
-    args = ["benchmark", "--robot", "lshape", "--scenes", "window", "--planners", "rrt",
-            "--metrics", "euclidean", "--runs", "1", "--time", "1", "--out", str(out),
-            "--quiet", "--range=5%", "--json"]  # fmt: skip
+    args = ["benchmark", "--robot", "lshape", "--scenes", "window",
+            "--planners", "rrt,rrtconnectbackoff", "--metrics", "euclidean", "--runs", "1",
+            "--time", "1", "--out", str(out), "--quiet", "--range=5%", "--json"]  # fmt: skip
     assert main(args) == 0
     assert "tree planners' range 5%" in capsys.readouterr().out
     con = sqlite3.connect(out / "lshape.db")
@@ -208,13 +208,17 @@ def test_benchmark_sets_the_tree_planners_range(tmp_path, capsys, monkeypatch):
     ).fetchone()
     (extent,) = [float(v) for k, v in _settings(settings) if k == "range"]
     assert extent == pytest.approx(0.05 * 12.0597, rel=1e-4)
-    (ours,) = made  # and so did ours
-    assert ours.range() == pytest.approx(extent, rel=1e-5)
+    rrt, backoff = made  # and so did ours
+    assert rrt.range() == backoff.range() == pytest.approx(extent, rel=1e-5)
+    assert backoff.options.backoff == 0.25
+    names = {n for (n,) in con.execute("select name from plannerConfigs")}
+    assert {"geometric_RRT[euclidean]", "geometric_RRTConnectBackoff[euclidean]"} <= names
     for bad in ("0", "-3%", "wide", "nan", "inf%"):
         args[args.index("--range=5%")] = f"--range={bad}"
         assert main(args) == 2
         assert "range must be a positive C-space length" in capsys.readouterr().err
         args[args.index(f"--range={bad}")] = "--range=5%"
+    assert len(made) == 2  # each bad range refused before a planner was made
 
 
 def _settings(text: str):
