@@ -18,6 +18,7 @@ creeps out of its pocket and a connect creeps closer to its target.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from numbers import Real
 
 import numpy as np
 from ompl import base as ob
@@ -52,7 +53,8 @@ class RRTConnectOptions:
     def __post_init__(self) -> None:
         if self.range is not None and not self.range > 0:
             raise PlanningError(f"range must be positive, got {self.range!r}")
-        if self.backoff is not None and not 0.0 < self.backoff < 1.0:
+        number = isinstance(self.backoff, Real) and not isinstance(self.backoff, bool)
+        if self.backoff is not None and not (number and 0.0 < self.backoff < 1.0):
             raise PlanningError(f"backoff must be in (0, 1) or None, got {self.backoff!r}")
 
 

@@ -392,7 +392,7 @@ def test_make_planner_names_the_backing_off_rrt_connect():
     assert isinstance(p, RRTConnect) and p.options.backoff == 0.25 and p.options.range == 0.3
     assert p.getName() == "RRTConnectBackoff[euclidean]"
     assert make_planner("rrtconnect", si).options.backoff is None
-    for bad in (0.0, 1.0, -0.5, float("nan")):
+    for bad in (0.0, 1.0, -0.5, float("nan"), "0.25", True):
         with pytest.raises(PlanningError, match="backoff must be in"):
             RRTConnect(si, backoff=bad)
 
