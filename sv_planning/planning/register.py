@@ -20,6 +20,10 @@ PLANNERS: dict[str, type[MetricPlanner]] = {
     "rrtconnect": RRTConnect,
 }
 
+#: every name :func:`make_planner` takes
+NAMES = ("prm", "prmradius", "prmcomponents", "lazyprm", "lazyprmheaviest", "rrt", "rrtretry",
+         "rrtconnect", "rrtconnectbackoff")  # fmt: skip
+
 
 def make_planner(
     name: str, si: ob.SpaceInformation, metric: Metric | None = None, **options
@@ -47,10 +51,7 @@ def make_planner(
     if key == "rrtconnectbackoff":
         return RRTConnect(si, metric, **{"backoff": BACKOFF, **options})
     if key not in PLANNERS:
-        raise PlanningError(
-            f"unknown planner {name!r}; expected one of prm, prmradius, prmcomponents, "
-            "lazyprm, lazyprmheaviest, rrt, rrtretry, rrtconnect, rrtconnectbackoff"
-        )
+        raise PlanningError(f"unknown planner {name!r}; expected one of {', '.join(NAMES)}")
     return PLANNERS[key](si, metric, **options)
 
 

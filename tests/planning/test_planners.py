@@ -474,3 +474,14 @@ def test_components_prm_spends_its_k_motions_on_other_components():
         PRM(ss.getSpaceInformation(), connection="components", candidates=0)
     with pytest.raises(PlanningError, match="'k', 'radius' or 'components'"):
         PRM(ss.getSpaceInformation(), connection="nearest")
+
+
+def test_make_planner_takes_every_name_it_lists():
+    from sv_planning.planning.register import NAMES
+
+    si = toy_setup().getSpaceInformation()
+    for name in NAMES:
+        options = {"radius": 0.5} if name == "prmradius" else {}
+        assert make_planner(name, si, **options).getName().lower().startswith(name[:3])
+    with pytest.raises(PlanningError, match="expected one of prm, prmradius"):
+        make_planner("rrt-star", si)
