@@ -20,13 +20,14 @@ object on the last line. ``--quick``: one problem, one run, 1 s, one scene per r
 Euclidean pass keeps), ``--no-reference`` leaves out OMPL's planners, and ``--also DIR``
 adds the databases of earlier runs (same layout): cells of the same robot, scene and
 planner are pooled, so a second run with other metrics or problems joins the first.
-``--no-run`` only reports the ``--also`` folders. ``--workspace-resolution M`` checks
-motions at states between which no point of the robot moves more than M metres, instead of
-OMPL's C-space steps; ``--range R`` sets RRT's and RRT-Connect's longest step (a C-space
-length, or ``N%`` of the maximum extent; OMPL's 20 % by default); ``--model`` names the
-SV′ network (a pretrained variant such as ``fast1``, or a checkpoint folder; ``fast`` by
-default). Databases checked by different validators, or run with different ranges or
-networks, are not pooled.
+``--no-run`` only reports the ``--also`` folders; ``--plot DIR`` draws each robot's
+success over time, every scene and folder pooled, to ``DIR/ROBOT_success.png``.
+``--workspace-resolution M`` checks motions at states between which no point of the robot
+moves more than M metres, instead of OMPL's C-space steps; ``--range R`` sets RRT's and
+RRT-Connect's longest step (a C-space length, or ``N%`` of the maximum extent; OMPL's 20 %
+by default); ``--model`` names the SV′ network (a pretrained variant such as ``fast1``, or
+a checkpoint folder; ``fast`` by default). Databases checked by different validators, run
+with different ranges, networks or time limits, are not pooled.
 
 A second table pools each robot's scenes: runs solved and collision checks per solved run
 per planner and metric, and SV′'s checks against Euclidean distance's on the same
@@ -39,6 +40,14 @@ Success is paired the same way: on how many problems SV′ solved a larger (+) o
 (−) share of its runs than Euclidean distance, with the two-sided sign test's p of that
 split. Runs of the same problem in different databases (``--also``) are pooled before
 either comparison.
+
+A third table puts the same runs against the clock. "Solved in the same time" depends on
+the budget, so it counts the runs solved within a tenth, a quarter and half of it (each
+run's time to solution, as OMPL's benchmark records it) beside all solved runs; pairs each
+problem's mean time to solution, an unsolved run counting as the whole budget, with
+Euclidean distance's (+ where SV′ was faster, − where slower, problems that neither solved
+left out, the sign test's p); and gives the ratio of the time to solution on the problems
+both solved, as for the checks.
 """
 
 from __future__ import annotations
@@ -52,10 +61,11 @@ import sys
 import time
 from importlib.metadata import version
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
-from sv_planning.benchmarking import machine, summary
+from sv_planning.benchmarking import draw_success, machine, pyplot, success_curve, summary
 
 SCENES = {
     "lshape": ["window", "windows", "room"],
@@ -63,6 +73,10 @@ SCENES = {
     "iiwa14": ["bookshelf", "box_pick", "table_under_pick"],
 }
 
+
+#: The shares of the time limit at which the time table counts the runs solved (beside
+#: all solved runs: OMPL counts a solution found as the limit passes, a few ms late).
+BUDGET_SHARES = (0.1, 0.25, 0.5)
 
 PLANNERS = (
     "PRM", "PRMcomponents", "LazyPRM", "LazyPRMheaviest", "RRT", "RRTretry", "RRTConnect",
@@ -94,18 +108,26 @@ def _pool(rows: list[dict]) -> dict:
     }
 
 
+class Run(NamedTuple):
+    """One benchmark run: solved or not, its collision checks, its time to solution (s)."""
+
+    solved: bool
+    checks: int | None
+    time: float
+
+
 def _problem_runs(db: Path) -> dict:
-    """{(problem, planner): [(solved, collision checks), ...]} of one database's runs."""
+    """{(problem, planner): [Run, ...]} of one database's runs."""
     con = sqlite3.connect(str(db))
     runs: dict = {}
     query = (
-        "select e.name, p.name, r.solved, r.collision_checks from runs r"
+        "select e.name, p.name, r.solved, r.collision_checks, r.time from runs r"
         " join experiments e on r.experimentid = e.id"
         " join plannerConfigs p on r.plannerid = p.id"
     )
-    for problem, planner, solved, checks in con.execute(query):
+    for problem, planner, solved, checks, seconds in con.execute(query):
         key = (problem, planner.removeprefix("geometric_"))
-        runs.setdefault(key, []).append((bool(solved), checks))
+        runs.setdefault(key, []).append(Run(bool(solved), checks, seconds))
     con.close()
     return runs
 
@@ -116,6 +138,7 @@ POOLED_ALIKE = {
     "motion_validator": ("C-space 0.005", "motions checked"),
     "tree_range": ("20%", "tree planners' range"),
     "sv_model": ("fast", "SV′ network"),
+    "timelimit": ("5.0", "time limit (s)"),
 }
 
 
@@ -124,7 +147,7 @@ def _settings(db: Path, column: str) -> set[str]:
     con = sqlite3.connect(str(db))
     columns = {r[1] for r in con.execute("pragma table_info(experiments)")}
     if column in columns:
-        found = {r[0] for r in con.execute(f"select distinct {column} from experiments")}
+        found = {str(r[0]) for r in con.execute(f"select distinct {column} from experiments")}
     else:
         found = {POOLED_ALIKE[column][0]}
     con.close()
@@ -139,14 +162,15 @@ def _pairs(problems: dict, planner: str, metric: str):
             yield runs, other
 
 
-def _paired(problems: dict, planner: str, metric: str) -> str:
+def _paired(problems: dict, planner: str, metric: str, field: str = "checks") -> str:
     """``metric`` against Euclidean on the problems both solved: geometric mean, fewer/all.
 
+    ``field`` is the compared mean of each problem's solved runs (``checks`` or ``time``).
     The brackets hold a 95 % bootstrap interval of the geometric mean (problems resampled).
     """
     logs = []
     for runs, other in _pairs(problems, planner, metric):
-        mine, theirs = _mean_checks(runs), _mean_checks(other)
+        mine, theirs = _solved_mean(runs, field), _solved_mean(other, field)
         if mine is not None and theirs is not None:
             logs.append(math.log(mine / theirs))
     if not logs:
@@ -184,8 +208,8 @@ def _paired_success(problems: dict, planner: str, metric: str) -> str:
     more = fewer = both = 0
     for runs, other in _pairs(problems, planner, metric):
         both += 1
-        mine = sum(solved for solved, _ in runs) / len(runs)
-        theirs = sum(solved for solved, _ in other) / len(other)
+        mine = sum(r.solved for r in runs) / len(runs)
+        theirs = sum(r.solved for r in other) / len(other)
         more += mine > theirs
         fewer += mine < theirs
     if not both:
@@ -193,9 +217,37 @@ def _paired_success(problems: dict, planner: str, metric: str) -> str:
     return f"+{more} −{fewer} of {both}, p {sign_test(more, fewer):.2f}"
 
 
-def _mean_checks(runs: list) -> float | None:
-    checks = [c for solved, c in runs if solved and c is not None]
-    return sum(checks) / len(checks) if checks else None
+def _paired_time(problems: dict, planner: str, metric: str, budget: float) -> str:
+    """On how many problems ``metric`` was faster (+) / slower (−) than Euclidean distance.
+
+    A problem's time is the mean over its runs of the time to solution, an unsolved run
+    counting as the whole ``budget``; problems that neither metric solved are left out.
+    """
+    faster = slower = either = 0
+    for runs, other in _pairs(problems, planner, metric):
+        if not any(r.solved for r in runs + other):
+            continue
+        either += 1
+        mine, theirs = _capped_time(runs, budget), _capped_time(other, budget)
+        faster += mine < theirs
+        slower += mine > theirs
+    if not either:
+        return "-"
+    return f"+{faster} −{slower} of {either}, p {sign_test(faster, slower):.2f}"
+
+
+def _capped_time(runs: list, budget: float) -> float:
+    return sum(min(r.time, budget) if r.solved else budget for r in runs) / len(runs)
+
+
+def solved_within(runs: list, budget: float, shares=BUDGET_SHARES) -> list[int]:
+    """How many of ``runs`` were solved within each share of ``budget``."""
+    return [sum(r.solved and r.time <= share * budget for r in runs) for share in shares]
+
+
+def _solved_mean(runs: list, field: str = "checks") -> float | None:
+    values = [getattr(r, field) for r in runs if r.solved and getattr(r, field) is not None]
+    return sum(values) / len(values) if values else None
 
 
 def main() -> None:
@@ -214,6 +266,7 @@ def main() -> None:
     p.add_argument("--model", default="fast", help="SV′ network: pretrained variant or folder")
     p.add_argument("--also", nargs="*", default=[], help="output folders of earlier runs")
     p.add_argument("--no-run", action="store_true", help="only report the --also folders")
+    p.add_argument("--plot", default=None, metavar="DIR", help="pooled success-over-time PNGs")
     p.add_argument("--quick", action="store_true")
     p.add_argument("--json", action="store_true")
     args = p.parse_args()
@@ -329,8 +382,86 @@ def main() -> None:
             paired += entries
             cells += [e["checks"] for e in entries] + [e["solved"] for e in entries]
             print(f"| {robot} | {planner} | " + " | ".join(cells) + " |")
+    timed = _time_table(problems, metrics, names, settings["timelimit"])
+    if args.plot and len(settings["timelimit"]) == 1:
+        budget = float(next(iter(settings["timelimit"])))
+        validator = ", ".join(settings["motion_validator"])
+        for robot, runs in sorted(problems.items()):
+            path = plot_success(runs, budget, Path(args.plot) / f"{robot}_success.png", robot)
+            print(f"wrote {path} (motions checked: {validator})")
     if args.json:
-        print(json.dumps({"settings": vars(args), "summary": rows, "paired": paired}))
+        out = {"settings": vars(args), "summary": rows, "paired": paired, "time": timed}
+        print(json.dumps(out))
+
+
+def plot_success(runs: dict, budget: float, path: Path, robot: str) -> Path:
+    """One robot's success over time, every scene and set pooled, a panel per planner.
+
+    ``runs``: {(problem, planner): [Run, ...]}. SV′ solid, Euclidean dashed, prefiltered
+    dash-dot, OMPL's C++ planners dotted, as in ``sv-planning benchmark``'s plots.
+    """
+    times: dict = {}
+    for (_, name), rs in runs.items():
+        times.setdefault(name, []).extend(r.time if r.solved else math.inf for r in rs)
+    last = max([budget] + [t for ts in times.values() for t in ts if t < math.inf])
+    grid = np.linspace(0.0, last, 201)
+    panels = [p for p in PLANNERS if any(n.partition("[")[0] == p for n in times)]
+    plt = pyplot()
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.5 * len(panels), 4), squeeze=False)
+    for ax, planner in zip(axes[0], panels):
+        mine = {n: ts for n, ts in sorted(times.items()) if n.partition("[")[0] == planner}
+        curves = {n: (grid, success_curve(ts, grid)) for n, ts in mine.items()}
+        runs_each = "/".join(sorted({str(len(ts)) for ts in mine.values()}))
+        draw_success(ax, curves, f"{robot}: {planner}, {runs_each} runs each")
+        ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _time_table(problems: dict, metrics: list[str], names: dict, limits: dict) -> list[dict]:
+    """Print the time table (see the module's docstring); return its rows."""
+    if len(limits) != 1:
+        return []
+    budget = float(next(iter(limits)))
+    shares = [f"≤ {share * budget:g} s" for share in BUDGET_SHARES]
+    print("\nEach robot's scenes pooled, against the clock: runs solved within a tenth, a")
+    print("quarter and half of the time limit, and in all; problems on which SV′ was faster")
+    print("(+) or slower (−) than Euclidean distance, an unsolved run counting as the whole")
+    print("limit, with the sign test's p; time to solution against Euclidean's on the problems")
+    print("both solved (geometric mean of the ratio, [95 % bootstrap interval])\n")
+    head = " | ".join([*shares, f"solved ({budget:g} s)", "faster", "time / Euclidean"])
+    print(f"| robot | planner | metric | {head} |")
+    print("|" + "---|" * (6 + len(shares)))
+    table = []
+    for robot in sorted(problems):
+        mine = problems[robot]
+        for planner in PLANNERS:
+            for m in [*metrics, None]:
+                name = f"{planner}[{m}]" if m else planner
+                runs = [r for (_, n), rs in mine.items() if n == name for r in rs]
+                if not runs:
+                    continue
+                paired = m not in (None, "euclidean")
+                row = {
+                    "robot": robot,
+                    "planner": planner,
+                    "metric": m or "ompl",
+                    "runs": len(runs),
+                    "solved_within": dict(zip(shares, solved_within(runs, budget))),
+                    "solved": sum(r.solved for r in runs),
+                    "faster": _paired_time(mine, planner, m, budget) if paired else "-",
+                    "time": _paired(mine, planner, m, "time") if paired else "-",
+                }
+                table.append(row)
+                counts = [*row["solved_within"].values(), row["solved"]]
+                counts = [f"{n}/{len(runs)}" for n in counts]
+                label = names[m] if m else "OMPL C++"
+                cells = [robot, planner, label, *counts, row["faster"], row["time"]]
+                print("| " + " | ".join(cells) + " |")
+    return table
 
 
 if __name__ == "__main__":

@@ -343,7 +343,8 @@ def summary(db: str | Path) -> list[dict]:
     return out
 
 
-def _pyplot():
+def pyplot():
+    """matplotlib.pyplot on the Agg backend (no display needed)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -354,7 +355,7 @@ def _pyplot():
 
 def plot(db: str | Path, path: str | Path) -> Path:
     """Box plots of the time to solution of each planner, one panel per scene."""
-    plt = _pyplot()
+    plt = pyplot()
     con = sqlite3.connect(str(db))
     rows = _runs(con, [])
     scenes = sorted({r[0] for r in rows})
@@ -375,6 +376,12 @@ def plot(db: str | Path, path: str | Path) -> Path:
     return path
 
 
+def success_curve(times, grid: np.ndarray) -> np.ndarray:
+    """The share of runs solved by each time of ``grid``: ``times`` of solved runs, inf else."""
+    t = np.sort(np.asarray(times, dtype=float))
+    return np.searchsorted(t, grid, side="right") / len(t)
+
+
 def success_curves(db: str | Path) -> dict[str, dict[str, tuple[np.ndarray, np.ndarray]]]:
     """Per scene and planner, the share of runs solved by each time: (times, shares).
 
@@ -392,10 +399,41 @@ def success_curves(db: str | Path) -> dict[str, dict[str, tuple[np.ndarray, np.n
     for scene, planner, solved, time, *_ in runs:
         groups.setdefault((scene, planner), []).append(time if solved else np.inf)
     for (scene, planner), times in sorted(groups.items()):
-        t = np.sort(np.asarray(times, dtype=float))
-        share = np.searchsorted(t, grid, side="right") / len(t)
-        curves.setdefault(scene, {})[planner] = (grid, share)
+        curves.setdefault(scene, {})[planner] = (grid, success_curve(times, grid))
     return curves
+
+
+#: One colour per planner in every success plot; the metric picks the line style.
+PLANNER_COLOURS = {
+    "PRM": "tab:blue",
+    "PRMcomponents": "tab:purple",
+    "LazyPRM": "tab:gray",
+    "LazyPRMheaviest": "tab:brown",
+    "RRT": "tab:orange",
+    "RRTretry": "tab:red",
+    "RRTConnect": "tab:green",
+    "RRTConnectBackoff": "tab:olive",
+}
+
+
+def draw_success(ax, curves: dict[str, tuple[np.ndarray, np.ndarray]], title: str) -> None:
+    """Draw ``{planner: (times, shares)}`` as step curves on ``ax``.
+
+    Each planner keeps its colour; SV′ solid, Euclidean dashed, prefiltered SV′ dash-dot,
+    OMPL's C++ planners dotted.
+    """
+    for planner, (t, share) in curves.items():
+        base, _, metric = planner.partition("[")
+        style = {"sv]": "-", "euclidean]": "--", "prefilter]": "-."}.get(metric, ":")
+        ax.step(
+            t, share, where="post", linestyle=style, color=PLANNER_COLOURS.get(base, "tab:gray"),
+            label=planner if metric else f"{planner} (OMPL)",
+        )  # fmt: skip
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("share of runs solved")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
 
 
 def plot_success(db: str | Path, path: str | Path) -> Path:
@@ -403,33 +441,12 @@ def plot_success(db: str | Path, path: str | Path) -> Path:
 
     Each planner keeps one colour; SV′ solid, Euclidean dashed, OMPL's C++ planners dotted.
     """
-    plt = _pyplot()
+    plt = pyplot()
     curves = success_curves(db)
     scenes = sorted(curves)
     fig, axes = plt.subplots(1, len(scenes), figsize=(5 * len(scenes), 4), squeeze=False)
-    colours = {
-        "PRM": "tab:blue",
-        "PRMcomponents": "tab:purple",
-        "LazyPRM": "tab:gray",
-        "LazyPRMheaviest": "tab:brown",
-        "RRT": "tab:orange",
-        "RRTretry": "tab:red",
-        "RRTConnect": "tab:green",
-        "RRTConnectBackoff": "tab:olive",
-    }
     for ax, scene in zip(axes[0], scenes):
-        for planner, (t, share) in curves[scene].items():
-            base, _, metric = planner.partition("[")
-            style = {"sv]": "-", "euclidean]": "--", "prefilter]": "-."}.get(metric, ":")
-            ax.step(
-                t, share, where="post", linestyle=style, color=colours.get(base, "tab:gray"),
-                label=planner if metric else f"{planner} (OMPL)",
-            )  # fmt: skip
-        ax.set_ylim(-0.02, 1.02)
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel("share of runs solved")
-        ax.set_title(scene)
-        ax.grid(alpha=0.3)
+        draw_success(ax, curves[scene], scene)
     axes[0][-1].legend(fontsize=7, loc="lower right")
     fig.tight_layout()
     path = Path(path)

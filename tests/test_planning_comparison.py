@@ -26,15 +26,78 @@ def test_sign_test_is_the_exact_binomial_tail():
 def test_paired_checks_and_success():
     # three problems: SV′ solves with half, the same and twice Euclidean's checks; a fourth
     # only Euclidean distance solves
+    Run = comparison.Run
     problems = {}
     for i, (mine, theirs) in enumerate([(50, 100), (80, 80), (200, 100), (None, 70)]):
-        problems[(f"p{i}", "RRT[sv]")] = [(mine is not None, mine)]
-        problems[(f"p{i}", "RRT[euclidean]")] = [(True, theirs)]
+        problems[(f"p{i}", "RRT[sv]")] = [Run(mine is not None, mine, 1.0)]
+        problems[(f"p{i}", "RRT[euclidean]")] = [Run(True, theirs, 1.0)]
     checks = comparison._paired(problems, "RRT", "sv")
     mean, low, high, counts = re.fullmatch(r"(\S+)x \[(\S+), (\S+)\], (.*)", checks).groups()
     assert mean == "1.00" and counts == "1/3 (1 equal)"
     assert 0.5 <= float(low) < 1.0 < float(high) <= 2.0
     assert comparison._paired_success(problems, "RRT", "sv") == "+0 −1 of 4, p 1.00"
+
+
+def test_time_against_the_clock():
+    Run = comparison.Run
+    # (SV′, Euclidean) runs per problem, a 5 s limit: faster; slower; neither solved;
+    # only SV′ solved; and an unsolved run that stopped early still counts as the limit
+    pairs = [
+        ([Run(True, 10, 1.0)], [Run(True, 10, 2.0)]),
+        ([Run(False, None, 5.0)], [Run(True, 10, 4.0)]),
+        ([Run(False, None, 5.0)], [Run(False, None, 5.0)]),
+        ([Run(True, 10, 0.3)], [Run(False, None, 5.0)]),
+        ([Run(False, None, 0.2)], [Run(True, 10, 3.0)]),
+    ]
+    problems = {}
+    for i, (mine, theirs) in enumerate(pairs):
+        problems[(f"p{i}", "RRT[sv]")] = mine
+        problems[(f"p{i}", "RRT[euclidean]")] = theirs
+    assert comparison._paired_time(problems, "RRT", "sv", 5.0) == "+2 −2 of 4, p 1.00"
+    # only the first problem was solved by both: SV′ took half the time
+    assert comparison._paired(problems, "RRT", "sv", "time") == "0.50x [0.50, 0.50], 1/1"
+    sv_runs = [r for mine, _ in pairs for r in mine]
+    assert comparison.solved_within(sv_runs, 5.0) == [1, 2, 2]
+    assert comparison.solved_within(sv_runs, 5.0, shares=(0.01, 1.0)) == [0, 2]
+
+
+def test_report_of_an_earlier_benchmark(tmp_path, capsys, monkeypatch):
+    import json
+    import sqlite3
+
+    from sv_planning.cli import main
+
+    out = tmp_path / "set" / "lshape"
+    args = ["benchmark", "--robot", "lshape", "--scenes", "window", "--planners", "rrtconnect",
+            "--metrics", "sv,euclidean", "--runs", "2", "--time", "2", "--out", str(out),
+            "--quiet", "--no-reference"]  # fmt: skip
+    assert main(args) == 0
+    capsys.readouterr()
+    script = ["planning_comparison.py", "--no-run", "--robots", "lshape", "--json"]
+    plots = tmp_path / "plots"
+    monkeypatch.setattr(
+        "sys.argv", [*script, "--also", str(tmp_path / "set"), "--plot", str(plots)]
+    )
+    comparison.main()
+    printed = capsys.readouterr().out
+    assert "time limit (s) 2.0" in printed
+    assert (plots / "lshape_success.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    result = json.loads(printed.strip().splitlines()[-1])
+    con = sqlite3.connect(out / "lshape.db")
+    query = (
+        "select p.name, sum(r.solved), sum(r.solved and r.time <= 0.2) from runs r"
+        " join plannerConfigs p on r.plannerid = p.id group by p.name"
+    )
+    expected = {name.removeprefix("geometric_"): (s, s01) for name, s, s01 in con.execute(query)}
+    rows = {f"{r['planner']}[{r['metric']}]": r for r in result["time"]}
+    assert set(rows) == set(expected) == {"RRTConnect[sv]", "RRTConnect[euclidean]"}
+    for name, row in rows.items():
+        assert row["runs"] == 2
+        assert (row["solved"], row["solved_within"]["≤ 0.2 s"]) == expected[name]
+        counts = [*row["solved_within"].values(), row["solved"]]
+        assert counts == sorted(counts)
+    assert rows["RRTConnect[euclidean]"]["faster"] == "-"
+    assert re.fullmatch(r"\+\d+ −\d+ of 1, p 1\.00|-", rows["RRTConnect[sv]"]["faster"])
 
 
 def test_settings_read_defaults_for_databases_that_predate_them(tmp_path):
