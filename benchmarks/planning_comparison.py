@@ -387,18 +387,20 @@ def main() -> None:
         budget = float(next(iter(settings["timelimit"])))
         validator = ", ".join(settings["motion_validator"])
         for robot, runs in sorted(problems.items()):
-            path = plot_success(runs, budget, Path(args.plot) / f"{robot}_success.png", robot)
-            print(f"wrote {path} (motions checked: {validator})")
+            note = f"motions checked: {validator}"
+            path = Path(args.plot) / f"{robot}_success.png"
+            print(f"wrote {plot_success(runs, budget, path, robot, note)} ({note})")
     if args.json:
         out = {"settings": vars(args), "summary": rows, "paired": paired, "time": timed}
         print(json.dumps(out))
 
 
-def plot_success(runs: dict, budget: float, path: Path, robot: str) -> Path:
+def plot_success(runs: dict, budget: float, path: Path, robot: str, note: str = "") -> Path:
     """One robot's success over time, every scene and set pooled, a panel per planner.
 
-    ``runs``: {(problem, planner): [Run, ...]}. SV′ solid, Euclidean dashed, prefiltered
-    dash-dot, OMPL's C++ planners dotted, as in ``sv-planning benchmark``'s plots.
+    ``runs``: {(problem, planner): [Run, ...]}; ``note`` heads the figure. SV′ solid,
+    Euclidean dashed, prefiltered dash-dot, OMPL's C++ planners dotted, as in
+    ``sv-planning benchmark``'s plots.
     """
     times: dict = {}
     for (_, name), rs in runs.items():
@@ -407,13 +409,19 @@ def plot_success(runs: dict, budget: float, path: Path, robot: str) -> Path:
     grid = np.linspace(0.0, last, 201)
     panels = [p for p in PLANNERS if any(n.partition("[")[0] == p for n in times)]
     plt = pyplot()
-    fig, axes = plt.subplots(1, len(panels), figsize=(4.5 * len(panels), 4), squeeze=False)
-    for ax, planner in zip(axes[0], panels):
+    columns = min(3, len(panels))
+    rows = -(-len(panels) // columns)
+    fig, axes = plt.subplots(rows, columns, figsize=(4.5 * columns, 4 * rows), squeeze=False)
+    for ax in axes.flat[len(panels) :]:
+        ax.axis("off")
+    for ax, planner in zip(axes.flat, panels):
         mine = {n: ts for n, ts in sorted(times.items()) if n.partition("[")[0] == planner}
         curves = {n: (grid, success_curve(ts, grid)) for n, ts in mine.items()}
         runs_each = "/".join(sorted({str(len(ts)) for ts in mine.values()}))
         draw_success(ax, curves, f"{robot}: {planner}, {runs_each} runs each")
         ax.legend(fontsize=7, loc="lower right")
+    if note:
+        fig.suptitle(note)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
