@@ -20,6 +20,7 @@ object on the last line. ``--quick``: one problem, one run, 1 s, one scene per r
 Euclidean pass keeps), ``--no-reference`` leaves out OMPL's planners, and ``--also DIR``
 adds the databases of earlier runs (same layout): cells of the same robot, scene and
 planner are pooled, so a second run with other metrics or problems joins the first.
+``--scenes`` runs other built-in scenes (such as the L-shape's ``narrow``) instead.
 ``--no-run`` only reports the ``--also`` folders; ``--plot DIR`` draws each robot's
 success over time, every scene and folder pooled, to ``DIR/ROBOT_success.png``.
 ``--workspace-resolution M`` checks motions at states between which no point of the robot
@@ -253,6 +254,7 @@ def _solved_mean(runs: list, field: str = "checks") -> float | None:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--robots", default="lshape,panda,iiwa14")
+    p.add_argument("--scenes", default=None, help="comma list instead of each robot's three")
     p.add_argument("--problems", type=int, default=5)
     p.add_argument("--runs", type=int, default=2)
     p.add_argument("--time", type=float, default=5.0)
@@ -288,7 +290,8 @@ def main() -> None:
 
     started = time.perf_counter()
     for robot in args.robots.split(","):
-        scenes = SCENES[robot][:1] if args.quick else SCENES[robot]
+        scenes = args.scenes.split(",") if args.scenes else SCENES[robot]
+        scenes = scenes[:1] if args.quick else scenes
         out = Path(args.out) / robot
         for folder in args.also:
             earlier = Path(folder) / robot / f"{robot}.db"

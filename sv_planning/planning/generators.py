@@ -12,8 +12,11 @@ a divider to another bin), ``box_pick`` (from above the box to deep inside it) a
 ``table_under_pick`` (from above a table to under its top, between its legs).
 
 For free-flying bodies (``lshape``): ``room`` (a room cluttered with boxes), ``window``
-(a wall with one window; start and goal on either side) and ``windows`` (two walls whose
-windows do not line up; start before the first, goal behind the second).
+(a wall with one window; start and goal on either side), ``windows`` (two walls whose
+windows do not line up; start before the first, goal behind the second) and ``narrow``
+(a wall whose square window, 0.46-0.52 m wide, lets the L-shape's 0.4 x 0.6 m through
+only with its long bar along the passage and its short bar in the window's plane: a
+narrow passage in orientation as much as in position).
 
 The same robot, name and seed always give the same problem. Among the valid
 configurations that meet a problem's start and goal regions, a pair whose straight line
@@ -33,8 +36,8 @@ from .scene import Box, Cylinder, Obstacle, PlanningProblem, Pose, Scene, Sphere
 
 ARM_SCENES = ("table", "shelf", "cage", "box")
 PICK_SCENES = ("bookshelf", "box_pick", "table_under_pick")
-BODY_SCENES = ("room", "window", "windows")
-_ALL = ARM_SCENES + ("room", "window") + PICK_SCENES + ("windows",)  # seeds' stream numbers
+BODY_SCENES = ("room", "window", "windows", "narrow")
+_ALL = ARM_SCENES + ("room", "window") + PICK_SCENES + ("windows", "narrow")  # seed streams
 
 
 def _is_body(robot: Robot) -> bool:
@@ -157,6 +160,13 @@ def _window(rng: np.random.Generator) -> tuple[list[Obstacle], float]:
     return _wall(x, y0, z0, rng.uniform(0.35, 0.45)), x
 
 
+def _narrow(rng: np.random.Generator) -> tuple[list[Obstacle], float]:
+    """A wall with a window a little wider than the L-shape's short bar is long."""
+    x = rng.uniform(-0.2, 0.2)
+    y0, z0 = rng.uniform(-0.4, 0.4, 2)
+    return _wall(x, y0, z0, rng.uniform(0.23, 0.26)), x
+
+
 def _windows(rng: np.random.Generator) -> tuple[list[Obstacle], float, float]:
     """Two walls 0.8-0.9 m apart whose windows are at least 0.4 m out of line."""
     x1 = rng.uniform(-0.5, -0.35)
@@ -269,8 +279,8 @@ def generate_scene(robot: Robot, name: str, seed: int = 0, redraw: int = 0) -> t
         )
     rng = np.random.default_rng([seed, _ALL.index(name)] + ([redraw] if redraw else []))
     hints: dict = {}
-    if name == "window":
-        obs, x = _window(rng)
+    if name in ("window", "narrow"):
+        obs, x = (_window if name == "window" else _narrow)(rng)
         hints = {"split_x": x}
     elif name == "windows":
         obs, before, behind = _windows(rng)
