@@ -82,6 +82,32 @@ def test_window_puts_start_and_goal_on_either_side(lshape):
     assert p.start[0] < wall_x < p.goal[0]
 
 
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_narrow_window_takes_the_l_shape_only_along_its_long_bar(lshape, seed):
+    from sv_planning.robots.lshape import centre_of_mass
+
+    p = generate_problem(lshape, "narrow", seed=seed)
+    above, below, left, right = p.scene.obstacles
+    wall_x = above.pose.position[0]
+    assert p.start[0] < wall_x < p.goal[0]
+    top = above.pose.position[2] - above.size[2] / 2
+    bottom = below.pose.position[2] + below.size[2] / 2
+    side = top - bottom
+    assert 0.46 <= side <= 0.52  # wider than the short bar (0.4), narrower than the L (0.6)
+    z0 = (top + bottom) / 2
+    y0 = (left.pose.position[1] - left.size[1] / 2 + right.pose.position[1] + right.size[1] / 2) / 2
+    checker = CollisionChecker(lshape, p.scene)
+    cx, cy = centre_of_mass()[:2]
+    # yaw -90°: the long bar (body y) along +x, the short bar (body x) across the window
+    # in y, and the short bar inside the wall's 10 cm
+    through = np.array([wall_x + cy - 0.05, y0 + (0.4 / 2 - cx), z0, -np.pi / 2, 0.0, 0.0])
+    assert checker.is_valid(through)
+    # pitch 90°: the L's face towards the passage, 0.6 m across: it does not fit
+    for dy in (-0.05, 0.0, 0.05):
+        face_on = np.array([wall_x, y0 + dy, z0, 0.0, np.pi / 2, 0.0])
+        assert not checker.is_valid(face_on)
+
+
 def test_windows_puts_start_and_goal_beyond_both_walls(lshape):
     p = generate_problem(lshape, "windows", seed=1)
     walls = sorted({o.pose.position[0] for o in p.scene.obstacles})
