@@ -114,3 +114,24 @@ def test_settings_read_defaults_for_databases_that_predate_them(tmp_path):
     assert comparison._settings(old, "motion_validator") == {"C-space 0.005"}
     assert comparison._settings(new, "sv_model") == {"fast1"}
     assert comparison._settings(new, "tree_range") == {"10%"}
+
+
+def test_a_quick_run_on_another_scene(tmp_path, capsys, monkeypatch):
+    import json
+
+    out = tmp_path / "quick"
+    log = open(tmp_path / "benchmark.log", "w")  # the benchmark's own output goes to stderr
+    monkeypatch.setattr("sys.stderr", log)
+    monkeypatch.setattr(
+        "sys.argv",
+        ["planning_comparison.py", "--quick", "--robots", "lshape", "--scenes", "narrow,room",
+         "--planners", "rrtconnect", "--metrics", "euclidean", "--no-reference",
+         "--out", str(out), "--json"],
+    )  # fmt: skip
+    comparison.main()
+    log.close()
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert "Running experiment lshape-narrow." in (tmp_path / "benchmark.log").read_text()
+    # --quick keeps the first scene given: one problem, one run
+    assert [(r["scene"], r["runs"]) for r in result["summary"]] == [("narrow", 1)]
+    assert (out / "lshape" / "lshape.db").is_file()
