@@ -251,6 +251,22 @@ def _solved_mean(runs: list, field: str = "checks") -> float | None:
     return sum(values) / len(values) if values else None
 
 
+def _check_robots_and_scenes(p: argparse.ArgumentParser, args) -> None:
+    """Refuse unknown robots, and scenes that are neither built in nor a folder, up front."""
+    from sv_planning.planning.generators import ARM_SCENES, BODY_SCENES, PICK_SCENES
+
+    for robot in args.robots.split(","):
+        if robot not in SCENES:
+            p.error(f"unknown robot {robot!r}; this comparison runs {', '.join(SCENES)}")
+        built_in = BODY_SCENES if robot == "lshape" else ARM_SCENES + PICK_SCENES
+        for scene in args.scenes.split(",") if args.scenes and not args.no_run else []:
+            if scene not in built_in and not Path(scene).is_dir():
+                p.error(
+                    f"{scene!r} is not a scene of {robot} ({', '.join(built_in)}) "
+                    "nor a folder of MoveIt problems"
+                )
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--robots", default="lshape,panda,iiwa14")
@@ -274,6 +290,7 @@ def main() -> None:
     args = p.parse_args()
     if args.quick:
         args.problems, args.runs, args.time = 1, 1, 1.0
+    _check_robots_and_scenes(p, args)
     rows = []
     problems: dict = {}  # robot -> {(problem, planner): [(solved, checks) of every run]}
     settings: dict = {k: {} for k in POOLED_ALIKE}  # parameter -> value -> its databases

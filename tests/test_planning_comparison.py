@@ -135,3 +135,21 @@ def test_a_quick_run_on_another_scene(tmp_path, capsys, monkeypatch):
     # --quick keeps the first scene given: one problem, one run
     assert [(r["scene"], r["runs"]) for r in result["summary"]] == [("narrow", 1)]
     assert (out / "lshape" / "lshape.db").is_file()
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--robots", "ur5"], "unknown robot 'ur5'"),
+        (["--robots", "lshape", "--scenes", "bookshelf"], "not a scene of lshape"),
+    ],
+)
+def test_unknown_robots_and_scenes_are_refused_up_front(
+    tmp_path, capsys, monkeypatch, args, message
+):
+    out = tmp_path / "never"
+    monkeypatch.setattr("sys.argv", ["planning_comparison.py", *args, "--out", str(out)])
+    with pytest.raises(SystemExit) as exit:
+        comparison.main()
+    assert exit.value.code == 2 and message in capsys.readouterr().err
+    assert not out.exists()
