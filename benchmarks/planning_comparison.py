@@ -253,13 +253,16 @@ def _solved_mean(runs: list, field: str = "checks") -> float | None:
 
 def _check_robots_and_scenes(p: argparse.ArgumentParser, args) -> None:
     """Refuse unknown robots, and scenes that are neither built in nor a folder, up front."""
-    from sv_planning.planning.generators import ARM_SCENES, BODY_SCENES, PICK_SCENES
-
     for robot in args.robots.split(","):
         if robot not in SCENES:
             p.error(f"unknown robot {robot!r}; this comparison runs {', '.join(SCENES)}")
-        built_in = BODY_SCENES if robot == "lshape" else ARM_SCENES + PICK_SCENES
-        for scene in args.scenes.split(",") if args.scenes and not args.no_run else []:
+        if not args.scenes or args.no_run:
+            continue
+        from sv_planning import load_robot
+        from sv_planning.planning.generators import available_scenes
+
+        built_in = available_scenes(load_robot(robot))
+        for scene in args.scenes.split(","):
             if scene not in built_in and not Path(scene).is_dir():
                 p.error(
                     f"{scene!r} is not a scene of {robot} ({', '.join(built_in)}) "
@@ -292,7 +295,7 @@ def main() -> None:
         args.problems, args.runs, args.time = 1, 1, 1.0
     _check_robots_and_scenes(p, args)
     rows = []
-    problems: dict = {}  # robot -> {(problem, planner): [(solved, checks) of every run]}
+    problems: dict = {}  # robot -> {(problem, planner): [Run of every run]}
     settings: dict = {k: {} for k in POOLED_ALIKE}  # parameter -> value -> its databases
 
     def read(robot: str, db: Path) -> None:
@@ -402,9 +405,10 @@ def main() -> None:
             paired += entries
             cells += [e["checks"] for e in entries] + [e["solved"] for e in entries]
             print(f"| {robot} | {planner} | " + " | ".join(cells) + " |")
-    timed = _time_table(problems, metrics, names, settings["timelimit"])
-    if args.plot and len(settings["timelimit"]) == 1:
-        budget = float(next(iter(settings["timelimit"])))
+    limits = settings["timelimit"]
+    budget = float(next(iter(limits))) if len(limits) == 1 else None
+    timed = _time_table(problems, metrics, names, budget) if budget else []
+    if args.plot and budget:
         validator = ", ".join(settings["motion_validator"])
         for robot, runs in sorted(problems.items()):
             note = f"motions checked: {validator}"
@@ -422,9 +426,10 @@ def plot_success(runs: dict, budget: float, path: Path, robot: str, note: str = 
     Euclidean dashed, prefiltered dash-dot, OMPL's C++ planners dotted, as in
     ``sv-planning benchmark``'s plots.
     """
-    times: dict = {}
-    for (_, name), rs in runs.items():
-        times.setdefault(name, []).extend(r.time if r.solved else math.inf for r in rs)
+    times = {
+        name: [r.time if r.solved else math.inf for r in rs]
+        for name, rs in _by_planner(runs).items()
+    }
     last = max([budget] + [t for ts in times.values() for t in ts if t < math.inf])
     grid = np.linspace(0.0, last, 201)
     panels = [p for p in PLANNERS if any(n.partition("[")[0] == p for n in times)]
@@ -449,11 +454,16 @@ def plot_success(runs: dict, budget: float, path: Path, robot: str, note: str = 
     return path
 
 
-def _time_table(problems: dict, metrics: list[str], names: dict, limits: dict) -> list[dict]:
+def _by_planner(runs: dict) -> dict:
+    """{planner: [Run, ...]}: one robot's {(problem, planner): [Run, ...]} pooled over problems."""
+    pooled: dict = {}
+    for (_, name), rs in runs.items():
+        pooled.setdefault(name, []).extend(rs)
+    return pooled
+
+
+def _time_table(problems: dict, metrics: list[str], names: dict, budget: float) -> list[dict]:
     """Print the time table (see the module's docstring); return its rows."""
-    if len(limits) != 1:
-        return []
-    budget = float(next(iter(limits)))
     shares = [f"≤ {share * budget:g} s" for share in BUDGET_SHARES]
     print("\nEach robot's scenes pooled, against the clock: runs solved within a tenth, a")
     print("quarter and half of the time limit, and in all; problems on which SV′ was faster")
@@ -466,10 +476,10 @@ def _time_table(problems: dict, metrics: list[str], names: dict, limits: dict) -
     table = []
     for robot in sorted(problems):
         mine = problems[robot]
+        pooled = _by_planner(mine)
         for planner in PLANNERS:
             for m in [*metrics, None]:
-                name = f"{planner}[{m}]" if m else planner
-                runs = [r for (_, n), rs in mine.items() if n == name for r in rs]
+                runs = pooled.get(f"{planner}[{m}]" if m else planner)
                 if not runs:
                     continue
                 paired = m not in (None, "euclidean")
