@@ -1,6 +1,12 @@
-"""Plan for the iiwa14 in a built-in shelf scene with the prefiltered SV metric.
+"""Plan for the iiwa14 in a built-in bookshelf problem the way docs/results.md recommends.
 
-python examples/plan_iiwa14_shelf.py [--model CHECKPOINT] [--time 5] [--width 64]
+A motion validator that spaces its checks by how far the arm moves (no point more than
+7 cm between checked states), the prefiltered SV′ metric of the small one-order network,
+and the RRT-Connect that backs off from a colliding step; then the same problem and
+sampler seed with Euclidean distance, for comparison.
+
+    python examples/plan_iiwa14_shelf.py [--model CHECKPOINT] [--time 5] [--width 64]
+        [--planner rrtconnectbackoff|rrt|lazyprmheaviest]
 """
 
 import argparse
@@ -10,6 +16,7 @@ from ompl import util as ou
 from sv_planning import load_robot
 from sv_planning.learn import SVModel, load_pretrained
 from sv_planning.planning import (
+    EuclideanDistance,
     PrefilterDistance,
     generate_problem,
     make_setup,
@@ -18,17 +25,27 @@ from sv_planning.planning import (
 )
 
 parser = argparse.ArgumentParser()
-parser.add_argument("--model", help="checkpoint folder (default: the pretrained iiwa14 model)")
+parser.add_argument("--model", help="checkpoint folder (default: the pretrained iiwa14 fast1)")
 parser.add_argument("--time", type=float, default=5.0)
-parser.add_argument("--width", type=int, default=64)
+parser.add_argument("--width", type=int, default=64, help="prefilter candidates per query")
+parser.add_argument(
+    "--planner",
+    default="rrtconnectbackoff",
+    choices=["rrtconnectbackoff", "rrt", "lazyprmheaviest"],
+)
 args = parser.parse_args()
 
 ou.RNG.setSeed(1)
 robot = load_robot("iiwa14")
-model = SVModel.load(args.model, robot) if args.model else load_pretrained(robot)
-ss = make_setup(robot, generate_problem(robot, "shelf", seed=0))
-planner = register_metric(ss, PrefilterDistance(model, width=args.width, robot=robot), "rrtconnect")
-status = ss.solve(args.time)
-path = ss.solution()
-print(f"{status.asString()}: {len(path)} waypoints, SV' {path_sv(model, path):.4f} m³")
-print(planner.counters)
+model = SVModel.load(args.model, robot) if args.model else load_pretrained(robot, "fast1")
+problem = generate_problem(robot, "bookshelf", seed=1)
+for metric in (PrefilterDistance(model, width=args.width, robot=robot), EuclideanDistance(robot)):
+    ss = make_setup(robot, problem, workspace_resolution=0.07)
+    planner = register_metric(ss, metric, args.planner, seed=0)
+    status = ss.solve(args.time)
+    c = planner.counters
+    line = f"{planner.getName():36} {status.asString():20} {c['collision_checks']:7} checks"
+    if ss.haveExactSolutionPath():
+        path = ss.solution()
+        line += f", {len(path)} waypoints, SV' {path_sv(model, path):.4f} m³"
+    print(line + f", {c['metric_seconds']:.2f} s in the metric")
