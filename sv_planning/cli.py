@@ -661,7 +661,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--scene",
         required=True,
         help="a MoveIt PlanningScene YAML file, or a built-in scene (arms: table, shelf, "
-        "cage, box, bookshelf, box_pick, table_under_pick; lshape: room, window, windows)",
+        "cage, box, bookshelf, box_pick, table_under_pick; lshape: room, window, windows, "
+        "narrow)",
     )
     p.add_argument("--request", help="MoveIt MotionPlanRequest YAML (start and goal)")
     p.add_argument(

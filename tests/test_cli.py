@@ -84,3 +84,15 @@ def test_literal_choices_match_the_registries():
     assert list(choices["planner"]) == list(PLANNERS)
     recipes = {a.dest: a.choices for a in sub.choices["train"]._actions if a.choices}
     assert list(recipes["recipe"]) == list(RECIPES)
+
+
+def test_plan_help_names_every_built_in_scene():
+    # like the choices above, the scene list in --scene's help is literal text
+    from sv_planning.cli import build_parser
+    from sv_planning.planning.generators import ARM_SCENES, BODY_SCENES, PICK_SCENES
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    text = next(a.help for a in sub.choices["plan"]._actions if a.dest == "scene")
+    arms, body = text.split("(arms: ")[1].rstrip(")").split("; lshape: ")
+    assert arms.split(", ") == list(ARM_SCENES + PICK_SCENES)
+    assert body.split(", ") == list(BODY_SCENES)
