@@ -1,0 +1,199 @@
+"""The README's "What SV′ buys" table, from the databases of docs/results.md's sets.
+
+    python benchmarks/goal_summary.py [--bench bench] [--plot PNG] [--json]
+
+Runs nothing: each row of :data:`ROWS` names a planner, a metric, a motion validator and,
+per robot, the benchmark sets (``BENCH/comparison-SET/ROBOT/ROBOT.db``, written by the
+``planning_comparison.py`` commands in docs/results.md) whose runs it pools. A cell gives
+the runs solved with SV′ and with Euclidean distance, and SV′'s collision checks against
+Euclidean distance's on the problems both solved (geometric mean of the ratio, 95 %
+bootstrap interval), as ``planning_comparison.py`` computes them; ✓ where SV′ solves at
+least as many runs with a ratio below 1, the goal of the planning benchmark. Databases that
+differ in validator, range, network or time limit are refused, as that script refuses to
+pool them. ``--plot`` draws the table as a PNG (a cell's colour: the checks ratio);
+``--json`` prints every cell as one JSON object on the last line. It runs no planner, so
+it has no ``--quick``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent))
+import planning_comparison as comparison  # noqa: E402
+
+ROBOTS = ("lshape", "iiwa14", "panda")
+
+#: (planner label, planner, metric, validator, {robot: set names}); a "" robot list leaves
+#: the cell empty. Sets prefixed "x" ran the workspace validator at 0.07 m, "y" and "n"
+#: OMPL's; the L-shape's Lazy PRM and PRMcomponents sets (Y, Y2, X, X2) ran the `fast`
+#: network, every other set `fast1`.
+ROWS = [
+    ("Lazy PRM, heaviest edge first", "LazyPRMheaviest", "prefilter", "OMPL's",
+     {"lshape": ["y", "y2"], "iiwa14": ["ylf", "ylfp"], "panda": ["ylf", "ylfp"]}),
+    ("Lazy PRM, heaviest edge first", "LazyPRMheaviest", "prefilter", "workspace",
+     {"lshape": ["x", "x2"], "iiwa14": ["xlf", "xlfp"], "panda": ["xlf", "xlfp"]}),
+    ("RRT", "RRT", "sv", "OMPL's",
+     {"lshape": ["yf-lshape"], "iiwa14": ["yf", "yf2"], "panda": ["yf", "yf2"]}),
+    ("RRT", "RRT", "sv", "workspace",
+     {"lshape": ["xf-lshape"], "iiwa14": ["xf", "xf2"], "panda": ["xf", "xf2"]}),
+    ("RRT", "RRT", "prefilter", "OMPL's",
+     {"lshape": ["yf-lshape", "yfp-lshape"], "iiwa14": ["yf", "yf2", "yfp", "yf2p"],
+      "panda": ["yf", "yf2", "yfp", "yf2p"]}),
+    ("RRT", "RRT", "prefilter", "workspace",
+     {"lshape": ["xf-lshape", "xfp-lshape"], "iiwa14": ["xf", "xf2", "xfp", "xf2p"],
+      "panda": ["xf", "xf2", "xfp", "xf2p"]}),
+    ("RRT-Connect backing off", "RRTConnectBackoff", "sv", "OMPL's",
+     {"lshape": ["yb-lshape", "yb2-lshape"], "iiwa14": ["yb", "yb2", "yb3", "yb4"],
+      "panda": ["yb", "yb2", "yb3", "yb4"]}),
+    ("RRT-Connect backing off", "RRTConnectBackoff", "sv", "workspace",
+     {"lshape": ["xb-lshape", "xb2-lshape"], "iiwa14": ["xb", "xb2", "xb3", "xb4"],
+      "panda": ["xb", "xb2", "xb3", "xb4"]}),
+    ("RRT-Connect backing off", "RRTConnectBackoff", "prefilter", "OMPL's",
+     {"lshape": ["yb-lshape", "yb2-lshape", "ybp-lshape"],
+      "iiwa14": ["yb", "yb2", "yb3", "yb4", "ybp"], "panda": ["yb", "yb2", "yb3", "yb4", "ybp"]}),
+    ("RRT-Connect backing off", "RRTConnectBackoff", "prefilter", "workspace",
+     {"lshape": ["xb-lshape", "xb2-lshape", "xbp-lshape"],
+      "iiwa14": ["xb", "xb2", "xb3", "xb4", "xbp"], "panda": ["xb", "xb2", "xb3", "xb4", "xbp"]}),
+    ("PRMcomponents", "PRMcomponents", "sv", "OMPL's",
+     {"lshape": ["y"], "iiwa14": ["ypf"], "panda": ["ypf"]}),
+    ("PRMcomponents", "PRMcomponents", "sv", "workspace",
+     {"lshape": ["x"], "iiwa14": ["xpf"], "panda": ["xpf"]}),
+    ("Lazy PRM, heaviest edge first, narrow passage", "LazyPRMheaviest", "prefilter", "OMPL's",
+     {"lshape": ["n", "np", "n2"]}),
+    ("Lazy PRM, heaviest edge first, narrow passage", "LazyPRMheaviest", "prefilter",
+     "workspace", {"lshape": ["xn", "xnp", "xn2"]}),
+]  # fmt: skip
+
+METRIC_NAMES = {"sv": "SV′", "prefilter": "SV′ prefiltered"}
+
+
+def _problems(bench: Path, robot: str, sets: list[str]) -> dict:
+    """{(problem, planner): [Run, ...]} pooled over the sets' databases of ``robot``.
+
+    Raises:
+        SystemExit: a database is missing, or the databases differ in a setting that
+            ``planning_comparison.py`` refuses to pool.
+    """
+    problems: dict = {}
+    seen: dict = {column: set() for column in comparison.POOLED_ALIKE}
+    for name in sets:
+        db = bench / f"comparison-{name}" / robot / f"{robot}.db"
+        if not db.is_file():
+            raise SystemExit(f"goal_summary: no {db} (run the set's command in docs/results.md)")
+        for column in seen:
+            seen[column] |= comparison._settings(db, column)
+        for key, runs in comparison._problem_runs(db).items():
+            problems.setdefault(key, []).extend(runs)
+    differ = {column: sorted(values) for column, values in seen.items() if len(values) > 1}
+    if differ:
+        raise SystemExit(f"goal_summary: {robot} sets {sets} differ in {differ}, not pooled")
+    return problems
+
+
+def _runs(problems: dict, planner: str, metric: str) -> list:
+    return [
+        r for (_, name), runs in problems.items() if name == f"{planner}[{metric}]" for r in runs
+    ]
+
+
+def cell(problems: dict, planner: str, metric: str) -> dict:
+    """Runs solved with ``metric`` and with Euclidean distance, and the paired checks ratio."""
+    mine, theirs = _runs(problems, planner, metric), _runs(problems, planner, "euclidean")
+    solved = {metric: sum(r.solved for r in mine), "euclidean": sum(r.solved for r in theirs)}
+    runs = len(mine)
+    paired = comparison._paired(problems, planner, metric)
+    match = re.match(r"(\S+)x \[(\S+), (\S+)\]", paired)
+    ratio, low, high = (float(v) for v in match.groups()) if match else (math.nan,) * 3
+    return {
+        "runs": runs,
+        "solved": solved[metric],
+        "solved_euclidean": solved["euclidean"],
+        "checks_ratio": ratio,
+        "interval": [low, high],
+        "goal": solved[metric] >= solved["euclidean"] and ratio < 1,
+    }
+
+
+def _text(c: dict | None, total: bool) -> str:
+    if c is None:
+        return ""
+    of = f" of {c['runs']}" if total else ""
+    mark = " ✓" if c["goal"] else ""
+    return f"{c['solved']} / {c['solved_euclidean']}{of}, {c['checks_ratio']:.2f}×{mark}"
+
+
+def plot(table: list[dict], path: Path) -> Path:
+    """The table as coloured cells: green where SV′ needs fewer checks, red where more."""
+    from sv_planning.benchmarking import pyplot
+
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(11, 0.42 * len(table) + 1.2))
+    cmap = plt.get_cmap("RdYlGn_r")
+    for i, row in enumerate(table):
+        for j, robot in enumerate(ROBOTS):
+            c = row["cells"].get(robot)
+            if c is None:
+                continue
+            shade = min(max((math.log(c["checks_ratio"]) / math.log(2) + 1) / 2, 0), 1)
+            ax.add_patch(plt.Rectangle((j, i), 1, 1, color=cmap(shade), alpha=0.55))
+            weight = "bold" if c["goal"] else "normal"
+            ax.text(j + 0.5, i + 0.5, _text(c, False), ha="center", va="center",
+                    fontsize=9, weight=weight)  # fmt: skip
+    ax.set_xlim(0, len(ROBOTS))
+    ax.set_ylim(len(table), 0)
+    ax.set_xticks([j + 0.5 for j in range(len(ROBOTS))], ROBOTS)
+    ax.xaxis.tick_top()
+    labels = [f"{r['planner']}; {METRIC_NAMES[r['metric']]}; {r['validator']}" for r in table]
+    ax.set_yticks([i + 0.5 for i in range(len(table))], labels, fontsize=9)
+    ax.tick_params(length=0)
+    for spine in ax.spines.values():
+        spine.set_visible(False)
+    ax.set_title(
+        "runs solved with SV′ / with Euclidean distance, SV′'s checks on the problems both\n"
+        "solved against Euclidean distance's (green: fewer, red: more; bold ✓: the goal holds)",
+        fontsize=9,
+        pad=24,
+    )
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--bench", default="bench", help="folder holding the comparison-SET folders")
+    p.add_argument("--plot", default=None, metavar="PNG", help="draw the table to this file")
+    p.add_argument("--json", action="store_true")
+    args = p.parse_args()
+    bench = Path(args.bench)
+    table = []
+    for label, planner, metric, validator, sets in ROWS:
+        cells = {
+            robot: cell(_problems(bench, robot, names), planner, metric)
+            for robot, names in sets.items()
+        }
+        table.append({"planner": label, "metric": metric, "validator": validator, "cells": cells})
+    print("| planner, metric | motion validator | " + " | ".join(ROBOTS) + " |")
+    print("|---|---|" + "---|" * len(ROBOTS))
+    for i, row in enumerate(table):
+        key = (row["planner"], row["metric"])
+        first = i == 0 or (table[i - 1]["planner"], table[i - 1]["metric"]) != key
+        name = f"{row['planner']}; {METRIC_NAMES[row['metric']]}" if first else ""
+        texts = [_text(row["cells"].get(robot), first) for robot in ROBOTS]
+        print(f"| {name} | {row['validator']} | " + " | ".join(texts) + " |")
+    if args.plot:
+        print(f"plot: {plot(table, Path(args.plot))}")
+    if args.json:
+        print(json.dumps(table))
+
+
+if __name__ == "__main__":
+    main()
