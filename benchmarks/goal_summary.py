@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import re
 import sys
 from pathlib import Path
 
@@ -29,8 +28,8 @@ import planning_comparison as comparison  # noqa: E402
 
 ROBOTS = ("lshape", "iiwa14", "panda")
 
-#: (planner label, planner, metric, validator, {robot: set names}); a "" robot list leaves
-#: the cell empty. Sets prefixed "x" ran the workspace validator at 0.07 m, "y" and "n"
+#: (planner label, planner, metric, validator, {robot: set names}); a robot left out has
+#: no cell. Sets prefixed "x" ran the workspace validator at 0.07 m, "y" and "n"
 #: OMPL's; the L-shape's Lazy PRM and PRMcomponents sets (Y, Y2, X, X2) ran the `fast`
 #: network, every other set `fast1`.
 ROWS = [
@@ -105,18 +104,16 @@ def _runs(problems: dict, planner: str, metric: str) -> list:
 def cell(problems: dict, planner: str, metric: str) -> dict:
     """Runs solved with ``metric`` and with Euclidean distance, and the paired checks ratio."""
     mine, theirs = _runs(problems, planner, metric), _runs(problems, planner, "euclidean")
-    solved = {metric: sum(r.solved for r in mine), "euclidean": sum(r.solved for r in theirs)}
-    runs = len(mine)
-    paired = comparison._paired(problems, planner, metric)
-    match = re.match(r"(\S+)x \[(\S+), (\S+)\]", paired)
-    ratio, low, high = (float(v) for v in match.groups()) if match else (math.nan,) * 3
+    solved, solved_euclidean = sum(r.solved for r in mine), sum(r.solved for r in theirs)
+    r = comparison.paired_ratio(problems, planner, metric)
+    ratio, low, high = (r.mean, r.low, r.high) if r else (math.nan,) * 3
     return {
-        "runs": runs,
-        "solved": solved[metric],
-        "solved_euclidean": solved["euclidean"],
+        "runs": len(mine),
+        "solved": solved,
+        "solved_euclidean": solved_euclidean,
         "checks_ratio": ratio,
         "interval": [low, high],
-        "goal": solved[metric] >= solved["euclidean"] and ratio < 1,
+        "goal": solved >= solved_euclidean and ratio < 1,
     }
 
 

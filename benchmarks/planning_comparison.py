@@ -163,11 +163,22 @@ def _pairs(problems: dict, planner: str, metric: str):
             yield runs, other
 
 
-def _paired(problems: dict, planner: str, metric: str, field: str = "checks") -> str:
-    """``metric`` against Euclidean on the problems both solved: geometric mean, fewer/all.
+class Ratio(NamedTuple):
+    """A paired ratio: geometric mean, its 95 % bootstrap interval, and the problem counts."""
+
+    mean: float
+    low: float
+    high: float
+    fewer: int
+    equal: int
+    problems: int
+
+
+def paired_ratio(problems: dict, planner: str, metric: str, field: str = "checks"):
+    """``metric`` against Euclidean on the problems both solved, as a :class:`Ratio`.
 
     ``field`` is the compared mean of each problem's solved runs (``checks`` or ``time``).
-    The brackets hold a 95 % bootstrap interval of the geometric mean (problems resampled).
+    The interval resamples problems. None where no problem was solved by both.
     """
     logs = []
     for runs, other in _pairs(problems, planner, metric):
@@ -175,12 +186,20 @@ def _paired(problems: dict, planner: str, metric: str, field: str = "checks") ->
         if mine is not None and theirs is not None:
             logs.append(math.log(mine / theirs))
     if not logs:
-        return "-"
-    fewer, equal = sum(v < 0 for v in logs), sum(v == 0 for v in logs)
-    ties = f" ({equal} equal)" if equal else ""
+        return None
     low, high = np.exp(_bootstrap_mean(np.array(logs)))
     mean = math.exp(sum(logs) / len(logs))
-    return f"{mean:.2f}x [{low:.2f}, {high:.2f}], {fewer}/{len(logs)}{ties}"
+    fewer, equal = sum(v < 0 for v in logs), sum(v == 0 for v in logs)
+    return Ratio(mean, float(low), float(high), fewer, equal, len(logs))
+
+
+def _paired(problems: dict, planner: str, metric: str, field: str = "checks") -> str:
+    """:func:`paired_ratio` as the tables print it: mean [interval], fewer/all (equal)."""
+    r = paired_ratio(problems, planner, metric, field)
+    if r is None:
+        return "-"
+    ties = f" ({r.equal} equal)" if r.equal else ""
+    return f"{r.mean:.2f}x [{r.low:.2f}, {r.high:.2f}], {r.fewer}/{r.problems}{ties}"
 
 
 def _bootstrap_mean(values: np.ndarray, resamples: int = 10_000) -> tuple[float, float]:
