@@ -281,11 +281,14 @@ def _runs(con: sqlite3.Connection, extra: list[str]) -> list[tuple]:
     """(scene, planner, solved, time, length, *extra) of every run.
 
     The scene is the experiment's ``scene`` parameter (its name in databases without one).
+    OMPL's statistics script writes no ``solution_length`` column when no run found a path.
     """
     ecols = {r[1] for r in con.execute("pragma table_info(experiments)")}
+    rcols = {r[1] for r in con.execute("pragma table_info(runs)")}
     scene = "e.scene" if "scene" in ecols else "e.name"
+    length = "r.solution_length" if "solution_length" in rcols else "NULL"
     query = (
-        f"select {scene}, p.name, r.solved, r.time, r.solution_length"
+        f"select {scene}, p.name, r.solved, r.time, {length}"
         + "".join(f", r.{c}" for c in extra)
         + " from runs r join experiments e on r.experimentid = e.id"
         " join plannerConfigs p on r.plannerid = p.id"

@@ -249,3 +249,29 @@ def test_benchmark_takes_the_sv_network_by_variant_or_folder(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "no pretrained 'no-such-variant' model for 'lshape'" in err and "lshape/fast" in err
     assert (out / "lshape.db").exists()  # the first run's database is still there
+
+
+def test_summary_and_plots_of_a_benchmark_that_solved_nothing(tmp_path):
+    # OMPL's statistics script writes no solution_length column when no run found a path
+    from sv_planning.benchmarking import plot, plot_success, summary
+
+    db = tmp_path / "none.db"
+    with sqlite3.connect(db) as con:
+        con.execute("create table experiments (id integer, name text, timelimit real)")
+        con.execute("create table plannerConfigs (id integer, name text)")
+        con.execute(
+            "create table runs (experimentid integer, plannerid integer, solved integer,"
+            " time real, collision_checks integer)"
+        )
+        con.execute("insert into experiments values (0, 'lshape-narrow-0', 1.0)")
+        con.execute("insert into plannerConfigs values (0, 'geometric_RRTConnect[euclidean]')")
+        con.executemany("insert into runs values (0, 0, 0, ?, 900)", [(1.01,), (1.02,)])
+    (row,) = summary(db)
+    assert (row["scene"], row["planner"], row["runs"], row["solved"]) == (
+        "lshape-narrow-0",
+        "RRTConnect[euclidean]",
+        2,
+        0,
+    )
+    assert plot(db, tmp_path / "time.png").stat().st_size > 1000
+    assert plot_success(db, tmp_path / "success.png").stat().st_size > 1000
