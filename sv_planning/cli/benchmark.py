@@ -1,0 +1,110 @@
+"""``sv-planning benchmark``: planners x metrics through ``ompl.tools.Benchmark``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from ._common import add_motion_args, add_output_args
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    """Add ``benchmark`` and its options to the subparsers ``sub``."""
+    p = sub.add_parser("benchmark", help="planners x metrics through ompl.tools.Benchmark")
+    p.add_argument("--robot", required=True, help="built-in robot name")
+    p.add_argument(
+        "--scenes",
+        nargs="+",
+        required=True,
+        help="generated scene names, or MotionBenchMaker folders (sceneNNNN + requestNNNN.yaml)",
+    )
+    p.add_argument(
+        "--planners",
+        default="prm,rrt,rrtconnect",
+        help="of prm, prmcomponents, lazyprm, lazyprmheaviest, rrt, rrtretry, rrtconnect, "
+        "rrtconnectbackoff",
+    )
+    p.add_argument("--metrics", default="sv,euclidean", help="of sv, prefilter, euclidean")
+    p.add_argument("--time", type=float, default=5.0, help="seconds per run")
+    p.add_argument("--runs", type=int, default=10, help="runs per planner and problem")
+    p.add_argument(
+        "--problems",
+        type=int,
+        default=1,
+        help="problems per generated scene, seeded --seed, --seed + 1, ... (1)",
+    )
+    p.add_argument("--out", required=True, help="folder for logs, database and plots")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--model",
+        default="fast",
+        help="the SV′ network: a pretrained variant (fast, fast1, default) or a checkpoint "
+        "folder (default: fast)",
+    )
+    add_motion_args(p, "RRT and RRT-Connect (ours and OMPL's)")
+    p.add_argument(
+        "--no-reference",
+        action="store_true",
+        help="leave out OMPL's C++ PRM and RRT-Connect",
+    )
+    add_output_args(p)
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args) -> int:
+    """Run ``sv-planning benchmark`` with the parsed ``args``; returns the exit status."""
+    import platform
+
+    from ..benchmarking import machine, plot, plot_success, run_benchmark, summary, tree_range
+
+    db = run_benchmark(
+        args.robot, args.scenes, args.planners.split(","), args.metrics.split(","), args.time,
+        args.runs, args.out, seed=args.seed, progress=not args.quiet,
+        reference=not args.no_reference, problems=args.problems,
+        workspace_resolution=args.workspace_resolution, planner_range=args.range,
+        model=args.model,
+    )  # fmt: skip
+    rows = summary(db)
+    from importlib.metadata import version
+
+    print(
+        f"\n{args.robot}: {args.problems} problem(s) per scene from seed {args.seed}, "
+        f"{args.runs} runs per planner and problem, {args.time} s each; motions checked "
+        + (
+            f"every {args.workspace_resolution:g} m of displacement; "
+            if args.workspace_resolution
+            else "at C-space steps; "
+        )
+        + f"tree planners' range {tree_range(args.range)[0]}; SV′ network {args.model}; "
+        + f"{machine()}, "
+        f"Python {platform.python_version()}, OMPL {version('ompl')}"
+    )
+    print(
+        f"{'scene':18} {'planner':22} {'solved':>7} {'time q1/med/q3 s':>22} "
+        f"{'checks':>8} {'fail %':>7} {'length':>7} {'path SV′':>9}"
+    )
+
+    def fmt(v, f):
+        return format(v, f) if v is not None else f"{'-':>{int(f.split('.')[0])}}"
+
+    for r in rows:
+        times = (
+            f"{r['time_q1']:.3f}/{r['time_median']:.3f}/{r['time_q3']:.3f}"
+            if "time_median" in r
+            else "-"
+        )
+        fail = r.get("local_failure_fraction")
+        print(
+            f"{r['scene']:18} {r['planner']:22} {r['solved']:3d}/{r['runs']:<3d} "
+            f"{times:>22} {fmt(r.get('checks_per_solved'), '8.0f')} "
+            f"{fmt(100 * fail if fail is not None else None, '7.1f')} "
+            f"{fmt(r.get('path_length'), '7.2f')} {fmt(r.get('path_sv'), '9.3f')}"
+        )
+    png = plot(db, Path(args.out) / f"{args.robot}_time.png")
+    curves = plot_success(db, Path(args.out) / f"{args.robot}_success.png")
+    print(f"\ndatabase (Planner Arena): {db}\nplots: {png}, {curves}")
+    if args.json:
+        print(json.dumps({"database": str(db), "summary": rows}))
+    return 0

@@ -1,0 +1,89 @@
+"""``sv-planning label``: a resumable dataset of labeled random motions."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+from ._common import add_label_settings, add_output_args
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    """Add ``label`` and its options to the subparsers ``sub``."""
+    p = sub.add_parser("label", help="label a dataset of random motions (resumable)")
+    p.add_argument("--robot", required=True, help="built-in robot name or URDF path")
+    p.add_argument("--pairs", type=int, required=True, help="number of motions")
+    p.add_argument("--out", required=True, help="dataset folder (created; resumed if present)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--workers", type=int, default=None, help="processes (default: all CPUs)")
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="label on this dask.distributed scheduler (tcp://host:8786) instead of local "
+        "processes; needs sv-planning[dask]",
+    )
+    p.add_argument(
+        "--device",
+        help="label in this process with the torch backend on this device (cuda, cuda:1, cpu); "
+        "the same labels as the default C kernel",
+    )
+    p.add_argument(
+        "--local-fraction", type=float, default=0.0, help="share of short motions (c2 near c1)"
+    )
+    p.add_argument(
+        "--local-scale",
+        type=float,
+        default=0.1,
+        help="short motions move each coordinate by at most this share of its range",
+    )
+    p.add_argument("--shard-size", type=int, default=1000, help="rows per shard (1000)")
+    p.add_argument(
+        "--group-size",
+        type=int,
+        default=1,
+        help="rows per shared c1: a query and its candidates (for recall@10)",
+    )
+    add_label_settings(p)
+    add_output_args(p, "no progress bar")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args) -> int:
+    """Run ``sv-planning label`` with the parsed ``args``; returns the exit status."""
+    from ..learn.dataset import DatasetSpec, build_dataset
+
+    spec = DatasetSpec(
+        robot=args.robot,
+        pairs=args.pairs,
+        seed=args.seed,
+        resolution=args.resolution,
+        steps=args.steps,
+        local_fraction=args.local_fraction,
+        local_scale=args.local_scale,
+        shard_size=args.shard_size,
+        group_size=args.group_size,
+    )
+    start = time.perf_counter()
+    manifest = build_dataset(
+        spec, args.out, workers=args.workers, progress=not args.quiet, scheduler=args.scheduler,
+        device=args.device,
+    )  # fmt: skip
+    elapsed = time.perf_counter() - start
+    print(
+        f"{args.out}: {manifest['rows']} rows in {len(manifest['shards'])} shards "
+        f"({elapsed:.1f} s this run)"
+    )
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "out": str(args.out),
+                    "rows": manifest["rows"],
+                    "shards": len(manifest["shards"]),
+                    "seconds": elapsed,
+                }
+            )
+        )
+    return 0

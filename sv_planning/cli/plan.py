@@ -1,0 +1,161 @@
+"""``sv-planning plan``: plan one problem with our OMPL planners and a metric."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from ._common import add_motion_args, add_output_args, add_robot_args, load
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    """Add ``plan`` and its options to the subparsers ``sub``."""
+    p = sub.add_parser("plan", help="plan one problem with our OMPL planners")
+    add_robot_args(p)
+    p.add_argument(
+        "--scene",
+        required=True,
+        help="a MoveIt PlanningScene YAML file, or a built-in scene (arms: table, shelf, "
+        "cage, box, bookshelf, box_pick, table_under_pick; lshape: room, window, windows, "
+        "narrow)",
+    )
+    p.add_argument("--request", help="MoveIt MotionPlanRequest YAML (start and goal)")
+    p.add_argument(
+        "--planner",
+        choices=["prm", "prmcomponents", "lazyprm", "lazyprmheaviest", "rrt", "rrtretry",
+                 "rrtconnect", "rrtconnectbackoff"],
+        default="prm",
+    )  # fmt: skip
+    p.add_argument("--metric", choices=["sv", "euclidean", "prefilter"], default="sv")
+    p.add_argument("--width", type=int, default=64, help="prefilter candidates per query (64)")
+    p.add_argument("--time", type=float, default=5.0, help="time limit in seconds (5)")
+    p.add_argument(
+        "--model",
+        help="checkpoint folder, or a pretrained variant (default, fast, fast1) of a built-in "
+        "robot (default: default)",
+    )
+    add_motion_args(p, "RRT and RRT-Connect")
+    p.add_argument("--seed", type=int, default=0, help="seed of the scene and the planner")
+    add_output_args(p, "only OMPL's errors")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args) -> int:
+    """Run ``sv-planning plan`` with the parsed ``args``; returns the exit status."""
+    from pathlib import Path
+
+    from ompl import util as ou
+
+    from ..errors import PlanningError
+    from ..learn.checkpoint import CheckpointError, load_pretrained
+    from ..planning import (
+        EuclideanDistance,
+        PrefilterDistance,
+        SVDistance,
+        generate_problem,
+        make_setup,
+        path_sv,
+        read_request,
+        read_scene,
+        register_metric,
+    )
+
+    ou.RNG.setSeed(args.seed + 1)  # before any OMPL sampler exists; OMPL refuses 0
+    ou.setLogLevel(ou.LOG_ERROR if args.quiet else ou.LOG_WARN)
+    robot = load(args)
+    if Path(args.scene).is_file():
+        if not args.request:
+            raise PlanningError(f"a scene file ({args.scene}) needs --request for start and goal")
+        scene = read_scene(args.scene)
+        start, goal = read_request(args.request, robot)
+    else:
+        problem = generate_problem(robot, args.scene, seed=args.seed)
+        scene, start, goal = problem.scene, problem.start, problem.goal
+        if args.request:
+            start, goal = read_request(args.request, robot)
+
+    from ..benchmarking import TREE_PLANNERS, load_model, tree_range, validator_name
+
+    tree_range(args.range)  # a bad range fails before the planning starts
+    if args.range is not None and args.planner not in TREE_PLANNERS:
+        raise PlanningError(f"--range is for {', '.join(TREE_PLANNERS)}, not {args.planner}")
+    model = None
+    if args.model:
+        model = load_model(robot, args.model)
+    elif args.metric != "euclidean":
+        model = load_pretrained(robot)
+    else:
+        try:  # only to report the path's SV
+            model = load_pretrained(robot)
+        except CheckpointError:
+            model = None
+    if args.metric == "euclidean":
+        metric = EuclideanDistance(robot.dof)
+    elif args.metric == "sv":
+        metric = SVDistance(model, robot)
+    else:
+        metric = PrefilterDistance(model, width=args.width, robot=robot, seed=args.seed)
+
+    ss = make_setup(
+        robot, scene, start=start, goal=goal, workspace_resolution=args.workspace_resolution
+    )
+    options = {"seed": args.seed}
+    if args.planner in TREE_PLANNERS:
+        options["range"] = tree_range(args.range, ss.getSpaceInformation())[1]
+    planner = register_metric(ss, metric, args.planner, **options)
+    begin = time.perf_counter()
+    status = ss.solve(args.time)
+    elapsed = time.perf_counter() - begin
+    if planner.last_error is not None:
+        raise planner.last_error
+    waypoints = ss.solution()
+    solved = bool(ss.haveSolutionPath())
+    exact = bool(ss.haveExactSolutionPath())
+    length = float(np.linalg.norm(np.diff(waypoints, axis=0), axis=1).sum()) if solved else None
+    sv = path_sv(model, waypoints) if (solved and model is not None) else None
+    c = planner.counters
+    result = {
+        "robot": robot.name,
+        "scene": scene.name or args.scene,
+        "planner": planner.getName(),
+        "metric": args.metric,
+        "motion_validator": validator_name(ss),
+        "status": status.asString(),
+        "solved": solved,
+        "exact": exact,
+        "time": elapsed,
+        "path_length": length,
+        "path_sv": sv,
+        "waypoints": int(len(waypoints)),
+        "collision_checks": c["collision_checks"],
+        "metric_calls": c["metric_calls"],
+        "metric_seconds": c["metric_seconds"],
+        "local_planner_attempts": c["local_attempts"],
+        "local_planner_failures": c["local_failures"],
+        "iterations": c["iterations"],
+        "graph_states": c["graph_states"],
+    }
+    print(
+        f"robot        {robot.name} ({robot.dof} DOF), scene {result['scene']} "
+        f"({len(scene)} obstacles)"
+    )
+    print(
+        f"planner      {planner.getName()}, time limit {args.time} s, seed {args.seed}, "
+        f"motions checked {result['motion_validator']}"
+    )
+    print(f"status       {result['status']} in {elapsed:.3f} s")
+    if solved:
+        sv_text = f"{sv:.4f} m³" if sv is not None else "n/a (no model)"
+        print(f"path         {len(waypoints)} waypoints, length {length:.3f}, SV' {sv_text}")
+    print(
+        f"counters     {c['collision_checks']} collision checks, {c['local_attempts']} local plans "
+        f"({c['local_failures']} failed), {c['metric_calls']} metric calls "
+        f"({c['metric_seconds'] * 1e3:.1f} ms), {c['graph_states']} states"
+    )
+    if args.json:
+        print(json.dumps(result))
+    return 0

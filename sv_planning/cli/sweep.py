@@ -1,0 +1,53 @@
+"""``sv-planning sweep``: the swept volume of one straight C-space motion."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from ..sweep import SweptVolumeLabeler
+from ._common import add_json_arg, add_label_settings, add_robot_args, load
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    """Add ``sweep`` and its options to the subparsers ``sub``."""
+    p = sub.add_parser("sweep", help="swept volume of one straight C-space motion")
+    add_robot_args(p)
+    p.add_argument("--q1", type=float, nargs="+", required=True, help="start configuration")
+    p.add_argument("--q2", type=float, nargs="+", required=True, help="end configuration")
+    add_label_settings(p)
+    add_json_arg(p)
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args) -> int:
+    """Run ``sv-planning sweep`` with the parsed ``args``; returns the exit status."""
+    robot = load(args)
+    labeler = SweptVolumeLabeler(robot, resolution=args.resolution, steps=args.steps)
+    start = time.perf_counter()
+    stats = labeler.stats(np.array(args.q1, dtype=float), np.array(args.q2, dtype=float))
+    elapsed = time.perf_counter() - start
+    cells = int(stats.cells[0])
+    volume = cells * labeler.cell_volume
+    result = {
+        "robot": robot.name,
+        "q1": list(map(float, args.q1)),
+        "q2": list(map(float, args.q2)),
+        "resolution": labeler.resolution,
+        "steps": labeler.steps,
+        "cells": cells,
+        "sv": volume,
+        "seconds": elapsed,
+    }
+    print(f"robot       {robot.name} ({robot.dof} DOF)")
+    print(f"grid        Δ = {labeler.resolution} m, N = {labeler.steps}")
+    print(f"cells       {cells}")
+    print(f"swept volume {volume:.6f} m³")
+    print(f"time        {elapsed * 1e3:.2f} ms")
+    if args.json:
+        print(json.dumps(result))
+    return 0

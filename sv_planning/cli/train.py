@@ -1,0 +1,165 @@
+"""``sv-planning train``: fit an SVNet to a dataset and save a checkpoint."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+from ..errors import SVPlanningError
+from ..robots import load_robot
+from ._common import add_output_args
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    """Add ``train`` and its options to the subparsers ``sub``."""
+    p = sub.add_parser("train", help="train an SVNet on a dataset and save a checkpoint")
+    p.add_argument("--data", required=True, help="dataset folder (from `sv-planning label`)")
+    p.add_argument("--out", required=True, help="checkpoint folder to write")
+    p.add_argument(
+        "--recipe",
+        choices=["default", "paper", "fast", "fast1"],
+        default="default",
+        help="fast1: the fast network in one order of the pair, trained on both (half the cost)",
+    )
+    p.add_argument("--hidden", help="hidden widths, e.g. 1024,512,256 (overrides the recipe)")
+    p.add_argument("--epochs", type=int, help="epochs (overrides the recipe)")
+    p.add_argument(
+        "--features",
+        choices=["pair", "midpoint", "trig", "path"],
+        help="input features (overrides the recipe)",
+    )
+    p.add_argument("--rows", type=int, help="use only the first ROWS rows")
+    p.add_argument(
+        "--rank-data",
+        help="a dataset of groups of short motions sharing their start (label --group-size)",
+    )
+    p.add_argument(
+        "--rank-weight",
+        type=float,
+        default=0.0,
+        help="weight of the ranking term on --rank-data (0: none)",
+    )
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--device", help="cpu or cuda (default: cuda when present)")
+    p.add_argument("--log-every", type=int, default=1, help="print every Nth epoch's losses")
+    add_output_args(p)
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args) -> int:
+    """Run ``sv-planning train`` with the parsed ``args``; returns the exit status."""
+    from dataclasses import replace
+
+    from ..learn.checkpoint import save_checkpoint
+    from ..learn.dataset import load_dataset
+    from ..learn.train import RECIPES, train
+
+    ds = load_dataset(args.data)
+    config = RECIPES[args.recipe]
+    changes = {"seed": args.seed}
+    if args.hidden:
+        changes["hidden"] = tuple(int(h) for h in args.hidden.split(","))
+    if args.epochs:
+        changes["epochs"] = args.epochs
+    if args.rows:
+        ds_rows = slice(0, args.rows)
+    else:
+        ds_rows = slice(None)
+    if args.features:
+        changes["features"] = args.features
+    ranking = None
+    if args.rank_data:
+        from ..learn.train import RankingSet
+
+        rank_ds = load_dataset(args.rank_data)
+        if rank_ds.manifest["robot"]["name"] != ds.manifest["robot"]["name"]:
+            raise SVPlanningError(
+                f"the ranking set {args.rank_data} is for {rank_ds.manifest['robot']['name']}, "
+                f"the training set for {ds.manifest['robot']['name']}"
+            )
+        ranking = RankingSet.from_dataset(rank_ds)
+        changes["rank_weight"] = args.rank_weight
+    elif args.rank_weight:
+        raise SVPlanningError("--rank-weight needs --rank-data (groups of short motions)")
+    config = replace(config, **changes)
+    robot = ds.manifest["robot"]
+    described = load_robot(robot["ref"])
+    # the state after every epoch: the same command, rerun after an interruption, resumes
+    from pathlib import Path
+
+    state_dir = Path(args.out) / "train-state"
+    quiet = args.quiet
+
+    def log(record):
+        if not quiet and args.log_every and record["epoch"] % args.log_every == 0:
+            from tqdm import tqdm
+
+            tqdm.write(
+                " ".join(
+                    f"{k} {v:.5g}" if isinstance(v, float) else f"{k} {v}"
+                    for k, v in record.items()
+                )
+            )
+
+    result = train(
+        ds.q1[ds_rows],
+        ds.q2[ds_rows],
+        ds.sv[ds_rows],
+        np.array(robot["lower"]),
+        np.array(robot["upper"]),
+        config,
+        device=args.device,
+        progress=not quiet,
+        log=log,
+        periodic=described.revolute_coordinates,
+        invariant=described.shift_invariant,
+        state_dir=state_dir,
+        ranking=ranking,
+    )
+    spec = ds.manifest["spec"]
+    path = save_checkpoint(
+        args.out,
+        result.net,
+        robot={k: robot[k] for k in ("name", "dof", "lower", "upper", "joint_names")},
+        label={
+            "resolution": spec["resolution"],
+            "steps": spec["steps"],
+            "labeler_version": ds.manifest["labeler_version"],
+        },
+        dataset={
+            "digest": ds.digest,
+            "rows": len(ds.sv[ds_rows]),
+            "spec": spec,
+            **(
+                {"ranking": {"digest": rank_ds.digest, "spec": rank_ds.manifest["spec"]}}
+                if ranking is not None
+                else {}
+            ),
+        },
+        training={
+            "recipe": args.recipe,
+            "config": config.to_dict(),
+            "seconds": result.seconds,
+            "best_epoch": result.best_epoch,
+            "epochs_run": len(result.history),
+            "train_rows": result.train_rows,
+            "val_rows": result.val_rows,
+            "device": str(args.device or "auto"),
+            "history": result.history,
+        },
+    )
+    import shutil
+
+    shutil.rmtree(state_dir, ignore_errors=True)
+    last = result.history[result.best_epoch - 1]
+    print(
+        f"{path}: {result.net.parameter_count()} parameters, best epoch {result.best_epoch} "
+        f"of {len(result.history)}, {result.seconds:.0f} s; "
+        + " ".join(f"{k} {v:.4g}" for k, v in last.items() if k != "epoch")
+    )
+    if args.json:
+        print(json.dumps({"checkpoint": str(path), "seconds": result.seconds, **last}))
+    return 0
