@@ -57,7 +57,7 @@ def main() -> None:
         n: load_dataset(f"{args.data}/{n}")
         for n in ("test-uniform", "test-short", "recall-uniform", "recall-short")
     }
-    robot = load_robot(tr.manifest["robot"]["ref"])
+    robot = load_robot(tr.robot_spec.without_hash())
     lower = np.array(tr.manifest["robot"]["lower"])
     upper = np.array(tr.manifest["robot"]["upper"])
     rows = 5000 if args.quick else len(tr)

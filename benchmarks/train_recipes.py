@@ -64,7 +64,7 @@ def main():
     hidden = tuple(int(h) for h in args.hidden.split(","))
     tr = load_dataset(f"{args.data}/train")
     tests = {n: load_dataset(f"{args.data}/test-{n}") for n in ("uniform", "short")}
-    robot = load_robot(tr.manifest["robot"]["ref"])
+    robot = load_robot(tr.robot_spec.without_hash())
     invariant = () if args.no_invariance else robot.shift_invariant
     lower = np.array(tr.manifest["robot"]["lower"])
     upper = np.array(tr.manifest["robot"]["upper"])

@@ -22,7 +22,7 @@ from .planning import (
     make_setup,
     register_metric,
 )
-from .robots import Robot, available_robots, load_robot
+from .robots import Robot, RobotSpec, available_robots, load_robot
 from .sweep import LABELER_VERSION, SweptVolumeLabeler
 
 __version__ = "0.1.0"
@@ -43,6 +43,7 @@ __all__ = [
     "LabelerSettingsError",
     "Robot",
     "RobotDescriptionError",
+    "RobotSpec",
     "SVPlanningError",
     "SweptVolumeLabeler",
     "UnknownRobotError",

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from .learn.checkpoint import load_pretrained
-from .robots import load_robot
+from .robots import Robot, RobotSpec, load_robot
 
 METRICS = ("sv", "euclidean", "prefilter")
 
@@ -87,8 +87,11 @@ def tree_range(spec: str | float | None, si=None) -> tuple[str, float | None]:
     return f"{value:g}%", value / 100 * si.getMaximumExtent() if si is not None else None
 
 
-def load_model(robot, model: str):
+def load_model(robot, model: str, allow_changed_robot: bool = False):
     """The SV′ network ``model`` names: a checkpoint folder, else a pretrained variant.
+
+    ``allow_changed_robot`` accepts a checkpoint whose robot's files hashed otherwise
+    (see :meth:`~sv_planning.learn.SVModel.load`).
 
     Raises:
         CheckpointError: no such variant, or a checkpoint for another robot.
@@ -97,8 +100,8 @@ def load_model(robot, model: str):
     if path.is_dir():
         from .learn.checkpoint import SVModel
 
-        return SVModel.load(path, robot)
-    return load_pretrained(robot, model)
+        return SVModel.load(path, robot, allow_changed_robot=allow_changed_robot)
+    return load_pretrained(robot, model, allow_changed_robot=allow_changed_robot)
 
 
 def run_seed(problem: str, run: int) -> int:
@@ -112,7 +115,7 @@ def run_seed(problem: str, run: int) -> int:
 
 
 def run_benchmark(
-    robot_name: str,
+    robot_name: str | RobotSpec | Robot,
     scenes: list[str],
     planners: list[str],
     metrics: list[str],
@@ -126,8 +129,13 @@ def run_benchmark(
     workspace_resolution: float | None = None,
     planner_range: str | float | None = None,
     model: str = "fast",
+    allow_changed_robot: bool = False,
 ) -> Path:
     """Benchmark every planner x metric on every problem; returns the database path.
+
+    ``robot_name`` is a built-in name, a URDF path, a :class:`~sv_planning.robots.RobotSpec`
+    or a loaded :class:`~sv_planning.robots.Robot`; logs and database are named by the
+    robot's name.
 
     ``scenes`` holds generated scene names (each giving ``problems`` problems, seeded
     ``seed``, ``seed + 1``, ...) or MotionBenchMaker-style problem folders.
@@ -169,9 +177,9 @@ def run_benchmark(
     tree_range(planner_range)
     ou.setLogLevel(ou.LOG_ERROR)
     ou.RNG.setSeed(seed + 1)
-    robot = load_robot(robot_name)
+    robot = robot_name if isinstance(robot_name, Robot) else load_robot(robot_name)
     model_name = str(model)
-    model = load_model(robot, model_name)
+    model = load_model(robot, model_name, allow_changed_robot)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     logs = []

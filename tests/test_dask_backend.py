@@ -124,6 +124,33 @@ def test_same_rows_and_manifest_as_local_backend(cluster, reference, tmp_path):
     assert not list(out.glob(".*.tmp"))
 
 
+def test_a_urdf_robot_is_rebuilt_on_the_workers_from_its_spec(client, tmp_path):
+    # the UR5 with an SRDF and package folder: nothing a worker could find by name alone
+    from sv_planning.robots import RobotSpec, example_robot_data_share
+
+    share = example_robot_data_share()
+    ur = share / "example-robot-data" / "robots" / "ur_description"
+    robot = RobotSpec(
+        urdf=str(ur / "urdf" / "ur5_robot.urdf"),
+        srdf=str(ur / "srdf" / "ur5.srdf"),
+        package_dirs=(str(share),),
+        locked_joints={"wrist_3_joint": 0.0},
+    )
+    spec = DatasetSpec(robot=robot, pairs=40, resolution=0.1, steps=4, shard_size=10)
+    on_cluster = build_dataset(spec, tmp_path / "cluster", scheduler=client, progress=False)
+    local = build_dataset(spec, tmp_path / "local", workers=1, progress=False)
+    assert on_cluster["shards"] == local["shards"]
+    assert on_cluster["spec"]["robot"]["sha256"] == local["robot"]["sha256"]
+    # a worker whose files hash otherwise refuses the shard
+    stale = DatasetSpec(**{**on_cluster["spec"], "robot": {**on_cluster["spec"]["robot"],
+                                                           "sha256": "0" * 64}})  # fmt: skip
+    from sv_planning.learn._dask import _label_task
+    from sv_planning.sweep import LABELER_VERSION
+
+    with pytest.raises(SVPlanningError, match="changed since it was described"):
+        client.submit(_label_task, stale, 0, LABELER_VERSION, pure=False).result()
+
+
 def test_started_locally_resumed_on_cluster_and_back(client, reference, tmp_path, monkeypatch):
     out = tmp_path / "d"
     real = dataset_mod.label_shard

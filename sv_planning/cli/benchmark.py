@@ -6,13 +6,19 @@ import argparse
 import json
 from pathlib import Path
 
-from ._common import add_motion_args, add_output_args
+from ._common import (
+    add_allow_changed_robot,
+    add_motion_args,
+    add_output_args,
+    add_robot_args,
+    robot_spec_of,
+)
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
     """Add ``benchmark`` and its options to the subparsers ``sub``."""
     p = sub.add_parser("benchmark", help="planners x metrics through ompl.tools.Benchmark")
-    p.add_argument("--robot", required=True, help="built-in robot name")
+    add_robot_args(p)
     p.add_argument(
         "--scenes",
         nargs="+",
@@ -42,6 +48,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
         help="the SV′ network: a pretrained variant (fast, fast1, default) or a checkpoint "
         "folder (default: fast)",
     )
+    add_allow_changed_robot(p)
     add_motion_args(p, "RRT and RRT-Connect (ours and OMPL's)")
     p.add_argument(
         "--no-reference",
@@ -60,17 +67,18 @@ def run(args) -> int:
     from ..benchmarking import machine, plot, plot_success, run_benchmark, summary, tree_range
 
     db = run_benchmark(
-        args.robot, args.scenes, args.planners.split(","), args.metrics.split(","), args.time,
-        args.runs, args.out, seed=args.seed, progress=not args.quiet,
+        robot_spec_of(args), args.scenes, args.planners.split(","), args.metrics.split(","),
+        args.time, args.runs, args.out, seed=args.seed, progress=not args.quiet,
         reference=not args.no_reference, problems=args.problems,
         workspace_resolution=args.workspace_resolution, planner_range=args.range,
-        model=args.model,
+        model=args.model, allow_changed_robot=args.allow_changed_robot,
     )  # fmt: skip
+    name = Path(db).stem  # the robot's name (--robot may be a URDF path)
     rows = summary(db)
     from importlib.metadata import version
 
     print(
-        f"\n{args.robot}: {args.problems} problem(s) per scene from seed {args.seed}, "
+        f"\n{name}: {args.problems} problem(s) per scene from seed {args.seed}, "
         f"{args.runs} runs per planner and problem, {args.time} s each; motions checked "
         + (
             f"every {args.workspace_resolution:g} m of displacement; "
@@ -102,8 +110,8 @@ def run(args) -> int:
             f"{fmt(100 * fail if fail is not None else None, '7.1f')} "
             f"{fmt(r.get('path_length'), '7.2f')} {fmt(r.get('path_sv'), '9.3f')}"
         )
-    png = plot(db, Path(args.out) / f"{args.robot}_time.png")
-    curves = plot_success(db, Path(args.out) / f"{args.robot}_success.png")
+    png = plot(db, Path(args.out) / f"{name}_time.png")
+    curves = plot_success(db, Path(args.out) / f"{name}_success.png")
     print(f"\ndatabase (Planner Arena): {db}\nplots: {png}, {curves}")
     if args.json:
         print(json.dumps({"database": str(db), "summary": rows}))

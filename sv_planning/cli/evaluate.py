@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from ._common import add_json_arg
+from ._common import add_allow_changed_robot, add_json_arg
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -20,6 +20,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument("--figures", help="folder for the Figure 3 and 4 PNGs")
     p.add_argument("--save", action="store_true", help="store the metrics in the checkpoint")
+    add_allow_changed_robot(p)
     add_json_arg(p)
     p.set_defaults(func=run)
     return p
@@ -40,6 +41,13 @@ def run(args) -> int:
         if made_for != model.robot_name:
             raise CheckpointError(
                 f"{path} holds motions of {made_for!r}; the model was made for {model.robot_name!r}"
+            )
+        labeled, trained = ds.manifest["robot"].get("sha256"), model.meta["robot"].get("sha256")
+        if labeled and trained and labeled != trained and not args.allow_changed_robot:
+            raise CheckpointError(
+                f"{path} holds motions of {made_for!r} whose files hashed to {labeled[:12]}...; "
+                f"the model was trained for files that hashed to {trained[:12]}...: the robot "
+                "changed in between (--allow-changed-robot evaluates anyway)"
             )
         datasets[name or path.rstrip("/").split("/")[-1]] = ds
     results = evaluate(model, datasets)

@@ -6,13 +6,13 @@ import argparse
 import json
 import time
 
-from ._common import add_label_settings, add_output_args
+from ._common import add_label_settings, add_output_args, add_robot_args, robot_spec_of
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
     """Add ``label`` and its options to the subparsers ``sub``."""
     p = sub.add_parser("label", help="label a dataset of random motions (resumable)")
-    p.add_argument("--robot", required=True, help="built-in robot name or URDF path")
+    add_robot_args(p)
     p.add_argument("--pairs", type=int, required=True, help="number of motions")
     p.add_argument("--out", required=True, help="dataset folder (created; resumed if present)")
     p.add_argument("--seed", type=int, default=0)
@@ -55,7 +55,7 @@ def run(args) -> int:
     from ..learn.dataset import DatasetSpec, build_dataset
 
     spec = DatasetSpec(
-        robot=args.robot,
+        robot=robot_spec_of(args),
         pairs=args.pairs,
         seed=args.seed,
         resolution=args.resolution,
@@ -71,9 +71,11 @@ def run(args) -> int:
         device=args.device,
     )  # fmt: skip
     elapsed = time.perf_counter() - start
+    robot = manifest["robot"]
     print(
         f"{args.out}: {manifest['rows']} rows in {len(manifest['shards'])} shards "
-        f"({elapsed:.1f} s this run)"
+        f"({elapsed:.1f} s this run) of {robot['name']} ({robot['dof']} DOF"
+        + (f", files sha256 {robot['sha256'][:12]}...)" if robot.get("sha256") else ")")
     )
     if args.json:
         print(
@@ -83,6 +85,7 @@ def run(args) -> int:
                     "rows": manifest["rows"],
                     "shards": len(manifest["shards"]),
                     "seconds": elapsed,
+                    "robot": manifest["spec"]["robot"],
                 }
             )
         )

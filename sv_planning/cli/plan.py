@@ -8,7 +8,13 @@ import time
 
 import numpy as np
 
-from ._common import add_motion_args, add_output_args, add_robot_args, load
+from ._common import (
+    add_allow_changed_robot,
+    add_motion_args,
+    add_output_args,
+    add_robot_args,
+    load,
+)
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -37,6 +43,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
         help="checkpoint folder, or a pretrained variant (default, fast, fast1) of a built-in "
         "robot (default: default)",
     )
+    add_allow_changed_robot(p)
     add_motion_args(p, "RRT and RRT-Connect")
     p.add_argument("--seed", type=int, default=0, help="seed of the scene and the planner")
     add_output_args(p, "only OMPL's errors")
@@ -84,13 +91,14 @@ def run(args) -> int:
     if args.range is not None and args.planner not in TREE_PLANNERS:
         raise PlanningError(f"--range is for {', '.join(TREE_PLANNERS)}, not {args.planner}")
     model = None
+    allow = args.allow_changed_robot
     if args.model:
-        model = load_model(robot, args.model)
+        model = load_model(robot, args.model, allow)
     elif args.metric != "euclidean":
-        model = load_pretrained(robot)
+        model = load_pretrained(robot, allow_changed_robot=allow)
     else:
         try:  # only to report the path's SV
-            model = load_pretrained(robot)
+            model = load_pretrained(robot, allow_changed_robot=allow)
         except CheckpointError:
             model = None
     if args.metric == "euclidean":

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import SVPlanningError
 from ..robots import load_robot
-from ._common import add_output_args
+from ._common import add_allow_changed_robot, add_output_args, add_robot_args, load
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -44,6 +44,13 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--device", help="cpu or cuda (default: cuda when present)")
     p.add_argument("--log-every", type=int, default=1, help="print every Nth epoch's losses")
+    add_robot_args(
+        p,
+        required=False,
+        robot_help="the dataset's robot, where its files are now (default: as the dataset's "
+        "manifest records it); a built-in name or a URDF path",
+    )
+    add_allow_changed_robot(p)
     add_output_args(p)
     p.set_defaults(func=run)
     return p
@@ -86,7 +93,7 @@ def run(args) -> int:
         raise SVPlanningError("--rank-weight needs --rank-data (groups of short motions)")
     config = replace(config, **changes)
     robot = ds.manifest["robot"]
-    described = load_robot(robot["ref"])
+    described, robot_spec = _robot_of(args, ds)
     # the state after every epoch: the same command, rerun after an interruption, resumes
     from pathlib import Path
 
@@ -123,7 +130,11 @@ def run(args) -> int:
     path = save_checkpoint(
         args.out,
         result.net,
-        robot={k: robot[k] for k in ("name", "dof", "lower", "upper", "joint_names")},
+        robot={
+            **{k: robot[k] for k in ("name", "dof", "lower", "upper", "joint_names")},
+            "spec": robot_spec.to_dict(),
+            "sha256": robot_spec.sha256,
+        },
         label={
             "resolution": spec["resolution"],
             "steps": spec["steps"],
@@ -163,3 +174,42 @@ def run(args) -> int:
     if args.json:
         print(json.dumps({"checkpoint": str(path), "seconds": result.seconds, **last}))
     return 0
+
+
+def _robot_of(args, ds):
+    """The dataset's robot (to read its joint kinds) and the spec the checkpoint records.
+
+    The spec keeps the hash of the files the labels were made from. Without ``--robot`` the
+    robot is rebuilt as the manifest describes it, whatever its files hold now; with it, the
+    given robot must be the dataset's (name, joints and, unless ``--allow-changed-robot``,
+    the files' hash): the way to train where the files lie elsewhere than at labeling.
+    """
+    from dataclasses import replace
+
+    from ..learn.dataset import DatasetError
+
+    labeled = ds.robot_spec
+    if args.robot is None:
+        for flag, dest in (("--srdf", "srdf"), ("--package-dir", "package_dirs")):
+            if getattr(args, dest):
+                raise SVPlanningError(f"{flag} describes a URDF robot given by --robot")
+        if args.locked_joints:
+            raise SVPlanningError("--lock-joint describes a URDF robot given by --robot")
+        return load_robot(labeled.without_hash()), labeled
+    robot = load(args)
+    record = ds.manifest["robot"]
+    if robot.name != record["name"] or list(robot.joint_names) != list(record["joint_names"]):
+        raise DatasetError(
+            f"{args.data} holds motions of {record['name']!r} (joints "
+            f"{', '.join(record['joint_names'])}), not of {robot.name!r} (joints "
+            f"{', '.join(robot.joint_names)})"
+        )
+    if labeled.sha256 is None:
+        return robot, robot.spec
+    if robot.spec.sha256 != labeled.sha256 and not args.allow_changed_robot:
+        raise DatasetError(
+            f"{args.data} was labeled for files of {robot.name!r} that hashed to "
+            f"{labeled.sha256[:12]}...; {robot.spec} hashes to {robot.spec.sha256[:12]}...: "
+            "the robot changed since (--allow-changed-robot trains anyway)"
+        )
+    return robot, replace(robot.spec, sha256=labeled.sha256)

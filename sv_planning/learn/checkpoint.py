@@ -7,14 +7,19 @@ A checkpoint is a folder::
                          training recipe and evaluation metrics
 
 ``SVModel.load(path)`` checks the JSON against the weights before building anything, and
-``SVModel.load(path, robot=...)`` also checks it was made for that robot (name, dof and
-bounds). Every problem raises :class:`CheckpointError`, a :class:`SVPlanningError`.
+``SVModel.load(path, robot=...)`` also checks it was made for that robot: its name, dof,
+bounds, locked joints and the content hash of its files (``Robot.spec.sha256``, recorded
+in the checkpoint's ``robot`` section; checkpoints that predate it are checked without).
+A robot whose files changed since training (same name, other hash) is refused unless
+``allow_changed_robot=True``. Every problem raises :class:`CheckpointError`, a
+:class:`SVPlanningError`.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -23,7 +28,7 @@ from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 
 from ..errors import SVPlanningError
-from ..robots import Robot
+from ..robots import Robot, RobotSpec
 from .model import Architecture, Normalization, NumpyMLP, SVNet
 
 FORMAT = "sv-planning-checkpoint/1"
@@ -50,7 +55,9 @@ def save_checkpoint(
     Args:
         path: the checkpoint folder.
         net: the trained network.
-        robot: ``{"name", "dof", "lower", "upper", "joint_names"}``.
+        robot: ``{"name", "dof", "lower", "upper", "joint_names"}``, and where known
+            ``"spec"`` (``RobotSpec.to_dict()``) and ``"sha256"`` (its content hash), which
+            :func:`check_robot` compares.
         label: the labels' settings, ``{"resolution", "steps", "labeler_version"}``.
         dataset: where the training data came from (manifest digest, rows, command).
         training: the recipe and its history summary.
@@ -122,14 +129,33 @@ class SVModel:
         self.dof: int = int(r["dof"])
         self.lower = np.asarray(r["lower"], dtype=np.float64)
         self.upper = np.asarray(r["upper"], dtype=np.float64)
+        self.allow_changed_robot = False
 
     def __repr__(self) -> str:
         hidden = "x".join(map(str, self.net.arch.hidden))
         return f"SVModel({self.robot_name!r}, dof={self.dof}, hidden={hidden})"
 
+    @property
+    def robot_spec(self) -> RobotSpec | None:
+        """The description of the robot the checkpoint was trained for (None if unrecorded)."""
+        spec = self.meta["robot"].get("spec")
+        return RobotSpec.from_dict(spec) if spec is not None else None
+
     @classmethod
-    def load(cls, path: str | os.PathLike, robot: Robot | None = None) -> SVModel:
+    def load(
+        cls,
+        path: str | os.PathLike,
+        robot: Robot | None = None,
+        allow_changed_robot: bool = False,
+    ) -> SVModel:
         """Load a checkpoint folder; with ``robot``, check it was made for that robot.
+
+        Args:
+            path: the checkpoint folder.
+            robot: the robot to plan for; the checkpoint must have been made for it.
+            allow_changed_robot: accept ``robot`` when only its files' content hash differs
+                from the checkpoint's (the same name, joints and bounds: an edited URDF or
+                mesh), with a warning; later checks of this model accept it too.
 
         Raises:
             CheckpointError: missing or corrupt files, weights that do not match the
@@ -150,7 +176,7 @@ class SVModel:
                 f"{path / META}: robot dof {r.get('dof')} and network dof {arch.dof} differ"
             )
         if robot is not None:
-            check_robot(meta, robot, path)
+            check_robot(meta, robot, path, allow_changed_robot)
         weights = path / WEIGHTS
         if not weights.is_file():
             raise CheckpointError(f"{path} has no {WEIGHTS}")
@@ -171,11 +197,17 @@ class SVModel:
         net.load_state_dict(state)
         if not all(torch.isfinite(v).all() for v in state.values()):
             raise CheckpointError(f"{weights} holds non-finite weights")
-        return cls(net, meta, path)
+        model = cls(net, meta, path)
+        model.allow_changed_robot = bool(allow_changed_robot)
+        return model
 
-    def check_robot(self, robot: Robot) -> None:
-        """Raise :class:`CheckpointError` unless this model was made for ``robot``."""
-        check_robot(self.meta, robot, self.path)
+    def check_robot(self, robot: Robot, allow_changed_robot: bool = False) -> None:
+        """Raise :class:`CheckpointError` unless this model was made for ``robot``.
+
+        ``allow_changed_robot`` (or the model's own, from :meth:`load`) accepts a robot
+        whose files' hash alone differs; see :func:`check_robot`.
+        """
+        check_robot(self.meta, robot, self.path, allow_changed_robot or self.allow_changed_robot)
 
     def predict(self, q1, q2) -> np.ndarray:
         """SV′ in m³ for configurations (n, M) or (M,), as a float64 array (n,).
@@ -205,8 +237,13 @@ class SVModel:
         return self.meta.get("metrics", {})
 
 
-def check_robot(meta: dict, robot: Robot, path) -> None:
-    """Raise :class:`CheckpointError` unless ``meta`` describes ``robot``."""
+def check_robot(meta: dict, robot: Robot, path, allow_changed_robot: bool = False) -> None:
+    """Raise :class:`CheckpointError` unless ``meta`` describes ``robot``.
+
+    The robot must have the checkpoint's name, dof, bounds and locked joints. Where both
+    the checkpoint and the robot record a content hash of the robot's files, the hashes
+    must agree too; with ``allow_changed_robot`` a differing hash only warns.
+    """
     r = meta["robot"]
     if r.get("name") != robot.name or int(r.get("dof", -1)) != robot.dof:
         raise CheckpointError(
@@ -221,6 +258,28 @@ def check_robot(meta: dict, robot: Robot, path) -> None:
             f"checkpoint {path} was made for other bounds of {robot.name!r}: "
             f"{r['lower']}..{r['upper']}"
         )
+    made = RobotSpec.from_dict(r["spec"]) if r.get("spec") is not None else None
+    have = robot.spec
+    if made is not None and have is not None and not (made.is_builtin or have.is_builtin):
+        if dict(made.locked_joints) != dict(have.locked_joints):
+            raise CheckpointError(
+                f"checkpoint {path} was made for {robot.name!r} with locked joints "
+                f"{dict(made.locked_joints)}, not {dict(have.locked_joints)}"
+            )
+    recorded = r.get("sha256")
+    current = have.sha256 if have is not None else None
+    if recorded and current and recorded != current:
+        message = (
+            f"checkpoint {path} was made for {robot.name!r} whose files (URDF, SRDF, meshes) "
+            f"hashed to {recorded[:12]}...; {have} hashes to {current[:12]}...: the robot "
+            "changed since training"
+        )
+        if not allow_changed_robot:
+            raise CheckpointError(
+                f"{message}; retrain on labels of this robot, or pass "
+                "allow_changed_robot=True (--allow-changed-robot) to use the checkpoint anyway"
+            )
+        warnings.warn(f"{message}; used anyway (allow_changed_robot)", stacklevel=3)
 
 
 def _as_batch(q, dof: int, what: str) -> np.ndarray:
@@ -237,13 +296,16 @@ def _as_batch(q, dof: int, what: str) -> np.ndarray:
     return arr
 
 
-def load_pretrained(robot: str | Robot, variant: str = "default") -> SVModel:
+def load_pretrained(
+    robot: str | Robot, variant: str = "default", allow_changed_robot: bool = False
+) -> SVModel:
     """The pretrained checkpoint shipped in ``models/`` for a built-in robot.
 
     Args:
         robot: ``"lshape"``, ``"iiwa14"`` or ``"panda"``, or the loaded robot.
         variant: ``"default"`` (paper-size network), ``"fast"`` (the small one) or
             ``"fast1"`` (the small one evaluated in one order of the pair: half the cost).
+        allow_changed_robot: see :meth:`SVModel.load`.
     """
     name = robot.name if isinstance(robot, Robot) else str(robot)
     path = MODELS_DIR / name / variant
@@ -254,4 +316,6 @@ def load_pretrained(robot: str | Robot, variant: str = "default") -> SVModel:
         raise CheckpointError(
             f"no pretrained {variant!r} model for {name!r}; available: {', '.join(have) or 'none'}"
         )
-    return SVModel.load(path, robot if isinstance(robot, Robot) else None)
+    return SVModel.load(
+        path, robot if isinstance(robot, Robot) else None, allow_changed_robot=allow_changed_robot
+    )

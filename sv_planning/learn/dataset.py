@@ -33,14 +33,14 @@ import tempfile
 import threading
 import warnings
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import SVPlanningError
-from ..robots import Robot, load_robot
+from ..robots import Robot, RobotSpec, load_robot, robot_spec
 from ..sweep import LABELER_VERSION, SweptVolumeLabeler
 
 if TYPE_CHECKING:
@@ -63,7 +63,10 @@ class DatasetSpec:
     """How a dataset is made; every field is recorded in its manifest.
 
     Attributes:
-        robot: a built-in robot name or a URDF path.
+        robot: the robot, a :class:`~sv_planning.robots.RobotSpec`; a built-in robot name
+            or a URDF path (a string), or a spec's ``to_dict()`` data, are taken as their
+            spec. :func:`build_dataset` records the spec with its content hash, and every
+            worker rebuilds the robot from it (and refuses files that hash otherwise).
         pairs: number of labeled motions.
         seed: the random seed; shard k draws from ``default_rng([seed, k])``.
         resolution: Δ of the labeler, metres.
@@ -76,7 +79,7 @@ class DatasetSpec:
             independent pairs.
     """
 
-    robot: str
+    robot: RobotSpec
     pairs: int
     seed: int = 0
     resolution: float = 0.025
@@ -87,6 +90,10 @@ class DatasetSpec:
     group_size: int = 1
 
     def __post_init__(self) -> None:
+        if isinstance(self.robot, dict):
+            object.__setattr__(self, "robot", RobotSpec.from_dict(self.robot))
+        else:
+            object.__setattr__(self, "robot", robot_spec(self.robot))
         if not isinstance(self.pairs, (int, np.integer)) or self.pairs < 1:
             raise DatasetError(f"pairs must be a positive integer, got {self.pairs!r}")
         if not isinstance(self.shard_size, (int, np.integer)) or self.shard_size < 1:
@@ -102,6 +109,12 @@ class DatasetSpec:
             )
         if not 0.0 < self.local_scale <= 1.0:
             raise DatasetError(f"local_scale must be in (0, 1], got {self.local_scale}")
+
+    def to_dict(self) -> dict:
+        """The spec as plain JSON data (the manifest's ``spec``); ``DatasetSpec(**d)`` reads it."""
+        out = asdict(self)
+        out["robot"] = self.robot.to_dict()
+        return out
 
     @property
     def shards(self) -> int:
@@ -176,8 +189,8 @@ def shard_name(k: int) -> str:
 _WORKER: dict = {}
 
 
-def _worker_init(robot_ref: str, resolution: float, steps: int) -> None:
-    robot = load_robot(robot_ref)
+def _worker_init(robot: RobotSpec, resolution: float, steps: int) -> None:
+    robot = load_robot(robot)
     _WORKER["labeler"] = SweptVolumeLabeler(robot, resolution=resolution, steps=steps)
 
 
@@ -225,17 +238,20 @@ def _label_shard_job(args):
 # ---- the dataset folder ----------------------------------------------------------------------
 
 
-def _robot_record(robot_ref: str, robot: Robot) -> dict:
+def _robot_record(robot: Robot) -> dict:
+    spec = robot.spec
     record = {
-        "ref": robot_ref,
+        "ref": spec.name if spec.is_builtin else spec.urdf,
         "name": robot.name,
         "dof": robot.dof,
         "joint_names": list(robot.joint_names),
         "lower": robot.lower.tolist(),
         "upper": robot.upper.tolist(),
+        "spec": spec.to_dict(),
+        "sha256": spec.sha256,
     }
-    if Path(robot_ref).is_file():
-        record["urdf_sha256"] = _checksum(Path(robot_ref))
+    if not spec.is_builtin:
+        record["urdf_sha256"] = _checksum(Path(spec.urdf))
     return record
 
 
@@ -322,13 +338,15 @@ def _build(spec, out, workers, progress, client, device=None) -> dict:
     if not os.access(out, os.W_OK):
         raise DatasetError(f"dataset folder {out} is not writable")
     robot = load_robot(spec.robot)
-    settings = asdict(spec)
+    # the spec with the content hash of the robot's files: workers refuse other files
+    spec = replace(spec, robot=robot.spec)
+    settings = spec.to_dict()
     manifest = _read_manifest(out)
     if manifest is None:
         manifest = {
             "format": FORMAT,
             "spec": settings,
-            "robot": _robot_record(spec.robot, robot),
+            "robot": _robot_record(robot),
             "labeler_version": LABELER_VERSION,
             "local_distribution": (
                 "c2 = clip(c1 + d, lower, upper), d_i ~ U(-s, s) * (upper_i - lower_i), "
@@ -449,6 +467,20 @@ def _check_same_spec(manifest: dict, settings: dict, out: Path) -> None:
         )
     defaults = {f.name: f.default for f in fields(DatasetSpec)}
     old = {**defaults, **manifest.get("spec", {})}
+    try:
+        old_robot = RobotSpec.from_dict(old["robot"])
+    except SVPlanningError as exc:
+        raise DatasetError(f"{out}/{MANIFEST} describes its robot unreadably: {exc}") from exc
+    new_robot = RobotSpec.from_dict(settings["robot"])
+    if old_robot.sha256 is None:  # a manifest from before robots were hashed: its name
+        new_robot = new_robot.without_hash()
+    elif old_robot.without_hash() == new_robot.without_hash() and old_robot != new_robot:
+        raise DatasetError(
+            f"{out} was labeled for {old_robot} whose files hashed to "
+            f"{old_robot.sha256[:12]}...; they hash to {new_robot.sha256[:12]}... now: the URDF, "
+            "SRDF or a mesh changed since; label into a new folder"
+        )
+    old["robot"], settings = old_robot.to_dict(), {**settings, "robot": new_robot.to_dict()}
     diff = {k: (old.get(k), v) for k, v in settings.items() if old.get(k) != v}
     if diff:
         parts = ", ".join(f"{k}: {a!r} there, {b!r} asked" for k, (a, b) in diff.items())
@@ -467,6 +499,16 @@ class Dataset:
 
     def __len__(self) -> int:
         return len(self.sv)
+
+    @property
+    def spec(self) -> DatasetSpec:
+        """How the dataset was made (its robot with the content hash, where recorded)."""
+        return DatasetSpec(**self.manifest["spec"])
+
+    @property
+    def robot_spec(self) -> RobotSpec:
+        """The robot the motions are of; :func:`~sv_planning.robots.load_robot` rebuilds it."""
+        return self.spec.robot
 
     @property
     def digest(self) -> str:

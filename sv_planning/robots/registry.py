@@ -3,16 +3,20 @@
 from __future__ import annotations
 
 import importlib.metadata
+import json
 import os
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 
+import coal
 import numpy as np
 import pinocchio as pin
 
 from ..errors import RobotDescriptionError, UnknownRobotError
+from . import lshape
 from .lshape import build_lshape
 from .robot import Robot
+from .spec import RobotChangedError, RobotSpec, content_hash, text_hash
 
 _DATA = Path(__file__).parent / "data"
 
@@ -54,8 +58,22 @@ def _iiwa14() -> Robot:
     return load_urdf(_DATA / "iiwa14.urdf", name="iiwa14")
 
 
+def _lshape() -> Robot:
+    robot = build_lshape()
+    # described in code: its hash covers the numbers that define its geometry and bounds
+    text = json.dumps(
+        {
+            "bars": [[lo.tolist(), hi.tolist()] for lo, hi in lshape.BARS],
+            "position_bound": lshape.POSITION_BOUND,
+            "joints": list(lshape.JOINT_NAMES),
+        }
+    )
+    robot.spec = RobotSpec(name="lshape", sha256=text_hash(text))
+    return robot
+
+
 BUILT_IN: dict[str, Callable[[], Robot]] = {
-    "lshape": build_lshape,
+    "lshape": _lshape,
     "iiwa14": _iiwa14,
     "panda": _panda,
 }
@@ -66,18 +84,76 @@ def available_robots() -> list[str]:
     return sorted(BUILT_IN)
 
 
+def robot_spec(
+    name_or_path: str | os.PathLike | RobotSpec,
+    *,
+    srdf: str | os.PathLike | None = None,
+    package_dirs: Iterable[str | os.PathLike] | None = None,
+    locked_joints: Mapping[str, float] | Iterable[str] | None = None,
+    name: str | None = None,
+) -> RobotSpec:
+    """The :class:`RobotSpec` of a built-in name or a URDF path with its options.
+
+    Takes the arguments of :func:`load_robot`; nothing is read yet (see :func:`load_robot`
+    for the errors of missing or malformed files).
+
+    Raises:
+        UnknownRobotError: a name that is not built in and no file of that name exists.
+        RobotDescriptionError: options for a built-in robot, or malformed options.
+    """
+    options = srdf is not None or package_dirs is not None or locked_joints is not None
+    if isinstance(name_or_path, RobotSpec):
+        if options or name is not None:
+            raise RobotDescriptionError(
+                f"{name_or_path} is a RobotSpec already; give srdf, package_dirs, "
+                "locked_joints and name in it"
+            )
+        return name_or_path
+    if not isinstance(name_or_path, (str, os.PathLike)):
+        raise UnknownRobotError(
+            f"a robot is a built-in name ({', '.join(available_robots())}), a URDF path or a "
+            f"RobotSpec, got {name_or_path!r}"
+        )
+    key = os.fspath(name_or_path)
+    if key in BUILT_IN:
+        if options or name not in (None, key):
+            raise RobotDescriptionError(
+                f"{key!r} is a built-in robot; srdf, package_dirs, locked_joints and name "
+                "apply to URDF paths"
+            )
+        return RobotSpec(name=key)
+    path = Path(key)
+    if path.suffix.lower() not in (".urdf", ".xml") and not path.exists():
+        raise UnknownRobotError(
+            f"unknown robot {key!r}: expected one of {', '.join(available_robots())} or a URDF path"
+        )
+    if isinstance(package_dirs, (str, os.PathLike)):
+        package_dirs = [package_dirs]
+    return RobotSpec(
+        name=name,
+        urdf=key,
+        srdf=None if srdf is None else os.fspath(srdf),
+        package_dirs=tuple(os.fspath(p) for p in (package_dirs or ())),
+        locked_joints=locked_joints,
+    )
+
+
 def load_robot(
-    name_or_path: str | os.PathLike,
+    name_or_path: str | os.PathLike | RobotSpec,
     *,
     srdf: str | os.PathLike | None = None,
     package_dirs: Iterable[str | os.PathLike] | None = None,
     locked_joints: Mapping[str, float] | Iterable[str] | None = None,
     name: str | None = None,
 ) -> Robot:
-    """Load a built-in robot by name, or a robot from a URDF file.
+    """Load a built-in robot by name, a robot from a URDF file, or one a RobotSpec describes.
+
+    The robot's :attr:`Robot.spec` describes it, with the content hash of its files.
 
     Args:
-        name_or_path: ``"lshape"``, ``"iiwa14"``, ``"panda"``, or the path of a URDF.
+        name_or_path: ``"lshape"``, ``"iiwa14"``, ``"panda"``, the path of a URDF, or a
+            :class:`RobotSpec` (with no further arguments). A spec that carries a
+            ``sha256`` must match the files it names.
         srdf: for a URDF, an SRDF whose ``disable_collisions`` pairs are removed.
         package_dirs: folders that resolve ``package://`` mesh names.
         locked_joints: joints to remove from the configuration, as ``{name: value}``,
@@ -86,25 +162,37 @@ def load_robot(
 
     Raises:
         UnknownRobotError: a name that is not built in and no file of that name exists.
-        RobotDescriptionError: a URDF/SRDF that is missing, malformed or unsupported.
+        RobotDescriptionError: a URDF/SRDF or package folder that is missing, malformed
+            or unsupported, a mesh that cannot be found, a locked joint that the URDF
+            lacks or a value outside its limits.
+        RobotChangedError: the spec's ``sha256`` differs from its files' hash now.
 
     """
-    key = os.fspath(name_or_path)
-    if key in BUILT_IN:
-        if srdf is not None or package_dirs is not None or locked_joints is not None:
-            raise RobotDescriptionError(
-                f"{key!r} is a built-in robot; srdf, package_dirs and locked_joints apply "
-                "to URDF paths"
-            )
-        return BUILT_IN[key]()
-    path = Path(key)
-    if path.suffix.lower() not in (".urdf", ".xml") and not path.exists():
-        raise UnknownRobotError(
-            f"unknown robot {key!r}: expected one of {', '.join(available_robots())} or a URDF path"
-        )
-    return load_urdf(
-        path, srdf=srdf, package_dirs=package_dirs, locked_joints=locked_joints, name=name
+    spec = robot_spec(
+        name_or_path, srdf=srdf, package_dirs=package_dirs, locked_joints=locked_joints, name=name
     )
+    if spec.is_builtin:
+        if spec.name not in BUILT_IN:
+            raise UnknownRobotError(
+                f"unknown built-in robot {spec.name!r}: expected one of "
+                f"{', '.join(available_robots())}"
+            )
+        robot = BUILT_IN[spec.name]()
+        robot.spec = RobotSpec(name=spec.name, sha256=robot.spec.sha256)
+    else:
+        robot = load_urdf(
+            spec.urdf,
+            srdf=spec.srdf,
+            package_dirs=spec.package_dirs,
+            locked_joints=dict(spec.locked_joints) or None,
+            name=spec.name,
+        )
+    if spec.sha256 is not None and robot.spec.sha256 != spec.sha256:
+        raise RobotChangedError(
+            f"the files of robot {spec} changed since it was described: its URDF, SRDF and "
+            f"meshes hashed to {spec.sha256[:12]}..., now to {robot.spec.sha256[:12]}..."
+        )
+    return robot
 
 
 def load_urdf(
@@ -119,25 +207,50 @@ def load_urdf(
     urdf = Path(urdf)
     if not urdf.is_file():
         raise RobotDescriptionError(f"URDF file not found: {urdf}")
-    dirs = [os.fspath(p) for p in (package_dirs or [])] + [os.fspath(urdf.parent)]
+    if isinstance(package_dirs, (str, os.PathLike)):
+        package_dirs = [package_dirs]
+    package_dirs = [os.fspath(p) for p in (package_dirs or [])]
+    for folder in package_dirs:
+        if not Path(folder).is_dir():
+            raise RobotDescriptionError(
+                f"package folder not found: {folder} (a folder that holds the packages the "
+                "URDF's package:// names start with)"
+            )
+    if srdf is not None:
+        srdf = Path(srdf)
+        if not srdf.is_file():
+            raise RobotDescriptionError(f"SRDF file not found: {srdf}")
+    dirs = package_dirs + [os.fspath(urdf.parent)]
     try:
         model = pin.buildModelFromUrdf(os.fspath(urdf))
         # collision geometry only: visual meshes are large and unused here
         collision = pin.buildGeomFromUrdf(model, os.fspath(urdf), pin.COLLISION, package_dirs=dirs)
     except (RuntimeError, ValueError, OSError) as exc:
-        raise RobotDescriptionError(f"cannot parse URDF {urdf}: {exc}") from exc
+        hint = (
+            "; give the folder its package:// names start in as package_dirs (--package-dir)"
+            if "could not be found" in str(exc)
+            else ""
+        )
+        raise RobotDescriptionError(f"cannot parse URDF {urdf}: {exc}{hint}") from exc
     if model.njoints <= 1:
         raise RobotDescriptionError(f"URDF {urdf} has no movable joints")
+    # the files read, for the content hash: Pinocchio's resolved mesh paths
+    files = [("urdf", urdf)] + ([("srdf", srdf)] if srdf is not None else [])
+    meshes = dict.fromkeys(
+        g.meshPath
+        for g in collision.geometryObjects
+        if isinstance(g.geometry, (coal.BVHModelBase, coal.ConvexBase))
+        and Path(g.meshPath).is_file()
+    )
+    files += [("mesh", m) for m in meshes]
 
+    locked = {}
     if locked_joints:
-        model, collision = _lock(model, collision, locked_joints, urdf)
+        model, collision, locked = _lock(model, collision, locked_joints, urdf)
 
     collision.addAllCollisionPairs()
     _remove_adjacent_pairs(model, collision)
     if srdf is not None:
-        srdf = Path(srdf)
-        if not srdf.is_file():
-            raise RobotDescriptionError(f"SRDF file not found: {srdf}")
         try:
             pin.removeCollisionPairs(model, collision, os.fspath(srdf))
         except (RuntimeError, ValueError, OSError) as exc:
@@ -159,14 +272,23 @@ def load_urdf(
             )
         lower.append(lo)
         upper.append(hi)
+    robot_name = name or model.name or urdf.stem
     return Robot(
-        name=name or model.name or urdf.stem,
+        name=robot_name,
         model=model,
         collision_model=collision,
         joint_names=tuple(joint_names),
         lower=np.array(lower),
         upper=np.array(upper),
         source=os.fspath(urdf),
+        spec=RobotSpec(
+            name=robot_name,
+            urdf=os.fspath(urdf),
+            srdf=None if srdf is None else os.fspath(srdf),
+            package_dirs=tuple(package_dirs),
+            locked_joints=tuple(locked.items()),
+            sha256=content_hash(files),
+        ),
     )
 
 
@@ -177,6 +299,7 @@ def _lock(model, collision, locked_joints, urdf):
         values = {n: None for n in locked_joints}
     q_ref = pin.neutral(model)
     ids = []
+    used = {}
     for joint_name, value in values.items():
         if not model.existJointName(joint_name):
             names = [model.names[j] for j in range(1, model.njoints)]
@@ -191,10 +314,17 @@ def _lock(model, collision, locked_joints, urdf):
             value = 0.5 * (lo + hi) if np.isfinite(lo) and np.isfinite(hi) else 0.0
         if joint.nq != 1:
             raise RobotDescriptionError(f"cannot lock {joint_name!r} at a single value")
+        lo = float(model.lowerPositionLimit[joint.idx_q])
+        hi = float(model.upperPositionLimit[joint.idx_q])
+        if np.isfinite(lo) and np.isfinite(hi) and not lo - 1e-9 <= value <= hi + 1e-9:
+            raise RobotDescriptionError(
+                f"cannot lock {joint_name!r} at {value:g}: outside its limits [{lo:g}, {hi:g}]"
+            )
         q_ref[joint.idx_q] = float(value)
+        used[joint_name] = float(value)
         ids.append(j)
     reduced, geoms = pin.buildReducedModel(model, [collision], ids, q_ref)
-    return reduced, geoms[0]
+    return reduced, geoms[0], used
 
 
 def _remove_adjacent_pairs(model: pin.Model, collision: pin.GeometryModel) -> None:

@@ -10,6 +10,7 @@ import pinocchio as pin
 
 from ..errors import ConfigurationError
 from .kinematics import ChainKinematics, compose
+from .spec import RobotSpec
 
 #: Configurations this far outside the bounds (rounding in user code) are still accepted.
 BOUNDS_TOLERANCE = 1e-9
@@ -32,6 +33,9 @@ class Robot:
         lower: lower bounds, shape (dof,).
         upper: upper bounds, shape (dof,).
         source: where the description came from (a path, or ``"built-in"``).
+        shift_invariant: coordinates along which SV does not change (the L-shape's position).
+        spec: the description :func:`load_robot` built it from, with the content hash of
+            its files; None for a robot built by hand.
 
     """
 
@@ -43,6 +47,7 @@ class Robot:
     upper: np.ndarray
     source: str = "built-in"
     shift_invariant: tuple[int, ...] = ()
+    spec: RobotSpec | None = None
     _kinematics: ChainKinematics = field(init=False, repr=False)
 
     def __post_init__(self) -> None:

@@ -1,0 +1,219 @@
+"""`RobotSpec`: a robot described as data, from which :func:`load_robot` builds it.
+
+A spec names a built-in robot, or a URDF with its optional SRDF, the folders that resolve
+its ``package://`` mesh names, and the joints locked at fixed values. It is frozen,
+hashable and JSON-serialisable (:meth:`RobotSpec.to_dict`, :meth:`RobotSpec.from_dict`),
+so datasets, checkpoints, worker processes and Dask tasks carry it instead of a bare name,
+and each of them rebuilds the same robot.
+
+The spec of a loaded robot (``Robot.spec``) also holds ``sha256``, a content hash of the
+files the robot was built from: the URDF, the SRDF and every collision mesh the URDF loads,
+as Pinocchio resolved them (the visual meshes are never read). The hash covers the files'
+bytes only, not where they lie, so a moved installation keeps its hash while an edited
+mesh changes it. A spec that carries a hash is checked against it when loaded
+(:class:`RobotChangedError`), and a checkpoint records it to tell its robot from another
+with the same joints.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import re
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+from ..errors import RobotDescriptionError
+
+_SHA256 = re.compile(r"[0-9a-f]{64}")
+
+
+class RobotChangedError(RobotDescriptionError):
+    """The files of a robot no longer match the content hash its description recorded."""
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """A built-in robot by name, or a URDF robot with its options.
+
+    Attributes:
+        name: the built-in robot's name (``"panda"``), or the name of a URDF robot (None:
+            the URDF's own robot name, filled in when loaded).
+        urdf: the URDF file, as an absolute path; None for a built-in robot.
+        srdf: an SRDF whose ``disable_collisions`` pairs are removed (absolute path).
+        package_dirs: folders that resolve ``package://`` mesh names (absolute paths).
+        locked_joints: ``(joint, value)`` pairs removed from the configuration; a value of
+            None locks the joint at the middle of its limits (the loaded robot's spec
+            records the value used).
+        sha256: the content hash of the robot's files (see the module's docstring); None
+            until the robot has been loaded.
+    """
+
+    name: str | None = None
+    urdf: str | None = None
+    srdf: str | None = None
+    package_dirs: tuple[str, ...] = ()
+    locked_joints: tuple[tuple[str, float | None], ...] = field(default=())
+    sha256: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.name is not None and (not isinstance(self.name, str) or not self.name):
+            raise RobotDescriptionError(
+                f"a robot's name must be a non-empty string, got {self.name!r}"
+            )
+        if self.urdf is None:
+            if self.name is None:
+                raise RobotDescriptionError("a robot spec needs a built-in name or a URDF path")
+            if self.srdf is not None or self.package_dirs or self.locked_joints:
+                raise RobotDescriptionError(
+                    f"{self.name!r} is a built-in robot; srdf, package_dirs and locked_joints "
+                    "apply to URDF paths"
+                )
+        else:
+            object.__setattr__(self, "urdf", _absolute(self.urdf, "urdf"))
+        if self.srdf is not None:
+            object.__setattr__(self, "srdf", _absolute(self.srdf, "srdf"))
+        if isinstance(self.package_dirs, (str, os.PathLike)):
+            raise RobotDescriptionError(
+                f"package_dirs must be a list of folders, got the single path {self.package_dirs!r}"
+            )
+        object.__setattr__(
+            self, "package_dirs", tuple(_absolute(p, "package_dirs") for p in self.package_dirs)
+        )
+        object.__setattr__(self, "locked_joints", _locked_pairs(self.locked_joints))
+        if self.sha256 is not None and not (
+            isinstance(self.sha256, str) and _SHA256.fullmatch(self.sha256)
+        ):
+            raise RobotDescriptionError(
+                f"sha256 must be 64 lowercase hex digits, got {self.sha256!r}"
+            )
+
+    @property
+    def is_builtin(self) -> bool:
+        """Whether this names a built-in robot (no URDF path)."""
+        return self.urdf is None
+
+    def without_hash(self) -> RobotSpec:
+        """The same description with no content hash (loads whatever the files hold now)."""
+        return replace(self, sha256=None)
+
+    def to_dict(self) -> dict:
+        """The spec as plain JSON data; :meth:`from_dict` reads it back."""
+        out: dict = {"name": self.name}
+        if not self.is_builtin:
+            out["urdf"] = self.urdf
+            out["srdf"] = self.srdf
+            out["package_dirs"] = list(self.package_dirs)
+            out["locked_joints"] = dict(self.locked_joints)
+        out["sha256"] = self.sha256
+        return out
+
+    @classmethod
+    def from_dict(cls, data: Mapping | str) -> RobotSpec:
+        """Read :meth:`to_dict`'s data; a plain string is a built-in name or a URDF path."""
+        if isinstance(data, (str, os.PathLike)):
+            from .registry import robot_spec
+
+            return robot_spec(data)
+        if not isinstance(data, Mapping):
+            raise RobotDescriptionError(
+                f"a robot spec is a mapping (RobotSpec.to_dict) or a name, got {data!r}"
+            )
+        known = {"name", "urdf", "srdf", "package_dirs", "locked_joints", "sha256"}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise RobotDescriptionError(
+                f"unknown robot spec fields {unknown}; expected some of {sorted(known)}"
+            )
+        return cls(**{**data, "package_dirs": tuple(data.get("package_dirs") or ())})
+
+    def __str__(self) -> str:
+        if self.is_builtin:
+            return f"{self.name} (built-in)"
+        text = f"{self.name or Path(self.urdf).stem} (URDF {self.urdf}"
+        if self.srdf:
+            text += f", SRDF {self.srdf}"
+        if self.locked_joints:
+            text += ", locked " + ", ".join(
+                f"{n}={v:g}" if v is not None else n for n, v in self.locked_joints
+            )
+        return text + ")"
+
+
+def _absolute(path, what: str) -> str:
+    if not isinstance(path, (str, os.PathLike)) or not os.fspath(path):
+        raise RobotDescriptionError(f"{what} must be a file or folder path, got {path!r}")
+    return os.path.abspath(os.fspath(path))
+
+
+def _locked_pairs(locked) -> tuple[tuple[str, float | None], ...]:
+    """``{name: value}``, ``[(name, value)]`` or ``[name]`` as a tuple of pairs."""
+    if locked is None:
+        return ()
+    if isinstance(locked, str):
+        raise RobotDescriptionError(
+            f"locked_joints must be a mapping of joint names to values, got the string {locked!r}"
+        )
+    items = locked.items() if isinstance(locked, Mapping) else locked
+    pairs = []
+    seen = set()
+    for item in items:
+        if isinstance(item, str):
+            joint, value = item, None
+        else:
+            try:
+                joint, value = item
+            except (TypeError, ValueError) as exc:
+                raise RobotDescriptionError(
+                    f"a locked joint is a name or a (name, value) pair, got {item!r}"
+                ) from exc
+        if not isinstance(joint, str) or not joint:
+            raise RobotDescriptionError(f"a locked joint's name must be a string, got {joint!r}")
+        if joint in seen:
+            raise RobotDescriptionError(f"joint {joint!r} is locked twice")
+        seen.add(joint)
+        if value is not None:
+            try:
+                value = float(value)
+            except (TypeError, ValueError) as exc:
+                raise RobotDescriptionError(
+                    f"joint {joint!r} must be locked at a number, got {value!r}"
+                ) from exc
+            if not math.isfinite(value):
+                raise RobotDescriptionError(
+                    f"joint {joint!r} must be locked at a finite value, got {value}"
+                )
+        pairs.append((joint, value))
+    return tuple(pairs)
+
+
+def file_sha256(path: str | os.PathLike) -> str:
+    """The sha256 of a file's bytes, as hex."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def content_hash(files: Iterable[tuple[str, str | os.PathLike]]) -> str:
+    """The hash of ``(role, path)`` files: their roles and bytes, in order, not their paths.
+
+    Raises:
+        RobotDescriptionError: a file that cannot be read.
+    """
+    h = hashlib.sha256()
+    for role, path in files:
+        try:
+            digest = file_sha256(path)
+        except OSError as exc:
+            raise RobotDescriptionError(f"cannot read the robot's {role} {path}: {exc}") from exc
+        h.update(f"{role} {digest}\n".encode())
+    return h.hexdigest()
+
+
+def text_hash(text: str) -> str:
+    """The hash of a built-in robot described in code (its defining numbers as text)."""
+    return hashlib.sha256(text.encode()).hexdigest()
