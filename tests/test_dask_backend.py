@@ -124,6 +124,7 @@ def test_same_rows_and_manifest_as_local_backend(cluster, reference, tmp_path):
     assert not list(out.glob(".*.tmp"))
 
 
+@pytest.mark.filterwarnings("ignore:mesh .* is not convex")
 def test_a_urdf_robot_is_rebuilt_on_the_workers_from_its_spec(client, tmp_path):
     # the UR5 with an SRDF and package folder: nothing a worker could find by name alone
     from sv_planning.robots import RobotSpec, example_robot_data_share

@@ -114,10 +114,7 @@ def test_a_ur5_checkpoint_is_refused_for_another_six_dof_robot(walk):
 
 def test_a_changed_mesh_is_refused_unless_allowed(walk, tmp_path):
     # the same URDF and name, one collision mesh swapped: only the content hash differs
-    pkg = tmp_path / "pkg"
-    meshes = pkg / "example-robot-data" / "robots" / "ur_description" / "meshes" / "ur5"
-    shutil.copytree(UR / "meshes" / "ur5" / "collision", meshes / "collision")
-    shutil.copy(UR / "meshes" / "ur3" / "collision" / "wrist3.stl", meshes / "collision")
+    pkg = _changed_ur5(tmp_path)
     changed = ["--robot", URDF, "--srdf", SRDF, "--package-dir", pkg]
     model = walk["root"] / "model"
     plan = ["plan", *changed, "--scene", "table", "--model", model, "--time", 0.5, "--quiet"]
@@ -135,6 +132,35 @@ def test_a_changed_mesh_is_refused_unless_allowed(walk, tmp_path):
     with pytest.raises(RobotChangedError, match="changed since it was described"):
         load_robot(RobotSpec(**{**robot.spec.to_dict(), "package_dirs": (str(pkg),),
                                 "sha256": load_dataset(walk["root"] / "train").robot_spec.sha256}))  # fmt: skip
+
+
+def _changed_ur5(tmp_path):
+    """A package folder whose UR5 has one collision mesh swapped (same URDF, same name)."""
+    pkg = tmp_path / "pkg"
+    meshes = pkg / "example-robot-data" / "robots" / "ur_description" / "meshes" / "ur5"
+    shutil.copytree(UR / "meshes" / "ur5" / "collision", meshes / "collision")
+    shutil.copy(UR / "meshes" / "ur3" / "collision" / "wrist3.stl", meshes / "collision")
+    return pkg
+
+
+def test_train_finds_moved_files_with_robot_and_refuses_changed_ones(walk, tmp_path):
+    tiny = ["--hidden", "8", "--epochs", 1, "--device", "cpu", "--quiet"]
+    ok("train", "--data", walk["root"] / "train", "--out", tmp_path / "m", *ROBOT, *tiny)
+    meta = json.loads((tmp_path / "m" / "checkpoint.json").read_text())
+    labeled = load_dataset(walk["root"] / "train").robot_spec
+    assert meta["robot"]["sha256"] == labeled.sha256
+    changed = ["--robot", URDF, "--srdf", SRDF, "--package-dir", _changed_ur5(tmp_path)]
+    train = ["train", "--data", walk["root"] / "train", "--out", tmp_path / "c", *changed, *tiny]
+    status, _, err = run(*train)
+    assert status == 2 and "the robot changed since" in err
+    ok(*train, "--allow-changed-robot")
+    # the checkpoint describes the robot the labels were made for
+    assert json.loads((tmp_path / "c" / "checkpoint.json").read_text())["robot"]["sha256"] == (
+        labeled.sha256
+    )
+    status, _, err = run("train", "--data", walk["root"] / "train", "--out", tmp_path / "x",
+                         "--robot", UR / "urdf" / "ur3_robot.urdf", "--package-dir", SHARE, *tiny)  # fmt: skip
+    assert status == 2 and "holds motions of 'ur5'" in err
 
 
 def test_the_ur5_collision_meshes_are_not_convex_and_the_labeler_warns():
