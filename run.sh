@@ -16,7 +16,7 @@ setup() {
     fi
     local stamp="$venv/.sv-planning-installed"
     local want
-    want=$(cat pyproject.toml sv_planning/*/*.c | sha256sum | cut -d' ' -f1)
+    want=$(cat pyproject.toml setup.py sv_planning/*.h sv_planning/*/*.c | sha256sum | cut -d' ' -f1)
     if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ] \
         || ! "$venv/bin/python" -c "import sv_planning.sweep._voxel, sv_planning.learn._mlp" 2>/dev/null; then
         echo "run.sh: installing sv-planning into $venv ..." >&2
@@ -37,7 +37,7 @@ case "$cmd" in
         ;;
     test)
         setup
-        "$venv/bin/ruff" check sv_planning tests benchmarks examples
+        "$venv/bin/ruff" check setup.py sv_planning tests benchmarks examples
         exec "$venv/bin/python" -m pytest -q "$@"
         ;;
     *)

@@ -33,7 +33,7 @@ import numpy as np  # noqa: E402
 
 import sv_planning as sv  # noqa: E402
 from sv_planning.benchmarking import machine  # noqa: E402
-from sv_planning.sweep import _voxel  # noqa: E402
+from sv_planning.sweep.labeler import _voxel  # noqa: E402
 
 PAPER_SECONDS = {"lshape": 0.46, "iiwa14": 4.06, "panda": 4.06}
 TARGET_SECONDS = {"lshape": 4.6e-3, "iiwa14": 40e-3, "panda": 40e-3}

@@ -320,15 +320,21 @@ done:
     return result;
 }
 
+#ifndef SV_MODULE
+#define SV_MODULE _mlp
+#endif
+#include "_native.h"
+
 static PyMethodDef methods[] = {
+    {"cpu_level", py_cpu_level, METH_NOARGS, "The CPU's x86-64 level: 1, 3, 4 (0: not x86-64)."},
     {"forward", py_forward, METH_VARARGS, "ReLU MLP forward pass, row by row."},
     {"predict", py_predict, METH_VARARGS, "Features, forward pass and decoding of a few pairs."},
     {NULL, NULL, 0, NULL},
 };
 
-static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_mlp", "Small-batch MLP forward.", -1, methods};
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, SV_STR(SV_MODULE), "Small-batch MLP forward.", -1, methods};
 
-PyMODINIT_FUNC PyInit__mlp(void) {
+PyMODINIT_FUNC SV_CAT(PyInit_, SV_MODULE)(void) {
     PyObject *m = PyModule_Create(&module);
     /* bytes per weight the later layers are passed in: 2 (float16) or 4 (float32) */
     if (m && PyModule_AddIntConstant(m, "weight_bytes", (long)sizeof(wt)) < 0) Py_CLEAR(m);

@@ -13,6 +13,7 @@ bounds). Every problem raises :class:`CheckpointError`, a :class:`SVPlanningErro
 
 from __future__ import annotations
 
+import importlib.resources
 import json
 import os
 from pathlib import Path
@@ -29,7 +30,24 @@ from .model import Architecture, Normalization, NumpyMLP, SVNet
 FORMAT = "sv-planning-checkpoint/1"
 WEIGHTS = "model.safetensors"
 META = "checkpoint.json"
-MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
+
+
+def _models_dir() -> Path:
+    """Where the pretrained checkpoints are: inside the installed package, else the checkout.
+
+    A wheel or a plain ``pip install .`` carries the repository's top-level ``models/`` as
+    ``sv_planning/models`` (setup.py copies it); an editable install or a source checkout on
+    ``sys.path`` reads ``models/`` beside the package.
+    """
+    packaged = importlib.resources.files("sv_planning") / "models"
+    if isinstance(packaged, Path) and packaged.is_dir():
+        return packaged
+    checkout = Path(__file__).resolve().parents[2] / "models"
+    return checkout if checkout.is_dir() else Path(str(packaged))
+
+
+#: The folder of the pretrained checkpoints, ``ROBOT/VARIANT/`` each.
+MODELS_DIR = _models_dir()
 
 
 class CheckpointError(SVPlanningError):
@@ -252,6 +270,7 @@ def load_pretrained(robot: str | Robot, variant: str = "default") -> SVModel:
             f"{p.parent.name}/{p.name}" for p in MODELS_DIR.glob("*/*") if (p / META).exists()
         )
         raise CheckpointError(
-            f"no pretrained {variant!r} model for {name!r}; available: {', '.join(have) or 'none'}"
+            f"no pretrained {variant!r} model for {name!r} in {MODELS_DIR}; "
+            f"available: {', '.join(have) or 'none'}"
         )
     return SVModel.load(path, robot if isinstance(robot, Robot) else None)

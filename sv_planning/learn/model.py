@@ -38,8 +38,11 @@ import numpy as np
 import torch
 from torch import nn
 
+from .._native import kernel
 from ..errors import SVPlanningError
-from . import _mlp
+
+#: The small-batch forward pass (_mlp.c), in the best build for this CPU.
+_mlp = kernel("sv_planning.learn._mlp")
 
 FEATURES = ("pair", "midpoint", "trig", "path")
 

@@ -515,13 +515,19 @@ done_buffers:
     return result;
 }
 
+#ifndef SV_MODULE
+#define SV_MODULE _voxel
+#endif
+#include "_native.h"
+
 static PyMethodDef methods[] = {
+    {"cpu_level", py_cpu_level, METH_NOARGS, "The CPU's x86-64 level: 1, 3, 4 (0: not x86-64)."},
     {"sweep_counts", py_sweep_counts, METH_VARARGS, "Occupied-cube counts of many motions."},
     {"sweep_grid", py_sweep_grid, METH_VARARGS, "Occupancy bitmap of one motion."},
     {NULL, NULL, 0, NULL},
 };
 
-static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_voxel",
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, SV_STR(SV_MODULE),
                                     "Column rasteriser for swept-volume labels.", -1, methods};
 
-PyMODINIT_FUNC PyInit__voxel(void) { return PyModule_Create(&module); }
+PyMODINIT_FUNC SV_CAT(PyInit_, SV_MODULE)(void) { return PyModule_Create(&module); }

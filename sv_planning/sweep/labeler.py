@@ -26,11 +26,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._native import kernel
 from ..errors import LabelerSettingsError
 from ..robots.kinematics import compose
 from ..robots.robot import Robot
-from . import _voxel
 from .shapes import Parts, pack_robot, part_mounts
+
+#: The column rasteriser (_voxel.c), in the best build for this CPU.
+_voxel = kernel("sv_planning.sweep._voxel")
 
 #: The version of the labeling semantics, recorded with every dataset.
 LABELER_VERSION = "1"
