@@ -17,14 +17,19 @@ that Planner Arena opens.
 
 from __future__ import annotations
 
+import json
+import os
 import sqlite3
+import warnings
 import zlib
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from .learn.checkpoint import load_pretrained
 from .robots import load_robot
+from .robots.robot import BoundsWarning
 
 METRICS = ("sv", "euclidean", "prefilter")
 
@@ -111,6 +116,131 @@ def run_seed(problem: str, run: int) -> int:
     return int(np.random.SeedSequence([key, int(run)]).generate_state(1)[0])
 
 
+@dataclass(frozen=True)
+class BenchmarkProblem:
+    """One problem of a benchmark, read and checked before anything is planned.
+
+    Attributes:
+        scene: the scene's name (a generated scene, or the MotionBenchMaker folder's).
+        name: the problem's name in the log file and the database's experiments.
+        seed: the generated problem's seed (the benchmark's seed for a file).
+        key: its stable name for :func:`run_seed`.
+        problem: the scene, start and goal.
+        source: where it came from: ``SCENE seed S`` or the scene file's path.
+    """
+
+    scene: str
+    name: str
+    seed: int
+    key: str
+    problem: object
+    source: str
+
+
+@dataclass(frozen=True)
+class SkippedProblem:
+    """A problem refused by :func:`read_problems`: where it came from, and why."""
+
+    source: str
+    reason: str
+
+
+@dataclass
+class BenchmarkRun:
+    """What :func:`run_benchmark` did.
+
+    Attributes:
+        database: the Planner Arena database of every finished problem.
+        logs: the ``.log`` file of each problem, in order.
+        resumed: the problems whose complete log was already there (not run again).
+        skipped: the problems refused by validation (``skip_invalid``); also listed in
+            ``OUT/skipped.json``.
+    """
+
+    database: Path
+    logs: list[Path] = field(default_factory=list)
+    resumed: list[str] = field(default_factory=list)
+    skipped: list[SkippedProblem] = field(default_factory=list)
+
+
+def read_problems(
+    robot, scenes: list[str], seed: int = 0, problems: int = 1
+) -> tuple[list[BenchmarkProblem], list[SkippedProblem]]:
+    """Read and check every problem of ``scenes``; nothing is planned.
+
+    An entry of ``scenes`` is a generated scene's name (``problems`` problems, seeds from
+    ``seed`` on) or a folder laid out as MotionBenchMaker does: ``sceneNNNN.yaml`` (MoveIt
+    PlanningScene) beside ``requestNNNN.yaml`` (MotionPlanRequest), one problem per pair.
+    A problem is refused, with its file and the reason, when its scene or request cannot be
+    read, its start or goal lies outside the joint limits by more than
+    :data:`~sv_planning.robots.robot.CLAMP_TOLERANCE` (closer ones are moved onto the limit
+    with a warning), or its start or goal is in collision.
+
+    Returns:
+        The problems that passed, and the refused ones.
+
+    Raises:
+        SceneError: an entry that is neither a folder nor a generated scene's name, or a
+            folder with no scene files.
+    """
+    from .errors import SceneError, SVPlanningError
+    from .planning import PlanningProblem, generate_problem, read_request, read_scene
+    from .planning.collision import CollisionChecker
+    from .planning.generators import available_scenes
+
+    good: list[BenchmarkProblem] = []
+    bad: list[SkippedProblem] = []
+
+    def check(problem):
+        checker = CollisionChecker(robot, problem.scene)
+        for what, q in (("start", problem.start), ("goal", problem.goal)):
+            if not checker.is_valid(q):
+                raise SceneError(f"the {what} is in collision")
+
+    for entry in scenes:
+        folder = Path(entry)
+        if not folder.is_dir():
+            if entry not in available_scenes(robot):
+                raise SceneError(
+                    f"{entry!r} is neither a problem folder nor a scene for {robot.name} "
+                    f"(scenes: {', '.join(available_scenes(robot))})"
+                )
+            for k in range(problems):
+                name = entry if problems == 1 else f"{entry}-{seed + k}"
+                source = f"{entry} seed {seed + k}"
+                try:
+                    problem = generate_problem(robot, entry, seed=seed + k)
+                    check(problem)
+                except SVPlanningError as exc:
+                    bad.append(SkippedProblem(source, str(exc)))
+                    continue
+                good.append(BenchmarkProblem(entry, name, seed + k, f"{entry}-{seed + k}",
+                                             problem, source))  # fmt: skip
+            continue
+        pairs = sorted(folder.glob("scene*.yaml"))
+        if not pairs:
+            raise SceneError(f"{folder} holds no sceneNNNN.yaml files")
+        for scene_file in pairs:
+            number = scene_file.stem.removeprefix("scene")
+            request = folder / f"request{number}.yaml"
+            try:
+                if not request.is_file():
+                    raise SceneError(f"no {request.name} beside it")
+                with warnings.catch_warnings(record=True) as moved:
+                    warnings.simplefilter("always", BoundsWarning)
+                    start, goal = read_request(request, robot)
+                for w in moved:
+                    warnings.warn(f"{request}: {w.message}", w.category, stacklevel=2)
+                problem = PlanningProblem(read_scene(scene_file), start, goal, robot.name)
+                check(problem)
+            except SVPlanningError as exc:
+                bad.append(SkippedProblem(str(scene_file), str(exc)))
+                continue
+            good.append(BenchmarkProblem(folder.name, f"{folder.name}{number}", seed,
+                                         scene_file.stem, problem, str(scene_file)))  # fmt: skip
+    return good, bad
+
+
 def run_benchmark(
     robot_name: str,
     scenes: list[str],
@@ -126,8 +256,9 @@ def run_benchmark(
     workspace_resolution: float | None = None,
     planner_range: str | float | None = None,
     model: str = "fast",
-) -> Path:
-    """Benchmark every planner x metric on every problem; returns the database path.
+    skip_invalid: bool = False,
+) -> BenchmarkRun:
+    """Benchmark every planner x metric on every problem; returns what ran and where.
 
     ``scenes`` holds generated scene names (each giving ``problems`` problems, seeded
     ``seed``, ``seed + 1``, ...) or MotionBenchMaker-style problem folders.
@@ -139,24 +270,23 @@ def run_benchmark(
     20 %), recorded as the experiment parameter ``tree_range``. ``model`` is the SV′
     network: a pretrained variant of the robot's (``"fast"``, ``"fast1"``, ``"default"``) or
     a checkpoint folder, recorded as ``sv_model``.
+
+    Every problem is read and checked first (:func:`read_problems`): a refused one stops
+    the benchmark before anything is planned, with each refused file and its reason, unless
+    ``skip_invalid`` runs the rest (the refused ones go to ``OUT/skipped.json``). Each
+    problem's log is written whole or not at all, and the database always holds every
+    finished problem, also when a later one fails or the run is interrupted. Run again with
+    the same settings into the same ``out``, it resumes: problems whose log is there are not
+    run again (``OUT/benchmark.json`` records the settings; other settings are refused).
+
+    Raises:
+        PlanningError: an unknown planner or metric, bad counts, refused problems (without
+            ``skip_invalid``), or ``out`` holding a benchmark made with other settings.
     """
     from ompl import _benchmark_statistics as stats
-    from ompl import geometric as og
-    from ompl import tools as ot
     from ompl import util as ou
 
     from .errors import PlanningError
-    from .planning import (
-        EuclideanDistance,
-        MetricPlanner,
-        PrefilterDistance,
-        PropertyRecorder,
-        SVDistance,
-        generate_problem,
-        make_planner,
-        make_setup,
-        path_sv,
-    )
 
     for name in planners:
         if name not in PLANNERS:
@@ -166,115 +296,179 @@ def run_benchmark(
             raise PlanningError(f"unknown metric {name!r}: expected {', '.join(METRICS)}")
     if problems < 1:
         raise PlanningError(f"problems must be >= 1, got {problems}")
+    if not (isinstance(runs, (int, np.integer)) and runs >= 1):
+        raise PlanningError(f"runs must be a positive integer, got {runs!r}")
+    if not (np.isfinite(time_limit) and time_limit > 0):
+        raise PlanningError(
+            f"the time limit must be a positive number of seconds, got {time_limit}"
+        )
     tree_range(planner_range)
-    ou.setLogLevel(ou.LOG_ERROR)
-    ou.RNG.setSeed(seed + 1)
+    if workspace_resolution is not None:
+        from .planning.motion import check_workspace_resolution
+
+        check_workspace_resolution(workspace_resolution)
     robot = load_robot(robot_name)
     model_name = str(model)
     model = load_model(robot, model_name)
+    todo, refused = read_problems(robot, scenes, seed, problems)
+    if refused and not skip_invalid:
+        lines = "\n".join(f"  {r.source}: {r.reason}" for r in refused)
+        raise PlanningError(
+            f"{len(refused)} of {len(todo) + len(refused)} problem(s) refused, nothing was "
+            f"planned (--skip-invalid runs the rest):\n{lines}"
+        )
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    logs = []
-    for scene, name, problem_seed, key, problem in _problems(
-        robot, scenes, seed, problems, generate_problem
-    ):
-        ss = make_setup(
-            robot,
-            problem.scene,
-            start=problem.start,
-            goal=problem.goal,
-            workspace_resolution=workspace_resolution,
-        )
-        si = ss.getSpaceInformation()
-        bench = ot.Benchmark(ss, f"{robot.name}-{name}")
-        bench.addExperimentParameter("robot", "STRING", robot.name)
-        bench.addExperimentParameter("scene", "STRING", scene)
-        bench.addExperimentParameter("problem_seed", "INTEGER", str(problem_seed))
-        bench.addExperimentParameter("motion_validator", "STRING", validator_name(ss))
-        range_spec, step = tree_range(planner_range, si)
-        bench.addExperimentParameter("tree_range", "STRING", range_spec)
-        bench.addExperimentParameter("sv_model", "STRING", model_name)
-        for metric_name in metrics:
-            for planner in planners:
-                if metric_name == "euclidean":
-                    metric = EuclideanDistance(robot.dof)
-                elif metric_name == "sv":
-                    metric = SVDistance(model, robot)
-                else:
-                    metric = PrefilterDistance(model, robot=robot, seed=seed)
-                options = {"range": step} if planner in TREE_PLANNERS else {}
-                bench.addPlanner(make_planner(planner, si, metric, **options))
-        if reference:
-            bench.addPlanner(og.PRM(si))
-            connect = og.RRTConnect(si)  # the bindings have no og.LazyPRM
-            connect.setRange(step)
-            bench.addPlanner(connect)
+    settings = {
+        "robot": robot.name, "scenes": [str(s) for s in scenes], "planners": list(planners),
+        "metrics": list(metrics), "time_limit": float(time_limit), "runs": int(runs),
+        "seed": int(seed), "reference": bool(reference), "problems": int(problems),
+        "workspace_resolution": workspace_resolution, "tree_range": planner_range,
+        "sv_model": model_name,
+    }  # fmt: skip
+    _claim(out, settings)
+    skipped_file = out / "skipped.json"
+    if refused:
+        _write_atomic(skipped_file, json.dumps([asdict(r) for r in refused], indent=1) + "\n")
+    else:
+        skipped_file.unlink(missing_ok=True)
 
-        hook: dict = {}
-
-        def add_path_sv(planner, run, hook=hook):
-            recorded = hook["recorder"].runs.get(planner.getName())
-            solution = getattr(planner, "last_solution", None)
-            if recorded and solution is not None and not solution[1]:
-                recorded[-1]["path sv REAL"] = f"{path_sv(model, solution[0]):.6f}"
-
-        hook["recorder"] = recorder = PropertyRecorder(bench, then=add_path_sv)
-        # common random numbers: run r of every one of our planners on this problem draws
-        # its samples from run_seed(problem, r), whatever its metric, so metrics are
-        # compared on the same samples; OMPL's C++ planners draw from OMPL's RNG
-        started: dict[str, int] = {}
-
-        def same_samples(planner, key=key, started=started):
-            if isinstance(planner, MetricPlanner):
-                r = started[planner.getName()] = started.get(planner.getName(), -1) + 1
-                planner.reseed(run_seed(key, r))
-
-        bench.setPreRunEvent(same_samples)
-        request = ot.Request(float(time_limit), 4096.0, int(runs))
-        request.displayProgress = progress
-        request.saveConsoleOutput = False
-        bench.benchmark(request)
-        log = out / f"{robot.name}-{name}.log"
-        bench.saveResultsToFile(str(log))
-        recorder.merge(log)
-        logs.append(str(log))
-    db = out / f"{robot.name}.db"
-    db.unlink(missing_ok=True)
-    stats.readBenchmarkLog(str(db), logs, moveitformat=False)
-    return db
+    ou.setLogLevel(ou.LOG_ERROR)
+    ou.RNG.setSeed(seed + 1)
+    result = BenchmarkRun(out / f"{robot.name}.db", skipped=refused)
+    finished: list[Path] = []
+    try:
+        for item in todo:
+            log = out / f"{robot.name}-{item.name}.log"
+            if log.is_file():  # written whole, by an earlier run with these settings
+                result.resumed.append(item.name)
+                finished.append(log)
+                continue
+            _benchmark_problem(
+                item, log, robot, model, model_name, planners, metrics, time_limit, runs,
+                seed, progress, reference, workspace_resolution, planner_range,
+            )  # fmt: skip
+            finished.append(log)
+    finally:
+        if finished:
+            partial = result.database.with_suffix(".db.partial")
+            partial.unlink(missing_ok=True)
+            stats.readBenchmarkLog(str(partial), [str(f) for f in finished], moveitformat=False)
+            os.replace(partial, result.database)
+    result.logs = finished
+    return result
 
 
-def _problems(robot, scenes, seed, problems, generate_problem):
-    """(scene, problem name, seed, key, PlanningProblem) for each problem of ``scenes``.
+def _benchmark_problem(
+    item, log, robot, model, model_name, planners, metrics, time_limit, runs, seed, progress,
+    reference, workspace_resolution, planner_range,
+) -> None:  # fmt: skip
+    """Run one problem's ``ot.Benchmark`` and write its log (whole, or not at all)."""
+    from ompl import geometric as og
+    from ompl import tools as ot
 
-    ``key`` names the problem whatever else the benchmark runs (see :func:`run_seed`).
+    from .planning import (
+        EuclideanDistance,
+        MetricPlanner,
+        PrefilterDistance,
+        PropertyRecorder,
+        SVDistance,
+        make_planner,
+        make_setup,
+        path_sv,
+    )
 
-    An entry is a generated scene's name (``problems`` problems, seeds from ``seed`` on),
-    or a folder laid out as MotionBenchMaker does: ``sceneNNNN.yaml`` (MoveIt
-    PlanningScene) beside ``requestNNNN.yaml`` (MotionPlanRequest), one problem per pair.
-    """
-    from .errors import SceneError
-    from .planning import PlanningProblem, read_request, read_scene
+    problem = item.problem
+    ss = make_setup(
+        robot,
+        problem.scene,
+        start=problem.start,
+        goal=problem.goal,
+        workspace_resolution=workspace_resolution,
+    )
+    si = ss.getSpaceInformation()
+    bench = ot.Benchmark(ss, f"{robot.name}-{item.name}")
+    bench.addExperimentParameter("robot", "STRING", robot.name)
+    bench.addExperimentParameter("scene", "STRING", item.scene)
+    bench.addExperimentParameter("problem_seed", "INTEGER", str(item.seed))
+    bench.addExperimentParameter("motion_validator", "STRING", validator_name(ss))
+    range_spec, step = tree_range(planner_range, si)
+    bench.addExperimentParameter("tree_range", "STRING", range_spec)
+    bench.addExperimentParameter("sv_model", "STRING", model_name)
+    for metric_name in metrics:
+        for planner in planners:
+            if metric_name == "euclidean":
+                metric = EuclideanDistance(robot.dof)
+            elif metric_name == "sv":
+                metric = SVDistance(model, robot)
+            else:
+                metric = PrefilterDistance(model, robot=robot, seed=seed)
+            options = {"range": step} if planner in TREE_PLANNERS else {}
+            bench.addPlanner(make_planner(planner, si, metric, **options))
+    if reference:
+        bench.addPlanner(og.PRM(si))
+        connect = og.RRTConnect(si)  # the bindings have no og.LazyPRM
+        connect.setRange(step)
+        bench.addPlanner(connect)
 
-    for entry in scenes:
-        folder = Path(entry)
-        if not folder.is_dir():
-            for k in range(problems):
-                name = entry if problems == 1 else f"{entry}-{seed + k}"
-                problem = generate_problem(robot, entry, seed=seed + k)
-                yield entry, name, seed + k, f"{entry}-{seed + k}", problem
-            continue
-        pairs = sorted(folder.glob("scene*.yaml"))
-        if not pairs:
-            raise SceneError(f"{folder} holds no sceneNNNN.yaml files")
-        for scene_file in pairs:
-            number = scene_file.stem.removeprefix("scene")
-            request = folder / f"request{number}.yaml"
-            if not request.is_file():
-                raise SceneError(f"{scene_file} has no {request.name} beside it")
-            start, goal = read_request(request, robot)
-            problem = PlanningProblem(read_scene(scene_file), start, goal, robot.name)
-            yield folder.name, f"{folder.name}{number}", seed, scene_file.stem, problem
+    hook: dict = {}
+
+    def add_path_sv(planner, run, hook=hook):
+        recorded = hook["recorder"].runs.get(planner.getName())
+        solution = getattr(planner, "last_solution", None)
+        if recorded and solution is not None and not solution[1]:
+            recorded[-1]["path sv REAL"] = f"{path_sv(model, solution[0]):.6f}"
+
+    hook["recorder"] = recorder = PropertyRecorder(bench, then=add_path_sv)
+    # common random numbers: run r of every one of our planners on this problem draws
+    # its samples from run_seed(problem, r), whatever its metric, so metrics are
+    # compared on the same samples; OMPL's C++ planners draw from OMPL's RNG
+    started: dict[str, int] = {}
+
+    def same_samples(planner, key=item.key, started=started):
+        if isinstance(planner, MetricPlanner):
+            r = started[planner.getName()] = started.get(planner.getName(), -1) + 1
+            planner.reseed(run_seed(key, r))
+
+    bench.setPreRunEvent(same_samples)
+    request = ot.Request(float(time_limit), 4096.0, int(runs))
+    request.displayProgress = progress
+    request.saveConsoleOutput = False
+    bench.benchmark(request)
+    partial = log.with_suffix(".log.partial")
+    bench.saveResultsToFile(str(partial))
+    recorder.merge(partial)
+    os.replace(partial, log)
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_suffix(path.suffix + ".partial")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def _claim(out: Path, settings: dict) -> None:
+    """Record the benchmark's settings in ``out``, or refuse a folder made with others."""
+    from .errors import PlanningError
+
+    path = out / "benchmark.json"
+    settings = json.loads(json.dumps(settings))  # as they read back
+    if path.is_file():
+        try:
+            old = json.loads(path.read_text())
+        except (OSError, ValueError) as exc:
+            raise PlanningError(
+                f"{path} is unreadable ({exc}); remove it or use another --out"
+            ) from None
+        diff = {k: (old.get(k), v) for k, v in settings.items() if old.get(k) != v}
+        if diff:
+            parts = "; ".join(f"{k}: {a!r} there, {b!r} now" for k, (a, b) in diff.items())
+            raise PlanningError(
+                f"{out} holds a benchmark made with other settings ({parts}); "
+                "use another --out, or remove its files to start afresh"
+            )
+        return
+    _write_atomic(path, json.dumps(settings, indent=1) + "\n")
 
 
 def _runs(con: sqlite3.Connection, extra: list[str]) -> list[tuple]:

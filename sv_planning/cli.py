@@ -434,13 +434,14 @@ def _cmd_benchmark(args) -> int:
 
     from .benchmarking import machine, plot, plot_success, run_benchmark, summary, tree_range
 
-    db = run_benchmark(
+    run = run_benchmark(
         args.robot, args.scenes, args.planners.split(","), args.metrics.split(","), args.time,
         args.runs, args.out, seed=args.seed, progress=not args.quiet,
         reference=not args.no_reference, problems=args.problems,
         workspace_resolution=args.workspace_resolution, planner_range=args.range,
-        model=args.model,
+        model=args.model, skip_invalid=args.skip_invalid,
     )  # fmt: skip
+    db = run.database
     rows = summary(db)
     from importlib.metadata import version
 
@@ -477,11 +478,20 @@ def _cmd_benchmark(args) -> int:
             f"{fmt(100 * fail if fail is not None else None, '7.1f')} "
             f"{fmt(r.get('path_length'), '7.2f')} {fmt(r.get('path_sv'), '9.3f')}"
         )
+    if run.resumed:
+        print(f"\nresumed: {len(run.resumed)} problem(s) whose log was there were not run again")
+    if run.skipped:
+        listed = Path(args.out) / "skipped.json"
+        print(f"\nskipped: {len(run.skipped)} problem(s) refused (listed in {listed})")
+        for item in run.skipped:
+            print(f"  {item.source}: {item.reason}")
     png = plot(db, Path(args.out) / f"{args.robot}_time.png")
     curves = plot_success(db, Path(args.out) / f"{args.robot}_success.png")
     print(f"\ndatabase (Planner Arena): {db}\nplots: {png}, {curves}")
     if args.json:
-        print(json.dumps({"database": str(db), "summary": rows}))
+        skipped = [{"problem": k.source, "reason": k.reason} for k in run.skipped]
+        print(json.dumps({"database": str(db), "summary": rows, "resumed": run.resumed,
+                          "skipped": skipped}))  # fmt: skip
     return 0
 
 
@@ -640,6 +650,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--no-reference",
         action="store_true",
         help="leave out OMPL's C++ PRM and RRT-Connect",
+    )
+    p.add_argument(
+        "--skip-invalid",
+        action="store_true",
+        help="run the problems that pass validation and list the refused ones (default: "
+        "refuse the benchmark when any problem is invalid)",
     )
     p.add_argument("--quiet", action="store_true")
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")

@@ -145,6 +145,17 @@ def _check_order(n: int) -> np.ndarray:
     return out
 
 
+def check_workspace_resolution(resolution) -> float:
+    """δ of :class:`WorkspaceMotionValidator` as a float, or a :class:`PlanningError`."""
+    if not (
+        isinstance(resolution, (int, float)) and np.isfinite(resolution) and resolution > 0
+    ):
+        raise PlanningError(
+            f"workspace resolution must be a positive number of metres, got {resolution!r}"
+        )
+    return float(resolution)
+
+
 class WorkspaceMotionValidator(ob.MotionValidator):
     """Checks a motion at states between which no point of the robot moves more than δ.
 
@@ -168,12 +179,7 @@ class WorkspaceMotionValidator(ob.MotionValidator):
 
     def __init__(self, si: ob.SpaceInformation, checker: CollisionChecker, resolution: float):
         super().__init__(si)
-        if not (
-            isinstance(resolution, (int, float)) and np.isfinite(resolution) and resolution > 0
-        ):
-            raise PlanningError(
-                f"workspace resolution must be a positive number of metres, got {resolution!r}"
-            )
+        check_workspace_resolution(resolution)
         robot = checker.robot
         space = si.getStateSpace()
         if space.getDimension() != robot.dof:

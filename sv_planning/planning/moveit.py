@@ -181,7 +181,9 @@ def read_request(path: str | os.PathLike, robot: Robot) -> tuple[np.ndarray, np.
 
     Raises:
         RequestError: a missing or malformed file, missing fields, unknown or missing joints.
-        ConfigurationError: values outside the robot's bounds.
+        ConfigurationError: values more than ``CLAMP_TOLERANCE`` (1e-3) outside the
+            robot's bounds; values within it are moved onto the limit with a
+            :class:`~sv_planning.robots.robot.BoundsWarning` naming the joint.
     """
     data = _load_yaml(path, RequestError)
     try:
@@ -218,9 +220,8 @@ def request_from_dict(data: Mapping, robot: Robot) -> tuple[np.ndarray, np.ndarr
             )
         pairs.append((c["joint_name"], c["position"]))
     goal = _match(robot, pairs, "goal_constraints[0].joint_constraints")
-    robot.check_configurations(start, "start")
-    robot.check_configurations(goal, "goal")
-    return start, goal
+    # a value up to CLAMP_TOLERANCE outside a limit is moved onto it, with a warning
+    return robot.clamp_configuration(start, "start"), robot.clamp_configuration(goal, "goal")
 
 
 def _match(robot: Robot, pairs, what: str) -> np.ndarray:

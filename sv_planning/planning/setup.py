@@ -72,7 +72,14 @@ class RobotSetup(og.SimpleSetup):
         return self.convert.to_state(self.robot.check_configurations(q)[0])
 
     def set_start_and_goal(self, start, goal) -> None:
-        """Set the query from two configurations (dof,)."""
+        """Set the query from two configurations (dof,).
+
+        A value at most :data:`~sv_planning.robots.robot.CLAMP_TOLERANCE` outside a joint's
+        limits is moved onto the limit with a :class:`~sv_planning.robots.robot.BoundsWarning`;
+        further out it raises :class:`~sv_planning.errors.ConfigurationError`.
+        """
+        start = self.robot.clamp_configuration(start, "start")
+        goal = self.robot.clamp_configuration(goal, "goal")
         self.setStartAndGoalStates(self.state(start), self.state(goal))
 
     def solution(self) -> np.ndarray:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -13,6 +14,17 @@ from .kinematics import ChainKinematics, compose
 
 #: Configurations this far outside the bounds (rounding in user code) are still accepted.
 BOUNDS_TOLERANCE = 1e-9
+
+#: A planning problem's start or goal this far outside a joint's limits (radians, or metres
+#: for a prismatic joint) is moved onto the limit with a :class:`BoundsWarning`; further out
+#: it is refused. Published problem sets round their joint values, and a few of
+#: MotionBenchMaker's Panda problems sit up to 0.03 rad outside example-robot-data's limits:
+#: those are refused, not silently moved.
+CLAMP_TOLERANCE = 1e-3
+
+
+class BoundsWarning(UserWarning):
+    """A start or goal slightly outside a joint's limits was moved onto the limit."""
 
 
 @dataclass(eq=False)
@@ -108,6 +120,36 @@ class Robot:
                 f"{self.joint_names[col]}: [{self.lower[col]:.6g}, {self.upper[col]:.6g}]"
             )
         return arr
+
+    def clamp_configuration(self, q, what: str = "q", tolerance: float = CLAMP_TOLERANCE):
+        """``q`` (dof,) with values at most ``tolerance`` outside the bounds moved onto them.
+
+        Each moved value gives a :class:`BoundsWarning` naming the joint; the call is for a
+        planning problem's start and goal, whose files round their numbers.
+
+        Raises:
+            ConfigurationError: wrong shape, non-finite values, or a value further than
+                ``tolerance`` outside ``[lower, upper]`` (the message of
+                :meth:`check_configurations`).
+
+        """
+        try:
+            arr = np.array(q, dtype=np.float64)  # a copy: the caller's array stays as it was
+        except (TypeError, ValueError) as exc:
+            raise ConfigurationError(f"{what} must be numeric, got {q!r}") from exc
+        if arr.shape == (self.dof,) and np.isfinite(arr).all():
+            clamped = np.clip(arr, self.lower, self.upper)
+            moved = np.flatnonzero((clamped != arr) & (np.abs(clamped - arr) <= tolerance))
+            for col in moved:
+                warnings.warn(
+                    f"{what}: {self.joint_names[col]} = {arr[col]:.6g} is outside its limits "
+                    f"[{self.lower[col]:.6g}, {self.upper[col]:.6g}] by "
+                    f"{abs(clamped[col] - arr[col]):.2g}; moved onto the limit",
+                    BoundsWarning,
+                    stacklevel=2,
+                )
+            arr[moved] = clamped[moved]
+        return self.check_configurations(arr, what)[0]  # shape, NaN, and what stays outside
 
     def interpolate(self, q1, q2, steps: int) -> np.ndarray:
         """The straight line of eq. (1): ``c_n = (1 - n/N) c1 + (n/N) c2`` for n = 0..N.
