@@ -21,6 +21,7 @@ at a time on one core; with ``device="cuda"`` (or ``"cpu"``) the same arithmetic
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -98,6 +99,15 @@ class SweptVolumeLabeler:
         self.resolution = resolution
         self.steps = int(steps)
         self.parts: Parts = pack_robot(robot, resolution)
+        self._radius = _part_radii(self.parts)
+        per_motion = (self.steps + 1) * (12 * len(self.parts) + robot.dof) * 8
+        if per_motion > memory_budget() // 4:
+            raise LabelerSettingsError(
+                f"steps={self.steps}: one motion's {self.steps + 1} placements would take "
+                f"{_gib(per_motion)} of the {_gib(memory_budget())} of memory available; "
+                "use fewer steps"
+            )
+        self._chunk = int(max(1, min(CHUNK, memory_budget() // 16 // per_motion)))
         self.device = None
         self._torch = None
         if device is not None:
@@ -167,8 +177,9 @@ class SweptVolumeLabeler:
             return SweepStats(cells=cells, cells_touched=touched)
         cells = np.empty(len(q1), dtype=np.int64)
         touched = np.empty(len(q1), dtype=np.int64)
-        for lo, hi in _chunks(len(q1), CHUNK):
+        for lo, hi in _chunks(len(q1), self._chunk):
             place = self._motion_placements(q1[lo:hi], q2[lo:hi], self.steps)
+            self._check_grid(place, lo)
             # slices of the contiguous outputs: the kernel writes into them directly
             _voxel.sweep_counts(
                 self.parts.buffers, place, hi - lo, self.steps + 1, self.resolution,
@@ -219,6 +230,7 @@ class SweptVolumeLabeler:
         if self._torch is not None:
             return self._torch.cells(a, b)
         place = self._motion_placements(a, b, self.steps)[0]
+        self._check_grid(place[None], 0)
         (i0, j0, k0), (ni, nj, nk), words, raw, count = _voxel.sweep_grid(
             self.parts.buffers, np.ascontiguousarray(place), self.steps + 1, self.resolution
         )
@@ -230,6 +242,30 @@ class SweptVolumeLabeler:
         return idx
 
     # ---- helpers ----------------------------------------------------------------------------
+
+    def grid_bytes(self, place: np.ndarray) -> np.ndarray:
+        """An upper bound of the kernel's bitmap for each motion of ``place`` (m, N+1, P * 12).
+
+        The bitmap covers the motion's bounding box, one bit per cube, 64 cubes of a column
+        per word; the box is bounded here by each part's enclosing ball about its origin.
+        """
+        pos = place.reshape(place.shape[0], place.shape[1], -1, 12)[..., 9:]  # (m, N+1, P, 3)
+        r = self._radius[None, None, :, None]
+        lo = (pos - r).min(axis=(1, 2))
+        hi = (pos + r).max(axis=(1, 2))
+        n = np.ceil((hi - lo) / self.resolution) + 4  # the kernel's margins
+        return n[:, 0] * n[:, 1] * np.ceil(n[:, 2] / 64) * 8
+
+    def _check_grid(self, place: np.ndarray, first: int) -> None:
+        need = self.grid_bytes(place)
+        budget = memory_budget()
+        k = int(np.argmax(need))
+        if need[k] > budget // 2:
+            raise LabelerSettingsError(
+                f"resolution={self.resolution:g} m: the grid of motion {first + k} would take "
+                f"up to {_gib(need[k])} of the {_gib(budget)} of memory available; "
+                "use a coarser resolution"
+            )
 
     def _pairs(self, q1, q2) -> tuple[np.ndarray, np.ndarray]:
         a = self.robot.check_configurations(q1, "q1")
@@ -246,6 +282,36 @@ def check_device(device):
     from ._torch import resolve_device
 
     return resolve_device(device)
+
+
+def memory_budget() -> int:
+    """Bytes of memory available now (``MemAvailable`` on Linux, else physical memory)."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return int(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (AttributeError, OSError, ValueError):  # pragma: no cover - not POSIX
+        return 8 << 30
+
+
+def _gib(n: float) -> str:
+    return f"{n / 2**30:.3g} GiB"
+
+
+def _part_radii(parts: Parts) -> np.ndarray:
+    """Each part's enclosing radius about its own origin (its sphere, or farthest vertex)."""
+    kind, radius, vert_off, verts = parts.buffers[:4]
+    out = np.asarray(radius, dtype=np.float64).copy()
+    for p in range(len(parts)):
+        v = verts[vert_off[p] : vert_off[p + 1]]
+        if len(v):
+            out[p] = max(out[p], float(np.linalg.norm(v, axis=1).max()))
+    return out
 
 
 def _chunks(n: int, size: int) -> Iterator[tuple[int, int]]:

@@ -71,3 +71,35 @@ def test_non_convex_mesh_warns_and_reports_hull_excess():
     with pytest.warns(UserWarning, match="'l' is not convex"):
         lab = sv.SweptVolumeLabeler(robot)
     assert lab.parts.hull_excess["l"] == pytest.approx(0.0165 / 0.009 - 1, rel=1e-6)
+
+
+def test_a_grid_that_would_not_fit_in_memory_is_refused_before_it_is_allocated():
+    robot = sv.load_robot("lshape")
+    labeler = sv.SweptVolumeLabeler(robot, resolution=1e-5, steps=10)
+    q1, q2 = np.zeros(6), np.full(6, 0.5)
+    with pytest.raises(sv.LabelerSettingsError, match=r"resolution=1e-05 m: the grid of motion 0"):
+        labeler.volume(q1, q2)
+    with pytest.raises(sv.LabelerSettingsError, match="use a coarser resolution"):
+        labeler.cells(q1, q2)
+
+
+def test_steps_whose_placements_would_not_fit_in_memory_are_refused():
+    with pytest.raises(sv.LabelerSettingsError, match=r"steps=10000000000: .* use fewer steps"):
+        sv.SweptVolumeLabeler(sv.load_robot("lshape"), steps=10**10)
+
+
+@pytest.mark.parametrize("name", ["lshape", "panda"])
+def test_the_grid_bound_covers_the_kernels_bitmap(name):
+    from sv_planning.sweep.labeler import _voxel
+
+    robot = sv.load_robot(name)
+    labeler = sv.SweptVolumeLabeler(robot, resolution=0.05, steps=10)
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        q1, q2 = robot.lower + (robot.upper - robot.lower) * rng.random((2, robot.dof))
+        place = labeler._motion_placements(q1[None], q2[None], labeler.steps)
+        bound = labeler.grid_bytes(place)[0]
+        _, (ni, nj, nk), words, raw, _ = _voxel.sweep_grid(
+            labeler.parts.buffers, np.ascontiguousarray(place[0]), labeler.steps + 1, 0.05
+        )
+        assert len(raw) == ni * nj * words * 8 <= bound <= 8 * len(raw) + 64 * 1024
