@@ -350,7 +350,7 @@ def main() -> None:
                 *(
                     ["--workspace-resolution", str(args.workspace_resolution)]
                     if args.workspace_resolution
-                    else []
+                    else ["--ompl-validator"]
                 ),
                 *(["--range", args.range] if args.range else []),
                 "--model", args.model,

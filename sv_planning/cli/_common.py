@@ -34,15 +34,40 @@ def load(args) -> object:
     return load_robot(args.robot, **extra)
 
 
+#: What ``plan``, ``benchmark`` and ``demo`` run unless told otherwise: the configuration
+#: docs/results.md favours, SV′ prefiltered from the one-order network ``fast1``, motions
+#: checked at states no point of the robot moves more than 7 cm between.
+RECOMMENDED = {"metric": "prefilter", "model": "fast1", "workspace_resolution": 0.07}
+#: ``--paper``: the paper's metric, exact SV′ from the paper-size network, with OMPL's own
+#: motion validator (states a fixed C-space step apart).
+PAPER = {"metric": "sv", "model": "default", "workspace_resolution": None}
+
+
 def add_motion_args(p: argparse.ArgumentParser, tree_planners: str) -> None:
-    """``--workspace-resolution`` and ``--range``, shared by ``plan`` and ``benchmark``."""
+    """The metric's configuration, motion checking and ``--range`` of ``plan`` and ``benchmark``.
+
+    ``--paper``, ``--workspace-resolution``, ``--ompl-validator`` and ``--range``; call
+    :func:`resolve_configuration` on the parsed arguments.
+    """
+    p.add_argument(
+        "--paper",
+        action="store_true",
+        help="the paper's configuration: exact SV′ (--metric sv) from the paper-size network "
+        "(--model default), OMPL's motion validator (default: prefiltered SV′ from fast1, "
+        "motions checked every 0.07 m; explicit options override either)",
+    )
     p.add_argument(
         "--workspace-resolution",
         type=float,
         default=None,
         metavar="M",
         help="check motions at states no point of the robot moves more than M metres between "
-        "(default: OMPL's validator, C-space steps)",
+        "(default 0.07)",
+    )
+    p.add_argument(
+        "--ompl-validator",
+        action="store_true",
+        help="check motions with OMPL's own validator, at C-space steps (as --paper does)",
     )
     p.add_argument(
         "--range",
@@ -65,3 +90,28 @@ def add_output_args(p: argparse.ArgumentParser, quiet_help: str | None = None) -
     else:
         p.add_argument("--quiet", action="store_true", help=quiet_help)
     add_json_arg(p)
+
+
+def resolve_configuration(args) -> None:
+    """Fill the options left unset from :data:`RECOMMENDED`, or :data:`PAPER` with ``--paper``.
+
+    Sets ``args.workspace_resolution`` (None: OMPL's validator), ``args.model``, and
+    ``args.metric`` or ``args.metrics`` (the configuration's metric beside Euclidean
+    distance) where the parser has them; ``args.model_given`` says whether ``--model`` was.
+    """
+    from ..errors import PlanningError
+
+    base = PAPER if args.paper else RECOMMENDED
+    if args.ompl_validator and args.workspace_resolution is not None:
+        raise PlanningError("give --workspace-resolution or --ompl-validator, not both")
+    if args.ompl_validator:
+        args.workspace_resolution = None
+    elif args.workspace_resolution is None:
+        args.workspace_resolution = base["workspace_resolution"]
+    args.model_given = args.model is not None
+    if args.model is None:
+        args.model = base["model"]
+    if getattr(args, "metric", "") is None:
+        args.metric = base["metric"]
+    if getattr(args, "metrics", "") is None:
+        args.metrics = f"{base['metric']},euclidean"

@@ -21,11 +21,16 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--planners",
-        default="prm,rrt,rrtconnect",
+        default="lazyprmheaviest,rrt,rrtconnectbackoff",
         help="of prm, prmcomponents, lazyprm, lazyprmheaviest, rrt, rrtretry, rrtconnect, "
-        "rrtconnectbackoff",
+        "rrtconnectbackoff (default: lazyprmheaviest,rrt,rrtconnectbackoff)",
     )
-    p.add_argument("--metrics", default="sv,euclidean", help="of sv, prefilter, euclidean")
+    p.add_argument(
+        "--metrics",
+        default=None,
+        help="of sv, prefilter, euclidean (default: prefilter,euclidean; sv,euclidean with "
+        "--paper)",
+    )
     p.add_argument("--time", type=float, default=5.0, help="seconds per run")
     p.add_argument("--runs", type=int, default=10, help="runs per planner and problem")
     p.add_argument(
@@ -38,9 +43,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(
         "--model",
-        default="fast",
+        default=None,
         help="the SV′ network: a pretrained variant (fast, fast1, default) or a checkpoint "
-        "folder (default: fast)",
+        "folder (default: fast1; default with --paper)",
     )
     add_motion_args(p, "RRT and RRT-Connect (ours and OMPL's)")
     p.add_argument(
@@ -64,7 +69,9 @@ def run(args) -> int:
     import platform
 
     from ..benchmarking import machine, plot, plot_success, run_benchmark, summary, tree_range
+    from ._common import resolve_configuration
 
+    resolve_configuration(args)
     run = run_benchmark(
         args.robot, args.scenes, args.planners.split(","), args.metrics.split(","), args.time,
         args.runs, args.out, seed=args.seed, progress=not args.quiet,

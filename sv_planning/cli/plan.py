@@ -27,15 +27,23 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "--planner",
         choices=["prm", "prmcomponents", "lazyprm", "lazyprmheaviest", "rrt", "rrtretry",
                  "rrtconnect", "rrtconnectbackoff"],
-        default="prm",
+        default="rrtconnectbackoff",
+        help="the planner (default: rrtconnectbackoff, RRT-Connect backing off from a "
+        "colliding step)",
     )  # fmt: skip
-    p.add_argument("--metric", choices=["sv", "euclidean", "prefilter"], default="sv")
+    p.add_argument(
+        "--metric",
+        choices=["sv", "euclidean", "prefilter"],
+        default=None,
+        help="the distance (default: prefilter, SV′ on the candidates a weighted Euclidean "
+        "distance keeps; sv with --paper)",
+    )
     p.add_argument("--width", type=int, default=64, help="prefilter candidates per query (64)")
     p.add_argument("--time", type=float, default=5.0, help="time limit in seconds (5)")
     p.add_argument(
         "--model",
         help="checkpoint folder, or a pretrained variant (default, fast, fast1) of a built-in "
-        "robot (default: default)",
+        "robot (default: fast1; default with --paper)",
     )
     add_motion_args(p, "RRT and RRT-Connect")
     p.add_argument("--seed", type=int, default=0, help="seed of the scene and the planner")
@@ -51,7 +59,7 @@ def run(args) -> int:
     from ompl import util as ou
 
     from ..errors import PlanningError
-    from ..learn.checkpoint import CheckpointError, load_pretrained
+    from ..learn.checkpoint import CheckpointError
     from ..planning import (
         EuclideanDistance,
         PrefilterDistance,
@@ -63,7 +71,11 @@ def run(args) -> int:
         read_scene,
         register_metric,
     )
+    from ._common import resolve_configuration
 
+    resolve_configuration(args)
+    if not (np.isfinite(args.time) and args.time > 0):
+        raise PlanningError(f"--time must be a positive number of seconds, got {args.time:g}")
     ou.RNG.setSeed(args.seed + 1)  # before any OMPL sampler exists; OMPL refuses 0
     ou.setLogLevel(ou.LOG_ERROR if args.quiet else ou.LOG_WARN)
     robot = load(args)
@@ -83,14 +95,11 @@ def run(args) -> int:
     tree_range(args.range)  # a bad range fails before the planning starts
     if args.range is not None and args.planner not in TREE_PLANNERS:
         raise PlanningError(f"--range is for {', '.join(TREE_PLANNERS)}, not {args.planner}")
-    model = None
-    if args.model:
+    if args.metric != "euclidean" or args.model_given:
         model = load_model(robot, args.model)
-    elif args.metric != "euclidean":
-        model = load_pretrained(robot)
     else:
         try:  # only to report the path's SV
-            model = load_pretrained(robot)
+            model = load_model(robot, args.model)
         except CheckpointError:
             model = None
     if args.metric == "euclidean":
@@ -123,6 +132,7 @@ def run(args) -> int:
         "scene": scene.name or args.scene,
         "planner": planner.getName(),
         "metric": args.metric,
+        "model": args.model if model is not None else None,
         "motion_validator": validator_name(ss),
         "status": status.asString(),
         "solved": solved,
@@ -147,6 +157,8 @@ def run(args) -> int:
         f"planner      {planner.getName()}, time limit {args.time} s, seed {args.seed}, "
         f"motions checked {result['motion_validator']}"
     )
+    network = f", network {result['model']}" if result["model"] else ""
+    print(f"metric       {args.metric}{network}")
     print(f"status       {result['status']} in {elapsed:.3f} s")
     if solved:
         sv_text = f"{sv:.4f} m³" if sv is not None else "n/a (no model)"

@@ -42,7 +42,11 @@ def test_benchmark_writes_logs_database_and_summary(tmp_path, capsys):
     params = {r[0] for r in con.execute("select * from experiments").description}
     assert "scene" in params and "robot" in params
     assert con.execute("select count(*) from runs").fetchone()[0] == 8
-    assert con.execute("select motion_validator from experiments").fetchone()[0] == "C-space 0.005"
+    # the configuration docs/results.md favours is the default: fast1, the workspace validator
+    assert con.execute("select motion_validator, sv_model from experiments").fetchone() == (
+        "workspace 0.07 m",
+        "fast1",
+    )
     # common random numbers: run r of each metric's planner draws from the same seed
     seeds: dict = {}
     query = "select p.name, r.sampler_seed from runs r join plannerConfigs p on r.plannerid = p.id"
@@ -50,6 +54,24 @@ def test_benchmark_writes_logs_database_and_summary(tmp_path, capsys):
         seeds.setdefault(name, []).append(seed)
     sv, eu = seeds["geometric_RRTConnect[sv]"], seeds["geometric_RRTConnect[euclidean]"]
     assert sv == eu and len(set(sv)) == 2 and None not in sv
+
+
+def test_paper_runs_the_papers_configuration(tmp_path, capsys):
+    out = tmp_path / "bench"
+    args = ["benchmark", "--robot", "lshape", "--scenes", "window", "--planners", "rrt",
+            "--runs", "1", "--time", "1", "--out", str(out), "--quiet", "--no-reference",
+            "--paper", "--json"]  # fmt: skip
+    assert main(args) == 0
+    rows = json.loads(capsys.readouterr().out.strip().splitlines()[-1])["summary"]
+    assert {r["planner"] for r in rows} == {"RRT[sv]", "RRT[euclidean]"}
+    con = sqlite3.connect(out / "lshape.db")
+    assert con.execute("select motion_validator, sv_model from experiments").fetchone() == (
+        "C-space 0.005",
+        "default",
+    )
+    args = args[:-2] + ["--ompl-validator", "--workspace-resolution", "0.1"]
+    assert main(args) == 2
+    assert "give --workspace-resolution or --ompl-validator, not both" in capsys.readouterr().err
 
 
 def test_benchmark_with_the_workspace_validator(tmp_path, capsys):

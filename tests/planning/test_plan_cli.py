@@ -147,3 +147,23 @@ def test_plan_range(capsys):
     )
     assert main(base + ["--planner", "rrt", "--range=-1"]) == 2
     assert "range must be a positive C-space length" in capsys.readouterr().err
+
+
+def test_plan_defaults_to_the_configuration_the_benchmarks_favour(capsys):
+    args = ["plan", "--robot", "lshape", "--scene", "window", "--time", "5", "--quiet", "--json"]
+    assert main(args) == 0
+    result = _last_json(capsys)
+    assert result["planner"] == "RRTConnectBackoff[prefilter]"
+    assert result["metric"] == "prefilter" and result["motion_validator"] == "workspace 0.07 m"
+    assert result["model"] == "fast1"
+    assert main(args + ["--paper"]) == 0
+    result = _last_json(capsys)
+    assert result["planner"] == "RRTConnectBackoff[sv]"
+    assert result["motion_validator"].startswith("C-space") and result["model"] == "default"
+
+
+@pytest.mark.parametrize("time", ["0", "-1", "nan"])
+def test_plan_refuses_a_time_limit_that_is_not_positive(time, capsys):
+    args = ["plan", "--robot", "lshape", "--scene", "window", "--time", time, "--quiet"]
+    assert main(args) == 2
+    assert "--time must be a positive number of seconds" in capsys.readouterr().err
