@@ -5,10 +5,13 @@ few minutes:
 
 1. for each built-in robot, a few random motions labeled by the voxel labeler beside the
    pretrained network's prediction;
-2. PRM and RRT-Connect with SV′ (the pretrained small networks) and with Euclidean
-   distance on the shipped Panda table problem, generated Panda pick problems (bookshelf,
-   box_pick) and L-shape window problems, a few seeds each, with a comparison table and a
-   PNG of time to solution and collision checks.
+2. Lazy PRM (heaviest edge first), RRT and RRT-Connect (backing off from a collision) with
+   SV′ and with Euclidean distance on the same samples, in the configuration the benchmarks
+   favour (prefiltered SV′ from the ``fast1`` networks, the workspace motion validator at
+   0.07 m; ``--paper``: exact SV′ from the paper-size networks, OMPL's validator), on the
+   shipped Panda table problem and generated bookshelf (Panda, iiwa) and window (L-shape)
+   problems: the README's "What SV′ buys" table on a few problems, and a PNG of time to
+   solution and collision checks.
 """
 
 from __future__ import annotations
@@ -47,12 +50,31 @@ def label_versus_network(pairs: int, rng: np.random.Generator, quiet: bool) -> l
     return rows
 
 
-def planning_comparison(seeds: int, budget: float, quiet: bool) -> list[dict]:
-    """Our PRM and RRT-Connect, SV′ against Euclidean, on Panda and L-shape problems."""
+#: The planners whose results the README's "What SV′ buys" table reports.
+PLANNERS = ("lazyprmheaviest", "rrt", "rrtconnectbackoff")
+
+
+def planning_comparison(
+    seeds: int,
+    budget: float,
+    quiet: bool,
+    metric: str = "prefilter",
+    model: str = "fast1",
+    workspace_resolution: float | None = 0.07,
+) -> list[dict]:
+    """Our planners with SV′ and with Euclidean distance on the same samples.
+
+    Problems: the shipped Panda table problem (``seeds`` runs), and ``seeds`` generated
+    problems each of the Panda's and the iiwa's ``bookshelf`` and the L-shape's ``window``.
+    ``metric`` (``"prefilter"`` or ``"sv"``), ``model`` (a pretrained variant) and
+    ``workspace_resolution`` (None: OMPL's validator) are the SV′ side's configuration;
+    run ``rep`` of a problem draws the same samples with either metric.
+    """
     from ompl import util as ou
 
     from .planning import (
         EuclideanDistance,
+        PrefilterDistance,
         SVDistance,
         generate_problem,
         make_setup,
@@ -63,64 +85,61 @@ def planning_comparison(seeds: int, budget: float, quiet: bool) -> list[dict]:
     )
 
     ou.setLogLevel(ou.LOG_NONE)
-    panda, lshape = load_robot("panda"), load_robot("lshape")
-    models = {"panda": load_pretrained(panda, "fast"), "lshape": load_pretrained(lshape, "fast")}
+    robots = {name: load_robot(name) for name in ("panda", "iiwa14", "lshape")}
+    models = {name: load_pretrained(robot, model) for name, robot in robots.items()}
+    panda = robots["panda"]
     problems = [
-        (
-            "panda",
-            "table (shipped)",
-            read_scene(DATA / "panda_table_scene.yaml"),
-            *read_request(DATA / "panda_table_request.yaml", panda),
-        )
-    ]
-    for robot, scenes in ((panda, ("bookshelf", "box_pick")), (lshape, ("window",))):
-        for scene in scenes:
-            for seed in range(seeds):
-                p = generate_problem(robot, scene, seed=seed)
-                problems.append((robot.name, scene, p.scene, p.start, p.goal))
-    robots = {"panda": panda, "lshape": lshape}
+        ("panda", "table", 0, read_scene(DATA / "panda_table_scene.yaml"),
+         *read_request(DATA / "panda_table_request.yaml", panda))
+    ]  # fmt: skip
+    for name, scene in (("panda", "bookshelf"), ("iiwa14", "bookshelf"), ("lshape", "window")):
+        for seed in range(seeds):
+            p = generate_problem(robots[name], scene, seed=seed)
+            problems.append((name, scene, seed, p.scene, p.start, p.goal))
+    reps = {k: seeds if k == 0 else 1 for k in range(len(problems))}
     bar = None
-    total = 4 * sum(seeds if label.endswith("(shipped)") else 1 for _, label, *_ in problems)
     if not quiet:
         from tqdm import tqdm
 
+        total = 2 * len(PLANNERS) * sum(reps.values())
         bar = tqdm(total=total, unit="run", desc="plan")
     runs = []
-    for name, label, scene, start, goal in problems:
-        robot, model = robots[name], models[name]
-        for planner in ("prm", "rrtconnect"):
-            for metric_name in ("sv", "euclidean"):
-                reps = seeds if label.endswith("(shipped)") else 1
-                for rep in range(reps):
+    for k, (name, scene_name, seed, scene, start, goal) in enumerate(problems):
+        robot, net = robots[name], models[name]
+        for planner in PLANNERS:
+            for metric_name in (metric, "euclidean"):
+                for rep in range(reps[k]):
                     ou.RNG.setSeed(1000 + rep)
-                    metric = (
-                        SVDistance(model, robot)
-                        if metric_name == "sv"
-                        else EuclideanDistance(robot.dof)
-                    )
-                    ss = make_setup(robot, scene, start=start, goal=goal)
-                    algo = register_metric(ss, metric, planner, seed=rep)
+                    if metric_name == "euclidean":
+                        dist = EuclideanDistance(robot.dof)
+                    elif metric_name == "sv":
+                        dist = SVDistance(net, robot)
+                    else:
+                        dist = PrefilterDistance(net, robot=robot, seed=rep)
+                    ss = make_setup(robot, scene, start=start, goal=goal,
+                                    workspace_resolution=workspace_resolution)  # fmt: skip
+                    algo = register_metric(ss, dist, planner, seed=rep)
                     t0 = time.perf_counter()
                     ss.solve(budget)
                     elapsed = time.perf_counter() - t0
                     solved = bool(ss.haveExactSolutionPath())
                     w = ss.solution()
                     c = algo.counters
+                    length = float(np.linalg.norm(np.diff(w, axis=0), axis=1).sum())
                     runs.append(
                         {
                             "robot": name,
-                            "problem": label.split()[0],
+                            "problem": f"{scene_name}-{seed}",
+                            "rep": rep,
                             "planner": planner,
-                            "metric": metric_name,
+                            "metric": "sv" if metric_name != "euclidean" else "euclidean",
                             "solved": solved,
                             "time": elapsed,
                             "collision_checks": c["collision_checks"],
                             "local_failures": c["local_failures"],
                             "local_attempts": c["local_attempts"],
-                            "path_length": float(np.linalg.norm(np.diff(w, axis=0), axis=1).sum())
-                            if solved
-                            else None,
-                            "path_sv": path_sv(model, w) if solved else None,
+                            "path_length": length if solved else None,
+                            "path_sv": path_sv(net, w) if solved else None,
                         }
                     )
                     if bar is not None:
@@ -128,6 +147,42 @@ def planning_comparison(seeds: int, budget: float, quiet: bool) -> list[dict]:
     if bar is not None:
         bar.close()
     return runs
+
+
+def paired(runs: list[dict]) -> list[dict]:
+    """Per robot and planner, SV′ beside Euclidean distance as the README's table reads.
+
+    ``solved_sv`` and ``solved_euclidean`` of ``runs``; ``checks_ratio``: the geometric mean,
+    over the runs both metrics solved (same problem, same samples), of SV′'s collision checks
+    over Euclidean distance's (None where no run was solved by both); ``goal``: SV′ solved
+    at least as many with fewer checks.
+    """
+    out = []
+    for robot, planner in sorted({(r["robot"], r["planner"]) for r in runs}):
+        mine = [r for r in runs if (r["robot"], r["planner"]) == (robot, planner)]
+        by = {m: {(r["problem"], r["rep"]): r for r in mine if r["metric"] == m}
+              for m in ("sv", "euclidean")}  # fmt: skip
+        both = [k for k in by["sv"] if by["sv"][k]["solved"] and by["euclidean"][k]["solved"]]
+        logs = [
+            np.log(max(by["sv"][k]["collision_checks"], 1))
+            - np.log(max(by["euclidean"][k]["collision_checks"], 1))
+            for k in both
+        ]
+        ratio = float(np.exp(np.mean(logs))) if logs else None
+        solved = {m: sum(r["solved"] for r in by[m].values()) for m in by}
+        out.append(
+            {
+                "robot": robot,
+                "planner": planner,
+                "runs": len(by["sv"]),
+                "solved_sv": solved["sv"],
+                "solved_euclidean": solved["euclidean"],
+                "both_solved": len(both),
+                "checks_ratio": ratio,
+                "goal": ratio is not None and ratio < 1 and solved["sv"] >= solved["euclidean"],
+            }
+        )
+    return out
 
 
 def summarize(runs: list[dict]) -> list[dict]:
@@ -167,7 +222,7 @@ def plot(runs: list[dict], path: Path) -> Path:
     import matplotlib.pyplot as plt
 
     keys = sorted({(r["robot"], r["planner"], r["metric"]) for r in runs})
-    fig, axes = plt.subplots(1, 2, figsize=(15, 4.8))
+    fig, axes = plt.subplots(2, 1, figsize=(16, 9))
     for ax, field, title in (
         (axes[0], "time", "time to solution (s)"),
         (axes[1], "collision_checks", "collision checks"),

@@ -62,14 +62,25 @@ def test_demo_runs_both_parts(capsys, tmp_path):
     assert {r["robot"] for r in result["labels"]} == {"lshape", "iiwa14", "panda"}
     assert all(r["sv_mean"] > 0 for r in result["labels"])
     rows = {(r["robot"], r["planner"], r["metric"]): r for r in result["planning"]}
+    planners = ("lazyprmheaviest", "rrt", "rrtconnectbackoff")
     assert set(rows) == {
         (robot, p, m)
-        for robot in ("panda", "lshape")
-        for p in ("prm", "rrtconnect")
+        for robot in ("panda", "iiwa14", "lshape")
+        for p in planners
         for m in ("sv", "euclidean")
     }
-    assert all(rows[("panda", p, m)]["runs"] == 3 for _, p, m in rows)
+    # the Panda: the shipped problem once per seed, one generated bookshelf problem
+    assert all(rows[("panda", p, m)]["runs"] == 2 for _, p, m in rows)
     assert all(rows[("lshape", p, m)]["runs"] == 1 for _, p, m in rows)
+    assert result["configuration"] == {
+        "metric": "prefilter", "model": "fast1", "workspace_resolution": 0.07
+    }  # fmt: skip
+    # the paired table agrees with the per-metric rows it is made of
+    for r in result["paired"]:
+        key = (r["robot"], r["planner"])
+        assert r["solved_sv"] == rows[key + ("sv",)]["solved"]
+        assert r["solved_euclidean"] == rows[key + ("euclidean",)]["solved"]
+        assert (r["checks_ratio"] is None) == (r["both_solved"] == 0)
     assert (tmp_path / "demo_planning.png").stat().st_size > 1000
 
 
