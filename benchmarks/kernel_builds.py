@@ -1,7 +1,7 @@
 """The compiled kernels' CPU builds against each other: single-pair inference and label time.
 
     python benchmarks/kernel_builds.py [--robots lshape,iiwa14,panda] [--before SITE]
-        [--quick] [--json]
+        [--rounds 3] [--quick] [--json]
 
 The package ships each C kernel built for any CPU of its architecture (``baseline``) and,
 on x86-64, for the x86-64-v3 (AVX2, FMA, F16C) and x86-64-v4 (AVX-512) levels, and loads
@@ -11,7 +11,10 @@ CPU can run, each in a fresh process with ``SV_PLANNING_CPU`` set, and measures
 - one pair through ``SVModel.predict`` (median over calls, each on a new pair, as a planner
   asks) for the ``fast`` and the paper-size ``default`` checkpoints of models/;
 - milliseconds per label of ``SweptVolumeLabeler.counts`` (Δ = 0.025 m, N = 100, uniform
-  pairs, best of 3).
+  pairs, best of 3);
+
+each figure the best of ``--rounds`` rounds that take the builds in turn. The cells column
+sums the labels' cube counts: it is the same in every build.
 
 ``--before SITE`` adds a row for another installation of the package (a folder holding its
 ``sv_planning``, e.g. an unpacked wheel of an earlier version built with ``-march=native``),
@@ -101,6 +104,7 @@ def main() -> None:
     parser.add_argument("--robots", default="lshape,iiwa14,panda")
     parser.add_argument("--before", help="a folder holding another build's sv_planning package")
     parser.add_argument("--quick", action="store_true", help="a smoke run: few calls and labels")
+    parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds, best kept (3)")
     parser.add_argument("--json", action="store_true", help="print one JSON object last")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -112,19 +116,33 @@ def main() -> None:
     from sv_planning._native import kernel
 
     cpu = int(kernel("sv_planning.learn._mlp").cpu_level())
-    runs = {}
+    builds = {}
     if args.before:
         site = str(Path(args.before).resolve())
-        runs["before"] = _run(robots, args.quick, {"PYTHONPATH": site})
-        if not runs["before"]["sv_planning"].startswith(site):
-            raise SystemExit(
-                f"--before {site}: the worker imported {runs['before']['sv_planning']}"
-            )
+        builds["before"] = {"PYTHONPATH": site}
     for level, need in zip(LEVELS, (0, 3, 4)):
         if cpu >= need:
-            runs[level] = _run(robots, args.quick, {"SV_PLANNING_CPU": level})
+            builds[level] = {"SV_PLANNING_CPU": level}
+    # rounds interleaved, the best of them per figure: what another process on the machine
+    # costs one round does not decide the comparison
+    rounds: dict[str, list[dict]] = {b: [] for b in builds}
+    for _ in range(args.rounds):
+        for build, env in builds.items():
+            res = _run(robots, args.quick, env)
+            if build == "before" and not res["sv_planning"].startswith(site):
+                raise SystemExit(f"--before {site}: the worker imported {res['sv_planning']}")
+            rounds[build].append(res)
+    runs = {}
+    for build, results in rounds.items():
+        best = dict(results[0])
+        for name in robots:
+            best[name] = {key: min(r[name][key] for r in results) for key in results[0][name]}
+        runs[build] = best
 
-    print(f"x86-64 level of this CPU: {cpu}; one thread; medians over new pairs")
+    print(
+        f"x86-64 level of this CPU: {cpu}; one thread; medians over new pairs, "
+        f"best of {args.rounds} interleaved rounds"
+    )
     print(f"{'build':<11} {'robot':<7} {'fast µs':>8} {'default µs':>11} {'ms / label':>11}  cells")
     for build, res in runs.items():
         for name in robots:
