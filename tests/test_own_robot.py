@@ -85,7 +85,7 @@ def test_the_checkpoint_records_the_spec_and_evaluate_prints_numbers(walk):
 
 def test_plan_with_the_checkpoint_on_a_generated_table(walk):
     out = ok("plan", *ROBOT, "--scene", "table", "--model", walk["root"] / "model",
-             "--time", 2, "--quiet", "--json")  # fmt: skip
+             "--metric", "sv", "--time", 2, "--quiet", "--json")  # fmt: skip
     result = json.loads(out.strip().splitlines()[-1])
     assert result["robot"] == "ur5" and result["metric"] == "sv"
     assert result["status"] and result["collision_checks"] > 0 and result["metric_calls"] > 0

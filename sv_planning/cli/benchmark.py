@@ -27,11 +27,16 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--planners",
-        default="prm,rrt,rrtconnect",
+        default="lazyprmheaviest,rrt,rrtconnectbackoff",
         help="of prm, prmcomponents, lazyprm, lazyprmheaviest, rrt, rrtretry, rrtconnect, "
-        "rrtconnectbackoff",
+        "rrtconnectbackoff (default: lazyprmheaviest,rrt,rrtconnectbackoff)",
     )
-    p.add_argument("--metrics", default="sv,euclidean", help="of sv, prefilter, euclidean")
+    p.add_argument(
+        "--metrics",
+        default=None,
+        help="of sv, prefilter, euclidean (default: prefilter,euclidean; sv,euclidean with "
+        "--paper)",
+    )
     p.add_argument("--time", type=float, default=5.0, help="seconds per run")
     p.add_argument("--runs", type=int, default=10, help="runs per planner and problem")
     p.add_argument(
@@ -44,9 +49,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(
         "--model",
-        default="fast",
+        default=None,
         help="the SV′ network: a pretrained variant (fast, fast1, default) or a checkpoint "
-        "folder (default: fast)",
+        "folder (default: fast1; default with --paper)",
     )
     add_allow_changed_robot(p)
     add_motion_args(p, "RRT and RRT-Connect (ours and OMPL's)")
@@ -54,6 +59,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "--no-reference",
         action="store_true",
         help="leave out OMPL's C++ PRM and RRT-Connect",
+    )
+    p.add_argument(
+        "--skip-invalid",
+        action="store_true",
+        help="run the problems that pass validation and list the refused ones (default: "
+        "refuse the benchmark when any problem is invalid)",
     )
     add_output_args(p)
     p.set_defaults(func=run)
@@ -65,14 +76,18 @@ def run(args) -> int:
     import platform
 
     from ..benchmarking import machine, plot, plot_success, run_benchmark, summary, tree_range
+    from ._common import resolve_configuration
 
-    db = run_benchmark(
+    resolve_configuration(args)
+    run = run_benchmark(
         robot_spec_of(args), args.scenes, args.planners.split(","), args.metrics.split(","),
         args.time, args.runs, args.out, seed=args.seed, progress=not args.quiet,
         reference=not args.no_reference, problems=args.problems,
         workspace_resolution=args.workspace_resolution, planner_range=args.range,
-        model=args.model, allow_changed_robot=args.allow_changed_robot,
+        model=args.model, skip_invalid=args.skip_invalid,
+        allow_changed_robot=args.allow_changed_robot,
     )  # fmt: skip
+    db = run.database
     name = Path(db).stem  # the robot's name (--robot may be a URDF path)
     rows = summary(db)
     from importlib.metadata import version
@@ -110,9 +125,18 @@ def run(args) -> int:
             f"{fmt(100 * fail if fail is not None else None, '7.1f')} "
             f"{fmt(r.get('path_length'), '7.2f')} {fmt(r.get('path_sv'), '9.3f')}"
         )
+    if run.resumed:
+        print(f"\nresumed: {len(run.resumed)} problem(s) whose log was there were not run again")
+    if run.skipped:
+        listed = Path(args.out) / "skipped.json"
+        print(f"\nskipped: {len(run.skipped)} problem(s) refused (listed in {listed})")
+        for item in run.skipped:
+            print(f"  {item.source}: {item.reason}")
     png = plot(db, Path(args.out) / f"{name}_time.png")
     curves = plot_success(db, Path(args.out) / f"{name}_success.png")
     print(f"\ndatabase (Planner Arena): {db}\nplots: {png}, {curves}")
     if args.json:
-        print(json.dumps({"database": str(db), "summary": rows}))
+        skipped = [{"problem": k.source, "reason": k.reason} for k in run.skipped]
+        print(json.dumps({"database": str(db), "summary": rows, "resumed": run.resumed,
+                          "skipped": skipped}))  # fmt: skip
     return 0
