@@ -329,7 +329,8 @@ def run_benchmark(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     settings = {
-        "robot": robot.name, "scenes": [str(s) for s in scenes], "planners": list(planners),
+        "robot": robot.spec.to_dict(),  # with the content hash: changed files are refused
+        "scenes": [str(s) for s in scenes], "planners": list(planners),
         "metrics": list(metrics), "time_limit": float(time_limit), "runs": int(runs),
         "seed": int(seed), "reference": bool(reference), "problems": int(problems),
         "workspace_resolution": workspace_resolution, "tree_range": planner_range,

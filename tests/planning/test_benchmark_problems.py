@@ -174,3 +174,14 @@ def test_clamping_stops_at_the_tolerance(robot):
         ConfigurationError, match=f"start.* outside the bounds of {robot.joint_names[0]}"
     ):
         robot.clamp_configuration(q, "start")
+
+
+def test_a_folder_made_for_changed_robot_files_is_refused(tmp_path):
+    out = tmp_path / "bench"
+    bm.run_benchmark("lshape", ["window"], out=out, **QUICK)
+    settings = json.loads((out / "benchmark.json").read_text())
+    assert settings["robot"]["name"] == "lshape" and len(settings["robot"]["sha256"]) == 64
+    settings["robot"]["sha256"] = "0" * 64  # as if the robot's files had changed since
+    (out / "benchmark.json").write_text(json.dumps(settings))
+    with pytest.raises(PlanningError, match="other settings \\(robot: "):
+        bm.run_benchmark("lshape", ["window"], out=out, **QUICK)
