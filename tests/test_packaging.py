@@ -186,3 +186,16 @@ def test_a_build_the_cpu_cannot_run_or_an_unknown_one_is_refused(tmp_path):
         proc = _python(code, ROOT, tmp_path, SV_PLANNING_CPU="x86-64-v4")
         assert proc.returncode != 0
         assert "SVPlanningError" in proc.stderr and "this CPU runs x86-64 level" in proc.stderr
+
+
+def test_an_installed_wheel_plans_from_the_shell_in_the_default_configuration(installed, tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "sv_planning", "plan", "--robot", "lshape", "--scene", "window",
+         "--time", "5", "--quiet", "--json"],
+        cwd=tmp_path, capture_output=True, text=True,
+        env=dict(os.environ, PYTHONPATH=str(installed)),
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    result = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert result["model"] == "fast1" and result["metric"] == "prefilter"
+    assert result["planner"] == "RRTConnectBackoff[prefilter]"
