@@ -7,10 +7,11 @@ from .errors import (
     SVPlanningError,
     UnknownRobotError,
 )
-from .learn import SVModel, load_pretrained
+from .learn import EmbedModel, SVModel, load_pretrained
 from .planning import (
     PRM,
     RRT,
+    EmbeddingDistance,
     EuclideanDistance,
     Metric,
     PrefilterDistance,
@@ -32,6 +33,8 @@ __all__ = [
     "PRM",
     "RRT",
     "ConfigurationError",
+    "EmbedModel",
+    "EmbeddingDistance",
     "EuclideanDistance",
     "Metric",
     "PrefilterDistance",

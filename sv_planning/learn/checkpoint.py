@@ -237,13 +237,15 @@ def _as_batch(q, dof: int, what: str) -> np.ndarray:
     return arr
 
 
-def load_pretrained(robot: str | Robot, variant: str = "default") -> SVModel:
+def load_pretrained(robot: str | Robot, variant: str = "default"):
     """The pretrained checkpoint shipped in ``models/`` for a built-in robot.
 
     Args:
         robot: ``"lshape"``, ``"iiwa14"`` or ``"panda"``, or the loaded robot.
-        variant: ``"default"`` (paper-size network), ``"fast"`` (the small one) or
-            ``"fast1"`` (the small one evaluated in one order of the pair: half the cost).
+        variant: ``"default"`` (paper-size network), ``"fast"`` (the small one),
+            ``"fast1"`` (the small one evaluated in one order of the pair: half the cost),
+            or ``"embed"`` (the swept-volume embedding: an
+            :class:`~sv_planning.learn.embed.EmbedModel` instead of an :class:`SVModel`).
     """
     name = robot.name if isinstance(robot, Robot) else str(robot)
     path = MODELS_DIR / name / variant
@@ -254,4 +256,18 @@ def load_pretrained(robot: str | Robot, variant: str = "default") -> SVModel:
         raise CheckpointError(
             f"no pretrained {variant!r} model for {name!r}; available: {', '.join(have) or 'none'}"
         )
-    return SVModel.load(path, robot if isinstance(robot, Robot) else None)
+    return load_checkpoint(path, robot if isinstance(robot, Robot) else None)
+
+
+def load_checkpoint(path: str | os.PathLike, robot: Robot | None = None):
+    """A pairwise :class:`SVModel` or an embedding, whichever the folder holds."""
+    from . import embed
+
+    path = Path(path)
+    try:
+        fmt = json.loads((path / META).read_text()).get("format")
+    except (OSError, ValueError, AttributeError):
+        fmt = None  # let SVModel.load say what is wrong
+    if fmt == embed.FORMAT:
+        return embed.EmbedModel.load(path, robot)
+    return SVModel.load(path, robot)

@@ -15,6 +15,7 @@ Typical use::
 
 from .benchmark import PropertyRecorder
 from .collision import CollisionChecker
+from .embedding import EmbeddingCache, EmbeddingDistance
 from .generators import available_scenes, generate_problem, generate_scene
 from .graph import Roadmap, Tree
 from .lazy_prm import LazyPRM, LazyPRMOptions
@@ -41,6 +42,8 @@ __all__ = [
     "Box",
     "CollisionChecker",
     "DisplacementBound",
+    "EmbeddingCache",
+    "EmbeddingDistance",
     "Cylinder",
     "EuclideanDistance",
     "Metric",

@@ -18,6 +18,9 @@ class NodeArray:
     def __init__(self, dof: int, capacity: int = 1024):
         self._q = np.empty((max(1, capacity), dof))
         self.n = 0
+        #: bumped by :meth:`clear`: a metric's per-node cache (EmbeddingDistance) built
+        #: for an older generation is stale, even if as many nodes have been added since
+        self.generation = 0
 
     def __len__(self) -> int:
         return self.n
@@ -43,6 +46,7 @@ class NodeArray:
     def clear(self) -> None:
         """Forget every node (the storage is kept)."""
         self.n = 0
+        self.generation += 1
 
 
 class _IntArray:

@@ -103,7 +103,7 @@ class LazyPRM(RoadmapPlanner):
         """Add a valid configuration and join it, unchecked, to its k nearest nodes."""
         rm = self.roadmap
         if rm.n:
-            d = self.metric.distances(q, rm.states)
+            d = self.metric.node_distances(q, rm)
             idx = self._k_nearest(d, self.options.k)
         else:
             idx, d = np.empty(0, dtype=np.int64), np.empty(0)

@@ -67,6 +67,23 @@ class Metric(abc.ABC):
         self.calls += 1
         return out
 
+    def node_distances(self, q, nodes, index=None) -> np.ndarray:
+        """Distances from ``q`` to the nodes a planner stores in a :class:`NodeArray`.
+
+        What the planners call for their nearest-neighbour queries. The default is
+        ``distances(q, nodes.states[index])``; a metric with a per-state part
+        (:class:`~sv_planning.planning.EmbeddingDistance`) overrides it to keep that part
+        for every node, computed once, in a cache keyed by ``nodes``.
+
+        Args:
+            q: the query configuration (dof,).
+            nodes: the planner's :class:`~sv_planning.planning.graph.NodeArray` (a tree or
+                roadmap); only appended to between calls, or cleared.
+            index: indices of the nodes to measure (all when None).
+        """
+        states = nodes.states if index is None else nodes.states[index]
+        return self.distances(q, states)
+
     def pairwise(self, A, B) -> np.ndarray:
         """Distances between matching rows of ``A`` and ``B`` (n, dof), shape (n,)."""
         a, b = self._batch(A, "A"), self._batch(B, "B")

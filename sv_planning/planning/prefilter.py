@@ -1,4 +1,4 @@
-"""The hierarchical metric: a cheap weighted Euclidean prefilter, then the network ranks.
+"""The hierarchical metric: a cheap first stage picks candidates, then the network ranks.
 
 For a query ``q`` against ``n`` states, the prefilter distance
 
@@ -12,6 +12,11 @@ from the network itself when no labels are given) by non-negative least squares 
 
 where ``b`` (the volume of a motion that does not move, about the robot's own volume) is
 picked from a grid to maximise the rank correlation between ``d_w`` and SV.
+
+With ``embedding=`` a learned swept-volume embedding is the first stage instead
+(:class:`~sv_planning.planning.EmbeddingDistance`): its SV′ picks the ``width``
+candidates, with φ cached per planner node, so the first stage costs about as much as the
+weighted Euclidean one and ranks far closer to the network.
 """
 
 from __future__ import annotations
@@ -90,9 +95,14 @@ class PrefilterDistance(Metric):
         robot: if given, the model must have been trained for it.
         fit_pairs: pairs drawn for the self-fit.
         seed: seed of those pairs.
+        embedding: an :class:`~sv_planning.learn.embed.EmbedModel` (or an
+            :class:`~sv_planning.planning.EmbeddingDistance`) to use as the first stage in
+            place of the weighted Euclidean distance; ``weights`` and ``labels`` are then
+            not used.
 
     Attributes:
-        prefilter: the fitted :class:`EuclideanDistance`.
+        prefilter: the first stage: the fitted :class:`EuclideanDistance`, or the
+            :class:`~sv_planning.planning.EmbeddingDistance`.
         network: the :class:`SVDistance`.
     """
 
@@ -107,12 +117,29 @@ class PrefilterDistance(Metric):
         robot: Robot | None = None,
         fit_pairs: int = 4096,
         seed: int = 0,
+        embedding=None,
     ):
+        from .embedding import EmbeddingDistance
+
         self.network = SVDistance(model, robot)
         super().__init__(self.network.dof)
         if not (isinstance(width, (int, np.integer)) and width >= 1):
             raise MetricError(f"width must be a positive integer, got {width!r}")
         self.width = int(width)
+        if embedding is not None:
+            first = (
+                embedding
+                if isinstance(embedding, EmbeddingDistance)
+                else EmbeddingDistance(embedding, robot)
+            )
+            first.check_dof(self.dof, "the network")
+            if first.model.robot_name != model.robot_name:
+                raise MetricError(
+                    f"the embedding is for {first.model.robot_name!r}, the network for "
+                    f"{model.robot_name!r}"
+                )
+            self.prefilter = first
+            return
         if weights is None:
             if labels is None:
                 rng = np.random.default_rng(seed)
@@ -122,7 +149,32 @@ class PrefilterDistance(Metric):
         self.prefilter = EuclideanDistance(self.dof, weights)
 
     def __repr__(self) -> str:
-        return f"PrefilterDistance({self.network.model!r}, width={self.width})"
+        first = ""
+        if not isinstance(self.prefilter, EuclideanDistance):
+            first = f", embedding={self.prefilter.model!r}"
+        return f"PrefilterDistance({self.network.model!r}, width={self.width}{first})"
+
+    def node_distances(self, q, nodes, index=None) -> np.ndarray:
+        """Distances to a planner's nodes; an embedding first stage caches φ per node."""
+        if isinstance(self.prefilter, EuclideanDistance):
+            return super().node_distances(q, nodes, index)
+        import time
+
+        a = self._config(q, "q")
+        states = nodes.states if index is None else nodes.states[index]
+        if len(states) == 0:
+            return np.empty(0)
+        start = time.perf_counter()
+        if len(states) <= self.width:
+            out = self.network._distances(a, states)
+        else:
+            d = self.prefilter.node_distances(a, nodes, index)
+            keep = np.argpartition(d, self.width - 1)[: self.width]
+            out = np.full(len(states), np.inf)
+            out[keep] = self.network._distances(a, states[keep])
+        self.seconds += time.perf_counter() - start
+        self.calls += 1
+        return out
 
     def candidates(self, q, Q) -> np.ndarray:
         """Indices into ``Q`` of the ``width`` states the prefilter keeps."""

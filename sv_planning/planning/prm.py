@@ -146,7 +146,7 @@ class PRM(RoadmapPlanner):
         rm = self.roadmap
         if rm.n == 0:
             return np.empty(0, dtype=np.int64), np.empty(0)
-        d = self.metric.distances(q, rm.states)
+        d = self.metric.node_distances(q, rm)
         opts = self.options
         if opts.connection == "k":
             idx = self._k_nearest(d, opts.k)

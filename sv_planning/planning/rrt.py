@@ -91,14 +91,14 @@ class RRT(MetricPlanner):
         """
         states, target = self.tree.states, self._goal_qs[goal]
         if self.options.retry_goal:
-            return int(np.argmin(self.metric.distances(target, states)))
+            return int(np.argmin(self.metric.node_distances(target, self.tree)))
         tried = self._tried.setdefault(goal, [])
         untried = np.ones(len(states), bool)
         untried[tried] = False
         index = np.flatnonzero(untried)
         if not len(index):
             return None
-        near = int(index[np.argmin(self.metric.distances(target, states[index]))])
+        near = int(index[np.argmin(self.metric.node_distances(target, self.tree, index))])
         tried.append(near)
         return near
 
@@ -136,7 +136,7 @@ class RRT(MetricPlanner):
                 target = self._goal_qs[goal]
             if near is None:
                 target = self.sample()
-                near = int(np.argmin(self.metric.distances(target, tree.states)))
+                near = int(np.argmin(self.metric.node_distances(target, tree)))
             q_new, _ = self.steer(tree[near], target, step)
             if not self.check_motion(tree[near], q_new):
                 continue

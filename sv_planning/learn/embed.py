@@ -1,0 +1,760 @@
+"""A learned swept-volume embedding: SV′ as per-state terms plus a Euclidean distance.
+
+The pairwise :class:`~sv_planning.learn.model.SVNet` runs once per pair, so a nearest-neighbour
+query over n stored states costs n network passes. The embedding network maps one
+configuration to φ(q) = (e(q) ∈ ℝ^d, a(q) ≥ 0) and predicts
+
+    SV′(q1, q2) = s · (a(q1) + a(q2) + ‖e(q1) − e(q2)‖),
+
+with ``s`` a fixed scale (the median training label, m³). ‖e1 − e2‖ is a true metric between
+the stored vectors and the ``a`` terms are per state, so a planner evaluates φ once when it
+adds a state, and a query is one φ evaluation plus a Euclidean-type pass over the stored
+vectors (what :class:`~sv_planning.planning.EmbeddingDistance` does). The form is symmetric
+in the pair by construction, and SV′(q, q) = 2 s a(q), the volume of a motion that does not
+move (about the robot's own volume).
+
+Inputs are the pairwise network's per-state ones: every coordinate normalised from the
+robot's bounds to [−1, 1], and sin and cos of every revolute coordinate. Coordinates that a
+common offset leaves SV unchanged for (the position of a free-flying body, ``invariant``)
+enter only through a linear map added to ``e``, so e(q1) − e(q2) depends on their
+difference alone and SV′ is exactly shift invariant; every other coordinate feeds the MLP
+and the same linear map.
+
+Training fits log SV′ to log SV by squared error (relative error, as the pairwise network's
+log target), optionally with the pairwise recipe's ranking term on groups of motions that
+share their start (:class:`~sv_planning.learn.train.RankingSet`). :func:`distil` labels extra
+pairs with a pairwise network, which is cheap and batched, to augment the labeler's rows.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from safetensors import SafetensorError
+from safetensors.torch import load_file, save_file
+from torch import nn
+
+from ..errors import SVPlanningError
+from ..robots import Robot
+from .checkpoint import CheckpointError, _as_batch, check_robot
+
+FORMAT = "sv-planning-embed/1"
+KIND = "embed"
+WEIGHTS = "model.safetensors"
+META = "checkpoint.json"
+
+#: Smooths ‖e1 − e2‖ at zero (in units of the scale ``s``), so its gradient stays finite.
+EPS = 1e-4
+
+
+@dataclass(frozen=True)
+class EmbedArchitecture:
+    """The shape of an :class:`EmbedNet`; stored in every checkpoint.
+
+    Attributes:
+        dof: M, the robot's degrees of freedom.
+        hidden: widths of the hidden ReLU layers.
+        dim: d, the length of e(q).
+        periodic: indices of the revolute coordinates (sin and cos are inputs).
+        invariant: coordinates that enter only through the linear map to ``e``.
+    """
+
+    dof: int
+    hidden: tuple[int, ...] = (256, 256, 256)
+    dim: int = 32
+    periodic: tuple[int, ...] = ()
+    invariant: tuple[int, ...] = ()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
+        object.__setattr__(self, "periodic", tuple(int(i) for i in self.periodic))
+        object.__setattr__(self, "invariant", tuple(int(i) for i in self.invariant))
+        if self.dof < 1 or self.dim < 1 or not self.hidden or any(h < 1 for h in self.hidden):
+            raise SVPlanningError(
+                f"bad embedding architecture: dof={self.dof}, hidden={self.hidden}, "
+                f"dim={self.dim}; expected positive sizes and at least one hidden layer"
+            )
+        if any(not 0 <= i < self.dof for i in self.periodic + self.invariant):
+            raise SVPlanningError(
+                f"periodic {self.periodic} or invariant {self.invariant} outside 0..{self.dof - 1}"
+            )
+
+    @property
+    def kept(self) -> list[int]:
+        """Coordinates that feed the MLP (normalised, and sin/cos when revolute)."""
+        return [i for i in range(self.dof) if i not in self.invariant]
+
+    @property
+    def trig(self) -> list[int]:
+        """Revolute coordinates that feed the MLP through sin and cos."""
+        return [i for i in self.periodic if i not in self.invariant]
+
+    @property
+    def inputs(self) -> int:
+        """Width of the MLP's input."""
+        return len(self.kept) + 2 * len(self.trig)
+
+    def to_dict(self) -> dict:
+        """JSON-ready form."""
+        d = asdict(self)
+        for k in ("hidden", "periodic", "invariant"):
+            d[k] = list(d[k])
+        return d
+
+
+class EmbedNet(nn.Module):
+    """φ(q) = (e(q), a(q)) and SV′(q1, q2) = s (a1 + a2 + ‖e1 − e2‖), in torch."""
+
+    def __init__(self, arch: EmbedArchitecture, lower, upper, scale: float):
+        super().__init__()
+        lower = torch.as_tensor(np.asarray(lower, dtype=np.float32))
+        upper = torch.as_tensor(np.asarray(upper, dtype=np.float32))
+        if lower.shape != (arch.dof,) or upper.shape != (arch.dof,) or not (upper > lower).all():
+            raise SVPlanningError(
+                f"bounds must be {arch.dof} lower < upper values, got {lower.tolist()} "
+                f"and {upper.tolist()}"
+            )
+        if not (math.isfinite(scale) and scale > 0):
+            raise SVPlanningError(f"scale must be a positive number of m³, got {scale!r}")
+        self.arch = arch
+        self.scale = float(scale)
+        self.lower = lower.double().numpy()
+        self.upper = upper.double().numpy()
+        self.register_buffer("centre", (upper + lower) / 2)
+        self.register_buffer("half_range", (upper - lower) / 2)
+        layers: list[nn.Module] = []
+        width = arch.inputs
+        for h in arch.hidden:
+            layers += [nn.Linear(width, h), nn.ReLU()]
+            width = h
+        self.body = nn.Sequential(*layers)
+        self.head = nn.Linear(width, arch.dim + 1)  # e, then the pre-softplus a
+        self.skip = nn.Linear(arch.dof, arch.dim, bias=False)
+
+    def features(self, q: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """The MLP's input and the normalised configuration, for raw configurations (n, M)."""
+        x = (q - self.centre) / self.half_range
+        trig = self.arch.trig
+        parts = [x[:, self.arch.kept]]
+        if trig:
+            parts += [torch.sin(q[:, trig]), torch.cos(q[:, trig])]
+        return torch.cat(parts, dim=-1), x
+
+    def embed(self, q: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """``(e, a)``: (n, d) and (n,) for configurations (n, M)."""
+        f, x = self.features(q)
+        out = self.head(self.body(f))
+        e = out[:, :-1] + self.skip(x)
+        a = nn.functional.softplus(out[:, -1])
+        return e, a
+
+    def forward(self, q1: torch.Tensor, q2: torch.Tensor) -> torch.Tensor:
+        """SV′(q1, q2) in m³, (batch,)."""
+        e1, a1 = self.embed(q1)
+        e2, a2 = self.embed(q2)
+        d = torch.sqrt(((e1 - e2) ** 2).sum(-1) + EPS**2)
+        return self.scale * (a1 + a2 + d)
+
+    # the pairwise recipe's ranking term asks for these two
+    def raw(self, q1: torch.Tensor, q2: torch.Tensor) -> torch.Tensor:
+        """Log SV′: the quantity the loss compares with log SV."""
+        return torch.log(self.forward(q1, q2))
+
+    def encode_target(self, sv: torch.Tensor) -> torch.Tensor:
+        """Log SV, the training target of :meth:`raw`."""
+        return torch.log(sv)
+
+    def parameter_count(self) -> int:
+        """Number of trained parameters."""
+        return sum(p.numel() for p in self.parameters())
+
+
+# ---------------------------------------------------------------------------- serving
+
+
+class EmbedModel:
+    """A trained embedding: ``embed(Q) -> (E, a)`` and ``predict(q1, q2)`` in numpy.
+
+    Arithmetic is float32 like the torch network's; the input normalisation is folded into
+    the first layer, so a state costs a few small matrix products.
+
+    Attributes:
+        net: the torch network.
+        meta: the checkpoint's metadata.
+        path: where it was loaded from (None when built in memory).
+        dim: d, the length of e(q).
+        scale: s, m³; SV′ = s (a1 + a2 + ‖e1 − e2‖) with ``E`` and ``a`` from :meth:`embed`
+            already multiplied by ``s`` (so SV′ = a1 + a2 + ‖E1 − E2‖ in m³).
+    """
+
+    kind = KIND
+
+    def __init__(self, net: EmbedNet, meta: dict, path: Path | None = None):
+        self.net = net.eval()
+        self.meta = meta
+        self.path = path
+        r = meta["robot"]
+        self.robot_name: str = r["name"]
+        self.dof: int = int(r["dof"])
+        self.lower = np.asarray(r["lower"], dtype=np.float64)
+        self.upper = np.asarray(r["upper"], dtype=np.float64)
+        self.dim = net.arch.dim
+        self.scale = net.scale
+        self._build(net)
+
+    def _build(self, net: EmbedNet) -> None:
+        arch = net.arch
+        c = net.centre.double().numpy()
+        r = net.half_range.double().numpy()
+        lin = [m for m in net.body if isinstance(m, nn.Linear)]
+        w = lambda m: m.weight.detach().double().numpy().T  # noqa: E731
+        b = lambda m: m.bias.detach().double().numpy()  # noqa: E731
+        # first layer on the raw row [q, sin q_trig, cos q_trig]: fold (q - c) / r in
+        w1, b1 = w(lin[0]), b(lin[0])
+        k = len(arch.kept)
+        first = np.zeros((arch.dof + 2 * len(arch.trig), w1.shape[1]))
+        first[arch.kept] = w1[:k] / r[arch.kept, None]
+        first[arch.dof :] = w1[k:]
+        bias = b1 - (c[arch.kept] / r[arch.kept]) @ w1[:k]
+        s = self.scale
+        head_w, head_b = w(net.head), b(net.head)
+        skip = net.skip.weight.detach().double().numpy().T  # (M, d)
+        # e = head(h)[:d] + skip x, x = (q - c) / r: the skip joins the output layer
+        self._skip = np.ascontiguousarray(s * skip / r[:, None], dtype=np.float32)
+        self._out_w = np.ascontiguousarray(head_w, dtype=np.float32)
+        out_b = head_b.copy()
+        out_b[:-1] -= (c / r) @ skip
+        self._out_b = out_b.astype(np.float32)
+        self._layers = [(np.ascontiguousarray(first, dtype=np.float32), bias.astype(np.float32))]
+        self._layers += [
+            (np.ascontiguousarray(w(m), dtype=np.float32), b(m).astype(np.float32)) for m in lin[1:]
+        ]
+        self._trig = np.asarray(arch.trig, dtype=np.intp)
+        self._s = np.float32(s)
+
+    def __repr__(self) -> str:
+        hidden = "x".join(map(str, self.net.arch.hidden))
+        return f"EmbedModel({self.robot_name!r}, dof={self.dof}, hidden={hidden}, dim={self.dim})"
+
+    # -- φ
+    def _phi(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(E, a) in m³ units, float32, for validated configurations (n, M)."""
+        Qf = Q.astype(np.float32)
+        if len(self._trig):
+            t = Qf[:, self._trig]
+            x = np.concatenate([Qf, np.sin(t), np.cos(t)], axis=1)
+        else:
+            x = Qf
+        h = x
+        for w, b in self._layers:
+            h = h @ w
+            h += b
+            np.maximum(h, 0.0, out=h)
+        out = h @ self._out_w
+        out += self._out_b
+        out[:, :-1] *= self._s
+        E = out[:, :-1]
+        E += Qf @ self._skip
+        a = np.logaddexp(np.float32(0.0), out[:, -1]) * self._s  # softplus
+        return E, a
+
+    def embed(self, Q) -> tuple[np.ndarray, np.ndarray]:
+        """φ of configurations (n, M) or (M,): ``E`` (n, d) float32 and ``a`` (n,) float32.
+
+        Both are in m³: SV′(q1, q2) = a1 + a2 + ‖E1 − E2‖.
+
+        Raises:
+            SVPlanningError: wrong shapes or non-finite values.
+        """
+        E, a = self._phi(_as_batch(Q, self.dof, "Q"))
+        return np.ascontiguousarray(E), np.ascontiguousarray(a)
+
+    def predict(self, q1, q2) -> np.ndarray:
+        """SV′ in m³ for configurations (n, M) or (M,), float64 (n,); one side may be one row."""
+        a = _as_batch(q1, self.dof, "q1")
+        b = _as_batch(q2, self.dof, "q2")
+        if a.shape != b.shape and len(a) != 1 and len(b) != 1:
+            raise SVPlanningError(f"q1 has {len(a)} rows and q2 {len(b)}; expected equal or 1")
+        E1, a1 = self._phi(a)
+        E2, a2 = self._phi(b)
+        d = E1.astype(np.float64) - E2.astype(np.float64)
+        return a1.astype(np.float64) + a2 + np.sqrt(np.einsum("ij,ij->i", d, d))
+
+    def predict_torch(self, q1: torch.Tensor, q2: torch.Tensor) -> torch.Tensor:
+        """SV′ with torch, on whatever device the network was moved to."""
+        with torch.no_grad():
+            return self.net(q1, q2)
+
+    def check_robot(self, robot: Robot) -> None:
+        """Raise :class:`CheckpointError` unless this model was made for ``robot``."""
+        check_robot(self.meta, robot, self.path)
+
+    @property
+    def metrics(self) -> dict:
+        """The evaluation results stored with the checkpoint."""
+        return self.meta.get("metrics", {})
+
+    @classmethod
+    def load(cls, path: str | os.PathLike, robot: Robot | None = None) -> EmbedModel:
+        """Load an embedding checkpoint folder; with ``robot``, check it was made for it.
+
+        Raises:
+            CheckpointError: missing or corrupt files, weights that do not fit the
+                architecture, a pairwise checkpoint, or one made for another robot.
+        """
+        path = Path(path)
+        meta = read_meta(path)
+        try:
+            arch = EmbedArchitecture(
+                **{**meta["architecture"], "hidden": tuple(meta["architecture"]["hidden"])}
+            )
+            r = meta["robot"]
+            net = EmbedNet(arch, r["lower"], r["upper"], float(meta["scale"]))
+        except (TypeError, KeyError, ValueError, SVPlanningError) as exc:
+            raise CheckpointError(f"{path / META} describes no valid embedding: {exc}") from exc
+        if int(r.get("dof", -1)) != arch.dof:
+            raise CheckpointError(
+                f"{path / META}: robot dof {r.get('dof')} and network dof {arch.dof} differ"
+            )
+        if robot is not None:
+            check_robot(meta, robot, path)
+        weights = path / WEIGHTS
+        if not weights.is_file():
+            raise CheckpointError(f"{path} has no {WEIGHTS}")
+        try:
+            state = load_file(weights)
+        except (SafetensorError, OSError, ValueError) as exc:
+            raise CheckpointError(f"{weights} is not a readable safetensors file: {exc}") from exc
+        expected = {k: tuple(v.shape) for k, v in net.state_dict().items()}
+        got = {k: tuple(v.shape) for k, v in state.items()}
+        if expected != got:
+            bad = sorted(set(expected) ^ set(got)) or [k for k in expected if expected[k] != got[k]]
+            raise CheckpointError(
+                f"{weights} does not fit the architecture in {META} (mismatch in {bad[:3]})"
+            )
+        if not all(torch.isfinite(v).all() for v in state.values()):
+            raise CheckpointError(f"{weights} holds non-finite weights")
+        net.load_state_dict(state)
+        return cls(net, meta, path)
+
+
+def read_meta(path: Path) -> dict:
+    """The JSON of an embedding checkpoint, checked for its format and sections."""
+    meta_file = path / META
+    if not meta_file.is_file():
+        raise CheckpointError(f"{path} is not a checkpoint: {META} not found")
+    try:
+        meta = json.loads(meta_file.read_text())
+    except (OSError, json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise CheckpointError(f"{meta_file} is not valid JSON: {exc}") from exc
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+        got = meta.get("format") if isinstance(meta, dict) else None
+        raise CheckpointError(f"{meta_file} has format {got!r}, expected {FORMAT!r}")
+    for key in ("robot", "architecture", "scale", "label"):
+        if key not in meta:
+            raise CheckpointError(f"{meta_file} has no {key!r} section")
+    return meta
+
+
+def save_embed_checkpoint(
+    path: str | os.PathLike,
+    net: EmbedNet,
+    robot: dict,
+    label: dict,
+    dataset: dict | None = None,
+    training: dict | None = None,
+    metrics: dict | None = None,
+) -> Path:
+    """Write ``net`` and its metadata to the folder ``path`` (created if needed).
+
+    Args:
+        path: the checkpoint folder.
+        net: the trained embedding network.
+        robot: ``{"name", "dof", "lower", "upper", "joint_names"}``.
+        label: the labels' settings, ``{"resolution", "steps", "labeler_version"}``.
+        dataset: where the training data came from.
+        training: the recipe (``recipe``: ``"embed"``) and its history summary.
+        metrics: evaluation results.
+    """
+    path = Path(path)
+    path.mkdir(parents=True, exist_ok=True)
+    state = {k: v.detach().cpu().contiguous() for k, v in net.state_dict().items()}
+    meta = {
+        "format": FORMAT,
+        "kind": KIND,
+        "recipe": (training or {}).get("recipe", KIND),
+        "robot": robot,
+        "architecture": net.arch.to_dict(),
+        "scale": net.scale,
+        "label": label,
+        "dataset": dataset or {},
+        "training": training or {},
+        "metrics": metrics or {},
+    }
+    tmp_w, tmp_m = path / f".{WEIGHTS}.tmp", path / f".{META}.tmp"
+    save_file(state, tmp_w)
+    tmp_m.write_text(json.dumps(meta, indent=1) + "\n")
+    os.replace(tmp_w, path / WEIGHTS)
+    os.replace(tmp_m, path / META)
+    return path
+
+
+# ---------------------------------------------------------------------------- training
+
+
+@dataclass(frozen=True)
+class EmbedConfig:
+    """The ``embed`` training recipe.
+
+    Attributes:
+        hidden: hidden layer widths.
+        dim: d, the length of e(q).
+        lr: peak learning rate (AdamW, cosine schedule with a 2 % warm-up).
+        weight_decay: AdamW's decoupled weight decay.
+        batch_size: pairs per step.
+        epochs: passes over the training rows.
+        val_fraction: share of the labeler's rows held out to pick the best epoch.
+        seed: seeds the split, the initialisation and the batch order.
+        rank_weight: weight of the ranking term (0: none; it needs a ranking set).
+        rank_groups: groups drawn for the ranking term at each step.
+        rank_top: only pairs whose smaller label is among the group's ``rank_top`` count.
+        rank_tie: label differences below this relative amount are ties.
+        rank_temperature: τ of the smoothed hinge, as a relative SV difference.
+    """
+
+    hidden: tuple[int, ...] = (256, 256, 256)
+    dim: int = 32
+    lr: float = 2e-3
+    weight_decay: float = 1e-5
+    batch_size: int = 1024
+    epochs: int = 20
+    val_fraction: float = 0.05
+    seed: int = 0
+    rank_weight: float = 0.0
+    rank_groups: int = 16
+    rank_top: int | None = 20
+    rank_tie: float = 0.01
+    rank_temperature: float = 0.02
+
+    def to_dict(self) -> dict:
+        """JSON-ready form."""
+        d = asdict(self)
+        d["hidden"] = list(self.hidden)
+        return d
+
+
+EMBED = EmbedConfig()
+
+
+@dataclass
+class EmbedResult:
+    """A trained embedding with its history and timing."""
+
+    net: EmbedNet
+    history: list[dict]
+    seconds: float
+    best_epoch: int
+    train_rows: int
+    val_rows: int
+
+
+def train_embed(
+    q1: np.ndarray,
+    q2: np.ndarray,
+    sv: np.ndarray,
+    lower,
+    upper,
+    config: EmbedConfig = EMBED,
+    periodic: tuple[int, ...] = (),
+    invariant: tuple[int, ...] = (),
+    extra: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+    ranking=None,
+    device: str | None = None,
+    progress: bool = True,
+    log=None,
+) -> EmbedResult:
+    """Fit an :class:`EmbedNet` to labeled motions by squared error of log SV′.
+
+    Args:
+        q1: start configurations (n, M) labeled by the labeler.
+        q2: end configurations (n, M).
+        sv: labels in m³ (n,), all positive.
+        lower: the robot's lower bounds, for input normalisation.
+        upper: its upper bounds.
+        config: the recipe.
+        periodic: indices of the revolute coordinates.
+        invariant: coordinates SV is invariant to a common offset of.
+        extra: more ``(q1, q2, sv)`` rows to train on (e.g. from :func:`distil`); they are
+            never in the validation split, which holds labeler rows only.
+        ranking: a :class:`~sv_planning.learn.train.RankingSet` for ``rank_weight > 0``.
+        device: ``"cpu"``, ``"cuda"`` or None (CUDA when present).
+        progress: a progress bar over epochs.
+        log: called with each epoch's record (dict) if given.
+
+    Returns:
+        The network of the epoch with the lowest validation MRE, its history and timing.
+    """
+    from .train import _RankTerm, resolve_device
+
+    dev = resolve_device(device)
+    q1 = np.asarray(q1, dtype=np.float32)
+    q2 = np.asarray(q2, dtype=np.float32)
+    sv = np.asarray(sv, dtype=np.float64)
+    if q1.shape != q2.shape or q1.ndim != 2 or len(sv) != len(q1) or len(sv) == 0:
+        raise SVPlanningError(f"q1 {q1.shape}, q2 {q2.shape} and sv {sv.shape} do not match")
+    if not (np.all(sv > 0) and np.isfinite(sv).all()):
+        raise SVPlanningError("swept volumes must be positive and finite")
+    if config.epochs < 1 or config.batch_size < 1 or not 0 <= config.val_fraction < 1:
+        raise SVPlanningError(
+            f"epochs and batch_size must be >= 1 and val_fraction in [0, 1), got "
+            f"{config.epochs}, {config.batch_size}, {config.val_fraction}"
+        )
+    if config.rank_weight < 0 or not math.isfinite(config.rank_weight):
+        raise SVPlanningError(f"rank_weight must be >= 0, got {config.rank_weight}")
+    if config.rank_weight > 0:
+        if ranking is None:
+            raise SVPlanningError("rank_weight > 0 needs a ranking set (groups of motions)")
+        ranking.check(q1.shape[1])
+    rng = np.random.default_rng(config.seed)
+    torch.manual_seed(config.seed)
+    order = rng.permutation(len(sv))
+    n_val = int(round(config.val_fraction * len(sv)))
+    val_idx, train_idx = order[:n_val], order[n_val:]
+    tq1, tq2, tsv = q1[train_idx], q2[train_idx], sv[train_idx]
+    if extra is not None:
+        x1, x2, xs = (np.asarray(v) for v in extra)
+        if x1.shape[1:] != q1.shape[1:] or x1.shape != x2.shape or len(xs) != len(x1):
+            raise SVPlanningError(f"extra rows {x1.shape}, {x2.shape}, {xs.shape} do not match")
+        if not np.all(xs > 0):
+            raise SVPlanningError("extra swept volumes must be positive")
+        tq1 = np.concatenate([tq1, x1.astype(np.float32)])
+        tq2 = np.concatenate([tq2, x2.astype(np.float32)])
+        tsv = np.concatenate([tsv, xs])
+    arch = EmbedArchitecture(
+        dof=q1.shape[1],
+        hidden=config.hidden,
+        dim=config.dim,
+        periodic=periodic,
+        invariant=invariant,
+    )
+    net = EmbedNet(arch, lower, upper, float(np.median(tsv))).to(dev)
+    t = lambda a: torch.as_tensor(a, device=dev)  # noqa: E731
+    A, B = t(tq1), t(tq2)
+    target = torch.log(t(tsv.astype(np.float32)))
+    vq1, vq2, vsv = t(q1[val_idx]), t(q2[val_idx]), t(sv[val_idx].astype(np.float32))
+    # the pairwise recipe's term reads only the rank_* fields, which EmbedConfig shares
+    rank_term = _RankTerm(ranking, net, config, t) if config.rank_weight > 0 else None
+    opt = torch.optim.AdamW(net.parameters(), lr=config.lr, weight_decay=config.weight_decay)
+    steps = math.ceil(len(target) / config.batch_size)
+    total = steps * config.epochs
+    warmup = max(1, int(0.02 * total))
+    sched = torch.optim.lr_scheduler.LambdaLR(
+        opt,
+        lambda s: min(1.0, (s + 1) / warmup) * 0.5 * (1 + math.cos(math.pi * min(1.0, s / total))),
+    )
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=config.epochs, unit="epoch", desc="train embed")
+    history: list[dict] = []
+    best = (math.inf, 0, None)
+    start = time.perf_counter()
+    for epoch in range(1, config.epochs + 1):
+        net.train()
+        gen = torch.Generator(device="cpu").manual_seed(config.seed * 1_000_003 + epoch)
+        perm = torch.randperm(len(target), generator=gen).to(dev)
+        running, rank_running = 0.0, 0.0
+        for s in range(steps):
+            idx = perm[s * config.batch_size : (s + 1) * config.batch_size]
+            loss = nn.functional.mse_loss(net.raw(A[idx], B[idx]), target[idx])
+            if rank_term is not None:
+                rank_loss = rank_term(gen)
+                rank_running += float(rank_loss.detach())
+                loss = loss + config.rank_weight * rank_loss
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            sched.step()
+            running += float(loss.detach()) * len(idx)
+        if not math.isfinite(running):
+            raise SVPlanningError(f"training diverged at epoch {epoch} (loss is not finite)")
+        record = {"epoch": epoch, "train_loss": running / len(target), "lr": sched.get_last_lr()[0]}
+        if rank_term is not None:
+            record["rank_loss"] = rank_running / steps
+        if n_val:
+            net.eval()
+            with torch.no_grad():
+                pred = net(vq1, vq2)
+                record["val_mre"] = float(((pred - vsv).abs() / vsv).mean())
+            if record["val_mre"] < best[0]:
+                best = (
+                    record["val_mre"],
+                    epoch,
+                    {k: v.clone() for k, v in net.state_dict().items()},
+                )
+        history.append(record)
+        if log is not None:
+            log(record)
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix({k: f"{v:.4g}" for k, v in record.items() if k != "epoch"})
+    if bar is not None:
+        bar.close()
+    seconds = time.perf_counter() - start
+    best_epoch = config.epochs
+    if best[2] is not None:
+        net.load_state_dict(best[2])
+        best_epoch = best[1]
+    net.eval()
+    return EmbedResult(net.cpu(), history, seconds, best_epoch, len(target), n_val)
+
+
+def distil(
+    teacher,
+    n: int,
+    rng: np.random.Generator,
+    local_fraction: float = 0.3,
+    local_scale: float = 0.1,
+    group_size: int = 1,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``n`` motions drawn like a dataset's and labeled by a pairwise network.
+
+    Args:
+        teacher: an :class:`~sv_planning.learn.SVModel` (e.g. ``load_pretrained(r)``).
+        n: rows.
+        rng: the generator.
+        local_fraction: share of short motions (c2 within ``local_scale`` of each range).
+        local_scale: half-width of a short motion's step, as a share of each range.
+        group_size: rows per shared c1 (``n`` must be a multiple of it).
+
+    Returns:
+        ``(q1, q2, sv′)``: configurations (n, M) and the teacher's SV′ (n,), m³.
+    """
+    if n < 1 or group_size < 1 or n % group_size:
+        raise SVPlanningError(f"n ({n}) must be a positive multiple of group_size ({group_size})")
+    lower, upper = teacher.lower, teacher.upper
+    dof = len(lower)
+    q1 = np.repeat(rng.uniform(lower, upper, size=(n // group_size, dof)), group_size, axis=0)
+    far = rng.uniform(lower, upper, size=(n, dof))
+    step = rng.uniform(-local_scale, local_scale, size=(n, dof)) * (upper - lower)
+    near = np.clip(q1 + step, lower, upper)
+    local = rng.random(n) < local_fraction
+    q2 = np.where(local[:, None], near, far)
+    sv = teacher.predict(q1, q2)
+    return q1, q2, np.maximum(sv, 1e-9)
+
+
+def fit_dataset(
+    ds=None,
+    config: EmbedConfig = EMBED,
+    distil_rows: int = 0,
+    distil_local_fraction: float = 0.5,
+    teacher: str = "default",
+    rows: int | None = None,
+    robot: str | None = None,
+    ranking=None,
+    device: str | None = None,
+    progress: bool = True,
+    log=None,
+) -> tuple[EmbedResult, dict]:
+    """Train the embedding on a labeled dataset, on distilled rows, or on both.
+
+    Args:
+        ds: a :class:`~sv_planning.learn.Dataset` of the labeler's rows (None: distilled
+            rows only, and the validation split is taken from them).
+        config: the recipe.
+        distil_rows: extra motions labeled by the pretrained pairwise network ``teacher``
+            of the robot (0: none), drawn with ``config.seed``.
+        distil_local_fraction: their share of short motions (±10 % of each range).
+        teacher: the pretrained variant that labels them (``load_pretrained(robot, teacher)``).
+        rows: use only the first ``rows`` rows of ``ds``.
+        robot: the built-in robot's name, when ``ds`` is None.
+        ranking: a :class:`~sv_planning.learn.train.RankingSet` for the ranking term.
+        device: the torch device.
+        progress: progress bars.
+        log: called with each epoch's record.
+
+    Returns:
+        ``(result, dataset)``: the training result and the ``dataset`` section of the
+        checkpoint (the labeler's rows and what labeled the distilled ones).
+    """
+    from ..robots import load_robot
+    from .checkpoint import load_pretrained
+
+    if ds is None and (robot is None or not distil_rows):
+        raise SVPlanningError("without a dataset, give the robot and distil_rows > 0")
+    described = load_robot(ds.manifest["robot"]["ref"] if ds is not None else robot)
+    record: dict = {}
+    extra = None
+    if distil_rows:
+        model = load_pretrained(described, teacher)
+        rng = np.random.default_rng([config.seed, 7])
+        extra = distil(model, int(distil_rows), rng, local_fraction=distil_local_fraction)
+        record["distilled"] = {
+            "rows": int(distil_rows),
+            "teacher": f"models/{described.name}/{teacher}",
+            "local_fraction": distil_local_fraction,
+            "local_scale": 0.1,
+            "seed": [config.seed, 7],
+        }
+    if ds is not None:
+        sl = slice(0, rows) if rows else slice(None)
+        main = (ds.q1[sl], ds.q2[sl], ds.sv[sl])
+        record.update({"digest": ds.digest, "rows": len(main[2]), "spec": ds.manifest["spec"]})
+    else:
+        main, extra = extra, None
+    if ranking is not None:
+        record["ranking"] = {"rows": len(ranking.sv), "group_size": ranking.size}
+    result = train_embed(
+        *main,
+        described.lower,
+        described.upper,
+        config,
+        periodic=described.revolute_coordinates,
+        invariant=described.shift_invariant,
+        extra=extra,
+        ranking=ranking,
+        device=device,
+        progress=progress,
+        log=log,
+    )
+    return result, record
+
+
+def save_result(
+    path, result: EmbedResult, robot, dataset: dict, config: EmbedConfig, label: dict | None = None
+) -> Path:
+    """Write a :func:`fit_dataset` result as a checkpoint for ``robot`` (a :class:`Robot`)."""
+    from ..sweep import LABELER_VERSION
+
+    return save_embed_checkpoint(
+        path,
+        result.net,
+        robot={
+            "name": robot.name,
+            "dof": robot.dof,
+            "lower": [float(x) for x in robot.lower],
+            "upper": [float(x) for x in robot.upper],
+            "joint_names": list(robot.joint_names),
+        },
+        label=label or {"resolution": 0.025, "steps": 100, "labeler_version": LABELER_VERSION},
+        dataset=dataset,
+        training={
+            "recipe": KIND,
+            "config": config.to_dict(),
+            "seconds": result.seconds,
+            "best_epoch": result.best_epoch,
+            "epochs_run": len(result.history),
+            "train_rows": result.train_rows,
+            "val_rows": result.val_rows,
+            "history": result.history,
+        },
+    )

@@ -1,0 +1,181 @@
+"""`EmbeddingDistance`: SV′ from a learned embedding, with φ cached per planner node.
+
+The embedding network (:class:`~sv_planning.learn.embed.EmbedModel`) predicts
+
+    SV′(q1, q2) = a(q1) + a(q2) + ‖E(q1) − E(q2)‖      (m³),
+
+so the per-state part φ(q) = (E(q), a(q)) can be computed once per state. A planner's
+nearest-neighbour query goes through :meth:`Metric.node_distances` with the planner's
+:class:`~sv_planning.planning.graph.NodeArray`; this metric keeps φ of every node of that
+array in an :class:`EmbeddingCache` (keyed by the array, dropped with it) and evaluates φ
+only for the query state and the nodes added since the last query, in one call. The pass
+over the cache is one matrix-vector product:
+
+    ‖E_i − e‖² = ‖E_i − o‖² + ‖e − o‖² − 2 (E_i − o)·(e − o),
+
+with ‖E_i − o‖² stored per node and the origin ``o`` the first cached node's vector, which
+keeps the float32 cancellation small for near neighbours. ``distances(q, Q)`` for any
+``Q`` (no cache) computes φ of ``Q`` and uses the same arithmetic, so both give the same
+numbers.
+"""
+
+from __future__ import annotations
+
+import weakref
+
+import numpy as np
+
+from ..errors import MetricError
+from ..robots import Robot
+from .metric import Metric
+
+
+class EmbeddingCache:
+    """φ of the first ``n`` rows of one NodeArray: vectors, their squared norms, a terms.
+
+    Attributes:
+        n: rows cached.
+        generation: the NodeArray generation they belong to (its ``clear()`` bumps it).
+    """
+
+    def __init__(self, dim: int, capacity: int = 1024):
+        self._E = np.empty((max(1, capacity), dim), dtype=np.float32)
+        self._sq = np.empty(max(1, capacity), dtype=np.float32)
+        self._a = np.empty(max(1, capacity), dtype=np.float32)
+        self.origin: np.ndarray | None = None
+        self.n = 0
+        self.generation: int | None = None
+
+    def __len__(self) -> int:
+        return self.n
+
+    def reset(self, generation: int | None) -> None:
+        """Forget every row (the storage is kept)."""
+        self.n = 0
+        self.origin = None
+        self.generation = generation
+
+    def append(self, E: np.ndarray, a: np.ndarray) -> None:
+        """Add rows (m, d) and (m,)."""
+        m = len(E)
+        if not m:
+            return
+        if self.origin is None:
+            self.origin = E[0].copy()
+        need = self.n + m
+        if need > len(self._E):
+            cap = max(need, 2 * len(self._E))
+            for name in ("_E", "_sq", "_a"):
+                old = getattr(self, name)
+                new = np.empty((cap,) + old.shape[1:], dtype=old.dtype)
+                new[: self.n] = old[: self.n]
+                setattr(self, name, new)
+        rows = self._E[self.n : need]
+        np.subtract(E, self.origin, out=rows)
+        self._sq[self.n : need] = np.einsum("ij,ij->i", rows, rows)
+        self._a[self.n : need] = a
+        self.n = need
+
+    @property
+    def vectors(self) -> np.ndarray:
+        """E − origin of the cached rows (n, d), float32 (a view)."""
+        return self._E[: self.n]
+
+    @property
+    def a(self) -> np.ndarray:
+        """The per-state terms of the cached rows (n,), float32 (a view)."""
+        return self._a[: self.n]
+
+    def query(self, e: np.ndarray, a: float, index=None) -> np.ndarray:
+        """SV′ from a state with embedding ``(e, a)`` to the cached rows (all, or ``index``)."""
+        E, sq, A = self._E[: self.n], self._sq[: self.n], self._a[: self.n]
+        if index is not None:
+            E, sq, A = E[index], sq[index], A[index]
+        c = e - self.origin
+        d2 = E @ (-2.0 * c)
+        d2 += sq
+        d2 += c @ c
+        np.maximum(d2, 0.0, out=d2)
+        np.sqrt(d2, out=d2)
+        d2 += A
+        out = d2.astype(np.float64)
+        out += float(a)
+        return out
+
+
+class EmbeddingDistance(Metric):
+    """SV′ from a learned embedding: per-state φ cached for the nodes a planner stores.
+
+    Args:
+        model: an :class:`~sv_planning.learn.embed.EmbedModel`
+            (``load_pretrained(robot, "embed")`` or ``EmbedModel.load``).
+        robot: if given, the model must have been trained for this robot.
+
+    Raises:
+        MetricError: ``model`` is not an EmbedModel.
+        CheckpointError: the model was made for another robot.
+    """
+
+    name = "embedding"
+
+    def __init__(self, model, robot: Robot | None = None):
+        from ..learn.embed import EmbedModel
+
+        if not isinstance(model, EmbedModel):
+            raise MetricError(f"EmbeddingDistance needs an EmbedModel, got {type(model).__name__}")
+        super().__init__(model.dof)
+        if robot is not None:
+            model.check_robot(robot)
+        self.model = model
+        self._caches: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+        self.phi_rows = 0  # states φ was evaluated for (queries and nodes), for reports
+
+    def __repr__(self) -> str:
+        return f"EmbeddingDistance({self.model!r})"
+
+    def cache(self, nodes) -> EmbeddingCache:
+        """The cache of ``nodes`` (created empty on first use; stale ones are reset)."""
+        cache = self._caches.get(nodes)
+        if cache is None:
+            cache = EmbeddingCache(self.model.dim, len(nodes._q))
+            cache.generation = nodes.generation
+            self._caches[nodes] = cache
+        elif cache.generation != nodes.generation or cache.n > nodes.n:
+            cache.reset(nodes.generation)
+        return cache
+
+    def _phi(self, Q: np.ndarray):
+        self.phi_rows += len(Q)
+        return self.model._phi(Q)
+
+    def node_distances(self, q, nodes, index=None) -> np.ndarray:
+        """Distances from ``q`` to ``nodes`` (all, or rows ``index``), with φ cached per node.
+
+        One φ evaluation covers the query state and every node added since the last call.
+        """
+        import time
+
+        a = self._config(q, "q")
+        if nodes.n == 0:
+            return np.empty(0)
+        start = time.perf_counter()
+        cache = self.cache(nodes)
+        new = nodes.states[cache.n : nodes.n]
+        rows = np.concatenate([a[None], new]) if len(new) else a[None]
+        E, A = self._phi(rows)
+        cache.append(E[1:], A[1:])
+        if index is not None:
+            index = np.asarray(index, dtype=np.intp)
+        out = cache.query(E[0], A[0], index)
+        self.seconds += time.perf_counter() - start
+        self.calls += 1
+        return out
+
+    def _distances(self, q, Q):
+        E, A = self._phi(np.concatenate([q[None], Q]))
+        cache = EmbeddingCache(self.model.dim, len(Q))
+        cache.append(E[1:], A[1:])
+        return cache.query(E[0], A[0])
+
+    def _pairwise(self, A, B):
+        return self.model.predict(A, B)

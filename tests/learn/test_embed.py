@@ -1,0 +1,198 @@
+"""The swept-volume embedding: training, symmetry, checkpoints, the shipped models."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from sv_planning import SweptVolumeLabeler
+from sv_planning.errors import SVPlanningError
+from sv_planning.learn import (
+    CheckpointError,
+    EmbedArchitecture,
+    EmbedConfig,
+    EmbedModel,
+    EmbedNet,
+    SVModel,
+    distil,
+    load_checkpoint,
+    load_pretrained,
+    save_embed_checkpoint,
+    train_embed,
+)
+from sv_planning.learn.dataset import sample_pairs
+from sv_planning.learn.embed import fit_dataset
+from sv_planning.learn.train import RankingSet
+
+
+def _meta(robot):
+    return {
+        "name": robot.name,
+        "dof": robot.dof,
+        "lower": [float(x) for x in robot.lower],
+        "upper": [float(x) for x in robot.upper],
+        "joint_names": list(robot.joint_names),
+    }
+
+
+def _model(robot, seed=0, dim=6):
+    torch.manual_seed(seed)
+    arch = EmbedArchitecture(
+        robot.dof, (16, 16), dim, robot.revolute_coordinates, robot.shift_invariant
+    )
+    return EmbedModel(EmbedNet(arch, robot.lower, robot.upper, 0.05), {"robot": _meta(robot)})
+
+
+def _synthetic(robot, n, rng):
+    """Labels of a known SV-like function: a floor plus a weighted Euclidean length."""
+    q1, q2, _ = sample_pairs(robot, n, rng, local_fraction=0.5)
+    w = 1.0 / (robot.upper - robot.lower)
+    return q1, q2, 0.02 + 0.1 * np.sqrt((((q2 - q1) * w) ** 2).sum(1))
+
+
+def test_training_decreases_the_loss_and_fits_a_simple_volume(lshape, rng):
+    q1, q2, sv = _synthetic(lshape, 4000, rng)
+    cfg = EmbedConfig(hidden=(32, 32), dim=8, epochs=6, batch_size=256, lr=3e-3)
+    res = train_embed(
+        q1, q2, sv, lshape.lower, lshape.upper, cfg,
+        periodic=lshape.revolute_coordinates, invariant=lshape.shift_invariant, progress=False,
+    )  # fmt: skip
+    losses = [h["train_loss"] for h in res.history]
+    assert losses[-1] < 0.5 * losses[0]
+    assert res.history[res.best_epoch - 1]["val_mre"] < 0.15
+    assert res.train_rows + res.val_rows == 4000
+
+
+def test_ranking_term_trains(lshape, rng):
+    q1, q2, sv = _synthetic(lshape, 1000, rng)
+    g1, g2, _ = sample_pairs(lshape, 400, rng, local_fraction=1.0, group_size=20)
+    w = 1.0 / (lshape.upper - lshape.lower)
+    gsv = 0.02 + 0.1 * np.sqrt((((g2 - g1) * w) ** 2).sum(1))
+    cfg = EmbedConfig(hidden=(16,), dim=4, epochs=2, batch_size=256, rank_weight=1.0)
+    res = train_embed(
+        q1, q2, sv, lshape.lower, lshape.upper, cfg, ranking=RankingSet(g1, g2, gsv, 20),
+        progress=False,
+    )  # fmt: skip
+    assert all("rank_loss" in h and np.isfinite(h["rank_loss"]) for h in res.history)
+    with pytest.raises(SVPlanningError, match="ranking set"):
+        train_embed(q1, q2, sv, lshape.lower, lshape.upper, cfg, progress=False)
+
+
+def test_bad_training_input_is_refused(lshape, rng):
+    q1, q2, sv = _synthetic(lshape, 100, rng)
+    with pytest.raises(SVPlanningError, match="positive"):
+        train_embed(q1, q2, -sv, lshape.lower, lshape.upper, progress=False)
+    with pytest.raises(SVPlanningError, match="do not match"):
+        train_embed(q1, q2[:50], sv, lshape.lower, lshape.upper, progress=False)
+    with pytest.raises(SVPlanningError, match="architecture"):
+        EmbedArchitecture(6, (), 8)
+
+
+def test_prediction_is_symmetric_with_nonnegative_state_terms(any_robot, rng):
+    m = _model(any_robot)
+    q1 = any_robot.sample_uniform(200, rng)
+    q2 = any_robot.sample_uniform(200, rng)
+    assert m.predict(q1, q2) == pytest.approx(m.predict(q2, q1), rel=1e-6)
+    E, a = m.embed(q1)
+    assert E.shape == (200, m.dim) and a.shape == (200,) and (a >= 0).all()
+    d = np.linalg.norm(E[:, None].astype(float) - E[None, :5], axis=2)
+    want = a[:, None] + a[None, :5] + d
+    assert m.predict(q1[:5], q1[:5]) == pytest.approx(2 * a[:5], rel=1e-5)
+    assert m.predict(q1, q1[0]) == pytest.approx(want[:, 0], rel=1e-5)
+    # the numpy serving path is the torch network
+    t = m.predict_torch(
+        torch.as_tensor(q1, dtype=torch.float32), torch.as_tensor(q2, dtype=torch.float32)
+    )
+    assert m.predict(q1, q2) == pytest.approx(t.numpy(), rel=1e-4)
+
+
+def test_free_body_embedding_is_shift_invariant(lshape, rng):
+    m = _model(lshape)
+    q1 = lshape.sample_uniform(50, rng)
+    q2 = lshape.sample_uniform(50, rng)
+    shift = np.zeros(6)
+    shift[:3] = [0.3, -0.2, 0.1]
+    assert m.predict(q1 + shift, q2 + shift) == pytest.approx(m.predict(q1, q2), rel=1e-4)
+
+
+def test_predict_checks_shapes(lshape):
+    m = _model(lshape)
+    with pytest.raises(SVPlanningError, match="shape"):
+        m.predict(np.zeros(5), np.zeros(6))
+    with pytest.raises(SVPlanningError, match="rows"):
+        m.predict(np.zeros((3, 6)), np.zeros((2, 6)))
+    with pytest.raises(SVPlanningError, match="NaN"):
+        m.embed(np.full(6, np.nan))
+
+
+def test_checkpoint_round_trip_and_refusals(tmp_path, lshape, panda, rng):
+    m = _model(lshape)
+    path = save_embed_checkpoint(
+        tmp_path / "e", m.net, _meta(lshape), {"resolution": 0.025, "steps": 100},
+        training={"recipe": "embed"},
+    )  # fmt: skip
+    meta = json.loads((path / "checkpoint.json").read_text())
+    assert meta["kind"] == "embed" and meta["recipe"] == "embed"
+    back = EmbedModel.load(path, lshape)
+    q1, q2 = lshape.sample_uniform(20, rng), lshape.sample_uniform(20, rng)
+    assert back.predict(q1, q2) == pytest.approx(m.predict(q1, q2), rel=1e-7)
+    assert isinstance(load_checkpoint(path), EmbedModel)
+    with pytest.raises(CheckpointError, match="lshape"):
+        EmbedModel.load(path, panda)
+    with pytest.raises(CheckpointError, match="format"):
+        SVModel.load(path)  # not a pairwise checkpoint
+    with pytest.raises(CheckpointError, match="format"):
+        EmbedModel.load(load_pretrained("lshape", "fast").path)
+    (path / "model.safetensors").write_bytes(b"\x00garbage" * 10)
+    with pytest.raises(CheckpointError, match="safetensors"):
+        EmbedModel.load(path)
+    (path / "checkpoint.json").write_text("{not json")
+    with pytest.raises(CheckpointError, match="JSON"):
+        EmbedModel.load(path)
+
+
+def test_checkpoint_with_wrong_weights_is_refused(tmp_path, lshape):
+    a = save_embed_checkpoint(tmp_path / "a", _model(lshape, dim=6).net, _meta(lshape), {})
+    b = save_embed_checkpoint(tmp_path / "b", _model(lshape, dim=4).net, _meta(lshape), {})
+    (a / "model.safetensors").write_bytes((b / "model.safetensors").read_bytes())
+    with pytest.raises(CheckpointError, match="does not fit"):
+        EmbedModel.load(a)
+
+
+def test_distil_labels_with_the_teacher(panda, rng):
+    teacher = load_pretrained("panda", "fast")
+    q1, q2, sv = distil(teacher, 300, rng, local_fraction=0.5, group_size=3)
+    assert q1.shape == q2.shape == (300, 7) and (q1[::3] == q1[1::3]).all()
+    assert sv == pytest.approx(teacher.predict(q1, q2))
+    assert ((q1 >= panda.lower) & (q2 <= panda.upper)).all()
+    with pytest.raises(SVPlanningError, match="multiple"):
+        distil(teacher, 10, rng, group_size=3)
+
+
+def test_fit_on_distilled_rows_records_the_teacher():
+    cfg = EmbedConfig(hidden=(16,), dim=4, epochs=1, batch_size=256)
+    res, record = fit_dataset(None, cfg, distil_rows=600, robot="iiwa14", teacher="fast",
+                              progress=False)  # fmt: skip
+    assert record["distilled"]["teacher"] == "models/iiwa14/fast"
+    assert res.train_rows + res.val_rows == 600
+    with pytest.raises(SVPlanningError, match="distil_rows"):
+        fit_dataset(None, cfg, robot="iiwa14", progress=False)
+
+
+@pytest.mark.parametrize("name", ["lshape", "panda", "iiwa14"])
+def test_shipped_embeddings_meet_a_floor_on_fresh_labels(name, request):
+    """A handful of motions labeled now: the shipped embedding must be near the labels
+    and rank them better than Euclidean distance (a check that a wrong model fails)."""
+    robot = request.getfixturevalue(name)
+    model = load_pretrained(robot, "embed")
+    assert isinstance(model, EmbedModel) and model.robot_name == name
+    rng = np.random.default_rng(2024)
+    q1, q2, _ = sample_pairs(robot, 40, rng, local_fraction=0.5)
+    sv = SweptVolumeLabeler(robot).volumes(q1, q2)
+    pred = model.predict(q1, q2)
+    mre = float(np.mean(np.abs(pred - sv) / sv))
+    assert mre < 0.2, mre
+    from scipy.stats import spearmanr
+
+    assert spearmanr(pred, sv).statistic > 0.8

@@ -1,0 +1,118 @@
+"""EmbeddingDistance: cached φ per planner node, and every planner with it."""
+
+import numpy as np
+import pytest
+import torch
+from ompl import base as ob
+from planning_helpers import toy_setup
+
+from sv_planning.errors import MetricError
+from sv_planning.learn import EmbedArchitecture, EmbedModel, EmbedNet, load_pretrained
+from sv_planning.planning import (
+    EmbeddingDistance,
+    PrefilterDistance,
+    Tree,
+    make_planner,
+    register_metric,
+    solution_path,
+)
+
+
+def toy_embedding(dof=2, seed=0, name="toy"):
+    torch.manual_seed(seed)
+    lower, upper = [-1.0] * dof, [1.0] * dof
+    net = EmbedNet(EmbedArchitecture(dof, (16, 16), 4), lower, upper, 0.1)
+    meta = {"robot": {"name": name, "dof": dof, "lower": lower, "upper": upper}}
+    return EmbedModel(net, meta)
+
+
+def test_cached_query_equals_the_uncached_one_and_the_model():
+    metric = EmbeddingDistance(toy_embedding())
+    rng = np.random.default_rng(0)
+    tree = Tree(2, capacity=4)  # grows past its capacity below
+    for _ in range(37):
+        tree.add(rng.uniform(-1, 1, 2))
+    q = rng.uniform(-1, 1, 2)
+    cached = metric.node_distances(q, tree)
+    assert len(metric.cache(tree)) == 37
+    assert cached == pytest.approx(metric.distances(q, tree.states), rel=1e-6)
+    assert cached == pytest.approx(metric.model.predict(q, tree.states), rel=1e-4)
+    idx = np.array([3, 0, 30])
+    assert metric.node_distances(q, tree, idx) == pytest.approx(cached[idx], rel=1e-6)
+
+
+def test_cache_grows_with_the_nodes_and_resets_on_clear():
+    metric = EmbeddingDistance(toy_embedding())
+    rng = np.random.default_rng(1)
+    tree = Tree(2)
+    tree.add(rng.uniform(-1, 1, 2))
+    metric.node_distances(np.zeros(2), tree)
+    assert len(metric.cache(tree)) == 1
+    for _ in range(5):
+        tree.add(rng.uniform(-1, 1, 2))
+    rows = metric.phi_rows
+    metric.node_distances(np.zeros(2), tree)
+    assert len(metric.cache(tree)) == 6
+    assert metric.phi_rows - rows == 6  # the query and the five new nodes, once
+    metric.node_distances(np.ones(2) * 0.5, tree)
+    assert metric.phi_rows - rows == 7  # nothing new: the query state alone
+    tree.clear()
+    for _ in range(6):  # as many nodes as before, but other ones
+        tree.add(rng.uniform(-1, 1, 2))
+    d = metric.node_distances(np.zeros(2), tree)
+    assert d == pytest.approx(metric.distances(np.zeros(2), tree.states), rel=1e-6)
+    assert metric.cache(tree).generation == tree.generation
+
+
+def test_needs_an_embedding_model_for_the_robot(lshape):
+    with pytest.raises(MetricError, match="EmbedModel"):
+        EmbeddingDistance(load_pretrained("lshape", "fast"))
+    with pytest.raises(Exception, match="toy"):
+        EmbeddingDistance(toy_embedding(6), robot=lshape)
+
+
+PLANNERS = ["prm", "prmcomponents", "lazyprm", "lazyprmheaviest", "rrt", "rrtconnect",
+            "rrtconnectbackoff"]  # fmt: skip
+
+
+@pytest.mark.parametrize("name", PLANNERS)
+def test_every_planner_solves_with_the_embedding_and_caches_its_nodes(name):
+    ss = toy_setup()
+    metric = EmbeddingDistance(toy_embedding())
+    planner = register_metric(ss, metric, name, seed=2)
+    assert planner.getName().endswith("[embedding]") or "embedding" in planner.getName()
+    assert ss.solve(5.0).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
+    path = solution_path(ss, 2)
+    assert path[0] == pytest.approx([-0.5, 0]) and path[-1] == pytest.approx([0.5, 0])
+    arrays = [getattr(planner, a) for a in ("roadmap", "tree", "start_tree", "goal_tree")
+              if hasattr(planner, a)]  # fmt: skip
+    nodes = sum(len(a) for a in arrays)
+    cached = sum(len(metric.cache(a)) for a in arrays)
+    assert nodes >= 2 and cached >= nodes - len(arrays)  # all but the last added per array
+    assert metric.phi_rows <= planner.counters["metric_calls"] + nodes
+    planner.clear()
+    metric.node_distances(np.zeros(2), arrays[0]) if len(arrays[0]) else None
+    assert all(len(a) == 0 for a in arrays)
+
+
+def test_prefilter_with_an_embedding_first_stage_keeps_the_network_order(rng):
+    net = load_pretrained("panda", "fast")
+    emb = load_pretrained("panda", "embed")
+    metric = PrefilterDistance(net, width=60, embedding=emb)
+    assert isinstance(metric.prefilter, EmbeddingDistance)
+    tree = Tree(7)
+    lo, hi = net.lower, net.upper
+    for q in rng.uniform(lo, hi, size=(400, 7)):
+        tree.add(q)
+    q = rng.uniform(lo, hi)
+    d = metric.node_distances(q, tree)
+    assert np.isfinite(d).sum() == 60
+    assert d[np.isfinite(d)] == pytest.approx(net.predict(q, tree.states[np.isfinite(d)]))
+    assert d == pytest.approx(metric.distances(q, tree.states))
+    with pytest.raises(MetricError, match="embedding is for"):
+        PrefilterDistance(net, embedding=load_pretrained("iiwa14", "embed"))
+
+
+def test_make_planner_takes_the_embedding_metric():
+    p = make_planner("rrt", toy_setup().getSpaceInformation(), EmbeddingDistance(toy_embedding()))
+    assert "embedding" in p.getName()
