@@ -145,13 +145,13 @@ static float *run_layers(const int32_t *d, Py_ssize_t layers, Py_ssize_t widest,
 /* Check the buffers against the layer sizes; 0 and a ValueError if they do not match. */
 static int check_sizes(const int32_t *d, Py_ssize_t layers, const Py_buffer *w1,
                        const Py_buffer *wh, const Py_buffer *b, const char *what,
-                       Py_ssize_t *widest) {
+                       Py_ssize_t *widest, int one_output) {
     Py_ssize_t nh = 0, nb = 0;
     *widest = 0;
     for (Py_ssize_t l = 0; l <= layers && layers >= 1; ++l) if (d[l] > *widest) *widest = d[l];
     for (Py_ssize_t l = 1; l < layers; ++l) nh += (Py_ssize_t)d[l] * d[l + 1];
     for (Py_ssize_t l = 0; l < layers; ++l) nb += d[l + 1];
-    if (layers < 1 || d[0] < 1 || d[layers] != 1 ||
+    if (layers < 1 || d[0] < 1 || (one_output && d[layers] != 1) ||
         w1->len != (Py_ssize_t)d[0] * d[1] * (Py_ssize_t)sizeof(float) ||
         wh->len != nh * (Py_ssize_t)sizeof(wt) || b->len != nb * (Py_ssize_t)sizeof(float)) {
         PyErr_Format(PyExc_ValueError, "%s: buffers do not match the layer sizes", what);
@@ -175,7 +175,7 @@ static PyObject *py_forward(PyObject *self, PyObject *args) {
     PyObject *result = NULL;
     const int32_t *d = dims.buf;
     Py_ssize_t layers = dims.len / (Py_ssize_t)sizeof(int32_t) - 1, widest;
-    if (!check_sizes(d, layers, &w1, &wh, &b, "forward", &widest)) goto done;
+    if (!check_sizes(d, layers, &w1, &wh, &b, "forward", &widest, 1)) goto done;
     Py_ssize_t rows = x.len / (Py_ssize_t)(sizeof(float) * d[0]);
     if (x.len != rows * d[0] * (Py_ssize_t)sizeof(float) ||
         out.len != rows * (Py_ssize_t)sizeof(float)) {
@@ -192,6 +192,43 @@ static PyObject *py_forward(PyObject *self, PyObject *args) {
     o = run_layers(d, layers, widest, w1.buf, wh.buf, b.buf, h, g, zero, rows);
     if (o)
         for (Py_ssize_t r = 0; r < rows; ++r) ((float *)out.buf)[r] = o[r * widest];
+    Py_END_ALLOW_THREADS
+    free(buf);
+    if (!o) { PyErr_NoMemory(); goto done; }
+    result = Py_NewRef(Py_None);
+done:
+    PyBuffer_Release(&dims); PyBuffer_Release(&w1); PyBuffer_Release(&wh);
+    PyBuffer_Release(&b); PyBuffer_Release(&x); PyBuffer_Release(&out);
+    return result;
+}
+
+/* forward_all(dims, first-layer weights float32, other weights float16, biases float32,
+               x float32 (n, dims[0]), out float32 (n, dims[L])): every output of the last
+   layer (the embedding network's e and a), row by row. */
+static PyObject *py_forward_all(PyObject *self, PyObject *args) {
+    Py_buffer dims, w1, wh, b, x, out;
+    if (!PyArg_ParseTuple(args, "y*y*y*y*y*w*", &dims, &w1, &wh, &b, &x, &out)) return NULL;
+    PyObject *result = NULL;
+    const int32_t *d = dims.buf;
+    Py_ssize_t layers = dims.len / (Py_ssize_t)sizeof(int32_t) - 1, widest;
+    if (!check_sizes(d, layers, &w1, &wh, &b, "forward_all", &widest, 0)) goto done;
+    Py_ssize_t rows = x.len / (Py_ssize_t)(sizeof(float) * d[0]), on = d[layers];
+    if (x.len != rows * d[0] * (Py_ssize_t)sizeof(float) ||
+        out.len != rows * on * (Py_ssize_t)sizeof(float)) {
+        PyErr_SetString(PyExc_ValueError, "forward_all: x and out do not match the layer sizes");
+        goto done;
+    }
+    float *buf = scratch(widest, rows);
+    if (!buf) goto done;
+    float *o = NULL;
+    Py_BEGIN_ALLOW_THREADS
+    float *h = buf, *g = buf + (size_t)widest * rows, *zero = g + (size_t)widest * rows;
+    for (Py_ssize_t r = 0; r < rows; ++r)
+        memcpy(h + r * widest, (const float *)x.buf + r * d[0], (size_t)d[0] * sizeof(float));
+    o = run_layers(d, layers, widest, w1.buf, wh.buf, b.buf, h, g, zero, rows);
+    if (o)
+        for (Py_ssize_t r = 0; r < rows; ++r)
+            memcpy((float *)out.buf + r * on, o + r * widest, (size_t)on * sizeof(float));
     Py_END_ALLOW_THREADS
     free(buf);
     if (!o) { PyErr_NoMemory(); goto done; }
@@ -261,7 +298,7 @@ static PyObject *py_predict(PyObject *self, PyObject *args) {
     PyObject *result = NULL;
     const int32_t *d = dims.buf;
     Py_ssize_t layers = dims.len / (Py_ssize_t)sizeof(int32_t) - 1, widest;
-    if (!check_sizes(d, layers, &w1, &wh, &b, "predict", &widest)) goto done;
+    if (!check_sizes(d, layers, &w1, &wh, &b, "predict", &widest, 1)) goto done;
     Py_ssize_t n = out.len / (Py_ssize_t)sizeof(double);
     if (n == 0 && q1.len == 0 && q2.len == 0) {
         result = Py_NewRef(Py_None);
@@ -322,6 +359,7 @@ done:
 
 static PyMethodDef methods[] = {
     {"forward", py_forward, METH_VARARGS, "ReLU MLP forward pass, row by row."},
+    {"forward_all", py_forward_all, METH_VARARGS, "ReLU MLP forward pass, every output."},
     {"predict", py_predict, METH_VARARGS, "Features, forward pass and decoding of a few pairs."},
     {NULL, NULL, 0, NULL},
 };

@@ -43,12 +43,18 @@ from torch import nn
 
 from ..errors import SVPlanningError
 from ..robots import Robot
+from . import _mlp
 from .checkpoint import CheckpointError, _as_batch, check_robot
 
 FORMAT = "sv-planning-embed/1"
 KIND = "embed"
 WEIGHTS = "model.safetensors"
 META = "checkpoint.json"
+
+#: Up to this many states go through the C loop (``_mlp.forward_all``), more through BLAS.
+SMALL_BATCH = 16
+#: Rows per BLAS pass through the layers.
+ROWS = 2048
 
 #: Smooths ‖e1 − e2‖ at zero (in units of the scale ``s``), so its gradient stays finite.
 EPS = 1e-4
@@ -226,16 +232,27 @@ class EmbedModel:
         s = self.scale
         head_w, head_b = w(net.head), b(net.head)
         skip = net.skip.weight.detach().double().numpy().T  # (M, d)
-        # e = head(h)[:d] + skip x, x = (q - c) / r: the skip joins the output layer
+        # e = s (head(h)[:d] + skip x) with x = (q - c) / r: the skip's constant joins the
+        # head's bias, its linear part is applied to q beside the MLP
         self._skip = np.ascontiguousarray(s * skip / r[:, None], dtype=np.float32)
-        self._out_w = np.ascontiguousarray(head_w, dtype=np.float32)
-        out_b = head_b.copy()
-        out_b[:-1] -= (c / r) @ skip
-        self._out_b = out_b.astype(np.float32)
+        head_b = head_b.copy()
+        head_b[:-1] -= (c / r) @ skip
+        head_w = head_w.copy()  # s folded into the e columns (a goes through softplus first)
+        head_w[:, :-1] *= s
+        head_b[:-1] *= s
+        # the weights after the first layer rounded to float16 once, as NumpyMLP does: the C
+        # loop reads them as float16, BLAS reads the same values as float32
+        hidden = [(w(m), b(m)) for m in lin[1:]] + [(head_w, head_b)]
+        half = [np.ascontiguousarray(wi, dtype=np.float16) for wi, _ in hidden]
         self._layers = [(np.ascontiguousarray(first, dtype=np.float32), bias.astype(np.float32))]
-        self._layers += [
-            (np.ascontiguousarray(w(m), dtype=np.float32), b(m).astype(np.float32)) for m in lin[1:]
-        ]
+        self._layers += [(h.astype(np.float32), bi.astype(np.float32)) for h, (_, bi) in zip(half, hidden)]
+        self._dims = np.array(
+            [first.shape[0]] + [wi.shape[1] for wi, _ in self._layers], dtype=np.int32
+        )
+        self._first_w = self._layers[0][0].ravel()
+        dtype = np.float16 if _mlp.weight_bytes == 2 else np.float32
+        self._half_w = np.concatenate([h.ravel() for h in half]).astype(dtype)
+        self._flat_b = np.concatenate([bi for _, bi in self._layers]).astype(np.float32)
         self._trig = np.asarray(arch.trig, dtype=np.intp)
         self._s = np.float32(s)
 
@@ -246,20 +263,29 @@ class EmbedModel:
     # -- φ
     def _phi(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(E, a) in m³ units, float32, for validated configurations (n, M)."""
-        Qf = Q.astype(np.float32)
+        Qf = np.asarray(Q, dtype=np.float32)
         if len(self._trig):
+            x = np.empty((len(Qf), self._dims[0]), dtype=np.float32)
+            m, k = Qf.shape[1], len(self._trig)
+            x[:, :m] = Qf
             t = Qf[:, self._trig]
-            x = np.concatenate([Qf, np.sin(t), np.cos(t)], axis=1)
+            np.sin(t, out=x[:, m : m + k])
+            np.cos(t, out=x[:, m + k :])
         else:
-            x = Qf
-        h = x
-        for w, b in self._layers:
-            h = h @ w
-            h += b
-            np.maximum(h, 0.0, out=h)
-        out = h @ self._out_w
-        out += self._out_b
-        out[:, :-1] *= self._s
+            x = np.ascontiguousarray(Qf)
+        if len(x) <= SMALL_BATCH:  # per-call overhead dominates: the C loop
+            out = np.empty((len(x), self._dims[-1]), dtype=np.float32)
+            _mlp.forward_all(self._dims, self._first_w, self._half_w, self._flat_b, x, out)
+        else:
+            out = np.empty((len(x), self._dims[-1]), dtype=np.float32)
+            for lo in range(0, len(x), ROWS):
+                h = x[lo : lo + ROWS]
+                for i, (w, b) in enumerate(self._layers):
+                    h = h @ w
+                    h += b
+                    if i + 1 < len(self._layers):
+                        np.maximum(h, 0.0, out=h)
+                out[lo : lo + ROWS] = h
         E = out[:, :-1]
         E += Qf @ self._skip
         a = np.logaddexp(np.float32(0.0), out[:, -1]) * self._s  # softplus

@@ -39,9 +39,13 @@ class EmbeddingCache:
     """
 
     def __init__(self, dim: int, capacity: int = 1024):
-        self._E = np.empty((max(1, capacity), dim), dtype=np.float32)
-        self._sq = np.empty(max(1, capacity), dtype=np.float32)
+        # rows [E - o, ‖E - o‖²]: one matrix-vector product with [-2 (e - o), 1] gives
+        # ‖E - o‖² - 2 (E - o)·(e - o)
+        self._F = np.empty((max(1, capacity), dim + 1), dtype=np.float32)
         self._a = np.empty(max(1, capacity), dtype=np.float32)
+        self._v = np.empty(dim + 1, dtype=np.float32)
+        self._v[-1] = 1.0
+        self.dim = dim
         self.origin: np.ndarray | None = None
         self.n = 0
         self.generation: int | None = None
@@ -63,23 +67,23 @@ class EmbeddingCache:
         if self.origin is None:
             self.origin = E[0].copy()
         need = self.n + m
-        if need > len(self._E):
-            cap = max(need, 2 * len(self._E))
-            for name in ("_E", "_sq", "_a"):
+        if need > len(self._F):
+            cap = max(need, 2 * len(self._F))
+            for name in ("_F", "_a"):
                 old = getattr(self, name)
                 new = np.empty((cap,) + old.shape[1:], dtype=old.dtype)
                 new[: self.n] = old[: self.n]
                 setattr(self, name, new)
-        rows = self._E[self.n : need]
-        np.subtract(E, self.origin, out=rows)
-        self._sq[self.n : need] = np.einsum("ij,ij->i", rows, rows)
+        rows = self._F[self.n : need]
+        np.subtract(E, self.origin, out=rows[:, :-1])
+        rows[:, -1] = np.einsum("ij,ij->i", rows[:, :-1], rows[:, :-1])
         self._a[self.n : need] = a
         self.n = need
 
     @property
     def vectors(self) -> np.ndarray:
         """E − origin of the cached rows (n, d), float32 (a view)."""
-        return self._E[: self.n]
+        return self._F[: self.n, :-1]
 
     @property
     def a(self) -> np.ndarray:
@@ -88,13 +92,15 @@ class EmbeddingCache:
 
     def query(self, e: np.ndarray, a: float, index=None) -> np.ndarray:
         """SV′ from a state with embedding ``(e, a)`` to the cached rows (all, or ``index``)."""
-        E, sq, A = self._E[: self.n], self._sq[: self.n], self._a[: self.n]
+        F, A = self._F[: self.n], self._a[: self.n]
         if index is not None:
-            E, sq, A = E[index], sq[index], A[index]
-        c = e - self.origin
-        d2 = E @ (-2.0 * c)
-        d2 += sq
-        d2 += c @ c
+            F, A = F[index], A[index]
+        v = self._v
+        c = np.subtract(e, self.origin, out=v[:-1])
+        cc = float(c @ c)
+        c *= -2.0
+        d2 = F @ v
+        d2 += cc
         np.maximum(d2, 0.0, out=d2)
         np.sqrt(d2, out=d2)
         d2 += A

@@ -1,0 +1,249 @@
+"""The swept-volume embedding against the pairwise network and Euclidean distance.
+
+    python benchmarks/embedding_metric.py [--robots lshape,iiwa14,panda] [--data data]
+        [--sizes 1000,10000,100000] [--widths 10,20,30,40,64] [--quick] [--json]
+
+Per robot, on the held-out sets under ``--data``/ROBOT/ (test-uniform, test-short,
+recall-uniform, recall-short, as scripts/make_datasets.sh labels them; whichever rows are
+there): mean relative error, R², Spearman ρ and neighbour recall@10 (50 queries × 200
+candidates, uniform and nearby) of ``models/ROBOT/embed`` beside the pairwise ``fast``
+network and Euclidean C-space distance, on the same rows and groups.
+
+Then the query cost, BLAS on one thread as inside a planner's solve: a tree of n uniform
+states (n in ``--sizes``), queried from a new random state each time through
+``Metric.node_distances`` (what the planners call), for the embedding (φ of the query state
+included, φ of the nodes cached beforehand) and for Euclidean distance over the same states;
+the median of many calls, µs, their ratio, and the growth exponent between the two largest
+sizes (time ∝ n^k). "add + query" is a planner's step: one node added since the last query
+(its φ is computed in the same call as the query state's). "planner query" is that step
+with the ``argmin`` a tree planner takes. ``phi per node`` is the cost of filling the cache.
+
+Last, the prefilter: PrefilterDistance(fast, embedding=embed) at each width of
+``--widths`` on the held-out recall groups (the embedding picks ``width`` candidates, the
+pairwise network ranks them), beside the pairwise network's own recall over all 200.
+
+``--quick`` labels small sets in a temporary folder (a smoke run) and times fewer calls.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from sv_planning.learn.checkpoint import load_pretrained
+from sv_planning.learn.dataset import DatasetSpec, build_dataset, load_dataset
+from sv_planning.learn.metrics import euclidean, neighbour_recall, regression_metrics
+from sv_planning.planning import EmbeddingDistance, EuclideanDistance, PrefilterDistance, Tree
+from sv_planning.planning.planner import blas_threads
+
+#: name: (folder, pairs, seed, local fraction, group size), as scripts/make_datasets.sh
+SETS = {
+    "uniform": ("test-uniform", 10_000, 2, 0.0, 1),
+    "short": ("test-short", 5_000, 3, 1.0, 1),
+    "recall-uniform": ("recall-uniform", 10_000, 4, 0.0, 200),
+    "recall-short": ("recall-short", 10_000, 5, 1.0, 200),
+}
+QUICK = {"uniform": 200, "short": 200, "recall-uniform": 1000, "recall-short": 1000}
+
+
+def _datasets(robot: str, root: Path, quick: bool) -> dict:
+    out = {}
+    for name, (folder, pairs, seed, local, group) in SETS.items():
+        path = root / robot / folder
+        if quick:
+            spec = DatasetSpec(robot, QUICK[name], seed, local_fraction=local, group_size=group)
+            build_dataset(spec, path, progress=False)
+        if (path / "manifest.json").exists():
+            out[name] = load_dataset(path)
+    return out
+
+
+def accuracy(robot: str, data: dict) -> dict:
+    """Metrics of the embedding, the fast network and Euclidean distance on ``data``."""
+    models = {"embed": load_pretrained(robot, "embed"), "fast": load_pretrained(robot, "fast")}
+    out: dict = {}
+    for name, ds in data.items():
+        eu = euclidean(ds.q1, ds.q2)
+        group = int(ds.manifest["spec"].get("group_size", 1))
+        row = {"rows": len(ds)}
+        for key, model in models.items():
+            pred = model.predict(ds.q1, ds.q2)
+            if group > 1:
+                row[key] = {"recall@10": neighbour_recall(ds.sv, pred, group)}
+            else:
+                m = regression_metrics(ds.sv, pred)
+                row[key] = {k: m[k] for k in ("mre", "r2", "spearman")}
+        if group > 1:
+            row["euclidean"] = {"recall@10": neighbour_recall(ds.sv, eu, group)}
+        else:
+            row["euclidean"] = {"spearman": regression_metrics(ds.sv, eu)["spearman"]}
+        out[name] = row
+    return out
+
+
+def prefilter_recall(robot: str, data: dict, widths) -> dict:
+    """Recall@10 of the embedding-prefiltered pairwise network at each width."""
+    fast = load_pretrained(robot, "fast")
+    emb = EmbeddingDistance(load_pretrained(robot, "embed"))
+    out = {}
+    for name in ("recall-uniform", "recall-short"):
+        if name not in data:
+            continue
+        ds = data[name]
+        g = int(ds.manifest["spec"]["group_size"])
+        full = fast.predict(ds.q1, ds.q2)
+        row = {"fast": neighbour_recall(ds.sv, full, g)}
+        first = emb.model.predict(ds.q1, ds.q2).reshape(-1, g)
+        for w in widths:
+            keep = np.argsort(first, axis=1, kind="stable")[:, :w]
+            score = np.full(first.shape, np.inf)
+            np.put_along_axis(score, keep, np.take_along_axis(full.reshape(-1, g), keep, 1), 1)
+            row[f"width {w}"] = neighbour_recall(ds.sv, score.reshape(-1), g)
+        out[name] = row
+    return out
+
+
+def _median_us(fn, calls: int) -> float:
+    times = np.empty(calls)
+    for i in range(calls):
+        t = time.perf_counter()
+        fn(i)
+        times[i] = time.perf_counter() - t
+    return float(np.median(times) * 1e6)
+
+
+def query_cost(robot: str, sizes, quick: bool, seed: int = 0) -> dict:
+    """Median µs of a nearest-neighbour query over n cached states (see the docstring)."""
+    model = load_pretrained(robot, "embed")
+    lower, upper = model.lower, model.upper
+    rng = np.random.default_rng(seed)
+    out = {}
+    with blas_threads(1):
+        for n in sizes:
+            calls = 50 if quick else (400 if n <= 10_000 else 100)
+            states = rng.uniform(lower, upper, size=(n + calls, len(lower)))
+            queries = rng.uniform(lower, upper, size=(calls, len(lower)))
+            tree = Tree(len(lower), capacity=n + calls)
+            for q in states[:n]:
+                tree.add(q)
+            emb, eu = EmbeddingDistance(model), EuclideanDistance(len(lower))
+            t = time.perf_counter()
+            emb.node_distances(queries[0], tree)  # fills the cache: φ of every node
+            fill = (time.perf_counter() - t) / n * 1e6
+            row = {
+                "euclidean": _median_us(lambda i: eu.node_distances(queries[i], tree), calls),
+                "embedding": _median_us(lambda i: emb.node_distances(queries[i], tree), calls),
+            }
+            # a planner's step: add a node, then query (both φ in one call)
+            growing = Tree(len(lower), capacity=n + calls)
+            for q in states[:n]:
+                growing.add(q)
+            emb2 = EmbeddingDistance(model)
+            emb2.node_distances(queries[0], growing)
+
+            def step(i, emb2=emb2, growing=growing, states=states, n=n):
+                growing.add(states[n + i])
+                return int(np.argmin(emb2.node_distances(queries[i], growing)))
+
+            def add_query(i, emb2=emb2, growing=growing, states=states, n=n):
+                growing.add(states[n + i])
+                emb2.node_distances(queries[i], growing)
+
+            half = calls // 2
+            row["add + query"] = _median_us(add_query, half)
+            row["planner query"] = _median_us(lambda i: step(i + half), calls - half)
+            row["euclidean planner query"] = _median_us(
+                lambda i: int(np.argmin(eu.node_distances(queries[i], tree))), calls
+            )
+            row["phi per node"] = fill
+            row["ratio"] = row["embedding"] / row["euclidean"]
+            out[n] = row
+    ns = sorted(out)
+    if len(ns) >= 2:
+        a, b = ns[-2], ns[-1]
+        for key in ("embedding", "euclidean"):
+            k = np.log(out[b][key] / out[a][key]) / np.log(b / a)
+            out[f"growth {key}"] = float(k)
+    return out
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--robots", default="lshape,iiwa14,panda")
+    p.add_argument("--data", default="data", help="folder of the held-out sets")
+    p.add_argument("--sizes", default="1000,10000,100000")
+    p.add_argument("--widths", default="10,20,30,40,64")
+    p.add_argument("--quick", action="store_true")
+    p.add_argument("--json", action="store_true")
+    args = p.parse_args()
+    tmp = tempfile.TemporaryDirectory() if args.quick else None
+    root = Path(tmp.name) if tmp else Path(args.data)
+    sizes = [int(s) for s in args.sizes.split(",")]
+    widths = [int(w) for w in args.widths.split(",")]
+    report = {}
+    for robot in args.robots.split(","):
+        data = _datasets(robot, root, args.quick)
+        report[robot] = {
+            "accuracy": accuracy(robot, data),
+            "prefilter": prefilter_recall(robot, data, widths),
+            "query_us": query_cost(robot, sizes, args.quick),
+        }
+    _print(report, sizes, widths)
+    if args.json:
+        print(json.dumps(report, default=float))
+
+
+def _print(report: dict, sizes, widths) -> None:
+    print("accuracy on held-out motions (embed | fast | Euclidean)")
+    print(
+        "| robot | set | rows | MRE embed | MRE fast | R² embed | R² fast | ρ embed | ρ fast "
+        "| ρ Euclidean | recall@10 embed | recall@10 fast | recall@10 Euclidean |"
+    )
+    print("|---" * 13 + "|")
+    f = lambda x: "–" if x is None else f"{x:.3f}"  # noqa: E731
+    pc = lambda x: "–" if x is None else f"{100 * x:.2f} %"  # noqa: E731
+    for robot, r in report.items():
+        for name, row in r["accuracy"].items():
+            e, s, u = row["embed"], row["fast"], row["euclidean"]
+            print(
+                f"| {robot} | {name} | {row['rows']} | {pc(e.get('mre'))} | {pc(s.get('mre'))} "
+                f"| {f(e.get('r2'))} | {f(s.get('r2'))} | {f(e.get('spearman'))} "
+                f"| {f(s.get('spearman'))} | {f(u.get('spearman'))} | {f(e.get('recall@10'))} "
+                f"| {f(s.get('recall@10'))} | {f(u.get('recall@10'))} |"
+            )
+    print("\nquery µs over n cached states, BLAS on one thread (median)")
+    print(
+        "| robot | n | Euclidean | embedding | × Euclidean | add + query | planner query "
+        "| Euclidean planner query | φ per node |"
+    )
+    print("|---" * 9 + "|")
+    for robot, r in report.items():
+        q = r["query_us"]
+        for n in sizes:
+            row = q[n]
+            print(
+                f"| {robot} | {n} | {row['euclidean']:.1f} | {row['embedding']:.1f} "
+                f"| {row['ratio']:.2f} | {row['add + query']:.1f} | {row['planner query']:.1f} "
+                f"| {row['euclidean planner query']:.1f} | {row['phi per node']:.2f} |"
+            )
+        if "growth embedding" in q:
+            print(
+                f"| {robot} | growth n^k | k = {q['growth euclidean']:.2f} "
+                f"| k = {q['growth embedding']:.2f} | | | | | |"
+            )
+    print("\nprefilter recall@10: embedding picks `width`, the fast network ranks them")
+    print("| robot | set | fast (all 200) | " + " | ".join(f"width {w}" for w in widths) + " |")
+    print("|---" * (3 + len(widths)) + "|")
+    for robot, r in report.items():
+        for name, row in r["prefilter"].items():
+            cells = " | ".join(f"{row[f'width {w}']:.3f}" for w in widths)
+            print(f"| {robot} | {name} | {row['fast']:.3f} | {cells} |")
+
+
+if __name__ == "__main__":
+    main()
