@@ -38,7 +38,7 @@ import numpy as np
 from sv_planning.learn.checkpoint import load_pretrained
 from sv_planning.learn.dataset import DatasetSpec, build_dataset, load_dataset
 from sv_planning.learn.metrics import euclidean, neighbour_recall, regression_metrics
-from sv_planning.planning import EmbeddingDistance, EuclideanDistance, PrefilterDistance, Tree
+from sv_planning.planning import EmbeddingDistance, EuclideanDistance, Tree
 from sv_planning.planning.planner import blas_threads
 
 #: name: (folder, pairs, seed, local fraction, group size), as scripts/make_datasets.sh
@@ -53,7 +53,7 @@ QUICK = {"uniform": 200, "short": 200, "recall-uniform": 1000, "recall-short": 1
 
 def _datasets(robot: str, root: Path, quick: bool) -> dict:
     out = {}
-    for name, (folder, pairs, seed, local, group) in SETS.items():
+    for name, (folder, _pairs, seed, local, group) in SETS.items():
         path = root / robot / folder
         if quick:
             spec = DatasetSpec(robot, QUICK[name], seed, local_fraction=local, group_size=group)
@@ -117,58 +117,55 @@ def _median_us(fn, calls: int) -> float:
     return float(np.median(times) * 1e6)
 
 
+def _cost_at(model, n: int, calls: int, rng: np.random.Generator) -> dict:
+    lower, upper = model.lower, model.upper
+    dof = len(lower)
+    states = rng.uniform(lower, upper, size=(n + calls, dof))
+    queries = rng.uniform(lower, upper, size=(calls, dof))
+    tree = Tree(dof, capacity=n + calls)
+    for q in states[:n]:
+        tree.add(q)
+    emb, eu = EmbeddingDistance(model), EuclideanDistance(dof)
+    t = time.perf_counter()
+    emb.node_distances(queries[0], tree)  # fills the cache: φ of every node
+    fill = (time.perf_counter() - t) / n * 1e6
+    row = {
+        "euclidean": _median_us(lambda i: eu.node_distances(queries[i], tree), calls),
+        "embedding": _median_us(lambda i: emb.node_distances(queries[i], tree), calls),
+        "euclidean planner query": _median_us(
+            lambda i: int(np.argmin(eu.node_distances(queries[i], tree))), calls
+        ),
+    }
+    # a planner's step: add a node, then query (its φ and the query's in one call)
+    grow = EmbeddingDistance(model)
+    grow.node_distances(queries[0], tree)
+
+    def add_query(i):
+        tree.add(states[n + i])
+        return grow.node_distances(queries[i], tree)
+
+    half = calls // 2
+    row["add + query"] = _median_us(add_query, half)
+    row["planner query"] = _median_us(lambda i: int(np.argmin(add_query(i + half))), calls - half)
+    row["phi per node"] = fill
+    row["ratio"] = row["embedding"] / row["euclidean"]
+    return row
+
+
 def query_cost(robot: str, sizes, quick: bool, seed: int = 0) -> dict:
     """Median µs of a nearest-neighbour query over n cached states (see the docstring)."""
     model = load_pretrained(robot, "embed")
-    lower, upper = model.lower, model.upper
     rng = np.random.default_rng(seed)
-    out = {}
+    out: dict = {}
     with blas_threads(1):
         for n in sizes:
             calls = 50 if quick else (400 if n <= 10_000 else 100)
-            states = rng.uniform(lower, upper, size=(n + calls, len(lower)))
-            queries = rng.uniform(lower, upper, size=(calls, len(lower)))
-            tree = Tree(len(lower), capacity=n + calls)
-            for q in states[:n]:
-                tree.add(q)
-            emb, eu = EmbeddingDistance(model), EuclideanDistance(len(lower))
-            t = time.perf_counter()
-            emb.node_distances(queries[0], tree)  # fills the cache: φ of every node
-            fill = (time.perf_counter() - t) / n * 1e6
-            row = {
-                "euclidean": _median_us(lambda i: eu.node_distances(queries[i], tree), calls),
-                "embedding": _median_us(lambda i: emb.node_distances(queries[i], tree), calls),
-            }
-            # a planner's step: add a node, then query (both φ in one call)
-            growing = Tree(len(lower), capacity=n + calls)
-            for q in states[:n]:
-                growing.add(q)
-            emb2 = EmbeddingDistance(model)
-            emb2.node_distances(queries[0], growing)
-
-            def step(i, emb2=emb2, growing=growing, states=states, n=n):
-                growing.add(states[n + i])
-                return int(np.argmin(emb2.node_distances(queries[i], growing)))
-
-            def add_query(i, emb2=emb2, growing=growing, states=states, n=n):
-                growing.add(states[n + i])
-                emb2.node_distances(queries[i], growing)
-
-            half = calls // 2
-            row["add + query"] = _median_us(add_query, half)
-            row["planner query"] = _median_us(lambda i: step(i + half), calls - half)
-            row["euclidean planner query"] = _median_us(
-                lambda i: int(np.argmin(eu.node_distances(queries[i], tree))), calls
-            )
-            row["phi per node"] = fill
-            row["ratio"] = row["embedding"] / row["euclidean"]
-            out[n] = row
-    ns = sorted(out)
+            out[n] = _cost_at(model, n, calls, rng)
+    ns = sorted(k for k in out if isinstance(k, int))
     if len(ns) >= 2:
         a, b = ns[-2], ns[-1]
         for key in ("embedding", "euclidean"):
-            k = np.log(out[b][key] / out[a][key]) / np.log(b / a)
-            out[f"growth {key}"] = float(k)
+            out[f"growth {key}"] = float(np.log(out[b][key] / out[a][key]) / np.log(b / a))
     return out
 
 

@@ -31,7 +31,7 @@ from .learn.checkpoint import load_pretrained
 from .robots import load_robot
 from .robots.robot import BoundsWarning
 
-METRICS = ("sv", "euclidean", "prefilter")
+METRICS = ("sv", "euclidean", "prefilter", "embedding", "prefilter-embedding")
 
 
 def machine() -> str:
@@ -104,6 +104,37 @@ def load_model(robot, model: str):
 
         return SVModel.load(path, robot)
     return load_pretrained(robot, model)
+
+
+def make_metric(name: str, robot, model=None, seed: int = 0, width: int | None = None):
+    """The metric ``plan --metric`` and ``benchmark --metrics`` name, for ``robot``.
+
+    ``sv``: SV′ of the pairwise ``model``; ``euclidean``; ``prefilter``: ``model`` ranking
+    the candidates of a fitted weighted Euclidean distance; ``embedding``: SV′ of the
+    pretrained embedding ``models/ROBOT/embed`` (φ cached per node); ``prefilter-embedding``:
+    ``model`` ranking the candidates of the embedding.
+
+    Raises:
+        PlanningError: an unknown name.
+    """
+    from .errors import PlanningError
+    from .planning import EmbeddingDistance, EuclideanDistance, PrefilterDistance, SVDistance
+    from .planning.prefilter import EMBED_WIDTH, WIDTH
+
+    if name == "euclidean":
+        return EuclideanDistance(robot.dof)
+    if name == "sv":
+        return SVDistance(model, robot)
+    if name == "prefilter":
+        return PrefilterDistance(model, width=width or WIDTH, robot=robot, seed=seed)
+    if name in ("embedding", "prefilter-embedding"):
+        embedding = load_pretrained(robot, "embed")
+        if name == "embedding":
+            return EmbeddingDistance(embedding, robot)
+        return PrefilterDistance(
+            model, width=width or EMBED_WIDTH, robot=robot, embedding=embedding
+        )
+    raise PlanningError(f"unknown metric {name!r}: expected {', '.join(METRICS)}")
 
 
 def run_seed(problem: str, run: int) -> int:
@@ -368,11 +399,8 @@ def _benchmark_problem(
     from ompl import tools as ot
 
     from .planning import (
-        EuclideanDistance,
         MetricPlanner,
-        PrefilterDistance,
         PropertyRecorder,
-        SVDistance,
         make_planner,
         make_setup,
         path_sv,
@@ -397,12 +425,7 @@ def _benchmark_problem(
     bench.addExperimentParameter("sv_model", "STRING", model_name)
     for metric_name in metrics:
         for planner in planners:
-            if metric_name == "euclidean":
-                metric = EuclideanDistance(robot.dof)
-            elif metric_name == "sv":
-                metric = SVDistance(model, robot)
-            else:
-                metric = PrefilterDistance(model, robot=robot, seed=seed)
+            metric = make_metric(metric_name, robot, model, seed=seed)
             options = {"range": step} if planner in TREE_PLANNERS else {}
             bench.addPlanner(make_planner(planner, si, metric, **options))
     if reference:

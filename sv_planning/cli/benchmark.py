@@ -25,7 +25,11 @@ def add_parser(sub) -> argparse.ArgumentParser:
         help="of prm, prmcomponents, lazyprm, lazyprmheaviest, rrt, rrtretry, rrtconnect, "
         "rrtconnectbackoff",
     )
-    p.add_argument("--metrics", default="sv,euclidean", help="of sv, prefilter, euclidean")
+    p.add_argument(
+        "--metrics",
+        default="sv,euclidean",
+        help="of sv, prefilter, euclidean, embedding, prefilter-embedding",
+    )
     p.add_argument("--time", type=float, default=5.0, help="seconds per run")
     p.add_argument("--runs", type=int, default=10, help="runs per planner and problem")
     p.add_argument(

@@ -27,11 +27,11 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 def run(args) -> int:
     """Run ``sv-planning evaluate`` with the parsed ``args``; returns the exit status."""
-    from ..learn.checkpoint import CheckpointError, SVModel, save_metrics
+    from ..learn.checkpoint import CheckpointError, load_checkpoint, save_metrics
     from ..learn.dataset import load_dataset
     from ..learn.evaluate import evaluate, figures
 
-    model = SVModel.load(args.model)
+    model = load_checkpoint(args.model)  # a pairwise network or an embedding
     datasets = {}
     for item in args.data:
         name, _, path = item.rpartition("=")

@@ -29,8 +29,18 @@ def add_parser(sub) -> argparse.ArgumentParser:
                  "rrtconnect", "rrtconnectbackoff"],
         default="prm",
     )  # fmt: skip
-    p.add_argument("--metric", choices=["sv", "euclidean", "prefilter"], default="sv")
-    p.add_argument("--width", type=int, default=64, help="prefilter candidates per query (64)")
+    p.add_argument(
+        "--metric",
+        choices=["sv", "euclidean", "prefilter", "embedding", "prefilter-embedding"],
+        default="sv",
+        help="embedding: the pretrained swept-volume embedding (models/ROBOT/embed); "
+        "prefilter-embedding: the network ranks the embedding's nearest candidates",
+    )
+    p.add_argument(
+        "--width",
+        type=int,
+        help="prefilter candidates per query (64; 32 when the embedding picks them)",
+    )
     p.add_argument("--time", type=float, default=5.0, help="time limit in seconds (5)")
     p.add_argument(
         "--model",
@@ -53,9 +63,6 @@ def run(args) -> int:
     from ..errors import PlanningError
     from ..learn.checkpoint import CheckpointError, load_pretrained
     from ..planning import (
-        EuclideanDistance,
-        PrefilterDistance,
-        SVDistance,
         generate_problem,
         make_setup,
         path_sv,
@@ -86,19 +93,21 @@ def run(args) -> int:
     model = None
     if args.model:
         model = load_model(robot, args.model)
-    elif args.metric != "euclidean":
+    elif args.metric not in ("euclidean", "embedding"):
         model = load_pretrained(robot)
     else:
         try:  # only to report the path's SV
             model = load_pretrained(robot)
         except CheckpointError:
             model = None
-    if args.metric == "euclidean":
-        metric = EuclideanDistance(robot.dof)
-    elif args.metric == "sv":
-        metric = SVDistance(model, robot)
-    else:
-        metric = PrefilterDistance(model, width=args.width, robot=robot, seed=args.seed)
+    from ..benchmarking import make_metric
+
+    if args.metric == "embedding" and model is None:
+        try:  # only to report the path's SV
+            model = load_pretrained(robot)
+        except CheckpointError:
+            model = None
+    metric = make_metric(args.metric, robot, model, seed=args.seed, width=args.width)
 
     ss = make_setup(
         robot, scene, start=start, goal=goal, workspace_resolution=args.workspace_resolution

@@ -1,4 +1,8 @@
-"""``sv-planning train``: fit an SVNet to a dataset and save a checkpoint."""
+"""``sv-planning train``: fit an SVNet or the swept-volume embedding, save a checkpoint.
+
+``--recipe embed`` trains the embedding (:mod:`sv_planning.learn.embed`) on a dataset,
+on rows distilled from a pretrained pairwise network, or on both.
+"""
 
 from __future__ import annotations
 
@@ -15,14 +19,39 @@ from ._common import add_output_args
 def add_parser(sub) -> argparse.ArgumentParser:
     """Add ``train`` and its options to the subparsers ``sub``."""
     p = sub.add_parser("train", help="train an SVNet on a dataset and save a checkpoint")
-    p.add_argument("--data", required=True, help="dataset folder (from `sv-planning label`)")
+    p.add_argument(
+        "--data",
+        help="dataset folder (from `sv-planning label`); with --recipe embed it may be left "
+        "out when --distil and --robot are given",
+    )
     p.add_argument("--out", required=True, help="checkpoint folder to write")
     p.add_argument(
         "--recipe",
-        choices=["default", "paper", "fast", "fast1"],
+        choices=["default", "paper", "fast", "fast1", "embed"],
         default="default",
-        help="fast1: the fast network in one order of the pair, trained on both (half the cost)",
+        help="fast1: the fast network in one order of the pair, trained on both (half the "
+        "cost); embed: the swept-volume embedding (per-state vectors, Euclidean-cost queries)",
     )
+    p.add_argument(
+        "--distil",
+        type=int,
+        default=0,
+        metavar="ROWS",
+        help="embed: also train on ROWS motions labeled by the pretrained pairwise network",
+    )
+    p.add_argument(
+        "--distil-local",
+        type=float,
+        default=0.5,
+        help="embed: share of short motions among the distilled rows (0.5)",
+    )
+    p.add_argument(
+        "--teacher",
+        default="default",
+        help="embed: the pretrained variant that labels the distilled rows (default)",
+    )
+    p.add_argument("--dim", type=int, help="embed: length of the embedding vector (32)")
+    p.add_argument("--robot", help="embed without --data: the built-in robot")
     p.add_argument("--hidden", help="hidden widths, e.g. 1024,512,256 (overrides the recipe)")
     p.add_argument("--epochs", type=int, help="epochs (overrides the recipe)")
     p.add_argument(
@@ -57,6 +86,12 @@ def run(args) -> int:
     from ..learn.dataset import load_dataset
     from ..learn.train import RECIPES, train
 
+    if args.recipe == "embed":
+        return _run_embed(args)
+    if not args.data:
+        raise SVPlanningError(f"--recipe {args.recipe} needs --data (a labeled dataset)")
+    if args.distil or args.dim:
+        raise SVPlanningError("--distil and --dim belong to --recipe embed")
     ds = load_dataset(args.data)
     config = RECIPES[args.recipe]
     changes = {"seed": args.seed}
@@ -154,6 +189,77 @@ def run(args) -> int:
     import shutil
 
     shutil.rmtree(state_dir, ignore_errors=True)
+    last = result.history[result.best_epoch - 1]
+    print(
+        f"{path}: {result.net.parameter_count()} parameters, best epoch {result.best_epoch} "
+        f"of {len(result.history)}, {result.seconds:.0f} s; "
+        + " ".join(f"{k} {v:.4g}" for k, v in last.items() if k != "epoch")
+    )
+    if args.json:
+        print(json.dumps({"checkpoint": str(path), "seconds": result.seconds, **last}))
+    return 0
+
+
+def _run_embed(args) -> int:
+    """``train --recipe embed``: the embedding on a dataset and/or distilled rows."""
+    from dataclasses import replace
+
+    from ..learn.dataset import load_dataset
+    from ..learn.embed import EMBED, fit_dataset, save_result
+
+    if args.features or args.rank_weight and not args.rank_data:
+        raise SVPlanningError("--recipe embed takes no --features; --rank-weight needs --rank-data")
+    if args.distil < 0:
+        raise SVPlanningError(f"--distil must be >= 0, got {args.distil}")
+    ds = load_dataset(args.data) if args.data else None
+    if ds is None and not (args.robot and args.distil):
+        raise SVPlanningError("--recipe embed needs --data, or --robot with --distil ROWS")
+    changes = {"seed": args.seed}
+    if args.hidden:
+        changes["hidden"] = tuple(int(h) for h in args.hidden.split(","))
+    if args.epochs:
+        changes["epochs"] = args.epochs
+    if args.dim:
+        changes["dim"] = args.dim
+    ranking = None
+    if args.rank_data:
+        from ..learn.train import RankingSet
+
+        ranking = RankingSet.from_dataset(load_dataset(args.rank_data))
+        changes["rank_weight"] = args.rank_weight
+    config = replace(EMBED, **changes)
+    quiet = args.quiet
+
+    def log(record):
+        if not quiet and args.log_every and record["epoch"] % args.log_every == 0:
+            from tqdm import tqdm
+
+            tqdm.write(" ".join(f"{k} {v:.5g}" if isinstance(v, float) else f"{k} {v}"
+                                for k, v in record.items()))  # fmt: skip
+
+    result, record = fit_dataset(
+        ds,
+        config,
+        distil_rows=args.distil,
+        distil_local_fraction=args.distil_local,
+        teacher=args.teacher,
+        rows=args.rows,
+        robot=args.robot,
+        ranking=ranking,
+        device=args.device,
+        progress=not quiet,
+        log=log,
+    )
+    robot = load_robot(ds.manifest["robot"]["ref"] if ds is not None else args.robot)
+    label = None
+    if ds is not None:
+        spec = ds.manifest["spec"]
+        label = {
+            "resolution": spec["resolution"],
+            "steps": spec["steps"],
+            "labeler_version": ds.manifest["labeler_version"],
+        }
+    path = save_result(args.out, result, robot, record, config, label)
     last = result.history[result.best_epoch - 1]
     print(
         f"{path}: {result.net.parameter_count()} parameters, best epoch {result.best_epoch} "

@@ -96,9 +96,17 @@ def save_checkpoint(
 
 
 def save_metrics(path: str | os.PathLike, metrics: dict) -> None:
-    """Replace the evaluation metrics stored in a checkpoint's JSON (atomically)."""
+    """Replace the evaluation metrics stored in a checkpoint's JSON (atomically).
+
+    The checkpoint may hold a pairwise network or an embedding.
+    """
+    from . import embed
+
     path = Path(path)
-    meta = _read_meta(path)
+    try:
+        meta = _read_meta(path)
+    except CheckpointError:
+        meta = embed.read_meta(path)
     meta["metrics"] = metrics
     tmp = path / f".{META}.tmp"
     tmp.write_text(json.dumps(meta, indent=1) + "\n")

@@ -41,10 +41,13 @@ from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 from torch import nn
 
+from .._native import kernel
 from ..errors import SVPlanningError
 from ..robots import Robot
-from . import _mlp
 from .checkpoint import CheckpointError, _as_batch, check_robot
+
+#: The small-batch MLP kernel (_mlp.c), in the best build for this CPU.
+_mlp = kernel("sv_planning.learn._mlp")
 
 FORMAT = "sv-planning-embed/1"
 KIND = "embed"
@@ -245,7 +248,9 @@ class EmbedModel:
         hidden = [(w(m), b(m)) for m in lin[1:]] + [(head_w, head_b)]
         half = [np.ascontiguousarray(wi, dtype=np.float16) for wi, _ in hidden]
         self._layers = [(np.ascontiguousarray(first, dtype=np.float32), bias.astype(np.float32))]
-        self._layers += [(h.astype(np.float32), bi.astype(np.float32)) for h, (_, bi) in zip(half, hidden)]
+        self._layers += [
+            (h.astype(np.float32), bi.astype(np.float32)) for h, (_, bi) in zip(half, hidden)
+        ]
         self._dims = np.array(
             [first.shape[0]] + [wi.shape[1] for wi, _ in self._layers], dtype=np.int32
         )

@@ -31,6 +31,8 @@ from .metric import EuclideanDistance, Metric, SVDistance
 
 #: Default number of candidates the network ranks per query.
 WIDTH = 64
+#: ... when the embedding picks them (benchmarks/embedding_metric.py measures the recall).
+EMBED_WIDTH = 32
 
 
 def fit_weights(q1, q2, sv) -> tuple[np.ndarray, float]:
@@ -139,6 +141,7 @@ class PrefilterDistance(Metric):
                     f"{model.robot_name!r}"
                 )
             self.prefilter = first
+            self.name = "prefilter-embedding"
             return
         if weights is None:
             if labels is None:
