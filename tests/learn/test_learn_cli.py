@@ -163,3 +163,30 @@ def test_train_with_a_ranking_set(data, tmp_path, capsys):
     assert main([*base[:4], str(tmp_path / "ck3"), *base[5:], "--rank-data", str(data / "test"),
                  "--rank-weight", "1"]) == 2  # fmt: skip
     assert "group size of at least 2" in capsys.readouterr().err
+
+
+def test_train_embed_then_evaluate(data, tmp_path, capsys):
+    from sv_planning.learn import EmbedModel
+
+    ck = tmp_path / "emb"
+    args = ["train", "--recipe", "embed", "--out", str(ck), "--hidden", "16", "--dim", "4",
+            "--epochs", "2", "--quiet", "--json"]  # fmt: skip
+    assert main([*args, "--data", str(data / "train"), "--distil", "200", "--teacher", "fast"]) == 0
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert out["checkpoint"] == str(ck)
+    meta = json.loads((ck / "checkpoint.json").read_text())
+    assert meta["kind"] == "embed" and meta["recipe"] == "embed"
+    assert meta["dataset"]["rows"] == 400 and meta["dataset"]["distilled"]["rows"] == 200
+    assert meta["label"]["resolution"] == 0.05
+    rc = main(["evaluate", "--model", str(ck), "--data", f"recall={data / 'recall'}",
+               f"uniform={data / 'test'}", "--save", "--json"])  # fmt: skip
+    assert rc == 0
+    res = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert 0 <= res["recall"]["recall@10"] <= 1 and res["uniform"]["rows"] == 100
+    assert EmbedModel.load(ck).metrics["uniform"]["mre"] == res["uniform"]["mre"]
+    # distilled rows alone need the robot; pairwise recipes refuse the embedding's options
+    assert main([*args, "--distil", "300", "--robot", "lshape", "--teacher", "fast"]) == 0
+    assert main([*args[:-2], "--quiet"]) == 2
+    assert "--robot with --distil" in capsys.readouterr().err
+    assert main(["train", "--data", str(data / "train"), "--out", str(ck), "--dim", "4"]) == 2
+    assert "--recipe embed" in capsys.readouterr().err

@@ -147,3 +147,12 @@ def test_plan_range(capsys):
     )
     assert main(base + ["--planner", "rrt", "--range=-1"]) == 2
     assert "range must be a positive C-space length" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("metric", ["embedding", "prefilter-embedding"])
+def test_plan_with_the_embedding(metric, capsys):
+    rc = main(["plan", "--robot", "lshape", "--scene", "window", "--planner", "rrtconnect",
+               "--metric", metric, "--time", "20", "--quiet", "--json"])  # fmt: skip
+    assert rc == 0
+    result = _last_json(capsys)
+    assert result["solved"] and result["metric"] == metric and result["metric_calls"] > 0
