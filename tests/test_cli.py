@@ -75,15 +75,17 @@ def test_demo_runs_both_parts(capsys, tmp_path):
 
 def test_literal_choices_match_the_registries():
     # the parser names planners and recipes literally (it imports neither torch nor OMPL)
-    from sv_planning.benchmarking import PLANNERS
+    from sv_planning.benchmarking import METRICS, PLANNERS
     from sv_planning.cli import build_parser
+    from sv_planning.learn.embed import KIND
     from sv_planning.learn.train import RECIPES
 
     sub = next(a for a in build_parser()._actions if a.dest == "command")
     choices = {a.dest: a.choices for a in sub.choices["plan"]._actions if a.choices}
     assert list(choices["planner"]) == list(PLANNERS)
+    assert list(choices["metric"]) == list(METRICS)
     recipes = {a.dest: a.choices for a in sub.choices["train"]._actions if a.choices}
-    assert list(recipes["recipe"]) == list(RECIPES)
+    assert list(recipes["recipe"]) == [*RECIPES, KIND]  # the embedding's recipe is its own
 
 
 def test_plan_help_names_every_built_in_scene():

@@ -51,6 +51,16 @@ def add_parser(sub) -> argparse.ArgumentParser:
         help="embed: the pretrained variant that labels the distilled rows (default)",
     )
     p.add_argument("--dim", type=int, help="embed: length of the embedding vector (32)")
+    p.add_argument(
+        "--distil-groups",
+        type=int,
+        default=0,
+        metavar="G",
+        help="embed with --rank-weight: the ranking set is G groups of 100 motions from one "
+        "start (half uniform, half short) labeled by the teacher",
+    )
+    p.add_argument("--init", help="embed: an embedding checkpoint to fine-tune")
+    p.add_argument("--lr", type=float, help="embed: peak learning rate (2e-3)")
     p.add_argument("--robot", help="embed without --data: the built-in robot")
     p.add_argument("--hidden", help="hidden widths, e.g. 1024,512,256 (overrides the recipe)")
     p.add_argument("--epochs", type=int, help="epochs (overrides the recipe)")
@@ -90,8 +100,10 @@ def run(args) -> int:
         return _run_embed(args)
     if not args.data:
         raise SVPlanningError(f"--recipe {args.recipe} needs --data (a labeled dataset)")
-    if args.distil or args.dim:
-        raise SVPlanningError("--distil and --dim belong to --recipe embed")
+    if args.distil or args.dim or args.init or args.distil_groups or args.lr:
+        raise SVPlanningError(
+            "--distil, --distil-groups, --dim, --init and --lr belong to --recipe embed"
+        )
     ds = load_dataset(args.data)
     config = RECIPES[args.recipe]
     changes = {"seed": args.seed}
@@ -207,8 +219,11 @@ def _run_embed(args) -> int:
     from ..learn.dataset import load_dataset
     from ..learn.embed import EMBED, fit_dataset, save_result
 
-    if args.features or args.rank_weight and not args.rank_data:
-        raise SVPlanningError("--recipe embed takes no --features; --rank-weight needs --rank-data")
+    if args.features or args.rank_weight and not (args.rank_data or args.distil_groups):
+        raise SVPlanningError(
+            "--recipe embed takes no --features; --rank-weight needs --rank-data or "
+            "--distil-groups"
+        )
     if args.distil < 0:
         raise SVPlanningError(f"--distil must be >= 0, got {args.distil}")
     ds = load_dataset(args.data) if args.data else None
@@ -221,12 +236,25 @@ def _run_embed(args) -> int:
         changes["epochs"] = args.epochs
     if args.dim:
         changes["dim"] = args.dim
+    if args.lr:
+        changes["lr"] = args.lr
+    init = None
+    if args.init:
+        from ..learn.embed import EmbedModel
+
+        base = EmbedModel.load(args.init)
+        init = base.net
+        init.origin = str(args.init)
+        arch = init.arch
+        changes.setdefault("hidden", arch.hidden)
+        changes.setdefault("dim", arch.dim)
+    if args.rank_weight:
+        changes["rank_weight"] = args.rank_weight
     ranking = None
     if args.rank_data:
         from ..learn.train import RankingSet
 
         ranking = RankingSet.from_dataset(load_dataset(args.rank_data))
-        changes["rank_weight"] = args.rank_weight
     config = replace(EMBED, **changes)
     quiet = args.quiet
 
@@ -249,6 +277,8 @@ def _run_embed(args) -> int:
         device=args.device,
         progress=not quiet,
         log=log,
+        distil_groups=args.distil_groups,
+        init=init,
     )
     robot = load_robot(ds.manifest["robot"]["ref"] if ds is not None else args.robot)
     label = None

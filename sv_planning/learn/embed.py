@@ -510,6 +510,7 @@ def train_embed(
     device: str | None = None,
     progress: bool = True,
     log=None,
+    init: EmbedNet | None = None,
 ) -> EmbedResult:
     """Fit an :class:`EmbedNet` to labeled motions by squared error of log SV′.
 
@@ -528,6 +529,8 @@ def train_embed(
         device: ``"cpu"``, ``"cuda"`` or None (CUDA when present).
         progress: a progress bar over epochs.
         log: called with each epoch's record (dict) if given.
+        init: a trained network of the same architecture to start from (fine-tuning); its
+            scale is kept.
 
     Returns:
         The network of the epoch with the lowest validation MRE, its history and timing.
@@ -575,7 +578,14 @@ def train_embed(
         periodic=periodic,
         invariant=invariant,
     )
-    net = EmbedNet(arch, lower, upper, float(np.median(tsv))).to(dev)
+    if init is not None:
+        if init.arch != arch:
+            raise SVPlanningError(f"init has architecture {init.arch}, the recipe {arch}")
+        net = EmbedNet(arch, lower, upper, init.scale)
+        net.load_state_dict(init.state_dict())
+        net = net.to(dev)
+    else:
+        net = EmbedNet(arch, lower, upper, float(np.median(tsv))).to(dev)
     t = lambda a: torch.as_tensor(a, device=dev)  # noqa: E731
     A, B = t(tq1), t(tq2)
     target = torch.log(t(tsv.astype(np.float32)))
@@ -695,6 +705,8 @@ def fit_dataset(
     device: str | None = None,
     progress: bool = True,
     log=None,
+    distil_groups: int = 0,
+    init: EmbedNet | None = None,
 ) -> tuple[EmbedResult, dict]:
     """Train the embedding on a labeled dataset, on distilled rows, or on both.
 
@@ -712,6 +724,10 @@ def fit_dataset(
         device: the torch device.
         progress: progress bars.
         log: called with each epoch's record.
+        distil_groups: when ``ranking`` is None and ``config.rank_weight > 0``, the ranking
+            set is this many groups of 100 motions from one start, half of the groups
+            uniform and half short, labeled by ``teacher``.
+        init: a trained network to fine-tune (see :func:`train_embed`).
 
     Returns:
         ``(result, dataset)``: the training result and the ``dataset`` section of the
@@ -742,8 +758,21 @@ def fit_dataset(
         record.update({"digest": ds.digest, "rows": len(main[2]), "spec": ds.manifest["spec"]})
     else:
         main, extra = extra, None
+    if ranking is None and distil_groups and config.rank_weight > 0:
+        from .train import RankingSet
+
+        model = load_pretrained(described, teacher)
+        rng = np.random.default_rng([config.seed, 8])
+        half = int(distil_groups) // 2
+        parts = [distil(model, 100 * k, rng, local_fraction=f, group_size=100)
+                 for k, f in ((half, 0.0), (int(distil_groups) - half, 1.0)) if k]  # fmt: skip
+        ranking = RankingSet(*(np.concatenate(p) for p in zip(*parts)), size=100)
+        record["ranking_distilled"] = {"groups": int(distil_groups), "group_size": 100,
+                                       "teacher": f"models/{described.name}/{teacher}"}  # fmt: skip
     if ranking is not None:
         record["ranking"] = {"rows": len(ranking.sv), "group_size": ranking.size}
+    if init is not None:
+        record["fine_tuned_from"] = getattr(init, "origin", "a trained embedding")
     result = train_embed(
         *main,
         described.lower,
@@ -756,6 +785,7 @@ def fit_dataset(
         device=device,
         progress=progress,
         log=log,
+        init=init,
     )
     return result, record
 
