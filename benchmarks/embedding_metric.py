@@ -1,7 +1,7 @@
 """The swept-volume embedding against the pairwise network and Euclidean distance.
 
     python benchmarks/embedding_metric.py [--robots lshape,iiwa14,panda] [--data data]
-        [--sizes 1000,10000,100000] [--widths 10,20,30,40,64] [--quick] [--json]
+        [--sizes 1000,10000,100000] [--widths 10,15,20,30,40] [--quick] [--json]
 
 Per robot, on the held-out sets under ``--data``/ROBOT/ (test-uniform, test-short,
 recall-uniform, recall-short, as scripts/make_datasets.sh labels them; whichever rows are
@@ -174,7 +174,7 @@ def main() -> None:
     p.add_argument("--robots", default="lshape,iiwa14,panda")
     p.add_argument("--data", default="data", help="folder of the held-out sets")
     p.add_argument("--sizes", default="1000,10000,100000")
-    p.add_argument("--widths", default="10,20,30,40,64")
+    p.add_argument("--widths", default="10,15,20,30,40")
     p.add_argument("--quick", action="store_true")
     p.add_argument("--json", action="store_true")
     args = p.parse_args()

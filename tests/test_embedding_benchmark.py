@@ -1,0 +1,30 @@
+"""benchmarks/embedding_metric.py: a quick run prints its tables and one JSON object."""
+
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+path = Path(__file__).parents[1] / "benchmarks" / "embedding_metric.py"
+spec = importlib.util.spec_from_file_location("embedding_metric", path)
+bench = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(bench)
+
+
+def test_quick_run_reports_accuracy_cost_and_prefilter(monkeypatch, capsys):
+    argv = ["embedding_metric.py", "--robots", "lshape", "--quick", "--sizes", "200,400",
+            "--widths", "5,200", "--json"]  # fmt: skip
+    monkeypatch.setattr(sys, "argv", argv)
+    bench.main()
+    out = capsys.readouterr().out.strip().splitlines()
+    report = json.loads(out[-1])["lshape"]
+    acc = report["accuracy"]
+    assert acc["uniform"]["rows"] == 200 and 0 < acc["uniform"]["embed"]["mre"] < 0.3
+    assert 0 <= acc["recall-short"]["embed"]["recall@10"] <= 1
+    pre = report["prefilter"]["recall-uniform"]
+    assert pre["width 200"] == pre["fast"]  # every candidate kept: the network's own ranking
+    assert pre["width 5"] <= 0.5 + 1e-9  # 5 kept can hold at most half of the true 10
+    q = report["query_us"]
+    assert set(q["200"]) >= {"euclidean", "embedding", "planner query", "ratio"}
+    assert "growth embedding" in q
+    assert any(line.startswith("| lshape | recall-short |") for line in out)
