@@ -259,6 +259,7 @@ class EmbedModel:
         self._half_w = np.concatenate([h.ravel() for h in half]).astype(dtype)
         self._flat_b = np.concatenate([bi for _, bi in self._layers]).astype(np.float32)
         self._trig = np.asarray(arch.trig, dtype=np.intp)
+        self._all_trig = list(arch.trig) == list(range(arch.dof))
         self._s = np.float32(s)
 
     def __repr__(self) -> str:
@@ -269,21 +270,20 @@ class EmbedModel:
     def _phi(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(E, a) in m³ units, float32, for validated configurations (n, M)."""
         Qf = np.asarray(Q, dtype=np.float32)
-        if len(self._trig):
-            x = np.empty((len(Qf), self._dims[0]), dtype=np.float32)
-            m, k = Qf.shape[1], len(self._trig)
+        n, m, k = len(Qf), Qf.shape[1], len(self._trig)
+        if k:
+            x = np.empty((n, self._dims[0]), dtype=np.float32)
             x[:, :m] = Qf
-            t = Qf[:, self._trig]
+            t = Qf if self._all_trig else Qf[:, self._trig]
             np.sin(t, out=x[:, m : m + k])
             np.cos(t, out=x[:, m + k :])
         else:
             x = np.ascontiguousarray(Qf)
-        if len(x) <= SMALL_BATCH:  # per-call overhead dominates: the C loop
-            out = np.empty((len(x), self._dims[-1]), dtype=np.float32)
+        out = np.empty((n, self._dims[-1]), dtype=np.float32)
+        if n <= SMALL_BATCH:  # per-call overhead dominates: the C loop
             _mlp.forward_all(self._dims, self._first_w, self._half_w, self._flat_b, x, out)
         else:
-            out = np.empty((len(x), self._dims[-1]), dtype=np.float32)
-            for lo in range(0, len(x), ROWS):
+            for lo in range(0, n, ROWS):
                 h = x[lo : lo + ROWS]
                 for i, (w, b) in enumerate(self._layers):
                     h = h @ w
@@ -293,7 +293,10 @@ class EmbedModel:
                 out[lo : lo + ROWS] = h
         E = out[:, :-1]
         E += Qf @ self._skip
-        a = np.logaddexp(np.float32(0.0), out[:, -1]) * self._s  # softplus
+        if n <= 4:  # softplus of a few numbers: plain floats cost less than ufunc calls
+            a = np.array([self.scale * _softplus(float(v)) for v in out[:, -1]], np.float32)
+        else:
+            a = np.logaddexp(np.float32(0.0), out[:, -1]) * self._s
         return E, a
 
     def embed(self, Q) -> tuple[np.ndarray, np.ndarray]:
@@ -374,6 +377,10 @@ class EmbedModel:
             raise CheckpointError(f"{weights} holds non-finite weights")
         net.load_state_dict(state)
         return cls(net, meta, path)
+
+
+def _softplus(v: float) -> float:
+    return v + math.log1p(math.exp(-v)) if v > 0 else math.log1p(math.exp(v))
 
 
 def read_meta(path: Path) -> dict:

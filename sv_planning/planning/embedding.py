@@ -39,12 +39,12 @@ class EmbeddingCache:
     """
 
     def __init__(self, dim: int, capacity: int = 1024):
-        # rows [E - o, ‖E - o‖²]: one matrix-vector product with [-2 (e - o), 1] gives
-        # ‖E - o‖² - 2 (E - o)·(e - o)
-        self._F = np.empty((max(1, capacity), dim + 1), dtype=np.float32)
+        # rows [E - o, ‖E - o‖², 1]: one matrix-vector product with [-2 (e - o), 1, ‖e - o‖²]
+        # gives ‖E - o‖² - 2 (E - o)·(e - o) + ‖e - o‖² = ‖E - e‖²
+        self._F = np.empty((max(1, capacity), dim + 2), dtype=np.float32)
         self._a = np.empty(max(1, capacity), dtype=np.float32)
-        self._v = np.empty(dim + 1, dtype=np.float32)
-        self._v[-1] = 1.0
+        self._v = np.empty(dim + 2, dtype=np.float32)
+        self._v[-2] = 1.0
         self.dim = dim
         self.origin: np.ndarray | None = None
         self.n = 0
@@ -75,15 +75,16 @@ class EmbeddingCache:
                 new[: self.n] = old[: self.n]
                 setattr(self, name, new)
         rows = self._F[self.n : need]
-        np.subtract(E, self.origin, out=rows[:, :-1])
-        rows[:, -1] = np.einsum("ij,ij->i", rows[:, :-1], rows[:, :-1])
+        np.subtract(E, self.origin, out=rows[:, :-2])
+        rows[:, -2] = np.einsum("ij,ij->i", rows[:, :-2], rows[:, :-2])
+        rows[:, -1] = 1.0
         self._a[self.n : need] = a
         self.n = need
 
     @property
     def vectors(self) -> np.ndarray:
         """E − origin of the cached rows (n, d), float32 (a view)."""
-        return self._F[: self.n, :-1]
+        return self._F[: self.n, :-2]
 
     @property
     def a(self) -> np.ndarray:
@@ -96,11 +97,10 @@ class EmbeddingCache:
         if index is not None:
             F, A = F[index], A[index]
         v = self._v
-        c = np.subtract(e, self.origin, out=v[:-1])
-        cc = float(c @ c)
+        c = np.subtract(e, self.origin, out=v[:-2])
+        v[-1] = c @ c
         c *= -2.0
         d2 = F @ v
-        d2 += cc
         np.maximum(d2, 0.0, out=d2)
         np.sqrt(d2, out=d2)
         d2 += A
