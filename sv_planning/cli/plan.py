@@ -39,7 +39,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument(
         "--width",
         type=int,
-        help="prefilter candidates per query (64; 32 when the embedding picks them)",
+        help="prefilter candidates per query (64; 30 when the embedding picks them)",
     )
     p.add_argument("--time", type=float, default=5.0, help="time limit in seconds (5)")
     p.add_argument(

@@ -32,7 +32,7 @@ from .metric import EuclideanDistance, Metric, SVDistance
 #: Default number of candidates the network ranks per query.
 WIDTH = 64
 #: ... when the embedding picks them (benchmarks/embedding_metric.py measures the recall).
-EMBED_WIDTH = 32
+EMBED_WIDTH = 30
 
 
 def fit_weights(q1, q2, sv) -> tuple[np.ndarray, float]:
