@@ -91,8 +91,10 @@ def test_every_planner_solves_with_the_embedding_and_caches_its_nodes(name):
     assert nodes >= 2 and cached >= nodes - len(arrays)  # all but the last added per array
     assert metric.phi_rows <= planner.counters["metric_calls"] + nodes
     planner.clear()
-    metric.node_distances(np.zeros(2), arrays[0]) if len(arrays[0]) else None
     assert all(len(a) == 0 for a in arrays)
+    arrays[0].add(np.array([0.9, 0.9]))  # a new run: the cache holds the new nodes only
+    metric.node_distances(np.zeros(2), arrays[0])
+    assert len(metric.cache(arrays[0])) == 1
 
 
 def test_prefilter_with_an_embedding_first_stage_keeps_the_network_order(rng):
