@@ -28,3 +28,12 @@ def test_quick_run_reports_accuracy_cost_and_prefilter(monkeypatch, capsys):
     assert set(q["200"]) >= {"euclidean", "embedding", "planner query", "ratio"}
     assert "growth embedding" in q
     assert any(line.startswith("| lshape | recall-short |") for line in out)
+
+
+def test_kd_tree_gives_the_brute_force_answer():
+    path = Path(__file__).parents[1] / "benchmarks" / "embedding_roadmap.py"
+    spec = importlib.util.spec_from_file_location("embedding_roadmap", path)
+    roadmap = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(roadmap)
+    row = roadmap.run("iiwa14", 3000, queries=5, k=10)
+    assert row["agree"] == 1.0 and row["kdtree_mean_k"] >= 40 and row["n"] == 3000
