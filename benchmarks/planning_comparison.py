@@ -17,8 +17,9 @@ The table gives, per scene and planner, the share of attempts solved, and collis
 per solved attempt, for each metric; ``--json`` prints every summary row as one JSON
 object on the last line. ``--quick``: one problem, one run, 1 s, one scene per robot.
 ``--metrics`` picks the metrics (``prefilter``: SV′ on the candidates a weighted
-Euclidean pass keeps), ``--no-reference`` leaves out OMPL's planners, and ``--also DIR``
-adds the databases of earlier runs (same layout): cells of the same robot, scene and
+Euclidean pass keeps; ``embedding``: the swept-volume embedding's SV′;
+``prefilter-embedding``: SV′ on the candidates the embedding keeps), ``--no-reference``
+leaves out OMPL's planners, and ``--also DIR`` adds the databases of earlier runs (same layout): cells of the same robot, scene and
 planner are pooled, so a second run with other metrics or problems joins the first.
 ``--scenes`` runs other built-in scenes (such as the L-shape's ``narrow``) instead.
 ``--no-run`` only reports the ``--also`` folders; ``--plot DIR`` draws each robot's
@@ -370,8 +371,11 @@ def main() -> None:
     print("; ".join(f"{POOLED_ALIKE[k][1]} {', '.join(v)}" for k, v in settings.items()))
     print("solved / attempts, collision checks per solved attempt\n")
     index = _pool(rows)
-    metrics = [m for m in ("sv", "prefilter", "euclidean") if any(f"[{m}]" in k[2] for k in index)]
-    names = {"sv": "SV′", "prefilter": "SV′ prefiltered", "euclidean": "Euclidean"}
+    known = ("sv", "prefilter", "prefilter-embedding", "embedding", "euclidean")
+    metrics = [m for m in known if any(f"[{m}]" in k[2] for k in index)]
+    names = {"sv": "SV′", "prefilter": "SV′ prefiltered", "euclidean": "Euclidean",
+             "embedding": "SV′ embedding",
+             "prefilter-embedding": "SV′ prefiltered by the embedding"}  # fmt: skip
     head = "| robot | scene | planner | " + " | ".join(names[m] for m in metrics)
     print(head + " | OMPL C++ (Euclidean) |\n|" + "---|" * (4 + len(metrics)))
     for robot, scene in sorted({(r["robot"], r["scene"]) for r in rows}):
