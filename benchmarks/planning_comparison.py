@@ -20,7 +20,8 @@ object on the last line. ``--quick``: one problem, one run, 1 s, one scene per r
 Euclidean pass keeps; ``embedding``: the swept-volume embedding's SV′;
 ``prefilter-embedding``: SV′ on the candidates the embedding keeps), ``--no-reference``
 leaves out OMPL's planners, and ``--also DIR`` adds the databases of earlier runs (same
-layout): cells of the same robot, scene and planner are pooled, so a second run with other metrics or problems joins the first.
+layout): cells of the same robot, scene and planner are pooled, so a second run with
+other metrics or problems joins the first.
 ``--scenes`` runs other built-in scenes (such as the L-shape's ``narrow``) instead.
 ``--no-run`` only reports the ``--also`` folders; ``--plot DIR`` draws each robot's
 success over time, every scene and folder pooled, to ``DIR/ROBOT_success.png``.
