@@ -34,8 +34,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument(
         "--metrics",
         default=None,
-        help="of sv, prefilter, euclidean (default: prefilter,euclidean; sv,euclidean with "
-        "--paper)",
+        help="of sv, prefilter, euclidean, embedding, prefilter-embedding (default: "
+        "prefilter,euclidean; sv,euclidean with --paper)",
     )
     p.add_argument("--time", type=float, default=5.0, help="seconds per run")
     p.add_argument("--runs", type=int, default=10, help="runs per planner and problem")

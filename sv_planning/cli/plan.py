@@ -39,12 +39,18 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )  # fmt: skip
     p.add_argument(
         "--metric",
-        choices=["sv", "euclidean", "prefilter"],
+        choices=["sv", "euclidean", "prefilter", "embedding", "prefilter-embedding"],
         default=None,
         help="the distance (default: prefilter, SV′ on the candidates a weighted Euclidean "
-        "distance keeps; sv with --paper)",
+        "distance keeps; sv with --paper); embedding: the pretrained swept-volume embedding "
+        "(models/ROBOT/embed); prefilter-embedding: the network ranks the embedding's nearest "
+        "candidates",
     )
-    p.add_argument("--width", type=int, default=64, help="prefilter candidates per query (64)")
+    p.add_argument(
+        "--width",
+        type=int,
+        help="prefilter candidates per query (64; 30 when the embedding picks them)",
+    )
     p.add_argument("--time", type=float, default=5.0, help="time limit in seconds (5)")
     p.add_argument(
         "--model",
@@ -68,9 +74,6 @@ def run(args) -> int:
     from ..errors import PlanningError
     from ..learn.checkpoint import CheckpointError
     from ..planning import (
-        EuclideanDistance,
-        PrefilterDistance,
-        SVDistance,
         generate_problem,
         make_setup,
         path_sv,
@@ -103,19 +106,16 @@ def run(args) -> int:
     if args.range is not None and args.planner not in TREE_PLANNERS:
         raise PlanningError(f"--range is for {', '.join(TREE_PLANNERS)}, not {args.planner}")
     allow = args.allow_changed_robot
-    if args.metric != "euclidean" or args.model_given:
+    if args.metric not in ("euclidean", "embedding") or args.model_given:
         model = load_model(robot, args.model, allow)
     else:
         try:  # only to report the path's SV
             model = load_model(robot, args.model, allow)
         except CheckpointError:
             model = None
-    if args.metric == "euclidean":
-        metric = EuclideanDistance(robot.dof)
-    elif args.metric == "sv":
-        metric = SVDistance(model, robot)
-    else:
-        metric = PrefilterDistance(model, width=args.width, robot=robot, seed=args.seed)
+    from ..benchmarking import make_metric
+
+    metric = make_metric(args.metric, robot, model, seed=args.seed, width=args.width)
 
     ss = make_setup(
         robot, scene, start=start, goal=goal, workspace_resolution=args.workspace_resolution

@@ -103,9 +103,17 @@ def save_checkpoint(
 
 
 def save_metrics(path: str | os.PathLike, metrics: dict) -> None:
-    """Replace the evaluation metrics stored in a checkpoint's JSON (atomically)."""
+    """Replace the evaluation metrics stored in a checkpoint's JSON (atomically).
+
+    The checkpoint may hold a pairwise network or an embedding.
+    """
+    from . import embed
+
     path = Path(path)
-    meta = _read_meta(path)
+    try:
+        meta = _read_meta(path)
+    except CheckpointError:
+        meta = embed.read_meta(path)
     meta["metrics"] = metrics
     tmp = path / f".{META}.tmp"
     tmp.write_text(json.dumps(meta, indent=1) + "\n")
@@ -321,8 +329,10 @@ def load_pretrained(
 
     Args:
         robot: ``"lshape"``, ``"iiwa14"`` or ``"panda"``, or the loaded robot.
-        variant: ``"default"`` (paper-size network), ``"fast"`` (the small one) or
-            ``"fast1"`` (the small one evaluated in one order of the pair: half the cost).
+        variant: ``"default"`` (paper-size network), ``"fast"`` (the small one),
+            ``"fast1"`` (the small one evaluated in one order of the pair: half the cost),
+            or ``"embed"`` (the swept-volume embedding: an
+            :class:`~sv_planning.learn.embed.EmbedModel` instead of an :class:`SVModel`).
         allow_changed_robot: see :meth:`SVModel.load`.
     """
     name = robot.name if isinstance(robot, Robot) else str(robot)
@@ -335,6 +345,22 @@ def load_pretrained(
             f"no pretrained {variant!r} model for {name!r} in {MODELS_DIR}; "
             f"available: {', '.join(have) or 'none'}"
         )
-    return SVModel.load(
+    return load_checkpoint(
         path, robot if isinstance(robot, Robot) else None, allow_changed_robot=allow_changed_robot
     )
+
+
+def load_checkpoint(
+    path: str | os.PathLike, robot: Robot | None = None, allow_changed_robot: bool = False
+):
+    """A pairwise :class:`SVModel` or an embedding, whichever the folder holds."""
+    from . import embed
+
+    path = Path(path)
+    try:
+        fmt = json.loads((path / META).read_text()).get("format")
+    except (OSError, ValueError, AttributeError):
+        fmt = None  # let SVModel.load say what is wrong
+    if fmt == embed.FORMAT:
+        return embed.EmbedModel.load(path, robot, allow_changed_robot=allow_changed_robot)
+    return SVModel.load(path, robot, allow_changed_robot=allow_changed_robot)

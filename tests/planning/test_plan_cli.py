@@ -167,3 +167,12 @@ def test_plan_refuses_a_time_limit_that_is_not_positive(time, capsys):
     args = ["plan", "--robot", "lshape", "--scene", "window", "--time", time, "--quiet"]
     assert main(args) == 2
     assert "--time must be a positive number of seconds" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("metric", ["embedding", "prefilter-embedding"])
+def test_plan_with_the_embedding(metric, capsys):
+    rc = main(["plan", "--robot", "lshape", "--scene", "window", "--planner", "rrtconnect",
+               "--metric", metric, "--time", "20", "--quiet", "--json"])  # fmt: skip
+    assert rc == 0
+    result = _last_json(capsys)
+    assert result["solved"] and result["metric"] == metric and result["metric_calls"] > 0
