@@ -61,7 +61,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument("--init", help="embed: an embedding checkpoint to fine-tune")
     p.add_argument("--lr", type=float, help="embed: peak learning rate (2e-3)")
-    p.add_argument("--robot", help="embed without --data: the built-in robot")
     p.add_argument("--hidden", help="hidden widths, e.g. 1024,512,256 (overrides the recipe)")
     p.add_argument("--epochs", type=int, help="epochs (overrides the recipe)")
     p.add_argument(
@@ -87,7 +86,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
         p,
         required=False,
         robot_help="the dataset's robot, where its files are now (default: as the dataset's "
-        "manifest records it); a built-in name or a URDF path",
+        "manifest records it); a built-in name or a URDF path; for --recipe embed without "
+        "--data, the built-in robot whose pretrained network labels the --distil rows",
     )
     add_allow_changed_robot(p)
     add_output_args(p)
@@ -330,7 +330,7 @@ def _run_embed(args) -> int:
         distil_groups=args.distil_groups,
         init=init,
     )
-    robot = load_robot(ds.manifest["robot"]["ref"] if ds is not None else args.robot)
+    robot = _robot_of(args, ds)[0] if ds is not None else load(args)
     label = None
     if ds is not None:
         spec = ds.manifest["spec"]
