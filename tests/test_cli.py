@@ -1,5 +1,6 @@
 import json
 
+import numpy as np
 import pytest
 
 from sv_planning.cli import main
@@ -24,8 +25,35 @@ def test_sweep_prints_volume_and_json(capsys):
     out = capsys.readouterr().out
     result = json.loads(out.strip().splitlines()[-1])
     assert result["robot"] == "lshape"
-    assert result["sv"] == pytest.approx(result["cells"] * 0.05**3)
-    assert result["sv"] > 0.009
+    # a second code path: the labeler called directly on the same motion and grid
+    from sv_planning import SweptVolumeLabeler, load_robot
+
+    lshape = load_robot("lshape")
+    q1, q2 = np.zeros(6), np.array([0.5, 0, 0, 1, 0, 0])
+    labeler = SweptVolumeLabeler(lshape, resolution=0.05)
+    assert result["sv"] == pytest.approx(labeler.volume(q1, q2), rel=1e-12)
+    assert result["cells"] == len(labeler.cells(q1, q2))
+    assert result["sv"] > 1.5 * labeler.pose_volume(q1)  # the motion sweeps, q2 counts
+    assert (result["resolution"], result["steps"]) == (0.05, 100)
+
+
+def test_sweep_steps_and_resolution_reach_the_labeler(capsys):
+    from sv_planning import SweptVolumeLabeler, load_robot
+
+    lshape = load_robot("lshape")
+    q1, q2 = np.zeros(6), np.array([0.5, 0, 0, 1, 0, 0])
+    seen = {}
+    for steps, resolution in ((2, 0.05), (100, 0.05), (100, 0.04)):
+        args = ["sweep", "--robot", "lshape", "--q1", *map(str, q1), "--q2", *map(str, q2),
+                "--resolution", str(resolution), "--steps", str(steps), "--json"]  # fmt: skip
+        assert main(args) == 0
+        result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+        labeler = SweptVolumeLabeler(lshape, resolution=resolution, steps=steps)
+        assert result["cells"] == len(labeler.cells(q1, q2))
+        assert (result["steps"], result["resolution"]) == (steps, resolution)
+        seen[steps, resolution] = result["cells"]
+    # two poses cover fewer cubes than a hundred along the same motion; a finer grid more
+    assert seen[2, 0.05] < seen[100, 0.05] < seen[100, 0.04]
 
 
 def test_sweep_bad_input_exit_2(capsys):

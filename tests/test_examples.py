@@ -1,5 +1,6 @@
 """Every script in examples/ runs as its docstring says, with a short time budget."""
 
+import ast
 import re
 import subprocess
 import sys
@@ -14,6 +15,33 @@ OMPL_LOG = re.compile(r"(Debug|Info|Warning|Error): ")
 def run(script: str, *args: str) -> str:
     proc = subprocess.run(
         [sys.executable, str(EXAMPLES / script), *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return proc.stdout
+
+
+# runs a script with our planners stopping after a number of iterations, whatever its --time
+BY_COUNT = """
+import runpy, sys
+from ompl import base as ob
+from sv_planning.planning.planner import MetricPlanner
+solve = MetricPlanner.solve
+def by_count(self, ptc):
+    return solve(self, ob.PlannerTerminationCondition(
+        lambda: self.counters["iterations"] >= {iterations}))
+MetricPlanner.solve = by_count
+sys.argv = sys.argv[1:]
+runpy.run_path(sys.argv[0], run_name="__main__")
+"""
+
+
+def run_by_count(script: str, iterations: int, *args: str) -> str:
+    code = BY_COUNT.format(iterations=iterations)
+    proc = subprocess.run(
+        [sys.executable, "-c", code, str(EXAMPLES / script), *args],
         capture_output=True,
         text=True,
         timeout=300,
@@ -54,7 +82,11 @@ def test_lshape_example_compares_two_metrics():
 
 
 def test_panda_example_prints_a_status_and_its_counters():
-    out = run("plan_panda_table.py", "--time", "1")
+    out = run_by_count("plan_panda_table.py", 2000, "--time", "0.001")
     status, counters = printed(out)
-    assert "solution" in status
-    assert "collision_checks" in counters
+    assert status.startswith("Exact solution: ")
+    waypoints = int(status.split(": ")[1].split()[0])
+    assert waypoints >= 2 and float(status.split("SV' ")[1].split()[0]) > 0
+    counters = ast.literal_eval(counters)
+    assert counters["collision_checks"] > 0 and counters["metric_calls"] > 0
+    assert counters["graph_states"] >= waypoints

@@ -168,7 +168,7 @@ def test_bad_batch_memory(lshape, memory):
 
 
 def test_batch_memory_needs_the_torch_backend(lshape):
-    with pytest.raises(sv.SVPlanningError, match="batch_memory applies to the torch backend"):
+    with pytest.raises(sv.LabelerSettingsError, match="batch_memory applies to the torch backend"):
         sv.SweptVolumeLabeler(lshape, batch_memory=1 << 30)
 
 

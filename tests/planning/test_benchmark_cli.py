@@ -6,8 +6,32 @@ import pytest
 
 from sv_planning.cli import main
 
+ITERATIONS = 3000
 
-def test_benchmark_writes_logs_database_and_summary(tmp_path, capsys):
+
+@pytest.fixture
+def by_count(monkeypatch):
+    """Our planners stop after a number of iterations, not at ``--time``: alike on any machine.
+
+    OMPL's reference planners keep the time limit; nothing asserted of them depends on it.
+    """
+    from ompl import base as ob
+
+    from sv_planning.planning.planner import MetricPlanner
+
+    solve = MetricPlanner.solve
+    seen = []
+
+    def solve_by_count(self, ptc):
+        seen.append(self.getName())
+        stop = ob.PlannerTerminationCondition(lambda: self.counters["iterations"] >= ITERATIONS)
+        return solve(self, stop)
+
+    monkeypatch.setattr(MetricPlanner, "solve", solve_by_count)
+    return seen
+
+
+def test_benchmark_writes_logs_database_and_summary(tmp_path, capsys, by_count):
     out = tmp_path / "bench"
     code = main(
         [
@@ -54,6 +78,7 @@ def test_benchmark_writes_logs_database_and_summary(tmp_path, capsys):
         seeds.setdefault(name, []).append(seed)
     sv, eu = seeds["geometric_RRTConnect[sv]"], seeds["geometric_RRTConnect[euclidean]"]
     assert sv == eu and len(set(sv)) == 2 and None not in sv
+    assert sorted(by_count) == ["RRTConnect[euclidean]"] * 2 + ["RRTConnect[sv]"] * 2
 
 
 def test_paper_runs_the_papers_configuration(tmp_path, capsys):
@@ -74,7 +99,7 @@ def test_paper_runs_the_papers_configuration(tmp_path, capsys):
     assert "give --workspace-resolution or --ompl-validator, not both" in capsys.readouterr().err
 
 
-def test_benchmark_with_the_workspace_validator(tmp_path, capsys):
+def test_benchmark_with_the_workspace_validator(tmp_path, capsys, by_count):
     out = tmp_path / "bench"
     args = ["benchmark", "--robot", "lshape", "--scenes", "window", "--planners", "rrtconnect",
             "--metrics", "euclidean", "--runs", "1", "--time", "2", "--out", str(out),
@@ -84,6 +109,7 @@ def test_benchmark_with_the_workspace_validator(tmp_path, capsys):
     assert "every 0.05 m of displacement" in printed
     (row,) = json.loads(printed.strip().splitlines()[-1])["summary"]
     assert row["solved"] == 1 and row["checks_per_solved"] > 0
+    assert by_count == ["RRTConnect[euclidean]"]
     con = sqlite3.connect(out / "lshape.db")
     assert con.execute("select motion_validator from experiments").fetchone()[0] == (
         "workspace 0.05 m"

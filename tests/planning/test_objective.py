@@ -41,7 +41,9 @@ def test_objective_costs_and_checks():
     obj = SVMotionCostObjective(si, model)
     c = StateConverter(si.getStateSpace())
     a, b = c.to_state([0.0, 0.0]), c.to_state([0.5, 0.25])
-    assert obj.motionCost(a, b).value() == pytest.approx(model.predict([0, 0], [0.5, 0.25])[0])
+    # the model's closed form: 0.01 + 1 |Δx| + 2 |Δy| (half-ranges 1), both ways
+    assert obj.motionCost(a, b).value() == pytest.approx(0.01 + 0.5 + 2 * 0.25, rel=1e-5)
+    assert obj.motionCost(b, a).value() == pytest.approx(1.01, rel=1e-5)
     assert obj.stateCost(a).value() == obj.identityCost().value()
     with pytest.raises(MetricError, match="3-dimensional"):
         SVMotionCostObjective(si, anisotropic_model([1.0, 1.0, 1.0]))

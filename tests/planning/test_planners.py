@@ -21,6 +21,41 @@ from sv_planning.planning import (
     solution_path,
 )
 
+
+def stop_after(planner, iterations):
+    """Stop after a number of the planner's iterations, not a time: the same on any machine."""
+    return ob.PlannerTerminationCondition(lambda: planner.counters["iterations"] >= iterations)
+
+
+def lightest(n, edges, weights, sources, targets):
+    """The least total weight from ``sources`` to ``targets`` (a plain Dijkstra, for reference)."""
+    import heapq
+
+    adjacent = [[] for _ in range(n)]
+    for (i, j), w in zip(edges.tolist(), weights.tolist()):
+        adjacent[i].append((j, w))
+        adjacent[j].append((i, w))
+    best = {s: 0.0 for s in sources}
+    heap = [(0.0, s) for s in sources]
+    while heap:
+        d, i = heapq.heappop(heap)
+        if i in targets:
+            return d
+        if d > best[i]:
+            continue
+        for j, w in adjacent[i]:
+            if d + w < best.get(j, np.inf):
+                best[j] = d + w
+                heapq.heappush(heap, (d + w, j))
+    return np.inf
+
+
+def path_weight(roadmap, nodes):
+    """The sum of the roadmap's weights of the edges between consecutive ``nodes``."""
+    index = {tuple(sorted(e)): k for k, e in enumerate(roadmap.edges.tolist())}
+    return sum(roadmap.weights[index[tuple(sorted(e))]] for e in zip(nodes[:-1], nodes[1:]))
+
+
 PLANNERS = {
     "prm": lambda si, m: PRM(si, m, seed=1),
     "prmradius": lambda si, m: PRM(si, m, connection="radius", radius=0.6, seed=1),
@@ -37,7 +72,7 @@ def test_solves_around_the_wall(name):
     ss = toy_setup()
     planner = PLANNERS[name](ss.getSpaceInformation(), None)
     ss.setPlanner(planner)
-    status = ss.solve(5.0)
+    status = ss.solve(stop_after(planner, 5000))
     assert status.getStatus() == ob.PlannerStatus.EXACT_SOLUTION
     path = solution_path(ss, 2)
     assert path[0] == pytest.approx([-0.5, 0]) and path[-1] == pytest.approx([0.5, 0])
@@ -71,15 +106,17 @@ def test_respects_the_termination_condition(name):
     ss.setStateValidityChecker(lambda s: abs(s[0]) >= 0.2)  # a wall with no way round
     planner = PLANNERS[name](wall, None)
     ss.setPlanner(planner)
-    assert ss.solve(0.2).getStatus() == ob.PlannerStatus.TIMEOUT
-    assert planner.counters["iterations"] > 0
+    assert ss.solve(stop_after(planner, 150)).getStatus() == ob.PlannerStatus.TIMEOUT
+    assert planner.counters["iterations"] == 150  # it asks before every iteration
+    assert ss.solve(0.05).getStatus() == ob.PlannerStatus.TIMEOUT  # and a timed condition
 
 
 def test_rrt_returns_an_approximate_solution_when_blocked():
     ss = toy_setup()
     ss.setStateValidityChecker(lambda s: abs(s[0]) >= 0.2)
-    ss.setPlanner(RRT(ss.getSpaceInformation(), seed=0))
-    assert ss.solve(0.2).getStatus() == ob.PlannerStatus.APPROXIMATE_SOLUTION
+    planner = RRT(ss.getSpaceInformation(), seed=0)
+    ss.setPlanner(planner)
+    assert ss.solve(stop_after(planner, 200)).getStatus() == ob.PlannerStatus.APPROXIMATE_SOLUTION
 
 
 class MotionLog(RRT):
@@ -99,7 +136,7 @@ def test_rrt_steps_from_each_node_towards_the_goal_once(retry):
     planner = MotionLog(si, seed=0, goal_bias=0.5, range=5.0, retry_goal=retry)
     planner.motions = []
     ss.setPlanner(planner)
-    ss.solve(0.3)
+    ss.solve(stop_after(planner, 300))
     to_goal = [m for m in planner.motions if m[1] == (0.5, 0.0)]
     repeated = len(to_goal) - len(set(to_goal))
     assert len(to_goal) > 20
@@ -122,7 +159,7 @@ def test_rrt_ranks_only_untried_nodes_towards_the_goal():
     planner = MotionLog(si, TwoNearest(2), seed=0, goal_bias=0.5, range=5.0)
     planner.motions = []
     ss.setPlanner(planner)
-    ss.solve(0.3)
+    ss.solve(stop_after(planner, 300))
     to_goal = [m for m in planner.motions if m[1] == (0.5, 0.0)]
     # a prefiltered metric's candidates come from the untried nodes, so every goal sample
     # steps from a new node, not only the first time a node enters the two nearest
@@ -135,7 +172,7 @@ def test_rrt_samples_uniformly_once_every_node_tried_the_goal(retry):
     ss.setStateValidityChecker(lambda s: abs(s[0]) >= 0.2)
     planner = RRT(ss.getSpaceInformation(), seed=0, goal_bias=1.0, retry_goal=retry)
     ss.setPlanner(planner)
-    ss.solve(0.2)
+    ss.solve(stop_after(planner, 200))
     assert (planner.tree.n > 10) != retry  # retrying, the start steps at the goal forever
 
 
@@ -157,14 +194,25 @@ def test_planners_take_the_sv_metric(name):
     ss = toy_setup()
     planner = register_metric(ss, SVDistance(model), name, seed=3)
     assert planner.getName().endswith("[sv]")
-    assert ss.solve(5.0)
+    assert ss.solve(stop_after(planner, 5000))
     assert planner.metric.calls == planner.counters["metric_calls"] > 0
+
+    def sv(a, b):  # the model's closed form: 0.01 + 10 |Δx| + 0.1 |Δy| (half-ranges 1)
+        return 0.01 + np.abs(b - a) @ [10.0, 0.1]
+
+    path = solution_path(ss, 2)
+    exact = sum(sv(a, b) for a, b in zip(path[:-1], path[1:]))
+    assert path_sv(model, path) == pytest.approx(exact, rel=1e-5)
+    assert SVDistance(model).path_length(path) == pytest.approx(exact, rel=1e-5)
     if name in ("prm", "lazyprm"):  # edges are weighted by SV′, the path is the lightest one
         rm = planner.roadmap
         e = rm.edges
-        assert rm.weights == pytest.approx(model.predict(rm.states[e[:, 0]], rm.states[e[:, 1]]))
-        path = solution_path(ss, 2)
-        assert path_sv(model, path) == pytest.approx(SVDistance(model).path_length(path))
+        assert rm.weights == pytest.approx(sv(rm.states[e[:, 0]], rm.states[e[:, 1]]), abs=1e-4)
+        nodes = [int(np.flatnonzero((rm.states == q).all(axis=1))[0]) for q in path]
+        usable = planner.edge_state != -1 if name == "lazyprm" else slice(None)
+        least = lightest(rm.n, e[usable], rm.weights[usable], planner._start_ids,
+                         set(planner._goal_ids))  # fmt: skip
+        assert path_weight(rm, nodes) == pytest.approx(least, rel=1e-9)
 
 
 def test_planner_options_are_checked():
@@ -222,7 +270,7 @@ def test_planners_reseeded_alike_draw_the_same_samples():
     for planner in (a, b, a):  # a again: the seed outlives clear()
         planner.clear()
         ss.setPlanner(planner)
-        assert ss.solve(2.0)
+        assert ss.solve(stop_after(planner, 5000))
         assert planner.sampler_seed == 7 and planner.properties()["sampler seed INTEGER"] == "7"
         trees.append(planner.tree.states.copy())
     np.testing.assert_array_equal(trees[0], trees[1])
@@ -269,8 +317,8 @@ def test_merged_log_keeps_a_property_that_only_later_runs_have(tmp_path):
 def test_robot_setup_plans_through_the_window(lshape):
     problem = generate_problem(lshape, "window", seed=0)
     ss = make_setup(lshape, problem, resolution=0.01)
-    register_metric(ss, EuclideanDistance(lshape), "rrtconnect", seed=0)
-    assert ss.solve(20.0).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
+    planner = register_metric(ss, EuclideanDistance(lshape), "rrtconnect", seed=0)
+    assert ss.solve(stop_after(planner, 20000)).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
     path = ss.solution()
     assert all(ss.is_valid(q) for q in path)
 
@@ -297,9 +345,10 @@ def test_blas_runs_on_one_thread_while_solving(name):
 
     ss = toy_setup()
     metric = _BlasThreadsSeen(2)
-    ss.setPlanner(PLANNERS[name](ss.getSpaceInformation(), metric))
+    planner = PLANNERS[name](ss.getSpaceInformation(), metric)
+    ss.setPlanner(planner)
     with threadpool_limits(2, user_api="blas"):  # what numpy gets on a 2-core machine
-        assert ss.solve(5.0).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
+        assert ss.solve(stop_after(planner, 5000)).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
         after = {p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"}
     assert planner_module.BLAS_THREADS == 1
     assert metric.seen == {1}
@@ -310,7 +359,7 @@ def test_lazy_prm_checks_only_the_edges_of_candidate_paths():
     ss = toy_setup()
     planner = LazyPRM(ss.getSpaceInformation(), seed=2)
     ss.setPlanner(planner)
-    assert ss.solve(5.0).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
+    assert ss.solve(stop_after(planner, 5000)).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
     state = planner.edge_state
     c = planner.counters
     # every edge was made unchecked; only those on some lightest path were checked, once each
@@ -322,8 +371,14 @@ def test_lazy_prm_checks_only_the_edges_of_candidate_paths():
     valid = {tuple(sorted(e)) for e in rm.edges[state == 1].tolist()}
     nodes = [int(np.flatnonzero((rm.states == q).all(axis=1))[0]) for q in path]
     assert all(tuple(sorted(e)) in valid for e in zip(nodes[:-1], nodes[1:]))
-    # the lightest path over the edges not found invalid is the one returned
-    assert rm.shortest_path(planner._start_ids, planner._goal_ids, usable=state != -1) == nodes
+    # the lightest path over the edges not found invalid is the one returned; the weights
+    # are the Euclidean lengths of the edges
+    usable = state != -1
+    e = rm.edges
+    length = np.linalg.norm(rm.states[e[:, 1]] - rm.states[e[:, 0]], axis=1)
+    assert rm.weights == pytest.approx(length)
+    least = lightest(rm.n, e[usable], length[usable], planner._start_ids, set(planner._goal_ids))
+    assert path_weight(rm, nodes) == pytest.approx(least, rel=1e-9)
     # its planner data holds no invalid edge
     assert planner.planner_data().numEdges() == 2 * (state != -1).sum()
 
@@ -332,11 +387,11 @@ def test_lazy_prm_finds_an_edge_invalid_once():
     ss = toy_setup()
     planner = LazyPRM(ss.getSpaceInformation(), seed=5)
     ss.setPlanner(planner)
-    ss.solve(5.0)
+    ss.solve(stop_after(planner, 5000))
     checked = planner.counters["local_attempts"]
     # solving again from the same roadmap checks no edge twice
     ss.getProblemDefinition().clearSolutionPaths()
-    assert ss.solve(5.0).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
+    assert ss.solve(stop_after(planner, 5000)).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
     assert planner.counters["local_attempts"] == checked
     with pytest.raises(PlanningError, match="k must be >= 1"):
         LazyPRM(ss.getSpaceInformation(), k=0)
@@ -356,7 +411,7 @@ def test_lazy_prm_checks_the_heaviest_edge_first():
     ss = toy_setup()
     planner = Recording(ss.getSpaceInformation(), seed=2, check_order="heaviest")
     ss.setPlanner(planner)
-    assert ss.solve(5.0).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
+    assert ss.solve(stop_after(planner, 5000)).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
     assert len(checked) == planner.counters["local_attempts"] > 1
     # within each candidate path, unchecked edges go heaviest first: every failure is the
     # heaviest edge its path had left, so the weights checked before it are not lighter
@@ -412,7 +467,7 @@ def test_rrt_connect_backs_off_to_a_shorter_step_when_a_step_collides(backoff):
     planner = ConnectLog(ss.getSpaceInformation(), seed=0, backoff=backoff)
     planner.motions = []
     ss.setPlanner(planner)
-    assert ss.solve(5.0).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
+    assert ss.solve(stop_after(planner, 5000)).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
     assert ss.getSolutionPath().check()
     step = planner.range()
     log = planner.motions
@@ -453,7 +508,7 @@ def test_components_prm_spends_its_k_motions_on_other_components():
     planner = Recording(ss.getSpaceInformation(), seed=2, connection="components", k=3,
                         candidates=12)  # fmt: skip
     ss.setPlanner(planner)
-    assert ss.solve(5.0).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
+    assert ss.solve(stop_after(planner, 5000)).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
     assert planner.getName() == "PRMcomponents[euclidean]"
     rng = np.random.default_rng(0)
     grown = 0
@@ -479,9 +534,26 @@ def test_components_prm_spends_its_k_motions_on_other_components():
 def test_make_planner_takes_every_name_it_lists():
     from sv_planning.planning.register import NAMES
 
+    # what each name promises (the docstring of make_planner): the class, the name OMPL
+    # reports, and the option that sets it apart
+    promised = {
+        "prm": (PRM, "PRM", "connection", "k"),
+        "prmradius": (PRM, "PRMradius", "connection", "radius"),
+        "prmcomponents": (PRM, "PRMcomponents", "connection", "components"),
+        "lazyprm": (LazyPRM, "LazyPRM", "check_order", "path"),
+        "lazyprmheaviest": (LazyPRM, "LazyPRMheaviest", "check_order", "heaviest"),
+        "rrt": (RRT, "RRT", "retry_goal", False),
+        "rrtretry": (RRT, "RRTretry", "retry_goal", True),
+        "rrtconnect": (RRTConnect, "RRTConnect", "backoff", None),
+        "rrtconnectbackoff": (RRTConnect, "RRTConnectBackoff", "backoff", 0.25),
+    }
+    assert set(NAMES) == set(promised)
     si = toy_setup().getSpaceInformation()
-    for name in NAMES:
+    for name, (cls, ompl_name, option, value) in promised.items():
         options = {"radius": 0.5} if name == "prmradius" else {}
-        assert make_planner(name, si, **options).getName().lower().startswith(name[:3])
+        for spelling in (name, name.upper()):
+            p = make_planner(spelling, si, **options)
+            assert type(p) is cls and p.getName() == f"{ompl_name}[euclidean]", spelling
+            assert getattr(p.options, option) == value, (name, option)
     with pytest.raises(PlanningError, match="expected one of prm, prmradius"):
         make_planner("rrt-star", si)

@@ -29,9 +29,9 @@ def test_bad_motions(lshape):
         lab.volume(np.zeros(6), [0, 0, 0, 4, 0, 0])
     with pytest.raises(sv.ConfigurationError, match="not finite"):
         lab.volumes(np.zeros((2, 6)), np.full((2, 6), np.nan))
-    with pytest.raises(sv.SVPlanningError, match="same number"):
+    with pytest.raises(sv.LabelerSettingsError, match="same number"):
         lab.volumes(np.zeros((2, 6)), np.zeros((3, 6)))
-    with pytest.raises(sv.SVPlanningError, match="volumes"):
+    with pytest.raises(sv.LabelerSettingsError, match=r"volume\(\) takes one motion; use volumes"):
         lab.volume(np.zeros((2, 6)), np.zeros((2, 6)))
 
 
