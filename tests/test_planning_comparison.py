@@ -65,7 +65,18 @@ def test_report_of_an_earlier_benchmark(tmp_path, capsys, monkeypatch):
     import json
     import sqlite3
 
+    from ompl import base as ob
+
     from sv_planning.cli import main
+    from sv_planning.planning.planner import MetricPlanner
+
+    solve = MetricPlanner.solve
+
+    def solve_by_count(self, ptc):  # our planners stop on a count, not at --time
+        return solve(self, ob.PlannerTerminationCondition(
+            lambda: self.counters["iterations"] >= 3000))  # fmt: skip
+
+    monkeypatch.setattr(MetricPlanner, "solve", solve_by_count)
 
     out = tmp_path / "set" / "lshape"
     args = ["benchmark", "--robot", "lshape", "--scenes", "window", "--planners", "rrtconnect",
@@ -97,7 +108,17 @@ def test_report_of_an_earlier_benchmark(tmp_path, capsys, monkeypatch):
         counts = [*row["solved_within"].values(), row["solved"]]
         assert counts == sorted(counts)
     assert rows["RRTConnect[euclidean]"]["faster"] == "-"
-    assert re.fullmatch(r"\+\d+ −\d+ of 1, p 1\.00|-", rows["RRTConnect[sv]"]["faster"])
+    # from the runs themselves: the mean time of each metric's two runs, an unsolved run
+    # counting as the 2 s limit; our planners stop on a count, so both solve
+    query = (
+        "select p.name, avg(case when r.solved then min(r.time, 2.0) else 2.0 end), sum(r.solved)"
+        " from runs r join plannerConfigs p on r.plannerid = p.id group by p.name"
+    )
+    mean = {name.removeprefix("geometric_"): (t, s) for name, t, s in con.execute(query)}
+    (sv, sv_solved), (eu, eu_solved) = mean["RRTConnect[sv]"], mean["RRTConnect[euclidean]"]
+    assert sv_solved == eu_solved == 2
+    faster = f"+{int(sv < eu)} −{int(sv > eu)} of 1, p 1.00"
+    assert rows["RRTConnect[sv]"]["faster"] == faster
 
 
 def test_settings_read_defaults_for_databases_that_predate_them(tmp_path):

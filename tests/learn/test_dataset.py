@@ -3,7 +3,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -47,52 +46,61 @@ def test_same_rows_whatever_the_workers(tmp_path):
     )
 
 
-def test_resume_after_kill_loses_and_duplicates_nothing(tmp_path):
-    spec = DatasetSpec(
-        robot="lshape", pairs=3000, seed=3, resolution=0.05, steps=20, shard_size=100
-    )
+# the `label` command, stopped for good at a chosen moment of writing shard 3: it says so on
+# stdout, then waits to be killed
+STOP_AT = """
+import sys, threading
+import sv_planning.learn.dataset as dataset
+from sv_planning.cli import main
+
+hook, calls = sys.argv[1], []
+real = getattr(dataset, hook)
+
+def stop_at_the_fourth(*args):
+    out = real(*args)
+    calls.append(1)
+    if len(calls) == 4:
+        print("stopped", flush=True)
+        threading.Event().wait()
+    return out
+
+setattr(dataset, hook, stop_at_the_fourth)
+main(sys.argv[2:])
+"""
+
+
+# _save_npz: shard 3's temporary file written, not yet renamed; _checksum: shard 3 in place,
+# not yet in the manifest
+@pytest.mark.parametrize("hook", ["_save_npz", "_checksum"])
+def test_resume_after_kill_loses_and_duplicates_nothing(tmp_path, hook):
+    spec = DatasetSpec(robot="lshape", pairs=800, seed=3, resolution=0.05, steps=20, shard_size=100)
     clean = tmp_path / "clean"
     build_dataset(spec, clean, workers=1, progress=False)
     out = tmp_path / "killed"
-    cmd = [
-        sys.executable,
-        "-m",
-        "sv_planning",
-        "label",
-        "--robot",
-        "lshape",
-        "--pairs",
-        "3000",
-        "--seed",
-        "3",
-        "--resolution",
-        "0.05",
-        "--steps",
-        "20",
-        "--shard-size",
-        "100",
-        "--workers",
-        "1",
-        "--quiet",
-        "--out",
-        str(out),
-    ]
-    proc = subprocess.Popen(cmd)
-    deadline = time.time() + 60
-    while time.time() < deadline:
-        m = out / "manifest.json"
-        if m.exists() and len(json.loads(m.read_text())["shards"]) >= 3:
-            break
-        time.sleep(0.02)
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait()
+    args = ["label", "--robot", "lshape", "--pairs", "800", "--seed", "3", "--resolution",
+            "0.05", "--steps", "20", "--shard-size", "100", "--workers", "1", "--quiet",
+            "--out", str(out)]  # fmt: skip
+    proc = subprocess.Popen(
+        [sys.executable, "-c", STOP_AT, hook, *args], stdout=subprocess.PIPE, text=True
+    )
+    try:
+        assert proc.stdout.readline() == "stopped\n"  # waits for the child, not for a time
+    finally:
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+    assert proc.returncode == -signal.SIGKILL
     partial = json.loads((out / "manifest.json").read_text())
-    assert not partial["complete"], "the run finished before it was killed"
+    assert not partial["complete"] and sorted(partial["shards"]) == [
+        f"shard-{k:05d}.npz" for k in range(3)
+    ]
+    debris = list(out.glob(".*.tmp"))
+    assert bool(debris) == (hook == "_save_npz")
+    assert (out / "shard-00003.npz").exists() == (hook == "_checksum")
     with pytest.raises(DatasetError, match="incomplete"):
         load_dataset(out)
-    subprocess.run(cmd, check=True)
+    subprocess.run([sys.executable, "-m", "sv_planning", *args], check=True)
     resumed = load_dataset(out)
-    assert len(resumed) == 3000
+    assert len(resumed) == 800
     np.testing.assert_array_equal(_rows(resumed), _rows(load_dataset(clean)))
     assert not list(out.glob(".*.tmp"))
 

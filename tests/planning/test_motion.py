@@ -1,5 +1,7 @@
 """The workspace-resolution motion validator and the displacement bound behind it."""
 
+import itertools
+
 import numpy as np
 import pytest
 from ompl import geometric as og
@@ -20,34 +22,82 @@ from sv_planning.planning.motion import _check_order
 WALL = Scene((Box("wall", Pose((0.0, 0.0, 0.0)), size=(0.1, 3.0, 3.0)),), name="wall")
 
 
+def _shape_points(shape) -> np.ndarray:
+    """Points of a collision shape in its own frame, from the shape's own parameters.
+
+    Corners of a box, the rims of a cylinder, the poles of a sphere, a mesh's vertices: the
+    points of the shape that move farthest, or (rims) close to it.
+    """
+    kind = type(shape).__name__
+    if kind == "Box":
+        return np.array(list(itertools.product(*[(-h, h) for h in shape.halfSide])))
+    if kind == "Sphere":
+        return np.concatenate([np.eye(3), -np.eye(3)]) * shape.radius
+    if kind in ("Cylinder", "Capsule"):
+        t = np.linspace(0, 2 * np.pi, 32, endpoint=False)
+        rim = np.column_stack([shape.radius * np.cos(t), shape.radius * np.sin(t)])
+        ends = [shape.halfLength, -shape.halfLength]
+        if kind == "Capsule":
+            ends += [shape.halfLength + shape.radius, -shape.halfLength - shape.radius]
+        return np.concatenate([np.column_stack([rim, np.full(len(t), z)]) for z in ends])
+    if kind.startswith("BVHModel") or kind == "Convex":
+        return np.asarray(shape.vertices())
+    raise AssertionError(f"no reference points for a {kind}")
+
+
+def _displacements(robot, geometries, a, b, steps=200):
+    """How far the points of each geometry move along the line a -> b, by Pinocchio's own
+    forward kinematics on ``a + t (b - a)`` (not the robot's batched kinematics)."""
+    import pinocchio as pin
+
+    data, gdata = robot.model.createData(), pin.GeometryData(robot.collision_model)
+    objects = robot.collision_model.geometryObjects
+    points = [_shape_points(objects[int(g)].geometry) for g in geometries]
+    world = [[] for _ in geometries]
+    for t in np.linspace(0.0, 1.0, steps):
+        pin.updateGeometryPlacements(
+            robot.model, data, robot.collision_model, gdata, robot.to_pinocchio(a + t * (b - a))
+        )
+        for n, g in enumerate(geometries):
+            m = gdata.oMg[int(g)]
+            world[n].append(points[n] @ m.rotation.T + m.translation)
+    return np.array([np.linalg.norm(np.array(w) - w[0], axis=-1).max() for w in world])
+
+
 def test_bound_exceeds_every_displacement_along_the_motion(any_robot, rng):
-    """No corner of any geometry's bounding box (so no point of it) moves farther than the bound."""
+    """No point of any geometry moves farther than its row of the bound, nor than the bound."""
     robot = any_robot
     bound = DisplacementBound(robot)
     moving = [k for k, g in enumerate(robot.collision_model.geometryObjects) if g.parentJoint]
     assert bound.weights.shape == (len(moving), robot.dof)
     assert list(bound.geometries) == moving
     for scale in (0.02, 0.3, 1.0):
-        q1 = robot.sample_uniform(20, rng)
-        q2 = np.clip(q1 + scale * (robot.sample_uniform(20, rng) - q1), robot.lower, robot.upper)
+        q1 = robot.sample_uniform(8, rng)
+        q2 = np.clip(q1 + scale * (robot.sample_uniform(8, rng) - q1), robot.lower, robot.upper)
         limits = bound(q1, q2)
         for a, b, limit in zip(q1, q2, limits):
-            path = robot.interpolate(a, b, 200)[0]
-            pts = bound.corner_positions(path)
-            moved = np.linalg.norm(pts - pts[:1], axis=-1).max()
-            assert moved <= limit * (1 + 1e-9)
-            assert moved >= 0.05 * limit  # and it is not vacuous
+            moved = _displacements(robot, bound.geometries, a, b)
+            rows = bound.weights @ np.abs(b - a)  # each geometry's own bound
+            assert np.all(moved <= rows * (1 + 1e-9) + 1e-12)
+            assert limit == pytest.approx(rows.max())
+            assert moved.max() >= 0.05 * limit  # and it is not vacuous
 
 
 def test_bound_of_rigid_body_motions(lshape):
     bound = DisplacementBound(lshape)
     radius = bound.weights[:, 3].max()  # over the two bars
-    # the farthest corner of the L from its centre of mass
-    corners = bound.corner_positions(np.zeros(6))[0].reshape(-1, 3)
-    assert radius == pytest.approx(np.linalg.norm(corners, axis=1).max())
+    # the farthest point of the L from its centre of mass, from the paper's dimensions: bars
+    # [0, 0.4] × [0, 0.1] and [0, 0.1] × [0.1, 0.6], 10 cm deep; volumes 0.004 and 0.005 m³
+    com = (0.004 * np.array([0.2, 0.05]) + 0.005 * np.array([0.05, 0.35])) / 0.009
+    farthest = np.linalg.norm([0.0 - com[0], 0.6 - com[1], 0.05])
+    assert radius == pytest.approx(farthest)
     q = np.zeros(6)
     assert bound(q, q + [0.3, 0, 0, 0, 0, 0]) == pytest.approx(0.3)
-    assert bound(q, q + [0, 0, 0, 0.5, 0, 0]) == pytest.approx(0.5 * radius)
+    assert bound(q, q + [0, 0, 0, 0.5, 0, 0]) == pytest.approx(0.5 * farthest)
+    # a translation moves every point by its length: the bound is exact there
+    assert _displacements(lshape, bound.geometries, q, q + [0.3, 0.4, 0, 0, 0, 0]) == (
+        pytest.approx([0.5, 0.5])
+    )
     assert bound(np.zeros((2, 6)), np.eye(6)[:2]).shape == (2,)
 
 

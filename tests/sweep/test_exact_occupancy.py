@@ -101,9 +101,11 @@ def test_mesh_polytope_cells_match_coal_convex_narrow_phase(panda, rng):
     q1, q2 = panda.sample_uniform(2, rng)
     path = panda.interpolate(q1, q2, 3)[0]
     objs = panda.collision_model.geometryObjects
-    for g in (3, 8):  # link3 and the hand
+    names = [o.name for o in objs]
+    for g in (names.index("panda_link3_0"), names.index("panda_hand_0")):
         part = next(p for p in labeler.parts.parts if p.geometry == g)
         hull = part.polytope
+        assert len(hull.faces) >= 100 and len(hull.edges) >= 150  # hundreds, as promised
         points = coal.StdVec_Vec3s()
         for v in hull.vertices:
             points.append(v)
@@ -115,7 +117,7 @@ def test_mesh_polytope_cells_match_coal_convex_narrow_phase(panda, rng):
             ref |= coal_cells(convex, place[n, :, :3], place[n, :, 3], 0.03, reach)
         single = _single_geometry_labeler(labeler, g)
         ours = {tuple(c) for c in single.cells(q1, q2)}
-        assert objs[g].name
+        assert len(ref) > 100  # the motion sweeps many cubes, so 1% is a few of them
         assert len(ours ^ ref) <= 0.01 * len(ref), (objs[g].name, len(ours), len(ref))
 
 
