@@ -15,6 +15,7 @@ import pytest
 from distributed import Client, LocalCluster, WorkerPlugin
 
 import sv_planning.learn.dataset as dataset_mod
+from sv_planning import SVPlanningError
 from sv_planning.cli import main
 from sv_planning.learn.dataset import DatasetError, DatasetSpec, build_dataset, load_dataset
 
@@ -192,8 +193,9 @@ def test_cli_scheduler(cluster, reference, tmp_path, capsys):
 
 @pytest.mark.parametrize("address", ["tcp://127.0.0.1:9", "no-port-here"])
 def test_unreachable_scheduler_fails_fast(address, tmp_path):
-    with pytest.raises(DatasetError, match="cannot reach a Dask scheduler"):
+    with pytest.raises(DatasetError, match="cannot reach a Dask scheduler") as raised:
         build_dataset(SPEC, tmp_path / "d", scheduler=address, scheduler_timeout=1)
+    assert isinstance(raised.value, SVPlanningError)  # what the CLI turns into exit status 2
     assert not (tmp_path / "d").exists()
 
 

@@ -105,13 +105,34 @@ def test_continuous_joint_urdf(tmp_path, rng):
     np.testing.assert_allclose(place[:, 3], [0, 0.2, 0], atol=1e-12)
 
 
-def test_user_urdf_with_locked_joint_by_name(panda):
+def _pairs(robot):
+    names = robot.geometry_names()
+    return {frozenset((names[p.first], names[p.second])) for p in robot.collision_model.collisionPairs}
+
+
+def test_user_urdf_with_locked_joint_by_name(panda, rng):
     share = sv.robots.example_robot_data_share()
     urdf = share / "example-robot-data/robots/panda_description/urdf/panda.urdf"
-    robot = sv.load_robot(
-        urdf,
-        package_dirs=[share],
-        locked_joints=["panda_finger_joint1", "panda_finger_joint2"],
-    )
+    srdf = share / "example-robot-data/robots/panda_description/srdf/panda.srdf"
+    fingers = ["panda_finger_joint1", "panda_finger_joint2"]
+    robot = sv.load_robot(urdf, package_dirs=[share], locked_joints=fingers)
     assert robot.dof == 7
     assert robot.name == "panda"
+    # the built-in Panda is this URDF with the fingers locked open (0.04 m) and its SRDF
+    assert robot.joint_names == panda.joint_names
+    np.testing.assert_array_equal([robot.lower, robot.upper], [panda.lower, panda.upper])
+    assert robot.geometry_names() == panda.geometry_names()
+    q = panda.sample_uniform(5, rng)
+    ours, theirs = robot.geometry_placements(q), panda.geometry_placements(q)
+    finger = np.array(["finger" in n for n in panda.geometry_names()])
+    np.testing.assert_allclose(ours[:, ~finger], theirs[:, ~finger], atol=1e-12)
+    # a finger locked by name sits at the middle of its travel [0, 0.04]: 2 cm from open
+    moved = np.linalg.norm(ours[:, finger, :, 3] - theirs[:, finger, :, 3], axis=-1)
+    np.testing.assert_allclose(moved, 0.02, atol=1e-12)
+    np.testing.assert_allclose(ours[:, finger, :, :3], theirs[:, finger, :, :3], atol=1e-12)
+    # no SRDF given: no pair is pruned beyond the adjacent ones
+    assert _pairs(robot) > _pairs(panda)
+    same = sv.load_robot(urdf, srdf=srdf, package_dirs=[share],
+                         locked_joints=dict.fromkeys(fingers, 0.04))  # fmt: skip
+    np.testing.assert_allclose(same.geometry_placements(q), theirs, atol=1e-12)
+    assert _pairs(same) == _pairs(panda)
