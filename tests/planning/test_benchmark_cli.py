@@ -6,30 +6,6 @@ import pytest
 
 from sv_planning.cli import main
 
-ITERATIONS = 3000
-
-
-@pytest.fixture
-def by_count(monkeypatch):
-    """Our planners stop after a number of iterations, not at ``--time``: alike on any machine.
-
-    OMPL's reference planners keep the time limit; nothing asserted of them depends on it.
-    """
-    from ompl import base as ob
-
-    from sv_planning.planning.planner import MetricPlanner
-
-    solve = MetricPlanner.solve
-    seen = []
-
-    def solve_by_count(self, ptc):
-        seen.append(self.getName())
-        stop = ob.PlannerTerminationCondition(lambda: self.counters["iterations"] >= ITERATIONS)
-        return solve(self, stop)
-
-    monkeypatch.setattr(MetricPlanner, "solve", solve_by_count)
-    return seen
-
 
 def test_benchmark_writes_logs_database_and_summary(tmp_path, capsys, by_count):
     out = tmp_path / "bench"

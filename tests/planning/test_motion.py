@@ -4,7 +4,9 @@ import itertools
 
 import numpy as np
 import pytest
+from ompl import base as ob
 from ompl import geometric as og
+from ompl import util as ou
 
 from sv_planning.errors import PlanningError
 from sv_planning.planning import (
@@ -151,7 +153,10 @@ def test_ompl_planner_solves_with_it(lshape):
     problem = generate_problem(lshape, "window", seed=0)
     ss = make_setup(lshape, problem, workspace_resolution=0.02)
     ss.setPlanner(og.RRTConnect(ss.getSpaceInformation()))
-    assert ss.solve(10.0)
+    ou.RNG.setSeed(3)
+    # stop after a number of collision checks, not a time: the same on any machine
+    assert ss.solve(ob.PlannerTerminationCondition(lambda: ss.checker.checks > 200_000))
+    assert ss.haveExactSolutionPath()
     assert ss.motion_validator.checked > 0
     path = ss.solution()
     checker = CollisionChecker(lshape, problem.scene)

@@ -16,7 +16,7 @@ def _last_json(capsys):
     return json.loads(out[-1])
 
 
-def test_plan_builtin_scene_euclidean(capsys):
+def test_plan_builtin_scene_euclidean(capsys, by_count):
     rc = main(
         [
             "plan",
@@ -52,7 +52,7 @@ def test_plan_builtin_scene_euclidean(capsys):
 
 
 @pytest.mark.parametrize("metric", ["sv", "prefilter"])
-def test_plan_moveit_files_with_a_model(metric, lshape, tmp_path, capsys):
+def test_plan_moveit_files_with_a_model(metric, lshape, tmp_path, capsys, by_count):
     model = random_model(6, lshape.lower, lshape.upper, name="lshape")
     ckpt = save_checkpoint(
         tmp_path / "ckpt",
@@ -117,7 +117,7 @@ def test_plan_errors(capsys, tmp_path):
 @pytest.mark.parametrize(
     "planner", ["lazyprmheaviest", "prmcomponents", "rrtretry", "rrtconnectbackoff"]
 )
-def test_plan_with_every_planner_and_the_workspace_validator(planner, capsys):
+def test_plan_with_every_planner_and_the_workspace_validator(planner, capsys, by_count):
     args = ["plan", "--robot", "lshape", "--scene", "window", "--planner", planner,
             "--metric", "sv", "--model", "fast1", "--time", "20", "--quiet",
             "--workspace-resolution", "0.05", "--json"]  # fmt: skip
@@ -128,7 +128,7 @@ def test_plan_with_every_planner_and_the_workspace_validator(planner, capsys):
     assert result["planner"].lower() == f"{planner}[sv]"
 
 
-def test_plan_range(capsys):
+def test_plan_range(capsys, by_count):
     base = ["plan", "--robot", "lshape", "--scene", "window", "--metric", "euclidean",
             "--time", "20", "--quiet", "--json"]  # fmt: skip
     assert main(base + ["--planner", "rrt", "--range", "2%"]) == 0
