@@ -110,3 +110,26 @@ def test_srdf_and_package_dir_reach_the_robot():
     )
     # the meshes are found through --package-dir
     assert with_srdf.geometry_names() == expected.geometry_names()
+
+
+def test_demo_seed_draws_the_labeled_motions(monkeypatch):
+    import sv_planning.demo as demo
+
+    labeled = []
+    real = demo.label_versus_network
+
+    def recording(pairs, rng, quiet):
+        labeled.append(real(pairs, rng, quiet))
+        raise _Stop  # the planning part is demo's own test's
+
+    monkeypatch.setattr(demo, "label_versus_network", recording)
+    for seed in (1, 1, 2):
+        with pytest.raises(_Stop):
+            main(["demo", "--pairs", "2", "--seed", str(seed), "--quiet"])
+    sv_mean = [[r["sv_mean"] for r in run] for run in labeled]
+    assert sv_mean[0] == sv_mean[1]  # the same seed labels the same motions
+    assert all(a != b for a, b in zip(sv_mean[0], sv_mean[2]))  # another seed, other ones
+
+
+class _Stop(Exception):
+    pass
