@@ -170,7 +170,7 @@ def test_plan_refuses_a_time_limit_that_is_not_positive(time, capsys):
 
 
 @pytest.mark.parametrize("metric", ["embedding", "prefilter-embedding"])
-def test_plan_with_the_embedding(metric, capsys):
+def test_plan_with_the_embedding(metric, capsys, by_count):
     rc = main(["plan", "--robot", "lshape", "--scene", "window", "--planner", "rrtconnect",
                "--metric", metric, "--time", "20", "--quiet", "--json"])  # fmt: skip
     assert rc == 0
