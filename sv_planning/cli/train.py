@@ -212,15 +212,7 @@ def run(args) -> int:
     import shutil
 
     shutil.rmtree(state_dir, ignore_errors=True)
-    last = result.history[result.best_epoch - 1]
-    print(
-        f"{path}: {result.net.parameter_count()} parameters, best epoch {result.best_epoch} "
-        f"of {len(result.history)}, {result.seconds:.0f} s; "
-        + " ".join(f"{k} {v:.4g}" for k, v in last.items() if k != "epoch")
-    )
-    if args.json:
-        print(json.dumps({"checkpoint": str(path), "seconds": result.seconds, **last}))
-    return 0
+    return _report(args, path, result)
 
 
 def _robot_of(args, ds):
@@ -340,6 +332,11 @@ def _run_embed(args) -> int:
             "labeler_version": ds.manifest["labeler_version"],
         }
     path = save_result(args.out, result, robot, record, config, label)
+    return _report(args, path, result)
+
+
+def _report(args, path, result) -> int:
+    """Print what training made (and, with ``--json``, its last epoch as JSON)."""
     last = result.history[result.best_epoch - 1]
     print(
         f"{path}: {result.net.parameter_count()} parameters, best epoch {result.best_epoch} "

@@ -81,9 +81,6 @@ def save_checkpoint(
         training: the recipe and its history summary.
         metrics: evaluation results.
     """
-    path = Path(path)
-    path.mkdir(parents=True, exist_ok=True)
-    state = {k: v.detach().cpu().contiguous() for k, v in net.state_dict().items()}
     meta = {
         "format": FORMAT,
         "robot": robot,
@@ -94,6 +91,18 @@ def save_checkpoint(
         "training": training or {},
         "metrics": metrics or {},
     }
+    return write_checkpoint(path, net, meta)
+
+
+def write_checkpoint(path: str | os.PathLike, net: torch.nn.Module, meta: dict) -> Path:
+    """Write ``net``'s weights (safetensors) and ``meta`` (JSON) into the folder ``path``.
+
+    Each file is written beside its final name and renamed into place, so an interrupted
+    write leaves the previous checkpoint, not a torn one.
+    """
+    path = Path(path)
+    path.mkdir(parents=True, exist_ok=True)
+    state = {k: v.detach().cpu().contiguous() for k, v in net.state_dict().items()}
     tmp_w, tmp_m = path / f".{WEIGHTS}.tmp", path / f".{META}.tmp"
     save_file(state, tmp_w)
     tmp_m.write_text(json.dumps(meta, indent=1) + "\n")

@@ -38,13 +38,13 @@ from pathlib import Path
 import numpy as np
 import torch
 from safetensors import SafetensorError
-from safetensors.torch import load_file, save_file
+from safetensors.torch import load_file
 from torch import nn
 
 from .._native import kernel
 from ..errors import SVPlanningError
 from ..robots import Robot
-from .checkpoint import CheckpointError, _as_batch, check_robot
+from .checkpoint import CheckpointError, _as_batch, check_robot, write_checkpoint
 
 #: The small-batch MLP kernel (_mlp.c), in the best build for this CPU.
 _mlp = kernel("sv_planning.learn._mlp")
@@ -426,9 +426,6 @@ def save_embed_checkpoint(
         training: the recipe (``recipe``: ``"embed"``) and its history summary.
         metrics: evaluation results.
     """
-    path = Path(path)
-    path.mkdir(parents=True, exist_ok=True)
-    state = {k: v.detach().cpu().contiguous() for k, v in net.state_dict().items()}
     meta = {
         "format": FORMAT,
         "kind": KIND,
@@ -441,12 +438,7 @@ def save_embed_checkpoint(
         "training": training or {},
         "metrics": metrics or {},
     }
-    tmp_w, tmp_m = path / f".{WEIGHTS}.tmp", path / f".{META}.tmp"
-    save_file(state, tmp_w)
-    tmp_m.write_text(json.dumps(meta, indent=1) + "\n")
-    os.replace(tmp_w, path / WEIGHTS)
-    os.replace(tmp_m, path / META)
-    return path
+    return write_checkpoint(path, net, meta)
 
 
 # ---------------------------------------------------------------------------- training
