@@ -67,9 +67,13 @@ ROWS = [
      {"lshape": ["n", "np", "n2"]}),
     ("Lazy PRM, heaviest edge first, narrow passage", "LazyPRMheaviest", "prefilter",
      "workspace", {"lshape": ["xn", "xnp", "xn2"]}),
+    ("RRT", "RRT", "embedding", "workspace",
+     {"iiwa14": ["xe-rrt"], "panda": ["xe-rrt"]}),
+    ("RRT-Connect backing off", "RRTConnectBackoff", "embedding", "workspace",
+     {"iiwa14": ["xe-rrtconnectbackoff"], "panda": ["xe-rrtconnectbackoff"]}),
 ]  # fmt: skip
 
-METRIC_NAMES = {"sv": "SV′", "prefilter": "SV′ prefiltered"}
+METRIC_NAMES = {"sv": "SV′", "prefilter": "SV′ prefiltered", "embedding": "SV′ embedding"}
 
 
 def _problems(bench: Path, robot: str, sets: list[str]) -> dict:
