@@ -239,6 +239,105 @@ done:
     return result;
 }
 
+/* embed_query(dims, first-layer weights, other weights, biases, trig (int32 indices),
+                skip float32 (M, d), s (the a term's scale), rows float64 (n, M),
+                F float32 (cap, d + 2), A float32 (cap,), start, origin float32 (d,),
+                out float64 (start + n - 1,))
+   A planner's whole query through the embedding in one call: phi = (E, a) of the n rows
+   (the query state, then the nodes added since the last query), those nodes appended to
+   the cache at rows start.. (F: [E - origin, |E - origin|^2, 1], A: a; origin is set from
+   the first of them when start is 0), then SV' from the query to every cached row,
+   a_q + A_i + sqrt(max(|F_i - o|^2 + |c|^2 - 2 (F_i - o) . c, 0)) with c = e_q - origin,
+   the arithmetic of EmbeddingCache.query. E = head(h)[:d] + q skip, a = s softplus(head(h)[d]). */
+static PyObject *py_embed_query(PyObject *self, PyObject *args) {
+    Py_buffer dims, w1, wh, b, trig, skip, rows_b, F_b, A_b, origin_b, out_b;
+    double s;
+    Py_ssize_t start;
+    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*dy*w*w*nw*w*", &dims, &w1, &wh, &b, &trig, &skip,
+                          &s, &rows_b, &F_b, &A_b, &start, &origin_b, &out_b))
+        return NULL;
+    PyObject *result = NULL;
+    const int32_t *d = dims.buf;
+    Py_ssize_t layers = dims.len / (Py_ssize_t)sizeof(int32_t) - 1, widest;
+    if (!check_sizes(d, layers, &w1, &wh, &b, "embed_query", &widest, 0)) goto done;
+    const Py_ssize_t K = trig.len / (Py_ssize_t)sizeof(int32_t), on = d[layers], D = on - 1;
+    const Py_ssize_t M = d[0] - 2 * K, n = rows_b.len / (Py_ssize_t)(sizeof(double) * (M > 0 ? M : 1));
+    const Py_ssize_t cap = A_b.len / (Py_ssize_t)sizeof(float), total = start + n - 1;
+    if (M < 1 || D < 1 || n < 1 || rows_b.len != n * M * (Py_ssize_t)sizeof(double) ||
+        skip.len != M * D * (Py_ssize_t)sizeof(float) ||
+        F_b.len != cap * (D + 2) * (Py_ssize_t)sizeof(float) ||
+        origin_b.len != D * (Py_ssize_t)sizeof(float) || start < 0 || total > cap ||
+        out_b.len != total * (Py_ssize_t)sizeof(double)) {
+        PyErr_SetString(PyExc_ValueError, "embed_query: buffers do not match the layer sizes");
+        goto done;
+    }
+    float *buf = scratch(widest, n);
+    if (!buf) goto done;
+    float *o = NULL;
+    Py_BEGIN_ALLOW_THREADS
+    const double *q = rows_b.buf;
+    const int32_t *ti = trig.buf;
+    const float *S = skip.buf;
+    float *F = F_b.buf, *A = A_b.buf, *origin = origin_b.buf;
+    double *res = out_b.buf;
+    float *h = buf, *g = buf + (size_t)widest * n, *zero = g + (size_t)widest * n;
+    for (Py_ssize_t r = 0; r < n; ++r) {
+        float *x = h + r * widest;
+        for (Py_ssize_t i = 0; i < M; ++i) x[i] = (float)q[r * M + i];
+        for (Py_ssize_t t = 0; t < K; ++t) {
+            const float v = (float)q[r * M + ti[t]];
+            x[M + t] = sinf(v);
+            x[M + K + t] = cosf(v);
+        }
+    }
+    o = run_layers(d, layers, widest, w1.buf, wh.buf, b.buf, h, g, zero, n);
+    if (o) {
+        float e[D > 0 ? D : 1], aq = 0.0f;
+        for (Py_ssize_t r = 0; r < n; ++r) {
+            const float *y = o + r * widest;
+            float *row = r ? F + (size_t)(start + r - 1) * (D + 2) : e;
+            for (Py_ssize_t j = 0; j < D; ++j) {
+                float v = y[j];
+                for (Py_ssize_t i = 0; i < M; ++i) v += (float)q[r * M + i] * S[i * D + j];
+                row[j] = v;
+            }
+            const double z = (double)y[D];
+            const float a = (float)(s * (z > 0 ? z + log1p(exp(-z)) : log1p(exp(z))));
+            if (r == 0) { aq = a; continue; }
+            if (start == 0 && r == 1) memcpy(origin, row, (size_t)D * sizeof(float));
+            float n2 = 0.0f;
+            for (Py_ssize_t j = 0; j < D; ++j) { row[j] -= origin[j]; n2 += row[j] * row[j]; }
+            row[D] = n2;
+            row[D + 1] = 1.0f;
+            A[start + r - 1] = a;
+        }
+        float c2 = 0.0f;
+        for (Py_ssize_t j = 0; j < D; ++j) { e[j] -= origin[j]; c2 += e[j] * e[j]; e[j] *= -2.0f; }
+        /* VW lanes of partial sums per row: the dot products vectorise (a plain running sum
+           would be one dependent add per element) */
+        for (Py_ssize_t i = 0; i < total; ++i) {
+            const float *row = F + (size_t)i * (D + 2);
+            vf acc = {0};
+            Py_ssize_t j = 0;
+            for (; j + VW <= D; j += VW) acc += load_f32(row + j) * load_f32(e + j);
+            float d2 = row[D] + c2;
+            for (int l = 0; l < VW; ++l) d2 += acc[l];
+            for (; j < D; ++j) d2 += row[j] * e[j];
+            res[i] = (double)(sqrtf(d2 > 0.0f ? d2 : 0.0f) + A[i]) + (double)aq;
+        }
+    }
+    Py_END_ALLOW_THREADS
+    free(buf);
+    if (!o) { PyErr_NoMemory(); goto done; }
+    result = Py_NewRef(Py_None);
+done:
+    PyBuffer_Release(&dims); PyBuffer_Release(&w1); PyBuffer_Release(&wh); PyBuffer_Release(&b);
+    PyBuffer_Release(&trig); PyBuffer_Release(&skip); PyBuffer_Release(&rows_b);
+    PyBuffer_Release(&F_b); PyBuffer_Release(&A_b); PyBuffer_Release(&origin_b);
+    PyBuffer_Release(&out_b);
+    return result;
+}
+
 /* Input row of a pair, in the order NumpyMLP._rows builds it: [x, y] for pair features,
    then |y - x| for the others, then for trig sin and cos of x, y and the midpoint at the
    periodic coordinates, for path sin(u) s and cos(u) s with u = k . (x + y) / 2 and
@@ -366,6 +465,7 @@ static PyMethodDef methods[] = {
     {"cpu_level", py_cpu_level, METH_NOARGS, "The CPU's x86-64 level: 1, 3, 4 (0: not x86-64)."},
     {"forward", py_forward, METH_VARARGS, "ReLU MLP forward pass, row by row."},
     {"forward_all", py_forward_all, METH_VARARGS, "ReLU MLP forward pass, every output."},
+    {"embed_query", py_embed_query, METH_VARARGS, "phi of a few states, cached, and one query."},
     {"predict", py_predict, METH_VARARGS, "Features, forward pass and decoding of a few pairs."},
     {NULL, NULL, 0, NULL},
 };

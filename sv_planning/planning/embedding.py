@@ -29,6 +29,11 @@ from ..errors import MetricError
 from ..robots import Robot
 from .metric import Metric
 
+#: A query whose state and new nodes number at most this goes through one C call
+#: (:meth:`EmbeddingCache.append_and_query`); more new nodes (a roadmap handed over at
+#: once) go through numpy's BLAS.
+C_ROWS = 16
+
 
 class EmbeddingCache:
     """φ of the first ``n`` rows of one NodeArray: vectors, their squared norms, a terms.
@@ -59,6 +64,15 @@ class EmbeddingCache:
         self.origin = None
         self.generation = generation
 
+    def _reserve(self, need: int) -> None:
+        if need > len(self._F):
+            cap = max(need, 2 * len(self._F))
+            for name in ("_F", "_a"):
+                old = getattr(self, name)
+                new = np.empty((cap,) + old.shape[1:], dtype=old.dtype)
+                new[: self.n] = old[: self.n]
+                setattr(self, name, new)
+
     def append(self, E: np.ndarray, a: np.ndarray) -> None:
         """Add rows (m, d) and (m,)."""
         m = len(E)
@@ -67,13 +81,7 @@ class EmbeddingCache:
         if self.origin is None:
             self.origin = E[0].copy()
         need = self.n + m
-        if need > len(self._F):
-            cap = max(need, 2 * len(self._F))
-            for name in ("_F", "_a"):
-                old = getattr(self, name)
-                new = np.empty((cap,) + old.shape[1:], dtype=old.dtype)
-                new[: self.n] = old[: self.n]
-                setattr(self, name, new)
+        self._reserve(need)
         rows = self._F[self.n : need]
         np.subtract(E, self.origin, out=rows[:, :-2])
         rows[:, -2] = np.einsum("ij,ij->i", rows[:, :-2], rows[:, :-2])
@@ -90,6 +98,21 @@ class EmbeddingCache:
     def a(self) -> np.ndarray:
         """The per-state terms of the cached rows (n,), float32 (a view)."""
         return self._a[: self.n]
+
+    def append_and_query(self, model, rows: np.ndarray) -> np.ndarray:
+        """φ of ``rows`` (the query state, then new nodes), the nodes appended, one query.
+
+        The same arithmetic as :meth:`append` and :meth:`query`, in one C call of ``model``
+        (an EmbedModel): what keeps a planner's query near a Euclidean one's cost.
+        """
+        m = len(rows) - 1
+        self._reserve(self.n + m)
+        if self.origin is None:
+            self.origin = np.zeros(self.dim, dtype=np.float32)  # set from the first node
+        out = np.empty(self.n + m)
+        model._query_cache(rows, self._F, self._a, self.n, self.origin, out)
+        self.n += m
+        return out
 
     def query(self, e: np.ndarray, a: float, index=None) -> np.ndarray:
         """SV′ from a state with embedding ``(e, a)`` to the cached rows (all, or ``index``)."""
@@ -168,6 +191,12 @@ class EmbeddingDistance(Metric):
         cache = self.cache(nodes)
         new = nodes.states[cache.n : nodes.n]
         rows = np.concatenate([a[None], new]) if len(new) else a[None]
+        if index is None and len(rows) <= C_ROWS:
+            self.phi_rows += len(rows)
+            out = cache.append_and_query(self.model, rows)
+            self.seconds += time.perf_counter() - start
+            self.calls += 1
+            return out
         E, A = self._phi(rows)
         cache.append(E[1:], A[1:])
         if index is not None:

@@ -118,3 +118,39 @@ def test_prefilter_with_an_embedding_first_stage_keeps_the_network_order(rng):
 def test_make_planner_takes_the_embedding_metric():
     p = make_planner("rrt", toy_setup().getSpaceInformation(), EmbeddingDistance(toy_embedding()))
     assert "embedding" in p.getName()
+
+
+@pytest.mark.parametrize("robot_name", ["lshape", "panda"])
+def test_the_one_call_query_agrees_with_the_numpy_path(robot_name, monkeypatch):
+    """A planner's query in one C call (φ of the query and the new nodes, the append, the
+    pass) gives what φ through numpy and EmbeddingCache.query give, query by query."""
+    from sv_planning import load_robot
+    from sv_planning.planning import embedding
+
+    robot = load_robot(robot_name)
+    model = load_pretrained(robot, "embed")
+    fast, slow = EmbeddingDistance(model, robot), EmbeddingDistance(model, robot)
+    rng = np.random.default_rng(4)
+    tree = Tree(robot.dof, capacity=8)  # the C path grows the cache too
+    calls = []
+    real = embedding.EmbeddingCache.append_and_query
+
+    def counted(self, model, rows):
+        calls.append(len(rows))
+        return real(self, model, rows)
+
+    monkeypatch.setattr(embedding.EmbeddingCache, "append_and_query", counted)
+    for step in range(40):
+        for _ in range(int(rng.integers(0, 5))):  # 0-4 new nodes per query, as a tree grows
+            tree.add(robot.sample_uniform(1, rng)[0])
+        if len(tree) == 0:
+            continue
+        q = robot.sample_uniform(1, rng)[0]
+        got = fast.node_distances(q, tree)
+        monkeypatch.setattr(embedding, "C_ROWS", 0)  # the numpy path for the reference
+        want = slow.node_distances(q, tree)
+        monkeypatch.setattr(embedding, "C_ROWS", 16)
+        assert got == pytest.approx(want, rel=1e-4), step
+        assert got == pytest.approx(model.predict(q, tree.states), rel=1e-3)
+    assert len(calls) >= 35 and max(calls) <= 5  # the C path served the queries
+    assert len(fast.cache(tree)) == len(tree) and fast.phi_rows == slow.phi_rows
