@@ -130,19 +130,46 @@ def save_metrics(path: str | os.PathLike, metrics: dict) -> None:
 
 
 def _read_meta(path: Path) -> dict:
+    return read_checkpoint_meta(path, FORMAT, ("robot", "architecture", "normalization", "label"))
+
+
+def read_checkpoint_meta(path: Path, fmt: str, sections) -> dict:
+    """The JSON of a checkpoint folder, checked for its format and its ``sections``."""
     meta_file = path / META
     if not meta_file.is_file():
         raise CheckpointError(f"{path} is not a checkpoint: {META} not found")
     try:
         meta = json.loads(meta_file.read_text())
-    except (OSError, json.JSONDecodeError) as exc:
+    except (OSError, json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise CheckpointError(f"{meta_file} is not valid JSON: {exc}") from exc
-    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
-        raise CheckpointError(f"{meta_file} has format {meta.get('format')!r}, expected {FORMAT!r}")
-    for key in ("robot", "architecture", "normalization", "label"):
+    if not isinstance(meta, dict) or meta.get("format") != fmt:
+        got = meta.get("format") if isinstance(meta, dict) else None
+        raise CheckpointError(f"{meta_file} has format {got!r}, expected {fmt!r}")
+    for key in sections:
         if key not in meta:
             raise CheckpointError(f"{meta_file} has no {key!r} section")
     return meta
+
+
+def load_weights(path: Path, net: torch.nn.Module) -> None:
+    """Load ``path``'s safetensors weights into ``net``: shapes checked, finite, no pickle."""
+    weights = path / WEIGHTS
+    if not weights.is_file():
+        raise CheckpointError(f"{path} has no {WEIGHTS}")
+    try:
+        state = load_file(weights)
+    except (SafetensorError, OSError, ValueError) as exc:
+        raise CheckpointError(f"{weights} is not a readable safetensors file: {exc}") from exc
+    expected = {k: tuple(v.shape) for k, v in net.state_dict().items()}
+    got = {k: tuple(v.shape) for k, v in state.items()}
+    if expected != got:
+        bad = sorted(set(expected) ^ set(got)) or [k for k in expected if expected[k] != got[k]]
+        raise CheckpointError(
+            f"{weights} does not fit the architecture in {META} (mismatch in {bad[:3]})"
+        )
+    if not all(torch.isfinite(v).all() for v in state.values()):
+        raise CheckpointError(f"{weights} holds non-finite weights")
+    net.load_state_dict(state)
 
 
 class SVModel:
@@ -212,26 +239,8 @@ class SVModel:
             )
         if robot is not None:
             check_robot(meta, robot, path, allow_changed_robot)
-        weights = path / WEIGHTS
-        if not weights.is_file():
-            raise CheckpointError(f"{path} has no {WEIGHTS}")
-        try:
-            state = load_file(weights)
-        except (SafetensorError, OSError, ValueError) as exc:
-            raise CheckpointError(f"{weights} is not a readable safetensors file: {exc}") from exc
         net = SVNet(arch, norm)
-        expected = {k: tuple(v.shape) for k, v in net.state_dict().items()}
-        got = {k: tuple(v.shape) for k, v in state.items()}
-        if expected != got:
-            missing = sorted(set(expected) ^ set(got)) or [
-                k for k in expected if expected[k] != got[k]
-            ]
-            raise CheckpointError(
-                f"{weights} does not fit the architecture in {META} (mismatch in {missing[:3]})"
-            )
-        net.load_state_dict(state)
-        if not all(torch.isfinite(v).all() for v in state.values()):
-            raise CheckpointError(f"{weights} holds non-finite weights")
+        load_weights(path, net)
         model = cls(net, meta, path)
         model.allow_changed_robot = bool(allow_changed_robot)
         return model

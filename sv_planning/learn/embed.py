@@ -28,7 +28,6 @@ pairs with a pairwise network, which is cheap and batched, to augment the labele
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import time
@@ -37,14 +36,19 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from safetensors import SafetensorError
-from safetensors.torch import load_file
 from torch import nn
 
 from .._native import kernel
 from ..errors import SVPlanningError
 from ..robots import Robot
-from .checkpoint import CheckpointError, _as_batch, check_robot, write_checkpoint
+from .checkpoint import (
+    CheckpointError,
+    _as_batch,
+    check_robot,
+    load_weights,
+    read_checkpoint_meta,
+    write_checkpoint,
+)
 
 #: The small-batch MLP kernel (_mlp.c), in the best build for this CPU.
 _mlp = kernel("sv_planning.learn._mlp")
@@ -380,23 +384,7 @@ class EmbedModel:
             )
         if robot is not None:
             check_robot(meta, robot, path, allow_changed_robot)
-        weights = path / WEIGHTS
-        if not weights.is_file():
-            raise CheckpointError(f"{path} has no {WEIGHTS}")
-        try:
-            state = load_file(weights)
-        except (SafetensorError, OSError, ValueError) as exc:
-            raise CheckpointError(f"{weights} is not a readable safetensors file: {exc}") from exc
-        expected = {k: tuple(v.shape) for k, v in net.state_dict().items()}
-        got = {k: tuple(v.shape) for k, v in state.items()}
-        if expected != got:
-            bad = sorted(set(expected) ^ set(got)) or [k for k in expected if expected[k] != got[k]]
-            raise CheckpointError(
-                f"{weights} does not fit the architecture in {META} (mismatch in {bad[:3]})"
-            )
-        if not all(torch.isfinite(v).all() for v in state.values()):
-            raise CheckpointError(f"{weights} holds non-finite weights")
-        net.load_state_dict(state)
+        load_weights(path, net)
         return cls(net, meta, path)
 
 
@@ -406,20 +394,7 @@ def _softplus(v: float) -> float:
 
 def read_meta(path: Path) -> dict:
     """The JSON of an embedding checkpoint, checked for its format and sections."""
-    meta_file = path / META
-    if not meta_file.is_file():
-        raise CheckpointError(f"{path} is not a checkpoint: {META} not found")
-    try:
-        meta = json.loads(meta_file.read_text())
-    except (OSError, json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise CheckpointError(f"{meta_file} is not valid JSON: {exc}") from exc
-    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
-        got = meta.get("format") if isinstance(meta, dict) else None
-        raise CheckpointError(f"{meta_file} has format {got!r}, expected {FORMAT!r}")
-    for key in ("robot", "architecture", "scale", "label"):
-        if key not in meta:
-            raise CheckpointError(f"{meta_file} has no {key!r} section")
-    return meta
+    return read_checkpoint_meta(path, FORMAT, ("robot", "architecture", "scale", "label"))
 
 
 def save_embed_checkpoint(
