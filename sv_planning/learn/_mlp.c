@@ -26,7 +26,7 @@
 #include <stdlib.h>
 #include <math.h>
 #include <string.h>
-#if defined(__AVX512F__) || defined(__F16C__)
+#if defined(__AVX512F__) || defined(__F16C__) || defined(__AVX2__)
 #include <immintrin.h>
 #endif
 
@@ -239,10 +239,63 @@ done:
     return result;
 }
 
+/* SV' from the query to `total` cached rows F (each [E - o, |E - o|^2, 1], D + 2 floats)
+   with per-row terms A: aq + A_i + sqrt(max(|F_i|^2 + c2 + F_i . e, 0)), e = -2 (e_q - o),
+   c2 = |e_q - o|^2. The dot products run in VW lanes per row; with AVX2 eight rows at a
+   time, their lane sums reduced together (three rounds of pairwise adds) and the square
+   root, the a terms and the conversion to double done on all eight at once. */
+static void query_pass(const float *F, const float *A, Py_ssize_t total, Py_ssize_t D,
+                       const float *e, float c2, float aq, double *res) {
+    Py_ssize_t i = 0;
+#if defined(__AVX2__) && defined(__FMA__)
+    if (D % 8 == 0) {
+        const Py_ssize_t stride = D + 2;
+        const __m256 vc2 = _mm256_set1_ps(c2), zero = _mm256_setzero_ps();
+        const __m256d vaq = _mm256_set1_pd((double)aq);
+        for (; i + 8 <= total; i += 8) {
+            const float *base = F + (size_t)i * stride;
+            __m256 acc[8];
+            float n2[8];
+            for (int r = 0; r < 8; ++r) {
+                const float *row = base + r * stride;
+                __m256 s = _mm256_mul_ps(_mm256_loadu_ps(row), _mm256_loadu_ps(e));
+                for (Py_ssize_t j = 8; j < D; j += 8)
+                    s = _mm256_fmadd_ps(_mm256_loadu_ps(row + j), _mm256_loadu_ps(e + j), s);
+                acc[r] = s;
+                n2[r] = row[D];
+            }
+            /* lane sums of the eight accumulators, lane r of the result for row i + r */
+            const __m256 h01 = _mm256_hadd_ps(acc[0], acc[1]), h23 = _mm256_hadd_ps(acc[2], acc[3]);
+            const __m256 h45 = _mm256_hadd_ps(acc[4], acc[5]), h67 = _mm256_hadd_ps(acc[6], acc[7]);
+            const __m256 q0 = _mm256_hadd_ps(h01, h23), q1 = _mm256_hadd_ps(h45, h67);
+            const __m256 dot = _mm256_add_ps(_mm256_permute2f128_ps(q0, q1, 0x20),
+                                             _mm256_permute2f128_ps(q0, q1, 0x31));
+            __m256 d2 = _mm256_add_ps(_mm256_add_ps(_mm256_loadu_ps(n2), vc2), dot);
+            d2 = _mm256_sqrt_ps(_mm256_max_ps(d2, zero));
+            d2 = _mm256_add_ps(d2, _mm256_loadu_ps(A + i));
+            _mm256_storeu_pd(res + i, _mm256_add_pd(_mm256_cvtps_pd(_mm256_castps256_ps128(d2)), vaq));
+            _mm256_storeu_pd(res + i + 4, _mm256_add_pd(_mm256_cvtps_pd(_mm256_extractf128_ps(d2, 1)), vaq));
+        }
+    }
+#endif
+    /* VW lanes of partial sums per row: the dot products vectorise (a plain running sum
+       would be one dependent add per element) */
+    for (; i < total; ++i) {
+        const float *row = F + (size_t)i * (D + 2);
+        vf acc = {0};
+        Py_ssize_t j = 0;
+        for (; j + VW <= D; j += VW) acc += load_f32(row + j) * load_f32(e + j);
+        float d2 = row[D] + c2;
+        for (int l = 0; l < VW; ++l) d2 += acc[l];
+        for (; j < D; ++j) d2 += row[j] * e[j];
+        res[i] = (double)(sqrtf(d2 > 0.0f ? d2 : 0.0f) + A[i]) + (double)aq;
+    }
+}
+
 /* embed_query(dims, first-layer weights, other weights, biases, trig (int32 indices),
-                skip float32 (M, d), s (the a term's scale), rows float64 (n, M),
-                F float32 (cap, d + 2), A float32 (cap,), start, origin float32 (d,),
-                out float64 (start + n - 1,))
+                skip float32 (M, d), s (the a term's scale), query float64 (M,),
+                new float64 (n - 1, M), F float32 (cap, d + 2), A float32 (cap,), start,
+                origin float32 (d,), out float64 (start + n - 1,))
    A planner's whole query through the embedding in one call: phi = (E, a) of the n rows
    (the query state, then the nodes added since the last query), those nodes appended to
    the cache at rows start.. (F: [E - origin, |E - origin|^2, 1], A: a; origin is set from
@@ -250,20 +303,22 @@ done:
    a_q + A_i + sqrt(max(|F_i - o|^2 + |c|^2 - 2 (F_i - o) . c, 0)) with c = e_q - origin,
    the arithmetic of EmbeddingCache.query. E = head(h)[:d] + q skip, a = s softplus(head(h)[d]). */
 static PyObject *py_embed_query(PyObject *self, PyObject *args) {
-    Py_buffer dims, w1, wh, b, trig, skip, rows_b, F_b, A_b, origin_b, out_b;
+    Py_buffer dims, w1, wh, b, trig, skip, query_b, new_b, F_b, A_b, origin_b, out_b;
     double s;
     Py_ssize_t start;
-    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*dy*w*w*nw*w*", &dims, &w1, &wh, &b, &trig, &skip,
-                          &s, &rows_b, &F_b, &A_b, &start, &origin_b, &out_b))
+    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*dy*y*w*w*nw*w*", &dims, &w1, &wh, &b, &trig, &skip,
+                          &s, &query_b, &new_b, &F_b, &A_b, &start, &origin_b, &out_b))
         return NULL;
     PyObject *result = NULL;
     const int32_t *d = dims.buf;
     Py_ssize_t layers = dims.len / (Py_ssize_t)sizeof(int32_t) - 1, widest;
     if (!check_sizes(d, layers, &w1, &wh, &b, "embed_query", &widest, 0)) goto done;
     const Py_ssize_t K = trig.len / (Py_ssize_t)sizeof(int32_t), on = d[layers], D = on - 1;
-    const Py_ssize_t M = d[0] - 2 * K, n = rows_b.len / (Py_ssize_t)(sizeof(double) * (M > 0 ? M : 1));
+    const Py_ssize_t M = d[0] - 2 * K;
+    const Py_ssize_t n = 1 + new_b.len / (Py_ssize_t)(sizeof(double) * (M > 0 ? M : 1));
     const Py_ssize_t cap = A_b.len / (Py_ssize_t)sizeof(float), total = start + n - 1;
-    if (M < 1 || D < 1 || n < 1 || rows_b.len != n * M * (Py_ssize_t)sizeof(double) ||
+    if (M < 1 || D < 1 || query_b.len != M * (Py_ssize_t)sizeof(double) ||
+        new_b.len != (n - 1) * M * (Py_ssize_t)sizeof(double) ||
         skip.len != M * D * (Py_ssize_t)sizeof(float) ||
         F_b.len != cap * (D + 2) * (Py_ssize_t)sizeof(float) ||
         origin_b.len != D * (Py_ssize_t)sizeof(float) || start < 0 || total > cap ||
@@ -275,7 +330,7 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
     if (!buf) goto done;
     float *o = NULL;
     Py_BEGIN_ALLOW_THREADS
-    const double *q = rows_b.buf;
+    const double *qq = query_b.buf, *qn = new_b.buf;
     const int32_t *ti = trig.buf;
     const float *S = skip.buf;
     float *F = F_b.buf, *A = A_b.buf, *origin = origin_b.buf;
@@ -283,9 +338,10 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
     float *h = buf, *g = buf + (size_t)widest * n, *zero = g + (size_t)widest * n;
     for (Py_ssize_t r = 0; r < n; ++r) {
         float *x = h + r * widest;
-        for (Py_ssize_t i = 0; i < M; ++i) x[i] = (float)q[r * M + i];
+        const double *q = r ? qn + (r - 1) * M : qq;
+        for (Py_ssize_t i = 0; i < M; ++i) x[i] = (float)q[i];
         for (Py_ssize_t t = 0; t < K; ++t) {
-            const float v = (float)q[r * M + ti[t]];
+            const float v = (float)q[ti[t]];
             x[M + t] = sinf(v);
             x[M + K + t] = cosf(v);
         }
@@ -295,10 +351,11 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
         float e[D > 0 ? D : 1], aq = 0.0f;
         for (Py_ssize_t r = 0; r < n; ++r) {
             const float *y = o + r * widest;
+            const double *q = r ? qn + (r - 1) * M : qq;
             float *row = r ? F + (size_t)(start + r - 1) * (D + 2) : e;
             for (Py_ssize_t j = 0; j < D; ++j) {
                 float v = y[j];
-                for (Py_ssize_t i = 0; i < M; ++i) v += (float)q[r * M + i] * S[i * D + j];
+                for (Py_ssize_t i = 0; i < M; ++i) v += (float)q[i] * S[i * D + j];
                 row[j] = v;
             }
             const double z = (double)y[D];
@@ -313,18 +370,7 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
         }
         float c2 = 0.0f;
         for (Py_ssize_t j = 0; j < D; ++j) { e[j] -= origin[j]; c2 += e[j] * e[j]; e[j] *= -2.0f; }
-        /* VW lanes of partial sums per row: the dot products vectorise (a plain running sum
-           would be one dependent add per element) */
-        for (Py_ssize_t i = 0; i < total; ++i) {
-            const float *row = F + (size_t)i * (D + 2);
-            vf acc = {0};
-            Py_ssize_t j = 0;
-            for (; j + VW <= D; j += VW) acc += load_f32(row + j) * load_f32(e + j);
-            float d2 = row[D] + c2;
-            for (int l = 0; l < VW; ++l) d2 += acc[l];
-            for (; j < D; ++j) d2 += row[j] * e[j];
-            res[i] = (double)(sqrtf(d2 > 0.0f ? d2 : 0.0f) + A[i]) + (double)aq;
-        }
+        query_pass(F, A, total, D, e, c2, aq, res);
     }
     Py_END_ALLOW_THREADS
     free(buf);
@@ -332,7 +378,8 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
     result = Py_NewRef(Py_None);
 done:
     PyBuffer_Release(&dims); PyBuffer_Release(&w1); PyBuffer_Release(&wh); PyBuffer_Release(&b);
-    PyBuffer_Release(&trig); PyBuffer_Release(&skip); PyBuffer_Release(&rows_b);
+    PyBuffer_Release(&trig); PyBuffer_Release(&skip); PyBuffer_Release(&query_b);
+    PyBuffer_Release(&new_b);
     PyBuffer_Release(&F_b); PyBuffer_Release(&A_b); PyBuffer_Release(&origin_b);
     PyBuffer_Release(&out_b);
     return result;

@@ -266,6 +266,7 @@ class EmbedModel:
         self._trig32 = np.asarray(arch.trig, dtype=np.int32)
         self._all_trig = list(arch.trig) == list(range(arch.dof))
         self._s = np.float32(s)
+        self._scale = float(s)
 
     def __repr__(self) -> str:
         hidden = "x".join(map(str, self.net.arch.hidden))
@@ -304,19 +305,18 @@ class EmbedModel:
             a = np.logaddexp(np.float32(0.0), out[:, -1]) * self._s
         return E, a
 
-    def _query_cache(self, rows, F, A, start: int, origin, out) -> None:
-        """φ of ``rows`` (k, M) float64, rows 1.. appended to a cache, one query: in C.
+    def _query_cache(self, q, new, F, A, start: int, origin, out) -> None:
+        """φ of the query state ``q`` (M,) and of ``new`` nodes (m, M), float64, one query: in C.
 
-        ``rows[0]`` is the query state, the others the nodes added to the cache at rows
-        ``start..``: ``F`` (cap, d + 2) float32 holds ``[E - origin, ‖E - origin‖², 1]``,
-        ``A`` (cap,) the a terms, ``origin`` (d,) is set from the first node when ``start``
-        is 0; ``out`` (start + k - 1,) float64 receives SV′ from the query to every cached
-        row (see ``_mlp.c``'s ``embed_query`` and
-        :class:`~sv_planning.planning.embedding.EmbeddingCache`).
+        The nodes are appended to a cache at rows ``start..``: ``F`` (cap, d + 2) float32
+        holds ``[E - origin, ‖E - origin‖², 1]``, ``A`` (cap,) the a terms, ``origin`` (d,)
+        is set from the first node when ``start`` is 0; ``out`` (start + m,) float64
+        receives SV′ from the query to every cached row (see ``_mlp.c``'s ``embed_query``
+        and :class:`~sv_planning.planning.embedding.EmbeddingCache`).
         """
         _mlp.embed_query(
             self._dims, self._first_w, self._half_w, self._flat_b, self._trig32, self._skip,
-            float(self.scale), rows, F, A, int(start), origin, out,
+            self._scale, q, new, F, A, start, origin, out,
         )  # fmt: skip
 
     def embed(self, Q) -> tuple[np.ndarray, np.ndarray]:

@@ -99,18 +99,20 @@ class EmbeddingCache:
         """The per-state terms of the cached rows (n,), float32 (a view)."""
         return self._a[: self.n]
 
-    def append_and_query(self, model, rows: np.ndarray) -> np.ndarray:
-        """φ of ``rows`` (the query state, then new nodes), the nodes appended, one query.
+    def append_and_query(self, model, q: np.ndarray, new: np.ndarray) -> np.ndarray:
+        """φ of the query state ``q`` (M,) and of ``new`` nodes (m, M), those appended, one query.
 
         The same arithmetic as :meth:`append` and :meth:`query`, in one C call of ``model``
-        (an EmbedModel): what keeps a planner's query near a Euclidean one's cost.
+        (an EmbedModel): what keeps a planner's query near a Euclidean one's cost. ``q`` and
+        ``new`` are float64 and C-contiguous (``new`` may be a view of a NodeArray's rows).
         """
-        m = len(rows) - 1
-        self._reserve(self.n + m)
+        m = len(new)
+        if self.n + m > len(self._F):
+            self._reserve(self.n + m)
         if self.origin is None:
             self.origin = np.zeros(self.dim, dtype=np.float32)  # set from the first node
         out = np.empty(self.n + m)
-        model._query_cache(rows, self._F, self._a, self.n, self.origin, out)
+        model._query_cache(q, new, self._F, self._a, self.n, self.origin, out)
         self.n += m
         return out
 
@@ -190,13 +192,13 @@ class EmbeddingDistance(Metric):
         start = time.perf_counter()
         cache = self.cache(nodes)
         new = nodes.states[cache.n : nodes.n]
-        rows = np.concatenate([a[None], new]) if len(new) else a[None]
-        if index is None and len(rows) <= C_ROWS:
-            self.phi_rows += len(rows)
-            out = cache.append_and_query(self.model, rows)
+        if index is None and len(new) < C_ROWS and a.flags.c_contiguous:
+            self.phi_rows += 1 + len(new)
+            out = cache.append_and_query(self.model, a, new)
             self.seconds += time.perf_counter() - start
             self.calls += 1
             return out
+        rows = np.concatenate([a[None], new]) if len(new) else a[None]
         E, A = self._phi(rows)
         cache.append(E[1:], A[1:])
         if index is not None:

@@ -135,9 +135,9 @@ def test_the_one_call_query_agrees_with_the_numpy_path(robot_name, monkeypatch):
     calls = []
     real = embedding.EmbeddingCache.append_and_query
 
-    def counted(self, model, rows):
-        calls.append(len(rows))
-        return real(self, model, rows)
+    def counted(self, model, q, new):
+        calls.append(1 + len(new))
+        return real(self, model, q, new)
 
     monkeypatch.setattr(embedding.EmbeddingCache, "append_and_query", counted)
     for step in range(40):
