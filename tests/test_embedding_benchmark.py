@@ -5,6 +5,8 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 path = Path(__file__).parents[1] / "benchmarks" / "embedding_metric.py"
 spec = importlib.util.spec_from_file_location("embedding_metric", path)
 bench = importlib.util.module_from_spec(spec)
@@ -35,5 +37,27 @@ def test_kd_tree_gives_the_brute_force_answer():
     spec = importlib.util.spec_from_file_location("embedding_roadmap", path)
     roadmap = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(roadmap)
-    row = roadmap.run("iiwa14", 3000, queries=5, k=10)
+    row = roadmap.run("iiwa14", 3000, queries=5, k=10, scene_name=None, edges_up_to=0, out="")
     assert row["agree"] == 1.0 and row["kdtree_mean_k"] >= 40 and row["n"] == 3000
+
+
+def test_scene_roadmap_is_built_saved_and_loaded(tmp_path):
+    """With a scene: valid states only, the edges of every state, the index saved and read
+    back before the queries; the kd-tree still gives the brute-force answer."""
+    path = Path(__file__).parents[1] / "benchmarks" / "embedding_roadmap.py"
+    spec = importlib.util.spec_from_file_location("embedding_roadmap", path)
+    roadmap = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(roadmap)
+    from sv_planning import load_robot
+    from sv_planning.planning.collision import CollisionChecker
+    from sv_planning.planning.generators import generate_scene
+
+    robot = load_robot("panda")
+    scene, _ = generate_scene(robot, "bookshelf", seed=0)
+    states, share = roadmap.valid_states(robot, scene, 300, np.random.default_rng(1))
+    assert len(states) == 300 and 0 < share < 1
+    assert CollisionChecker(robot, scene).valid(states).all()
+    row = roadmap.run("panda", 400, queries=4, k=5, scene_name="bookshelf", edges_up_to=400,
+                      out=str(tmp_path))  # fmt: skip
+    assert row["agree"] == 1.0 and row["edges"] == 400 * 5 and row["file_mb"] > 0
+    assert not list(tmp_path.iterdir())  # the saved index was read back, then removed

@@ -15,7 +15,7 @@ Typical use::
 
 from .benchmark import PropertyRecorder
 from .collision import CollisionChecker
-from .embedding import EmbeddingCache, EmbeddingDistance
+from .embedding import EmbeddingCache, EmbeddingDistance, EmbeddingIndex
 from .generators import available_scenes, generate_problem, generate_scene
 from .graph import Roadmap, Tree
 from .lazy_prm import LazyPRM, LazyPRMOptions
@@ -44,6 +44,7 @@ __all__ = [
     "DisplacementBound",
     "EmbeddingCache",
     "EmbeddingDistance",
+    "EmbeddingIndex",
     "Cylinder",
     "EuclideanDistance",
     "Metric",

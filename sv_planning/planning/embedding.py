@@ -216,3 +216,193 @@ class EmbeddingDistance(Metric):
 
     def _pairwise(self, A, B):
         return self.model.predict(A, B)
+
+
+class EmbeddingIndex:
+    """The k nearest stored states under the embedding's SV′, through a kd-tree over E.
+
+    For a roadmap built once and queried many times (10⁵–10⁶ states): φ of every state is
+    computed once, in batches through BLAS, and scipy's ``cKDTree`` is built over the
+    vectors E. A query asks the tree for k′ = 4k neighbours by ‖ΔE‖, re-ranks them by
+    a(x) + ‖ΔE‖ and doubles k′ until the k-th best score is at most the k′-th distance plus
+    the smallest stored a, so no state left out can beat it: the answer is the exact k
+    nearest under SV′(q, x) = a(q) + a(x) + ‖E(q) − E(x)‖ (ties aside), what a brute-force
+    pass over :class:`EmbeddingCache` gives. A growing tree or roadmap uses that pass
+    instead (:class:`EmbeddingDistance`): the kd-tree is static.
+
+    Args:
+        model: an :class:`~sv_planning.learn.embed.EmbedModel`.
+        states: the stored configurations (n, dof).
+
+    Raises:
+        MetricError: ``model`` is not an EmbedModel, or ``states`` has the wrong shape or
+            non-finite values.
+    """
+
+    FORMAT = "sv-planning-embedding-index/1"
+
+    def __init__(self, model, states, *, _phi=None):
+        from scipy.spatial import cKDTree
+
+        from ..learn.embed import EmbedModel
+
+        if not isinstance(model, EmbedModel):
+            raise MetricError(f"EmbeddingIndex needs an EmbedModel, got {type(model).__name__}")
+        Q = np.asarray(states, dtype=np.float64)
+        if Q.ndim != 2 or Q.shape[1] != model.dof or len(Q) == 0:
+            raise MetricError(
+                f"states must have shape (n >= 1, {model.dof}), got {Q.shape}"
+            )
+        if not np.isfinite(Q).all():
+            raise MetricError("states hold NaN or infinite values")
+        self.model = model
+        self.states = np.ascontiguousarray(Q)
+        if _phi is None:
+            E, a = model._phi(self.states)
+        else:
+            E, a = _phi
+        self.vectors = np.ascontiguousarray(E, dtype=np.float32)
+        self.a = np.ascontiguousarray(a, dtype=np.float64)
+        self._a_min = float(self.a.min())
+        self.tree = cKDTree(self.vectors)
+
+    def __len__(self) -> int:
+        return len(self.states)
+
+    def __repr__(self) -> str:
+        return f"EmbeddingIndex({len(self)} states, {self.model!r})"
+
+    def _search(self, E: np.ndarray, a_q: np.ndarray, k: int, workers: int):
+        """The k nearest of each row of E (m, d): indices and SV′ (m, k), k′ used (m,)."""
+        n, m = len(self), len(E)
+        idx_out = np.empty((m, k), dtype=np.intp)
+        sv_out = np.empty((m, k))
+        used = np.empty(m, dtype=np.intp)
+        todo = np.arange(m)
+        kk = min(4 * k, n)
+        while len(todo):
+            d, idx = self.tree.query(E[todo], k=kk, workers=workers)
+            d, idx = d.reshape(len(todo), kk), idx.reshape(len(todo), kk)
+            score = self.a[idx] + d
+            best = np.argsort(score, axis=1, kind="stable")[:, :k]
+            top = np.take_along_axis(score, best, 1)
+            done = (top[:, -1] <= d[:, -1] + self._a_min) | (kk == n)
+            rows = todo[done]
+            idx_out[rows] = np.take_along_axis(idx, best, 1)[done]
+            sv_out[rows] = top[done] + a_q[rows, None]
+            used[rows] = kk
+            todo = todo[~done]
+            kk = min(2 * kk, n)
+        return idx_out, sv_out, used
+
+    def nearest(self, q, k: int = 10, workers: int = 1):
+        """The ``k`` stored states nearest to ``q`` (dof,) or to each row of ``q`` (m, dof).
+
+        Returns:
+            ``(indices, sv)``: (k,) or (m, k) indices into :attr:`states`, nearest first,
+            and their SV′ from ``q`` in m³.
+
+        Raises:
+            MetricError: a bad ``k`` or a query of the wrong shape or with NaN.
+        """
+        Q = np.asarray(q, dtype=np.float64)
+        one = Q.ndim == 1
+        Q = Q[None] if one else Q
+        if Q.ndim != 2 or Q.shape[1] != self.model.dof or not np.isfinite(Q).all():
+            raise MetricError(
+                f"q must be finite with shape ({self.model.dof},) or (m, {self.model.dof}), "
+                f"got {np.shape(q)}"
+            )
+        k = self._check_k(k)
+        E, a = self.model._phi(Q)
+        idx, sv, _ = self._search(E, a.astype(np.float64), k, workers)
+        return (idx[0], sv[0]) if one else (idx, sv)
+
+    def neighbours(self, k: int = 10, workers: int = 1, batch: int = 4096):
+        """The k nearest other stored states of every stored state: a roadmap's edges.
+
+        Returns:
+            ``(indices, sv)``: (n, k) arrays, row i the k states nearest to state i (itself
+            left out), nearest first, and the SV′ of each edge.
+        """
+        k = self._check_k(k, others=True)
+        n = len(self)
+        idx_out = np.empty((n, k), dtype=np.intp)
+        sv_out = np.empty((n, k))
+        for lo in range(0, n, batch):
+            hi = min(n, lo + batch)
+            idx, sv, _ = self._search(self.vectors[lo:hi], self.a[lo:hi], k + 1, workers)
+            # drop each state itself (its own SV′, 2 a, is its smallest unless tied)
+            own = idx == np.arange(lo, hi)[:, None]
+            keep = ~own
+            keep[~own.any(1), -1] = False  # itself not found: drop the farthest instead
+            idx_out[lo:hi] = idx[keep].reshape(hi - lo, k)
+            sv_out[lo:hi] = sv[keep].reshape(hi - lo, k)
+        return idx_out, sv_out
+
+    def _check_k(self, k, others: bool = False) -> int:
+        n = len(self) - (1 if others else 0)
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 1 <= k <= n:
+            raise MetricError(f"k must be an integer in 1..{n}, got {k!r}")
+        return int(k)
+
+    # -- files
+    def _model_digest(self) -> str:
+        import hashlib
+
+        h = hashlib.sha256()
+        m = self.model
+        for arr in (m._dims, m._first_w, m._half_w, m._flat_b, m._skip):
+            h.update(np.ascontiguousarray(arr).tobytes())
+        return h.hexdigest()
+
+    def save(self, path) -> None:
+        """Write the states, φ and the model's identity to ``path`` (.npz, no pickles).
+
+        Written to ``path`` + ``.partial`` and renamed, so an existing file is replaced
+        only by a complete one.
+        """
+        import json
+        import os
+        from pathlib import Path
+
+        path = Path(path)
+        tmp = path.with_name(path.name + ".partial")
+        meta = {"format": self.FORMAT, "robot": self.model.robot_name,
+                "model": self._model_digest(), "n": len(self)}  # fmt: skip
+        with open(tmp, "wb") as f:
+            np.savez(f, states=self.states, vectors=self.vectors, a=self.a,
+                     meta=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8))  # fmt: skip
+        os.replace(tmp, path)
+
+    @classmethod
+    def load(cls, path, model) -> EmbeddingIndex:
+        """Read an index written by :meth:`save`; ``model`` must be the one that wrote it.
+
+        Raises:
+            MetricError: a missing, corrupt or foreign file, or one written with another
+                model (φ would not match).
+        """
+        import json
+        import zipfile
+
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                meta = json.loads(bytes(z["meta"]).decode())
+                states, vectors, a = z["states"], z["vectors"], z["a"]
+        except (OSError, KeyError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+            raise MetricError(f"{path}: not a readable embedding index ({exc})") from exc
+        if not isinstance(meta, dict) or meta.get("format") != cls.FORMAT:
+            raise MetricError(f"{path}: not an embedding index (format {meta!r})")
+        index = cls.__new__(cls)
+        index.model = model
+        if meta.get("robot") != getattr(model, "robot_name", None) or (
+            meta.get("model") != cls._model_digest(index)
+        ):
+            raise MetricError(
+                f"{path} was written with another embedding model (robot {meta.get('robot')!r}); "
+                "rebuild it with this one"
+            )
+        if not (len(states) == len(vectors) == len(a) == meta.get("n")):
+            raise MetricError(f"{path}: arrays of different lengths")
+        return cls(model, states, _phi=(vectors, a))

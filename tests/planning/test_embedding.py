@@ -154,3 +154,94 @@ def test_the_one_call_query_agrees_with_the_numpy_path(robot_name, monkeypatch):
         assert got == pytest.approx(model.predict(q, tree.states), rel=1e-3)
     assert len(calls) >= 35 and max(calls) <= 5  # the C path served the queries
     assert len(fast.cache(tree)) == len(tree) and fast.phi_rows == slow.phi_rows
+
+
+# ---------------------------------------------------------------------------- EmbeddingIndex
+
+
+def _brute_nearest(model, q, states, k):
+    sv = model.predict(q, states)
+    order = np.argsort(sv, kind="stable")[:k]
+    return order, sv[order]
+
+
+def test_index_nearest_is_the_brute_force_k_nearest():
+    """The kd-tree's answer, with its widening k′, is the exact k nearest under SV′: the same
+    sets as sorting every stored state's predicted SV′. The toy model's a terms vary enough
+    that a k′ of 4k is too few for some queries, so the widening is exercised too."""
+    from sv_planning.planning import EmbeddingIndex
+
+    model = toy_embedding(dof=3, seed=5)
+    rng = np.random.default_rng(5)
+    states = rng.uniform(-1, 1, (600, 3))
+    index = EmbeddingIndex(model, states)
+    queries = rng.uniform(-1, 1, (40, 3))
+    idx, sv = index.nearest(queries, k=7)
+    for q, got, got_sv in zip(queries, idx, sv):
+        want, want_sv = _brute_nearest(model, q, states, 7)
+        assert set(got.tolist()) == set(want.tolist())
+        assert got_sv == pytest.approx(want_sv, rel=1e-4)
+        assert np.all(np.diff(got_sv) >= 0)
+    _, _, used = index._search(*model._phi(queries), 7, 1)
+    assert used.min() == 28 and used.max() > 28  # some queries needed k′ doubled
+    one, one_sv = index.nearest(queries[0], k=7)
+    assert one.tolist() == idx[0].tolist() and one_sv == pytest.approx(sv[0])
+
+
+def test_index_neighbours_leave_each_state_out():
+    from sv_planning.planning import EmbeddingIndex
+
+    model = toy_embedding(dof=2, seed=3)
+    states = np.random.default_rng(6).uniform(-1, 1, (200, 2))
+    idx, sv = EmbeddingIndex(model, states).neighbours(k=5, batch=64)  # several batches
+    assert idx.shape == sv.shape == (200, 5)
+    for i in (0, 63, 64, 199):
+        others = np.delete(np.arange(200), i)
+        want, want_sv = _brute_nearest(model, states[i], states[others], 5)
+        assert set(idx[i].tolist()) == set(others[want].tolist())
+        assert i not in idx[i]
+        assert sv[i] == pytest.approx(want_sv, rel=1e-4)
+
+
+def test_index_round_trip_and_refusals(tmp_path, monkeypatch):
+    from sv_planning.planning import EmbeddingIndex
+
+    model = toy_embedding(dof=2, seed=4)
+    states = np.random.default_rng(7).uniform(-1, 1, (50, 2))
+    index = EmbeddingIndex(model, states)
+    path = tmp_path / "roadmap.npz"
+    index.save(path)
+    back = EmbeddingIndex.load(path, model)
+    q = np.array([0.1, -0.2])
+    assert back.nearest(q, 5)[0].tolist() == index.nearest(q, 5)[0].tolist()
+    assert np.array_equal(back.states, states)
+    with pytest.raises(MetricError, match="another embedding model"):
+        EmbeddingIndex.load(path, toy_embedding(dof=2, seed=5))  # same robot, other weights
+    with pytest.raises(MetricError, match="another embedding model"):
+        EmbeddingIndex.load(path, toy_embedding(dof=2, seed=4, name="other"))
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"not a zip file")
+    with pytest.raises(MetricError, match="not a readable"):
+        EmbeddingIndex.load(bad, model)
+    with pytest.raises(MetricError, match="not a readable"):
+        EmbeddingIndex.load(tmp_path / "missing.npz", model)
+    # a failed save leaves the earlier file whole
+    saved = path.read_bytes()
+
+    def disk_full(*args, **kwargs):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(np, "savez", disk_full)
+    with pytest.raises(OSError):
+        index.save(path)
+    assert path.read_bytes() == saved
+    with pytest.raises(MetricError, match="shape"):
+        EmbeddingIndex(model, np.zeros((4, 3)))
+    with pytest.raises(MetricError, match="NaN"):
+        EmbeddingIndex(model, np.full((4, 2), np.nan))
+    with pytest.raises(MetricError, match="k must be"):
+        back.nearest(q, 0)
+    with pytest.raises(MetricError, match="k must be"):
+        back.neighbours(50)  # 49 others
+    with pytest.raises(MetricError, match="shape"):
+        back.nearest(np.zeros(3), 2)
