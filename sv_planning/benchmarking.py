@@ -19,17 +19,23 @@ from __future__ import annotations
 
 import json
 import os
+import socket
 import sqlite3
 import warnings
 import zlib
+from contextlib import ExitStack, contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .learn.checkpoint import load_pretrained
 from .robots import Robot, RobotSpec, load_robot
 from .robots.robot import BoundsWarning
+
+if TYPE_CHECKING:
+    from distributed import Client
 
 METRICS = ("sv", "euclidean", "prefilter", "embedding", "prefilter-embedding")
 
@@ -179,22 +185,79 @@ class SkippedProblem:
     reason: str
 
 
+@dataclass(frozen=True)
+class FailedProblem:
+    """A problem that failed for good on a Dask cluster: where it came from, and why.
+
+    Attributes:
+        source: ``SCENE seed S`` or the scene file's path, as in :class:`BenchmarkProblem`.
+        name: the problem's name (its log would be ``OUT/ROBOT-NAME.log``).
+        reason: the exception it raised on every attempt, or that its worker kept dying.
+    """
+
+    source: str
+    name: str
+    reason: str
+
+
 @dataclass
 class BenchmarkRun:
     """What :func:`run_benchmark` did.
 
     Attributes:
         database: the Planner Arena database of every finished problem.
-        logs: the ``.log`` file of each problem, in order.
+        logs: the ``.log`` file of each finished problem, in the order of the problems.
         resumed: the problems whose complete log was already there (not run again).
         skipped: the problems refused by validation (``skip_invalid``); also listed in
             ``OUT/skipped.json``.
+        failed: the problems that failed for good on a Dask cluster (``scheduler`` or
+            ``workers``); also listed in ``OUT/failed.json``. The same call run again
+            runs them again.
+        workers: how many problems ran at a time: 1 in this process, else the cluster's
+            worker processes when the problems were submitted.
     """
 
     database: Path
     logs: list[Path] = field(default_factory=list)
     resumed: list[str] = field(default_factory=list)
     skipped: list[SkippedProblem] = field(default_factory=list)
+    failed: list[FailedProblem] = field(default_factory=list)
+    workers: int = 1
+
+
+@dataclass(frozen=True)
+class _Settings:
+    """What every problem of one benchmark runs: sent to the Dask workers with each problem."""
+
+    planners: tuple[str, ...]
+    metrics: tuple[str, ...]
+    time_limit: float
+    runs: int
+    seed: int
+    reference: bool
+    workspace_resolution: float | None
+    planner_range: str | float | None
+    model_name: str
+
+
+@contextmanager
+def one_thread():
+    """Run the enclosed code on one thread: BLAS and OpenMP pools and torch's intra-op pool.
+
+    A time-limited run must get one core, the same in this process as on a Dask worker
+    (which also gets its ``*_NUM_THREADS`` variables from Dask's nanny); the earlier limits
+    are restored on exit.
+    """
+    import torch
+    from threadpoolctl import threadpool_limits
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        with threadpool_limits(limits=1):
+            yield
+    finally:
+        torch.set_num_threads(before)
 
 
 def read_problems(
@@ -292,6 +355,9 @@ def run_benchmark(
     model: str = "fast",
     skip_invalid: bool = False,
     allow_changed_robot: bool = False,
+    scheduler: str | Client | None = None,
+    workers: int | None = None,
+    scheduler_timeout: float = 5.0,
 ) -> BenchmarkRun:
     """Benchmark every planner x metric on every problem; returns what ran and where.
 
@@ -319,13 +385,27 @@ def run_benchmark(
     the same settings into the same ``out``, it resumes: problems whose log is there are not
     run again (``OUT/benchmark.json`` records the settings; other settings are refused).
 
+    Every problem runs on one thread (:func:`one_thread`), one planner at a time. By default
+    the problems run one after another in this process. ``workers`` (> 1) starts a Dask
+    ``LocalCluster`` of that many one-thread worker processes, and ``scheduler`` (an address
+    such as ``"tcp://host:8786"`` or a ``distributed.Client``; needs the ``sv-planning[dask]``
+    extra) uses a running cluster: each problem's ``ompl.tools.Benchmark`` is one task
+    whose worker returns the log's text, and this process writes the logs and the database
+    as above, so the runs are those of the serial benchmark (the same :func:`run_seed`
+    samples) and the workers need no shared filesystem (only the robot's files and a
+    checkpoint folder ``model`` at the same paths). A task whose worker dies is run again
+    on another; a problem that fails on every attempt is listed in
+    :attr:`BenchmarkRun.failed` with its reason while the rest finish. Use no more workers
+    on a host than it has cores: a time-limited run that shares a core solves less. Each
+    experiment records ``workers`` (problems running at a time) and ``host`` (where it
+    ran).
+
     Raises:
         PlanningError: an unknown planner or metric, bad counts, refused problems (without
-            ``skip_invalid``), or ``out`` holding a benchmark made with other settings.
+            ``skip_invalid``), ``out`` holding a benchmark made with other settings, both
+            ``scheduler`` and ``workers``, Dask missing, or a scheduler that does not answer
+            within ``scheduler_timeout`` seconds.
     """
-    from ompl import _benchmark_statistics as stats
-    from ompl import util as ou
-
     from .errors import PlanningError
 
     for name in planners:
@@ -342,6 +422,13 @@ def run_benchmark(
         raise PlanningError(
             f"the time limit must be a positive number of seconds, got {time_limit}"
         )
+    if scheduler is not None and workers is not None:
+        raise PlanningError(
+            f"workers={workers!r} starts local processes; with scheduler={scheduler!r} the "
+            "cluster's workers plan: pass one of the two"
+        )
+    if workers is not None and not (isinstance(workers, (int, np.integer)) and workers >= 1):
+        raise PlanningError(f"workers must be a positive integer, got {workers!r}")
     tree_range(planner_range)
     if workspace_resolution is not None:
         from .planning.motion import check_workspace_resolution
@@ -357,6 +444,31 @@ def run_benchmark(
             f"{len(refused)} of {len(todo) + len(refused)} problem(s) refused, nothing was "
             f"planned (--skip-invalid runs the rest):\n{lines}"
         )
+    with ExitStack() as stack:
+        client = None
+        if scheduler is not None or (workers or 1) > 1:
+            from .learn import _dask
+
+            client = stack.enter_context(
+                _dask.connect(scheduler, scheduler_timeout, "benchmarking", PlanningError)
+                if scheduler is not None
+                else _dask.local_cluster(int(workers), "benchmarking", PlanningError)
+            )
+        return _run_benchmark(
+            robot, model, model_name, todo, refused, scenes, planners, metrics, time_limit,
+            runs, out, seed, progress, reference, problems, workspace_resolution,
+            planner_range, allow_changed_robot, client,
+        )  # fmt: skip
+
+
+def _run_benchmark(
+    robot, model, model_name, todo, refused, scenes, planners, metrics, time_limit, runs, out,
+    seed, progress, reference, problems, workspace_resolution, planner_range,
+    allow_changed_robot, client,
+) -> BenchmarkRun:  # fmt: skip
+    from ompl import _benchmark_statistics as stats
+    from ompl import util as ou
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     settings = {
@@ -374,37 +486,81 @@ def run_benchmark(
     else:
         skipped_file.unlink(missing_ok=True)
 
+    run_settings = _Settings(
+        tuple(planners), tuple(metrics), float(time_limit), int(runs), int(seed),
+        bool(reference), workspace_resolution, planner_range, model_name,
+    )  # fmt: skip
+    failed_file = out / "failed.json"
+    failed_file.unlink(missing_ok=True)  # what failed before runs again
+
     ou.setLogLevel(ou.LOG_ERROR)
-    ou.RNG.setSeed(seed + 1)
+    if client is None:  # OMPL's C++ planners draw from it; on a cluster, each worker seeds its own
+        ou.RNG.setSeed(seed + 1)
     result = BenchmarkRun(out / f"{robot.name}.db", skipped=refused)
-    finished: list[Path] = []
+    finished: dict[str, Path] = {}
+    pending = []
+    for item in todo:
+        log = out / f"{robot.name}-{item.name}.log"
+        if log.is_file():  # written whole, by an earlier run with these settings
+            result.resumed.append(item.name)
+            finished[item.name] = log
+        else:
+            pending.append(item)
     try:
-        for item in todo:
-            log = out / f"{robot.name}-{item.name}.log"
-            if log.is_file():  # written whole, by an earlier run with these settings
-                result.resumed.append(item.name)
-                finished.append(log)
-                continue
-            _benchmark_problem(
-                item, log, robot, model, model_name, planners, metrics, time_limit, runs,
-                seed, progress, reference, workspace_resolution, planner_range,
-            )  # fmt: skip
-            finished.append(log)
+        if client is None:
+            for item in pending:
+                log = out / f"{robot.name}-{item.name}.log"
+                partial = log.with_suffix(".log.partial")
+                _benchmark_problem(item, partial, robot, model, run_settings, progress, 1)
+                os.replace(partial, log)
+                finished[item.name] = log
+        else:
+            from ._benchmark_dask import run_on_cluster
+
+            tasks = run_on_cluster(
+                client, robot, run_settings, allow_changed_robot, pending, progress
+            )
+            result.workers = tasks.workers
+            results = tasks.results()
+            try:
+                for item, text, reason in results:
+                    if reason is not None:
+                        result.failed.append(FailedProblem(item.source, item.name, reason))
+                        continue
+                    log = out / f"{robot.name}-{item.name}.log"
+                    _write_atomic(log, text)
+                    finished[item.name] = log
+            finally:
+                results.close()  # cancel the cluster's tasks now, not at garbage collection
     finally:
-        if finished:
+        # in the order of the problems, whatever order the cluster finished them in
+        logs = [finished[item.name] for item in todo if item.name in finished]
+        if logs:
             partial = result.database.with_suffix(".db.partial")
             partial.unlink(missing_ok=True)
-            stats.readBenchmarkLog(str(partial), [str(f) for f in finished], moveitformat=False)
+            stats.readBenchmarkLog(str(partial), [str(f) for f in logs], moveitformat=False)
             os.replace(partial, result.database)
-    result.logs = finished
+        if result.failed:
+            failures = [asdict(f) for f in result.failed]
+            _write_atomic(failed_file, json.dumps(failures, indent=1) + "\n")
+    result.logs = logs
     return result
 
 
 def _benchmark_problem(
-    item, log, robot, model, model_name, planners, metrics, time_limit, runs, seed, progress,
-    reference, workspace_resolution, planner_range,
+    item: BenchmarkProblem, partial: Path, robot, model, settings: _Settings, progress: bool,
+    workers: int,
 ) -> None:  # fmt: skip
-    """Run one problem's ``ot.Benchmark`` and write its log (whole, or not at all)."""
+    """Run one problem's ``ot.Benchmark`` on one thread and write its whole log to ``partial``.
+
+    ``workers`` (the problems running at a time) is recorded as an experiment parameter,
+    beside ``host``, this machine's name.
+    """
+    with one_thread():
+        _benchmark_problem_now(item, partial, robot, model, settings, progress, workers)
+
+
+def _benchmark_problem_now(item, partial, robot, model, settings, progress, workers) -> None:
     from ompl import geometric as og
     from ompl import tools as ot
 
@@ -417,12 +573,13 @@ def _benchmark_problem(
     )
 
     problem = item.problem
+    model_name, seed = settings.model_name, settings.seed
     ss = make_setup(
         robot,
         problem.scene,
         start=problem.start,
         goal=problem.goal,
-        workspace_resolution=workspace_resolution,
+        workspace_resolution=settings.workspace_resolution,
     )
     si = ss.getSpaceInformation()
     bench = ot.Benchmark(ss, f"{robot.name}-{item.name}")
@@ -430,15 +587,17 @@ def _benchmark_problem(
     bench.addExperimentParameter("scene", "STRING", item.scene)
     bench.addExperimentParameter("problem_seed", "INTEGER", str(item.seed))
     bench.addExperimentParameter("motion_validator", "STRING", validator_name(ss))
-    range_spec, step = tree_range(planner_range, si)
+    range_spec, step = tree_range(settings.planner_range, si)
     bench.addExperimentParameter("tree_range", "STRING", range_spec)
     bench.addExperimentParameter("sv_model", "STRING", model_name)
-    for metric_name in metrics:
-        for planner in planners:
+    bench.addExperimentParameter("workers", "INTEGER", str(int(workers)))
+    bench.addExperimentParameter("host", "STRING", socket.gethostname())
+    for metric_name in settings.metrics:
+        for planner in settings.planners:
             metric = make_metric(metric_name, robot, model, seed=seed)
             options = {"range": step} if planner in TREE_PLANNERS else {}
             bench.addPlanner(make_planner(planner, si, metric, **options))
-    if reference:
+    if settings.reference:
         bench.addPlanner(og.PRM(si))
         connect = og.RRTConnect(si)  # the bindings have no og.LazyPRM
         connect.setRange(step)
@@ -464,14 +623,12 @@ def _benchmark_problem(
             planner.reseed(run_seed(key, r))
 
     bench.setPreRunEvent(same_samples)
-    request = ot.Request(float(time_limit), 4096.0, int(runs))
+    request = ot.Request(settings.time_limit, 4096.0, settings.runs)
     request.displayProgress = progress
     request.saveConsoleOutput = False
     bench.benchmark(request)
-    partial = log.with_suffix(".log.partial")
     bench.saveResultsToFile(str(partial))
     recorder.merge(partial)
-    os.replace(partial, log)
 
 
 def _write_atomic(path: Path, text: str) -> None:

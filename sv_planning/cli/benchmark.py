@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from ._common import (
@@ -66,6 +67,20 @@ def add_parser(sub) -> argparse.ArgumentParser:
         help="run the problems that pass validation and list the refused ones (default: "
         "refuse the benchmark when any problem is invalid)",
     )
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="run the problems on a Dask LocalCluster of this many one-thread processes, "
+        "at most one per core (default: one after another in this process); needs "
+        "sv-planning[dask]",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run each problem as a task on this dask.distributed scheduler (tcp://host:8786), "
+        "workers started with --nthreads 1, at most one per core; needs sv-planning[dask]",
+    )
     add_output_args(p)
     p.set_defaults(func=run)
     return p
@@ -85,9 +100,29 @@ def run(args) -> int:
         reference=not args.no_reference, problems=args.problems,
         workspace_resolution=args.workspace_resolution, planner_range=args.range,
         model=args.model, skip_invalid=args.skip_invalid,
-        allow_changed_robot=args.allow_changed_robot,
+        allow_changed_robot=args.allow_changed_robot, scheduler=args.scheduler,
+        workers=args.workers,
     )  # fmt: skip
     db = run.database
+    failed = [{"problem": f.source, "reason": f.reason} for f in run.failed]
+    skipped = [{"problem": k.source, "reason": k.reason} for k in run.skipped]
+    if run.failed:
+        listed = Path(args.out) / "failed.json"
+        print(
+            f"failed: {len(run.failed)} problem(s) failed on every attempt (listed in {listed}; "
+            "the same command runs them again)",
+            file=sys.stderr,
+        )
+        for item in run.failed:
+            print(f"  {item.source}: {item.reason}", file=sys.stderr)
+    if not Path(db).is_file():  # nothing finished: nothing to summarize
+        for item in run.skipped:
+            print(f"skipped (refused): {item.source}: {item.reason}", file=sys.stderr)
+        if args.json:
+            print(json.dumps({"database": None, "summary": [], "resumed": run.resumed,
+                              "skipped": skipped, "failed": failed,
+                              "workers": run.workers}))  # fmt: skip
+        return 1
     name = Path(db).stem  # the robot's name (--robot may be a URDF path)
     rows = summary(db)
     from importlib.metadata import version
@@ -101,6 +136,11 @@ def run(args) -> int:
             else "at C-space steps; "
         )
         + f"tree planners' range {tree_range(args.range)[0]}; SV′ network {args.model}; "
+        + (
+            f"{run.workers} Dask worker(s) (each experiment's host is in the database), client "
+            if args.scheduler or (args.workers or 1) > 1
+            else ""
+        )
         + f"{machine()}, "
         f"Python {platform.python_version()}, OMPL {version('ompl')}"
     )
@@ -136,7 +176,7 @@ def run(args) -> int:
     curves = plot_success(db, Path(args.out) / f"{name}_success.png")
     print(f"\ndatabase (Planner Arena): {db}\nplots: {png}, {curves}")
     if args.json:
-        skipped = [{"problem": k.source, "reason": k.reason} for k in run.skipped]
         print(json.dumps({"database": str(db), "summary": rows, "resumed": run.resumed,
-                          "skipped": skipped}))  # fmt: skip
-    return 0
+                          "skipped": skipped, "failed": failed,
+                          "workers": run.workers}))  # fmt: skip
+    return 1 if run.failed else 0

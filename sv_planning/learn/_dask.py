@@ -28,6 +28,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import TYPE_CHECKING
 
+from ..errors import SVPlanningError
 from ..sweep import LABELER_VERSION
 from . import dataset as _dataset
 from .dataset import DatasetError, DatasetSpec
@@ -42,27 +43,28 @@ _INSTALL = "pip install 'sv-planning[dask]'"
 
 
 @contextmanager
-def connect(scheduler: str | Client, timeout: float) -> Iterator[Client]:
+def connect(
+    scheduler: str | Client,
+    timeout: float,
+    what: str = "labeling",
+    error: type[SVPlanningError] = DatasetError,
+) -> Iterator[Client]:
     """A client of the cluster ``scheduler``: an address, or a client to use as it is.
 
-    A client made here is closed on exit; one passed in is left open.
+    A client made here is closed on exit; one passed in is left open. ``what`` names the
+    job in the messages and ``error`` is the class they are raised as.
 
     Raises:
-        DatasetError: Dask is not installed, ``scheduler`` is neither an address nor a
-            client, or no scheduler answers at the address within ``timeout`` seconds.
+        DatasetError: (or ``error``) Dask is not installed, ``scheduler`` is neither an
+            address nor a client, or no scheduler answers at the address within
+            ``timeout`` seconds.
     """
-    try:
-        import distributed
-    except ImportError as exc:
-        raise DatasetError(
-            f"labeling on a Dask cluster needs dask.distributed ({exc}); install the extra: "
-            f"{_INSTALL}"
-        ) from exc
+    distributed = _import_distributed(what, error)
     if isinstance(scheduler, distributed.Client):
         yield scheduler
         return
     if not isinstance(scheduler, str):
-        raise DatasetError(
+        raise error(
             "scheduler must be an address such as 'tcp://10.0.0.5:8786' or a "
             f"distributed.Client, got {scheduler!r}"
         )
@@ -74,7 +76,7 @@ def connect(scheduler: str | Client, timeout: float) -> Iterator[Client]:
     if failure is not None:
         # raised outside the except block: a chained exception would keep the half-made
         # client alive, whose close at exit then hangs for seconds
-        raise DatasetError(
+        raise error(
             f"cannot reach a Dask scheduler at {scheduler!r} within {timeout:g} s ({failure}); "
             "start one with `dask scheduler` and pass the address it prints"
         )
@@ -82,6 +84,63 @@ def connect(scheduler: str | Client, timeout: float) -> Iterator[Client]:
         yield client
     finally:
         client.close()
+
+
+def _import_distributed(what: str = "labeling", error: type[SVPlanningError] = DatasetError):
+    """``dask.distributed``, or ``error`` saying how to install it."""
+    try:
+        import distributed
+    except ImportError as exc:
+        raise error(
+            f"{what} on a Dask cluster needs dask.distributed ({exc}); install the extra: "
+            f"{_INSTALL}"
+        ) from exc
+    return distributed
+
+
+@contextmanager
+def local_cluster(
+    workers: int, what: str = "labeling", error: type[SVPlanningError] = DatasetError
+) -> Iterator[Client]:
+    """A client of a ``LocalCluster`` of ``workers`` worker processes of one thread each.
+
+    Dask's nanny starts each worker with ``OMP_NUM_THREADS``, ``MKL_NUM_THREADS`` and
+    ``OPENBLAS_NUM_THREADS`` set to 1 (``distributed.nanny.pre-spawn-environ``). The cluster
+    and the client are closed on exit.
+
+    Raises:
+        DatasetError: (or ``error``) Dask is not installed.
+    """
+    import logging
+
+    distributed = _import_distributed(what, error)
+    with (
+        distributed.LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        ) as cluster,
+        distributed.Client(cluster, set_as_default=False) as client,
+    ):
+        client.wait_for_workers(workers)
+        yield client
+
+
+def failure_reason(exc: BaseException, retries: int = TASK_RETRIES) -> str:
+    """Why a Dask task failed for good: its worker kept dying, or it kept raising ``exc``."""
+    from distributed import KilledWorker
+
+    if isinstance(exc, KilledWorker):
+        return (
+            "its worker died on every attempt (the scheduler's "
+            "distributed.scheduler.allowed-failures)"
+        )
+    why = f"it raised {type(exc).__name__}: {exc} on all {retries + 1} attempts"
+    if isinstance(exc, ImportError):
+        why += " (is the same sv-planning installed on every worker?)"
+    return why
 
 
 def _label_task(spec: DatasetSpec, k: int, labeler_version: str) -> dict:
@@ -158,17 +217,7 @@ def label_on_cluster(
 
 
 def _failure_message(k: int, exc: BaseException) -> str:
-    from distributed import KilledWorker
-
-    if isinstance(exc, KilledWorker):
-        why = (
-            "its worker died on every attempt (the scheduler's "
-            "distributed.scheduler.allowed-failures)"
-        )
-    else:
-        why = f"it raised {type(exc).__name__}: {exc} on all {TASK_RETRIES + 1} attempts"
-        if isinstance(exc, ImportError):
-            why += " (is the same sv-planning installed on every worker?)"
+    why = failure_reason(exc)
     return (
         f"shard {k} ({_dataset.shard_name(k)}) failed on the Dask cluster: {why}; the shards "
         "completed so far are kept, and the same command resumes from them"
