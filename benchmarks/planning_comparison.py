@@ -2,7 +2,7 @@
 
     python benchmarks/planning_comparison.py [--problems 5] [--runs 2] [--time 5]
         [--out bench/comparison] [--robots lshape,panda,iiwa14] [--workspace-resolution M]
-        [--quick] [--json]
+        [--scheduler tcp://HOST:8786 | --workers N] [--quick] [--json]
 
 Runs ``sv-planning benchmark`` for each robot, in a process of its own, on its three scenes:
 the L-shape in ``window``, ``windows`` and ``room``; each arm in the pick problems
@@ -31,6 +31,10 @@ RRT-Connect's longest step (a C-space length, or ``N%`` of the maximum extent; O
 by default); ``--model`` names the SV′ network (a pretrained variant such as ``fast1``, or
 a checkpoint folder; ``fast`` by default). Databases checked by different validators, run
 with different ranges, networks or time limits, are not pooled.
+``--scheduler ADDRESS`` runs every problem as a task on that Dask cluster and ``--workers N``
+on a ``LocalCluster`` of N one-thread processes (``sv-planning benchmark --scheduler`` /
+``--workers``; the runs of our planners are the serial ones, since each draws from
+``run_seed``; use at most one worker per core). The robots still run one after another.
 
 A second table pools each robot's scenes: runs solved and collision checks per solved run
 per planner and metric, and SV′'s checks against Euclidean distance's on the same
@@ -309,9 +313,13 @@ def main() -> None:
     p.add_argument("--also", nargs="*", default=[], help="output folders of earlier runs")
     p.add_argument("--no-run", action="store_true", help="only report the --also folders")
     p.add_argument("--plot", default=None, metavar="DIR", help="pooled success-over-time PNGs")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="run the problems on this Dask cluster")
+    p.add_argument("--workers", type=int, default=None, help="on a LocalCluster of N processes")
     p.add_argument("--quick", action="store_true")
     p.add_argument("--json", action="store_true")
     args = p.parse_args()
+    if args.scheduler and args.workers:
+        p.error("give --scheduler or --workers, not both")
     if args.quick:
         args.problems, args.runs, args.time = 1, 1, 1.0
     _check_robots_and_scenes(p, args)
@@ -355,6 +363,8 @@ def main() -> None:
                     else ["--ompl-validator"]
                 ),
                 *(["--range", args.range] if args.range else []),
+                *(["--scheduler", args.scheduler] if args.scheduler else []),
+                *(["--workers", str(args.workers)] if args.workers else []),
                 "--model", args.model,
             ],
             check=True,
@@ -364,7 +374,10 @@ def main() -> None:
     if not args.no_run:
         print(
             f"\n{args.problems} problems per scene (seeds {args.seed}..), {args.runs} runs "
-            f"each, {args.time} s per run; {machine()}, OMPL {version('ompl')}; "
+            f"each, {args.time} s per run; "
+            + (f"on the Dask cluster {args.scheduler}; " if args.scheduler else "")
+            + (f"on {args.workers} local Dask workers; " if args.workers else "")
+            + f"{machine()}, OMPL {version('ompl')}; "
             f"{time.perf_counter() - started:.0f} s in all"
         )
     if args.also:

@@ -112,16 +112,21 @@ def local_cluster(
         DatasetError: (or ``error``) Dask is not installed.
     """
     import logging
+    import warnings
 
     distributed = _import_distributed(what, error)
-    with (
-        distributed.LocalCluster(
+    with warnings.catch_warnings():
+        # the scheduler's HTTP server (metrics, health) takes a free port when 8787 is taken
+        warnings.filterwarnings("ignore", "Port .* is already in use")
+        cluster = distributed.LocalCluster(
             n_workers=workers,
             threads_per_worker=1,
             processes=True,
             dashboard_address=None,
             silence_logs=logging.ERROR,
-        ) as cluster,
+        )
+    with (
+        cluster,
         distributed.Client(cluster, set_as_default=False) as client,
     ):
         client.wait_for_workers(workers)
