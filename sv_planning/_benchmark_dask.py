@@ -46,6 +46,7 @@ WORKER_WAIT_S = 30.0
 
 _ONE_AT_A_TIME = threading.Lock()
 _LOADED: dict = {}
+_SEEDED: list[int] = []
 
 
 def _versions() -> dict[str, str]:
@@ -98,9 +99,9 @@ def _problem_task(
     with _ONE_AT_A_TIME:  # a worker of several threads still runs one problem at a time
         robot, model = _loaded(spec, settings.model_name, allow_changed_robot)
         ou.setLogLevel(ou.LOG_ERROR)
-        if not _LOADED.get("seeded"):  # OMPL's RNG takes a seed only before its first use
+        if not _SEEDED:  # OMPL's RNG takes a seed only before its first use in a process
             ou.RNG.setSeed(settings.seed + 1)
-            _LOADED["seeded"] = True
+            _SEEDED.append(settings.seed + 1)
         with tempfile.TemporaryDirectory(prefix="sv-planning-benchmark-") as tmp:
             partial = Path(tmp) / "problem.log"
             # looked up on the module at call time, so a test can stand in for it

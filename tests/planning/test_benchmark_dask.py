@@ -303,3 +303,23 @@ def test_bad_cluster_arguments(tmp_path, capsys):
     args = ["benchmark", "--robot", "lshape", "--scenes", "window", "--out", str(tmp_path / "b")]
     assert main(args + ["--scheduler", "no-port-here", "--quiet"]) == 2
     assert "cannot reach a Dask scheduler at 'no-port-here'" in capsys.readouterr().err
+
+
+def test_a_problem_runs_on_one_thread_and_the_limits_are_restored(tmp_path, monkeypatch):
+    import torch
+    from threadpoolctl import threadpool_info
+
+    seen = []
+
+    def record(*args):
+        seen.append((torch.get_num_threads(), {p["num_threads"] for p in threadpool_info()}))
+
+    monkeypatch.setattr(bm, "_benchmark_problem_now", record)
+    before = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        bm._benchmark_problem(None, tmp_path / "log", None, None, None, False, 1)
+        assert seen == [(1, {1})]  # torch's pool, and every BLAS and OpenMP pool
+        assert torch.get_num_threads() == 2
+    finally:
+        torch.set_num_threads(before)
