@@ -19,13 +19,15 @@ From the one-process figure it projects the full MotionBenchMaker-size job, ``--
 problems (700: seven Panda sets of 100) x the same planner set x ``--full-runs`` (10) runs,
 on W workers: the one-process time per problem and run, times problems x runs, divided by
 W and by the parallel efficiency measured on the running cluster (its speed-up over one
-process, over N). That assumes the efficiency holds at W (one worker per core, problems
-spread evenly: a task costs milliseconds against a problem's seconds) and that the
-problems are as hard as these; the bound where every run uses its whole time limit is
-printed beside it.
+process, over N, at most 1). That assumes the efficiency holds at W (one worker per core,
+problems spread evenly: a task costs milliseconds against a problem's seconds) and that the
+problems are as hard as these; the time every run would take at its whole limit is printed
+beside it.
 
-A time-limited run on a shared machine solves less and takes other times: the 1-minute
-load average is printed. Needs the ``dask`` extra: ``pip install 'sv-planning[dask]'``.
+A time-limited run on a shared machine solves less and takes other times, and where other
+jobs keep the cores busy, N processes get a larger share of them than one, so the speed-up
+can pass N: the 1-minute load average is printed. Needs the ``dask`` extra:
+``pip install 'sv-planning[dask]'``.
 """
 
 from __future__ import annotations
@@ -114,11 +116,12 @@ def main():
     per_minute = {k: n / t * 60 for k, t in seconds.items()}
     speedup = seconds[names[0]] / seconds[names[2]]
     efficiency = speedup / w
+    used = min(efficiency, 1.0)  # a speed-up past N is other jobs' CPU share, not ours
     per_problem_run = seconds[names[0]] / (n * args.runs)  # s, one process
     full_serial = args.full * args.full_runs * per_problem_run
     bound = args.full * args.full_runs * configs * args.time
     projected = {
-        str(k): full_serial / (k * (efficiency if k > 1 else 1.0)) / 3600 for k in PROJECTED_WORKERS
+        str(k): full_serial / (k * (used if k > 1 else 1.0)) / 3600 for k in PROJECTED_WORKERS
     }
     report = {
         "machine": machine(),
@@ -134,6 +137,7 @@ def main():
         "problems_per_minute": per_minute,
         "speedup": speedup,
         "efficiency": efficiency,
+        "efficiency_projected": used,
         "seconds_per_problem_and_run": per_problem_run,
         "full_job": {
             "problems": args.full,
@@ -157,8 +161,9 @@ def main():
     )
     print(
         f"\nprojected: {args.full} problems x {configs} configurations x {args.full_runs} runs "
-        f"({per_problem_run:.1f} s per problem and run in one process; at most "
-        f"{bound / 3600:.0f} h on one worker if every run used its limit)"
+        f"({per_problem_run:.1f} s per problem and run in one process, parallel efficiency "
+        f"{100 * used:.0f} %; {bound / 3600:.0f} h on one worker if every run used its whole "
+        "limit)"
     )
     print(f"{'workers':>8} {'hours':>8}")
     for k, hours in projected.items():

@@ -12,7 +12,10 @@ same samples, which takes the sampling luck out of their paired differences).
 Our planners' counters (collision checks, local-planner attempts and failures, metric calls
 and time, the sampler seed) and the solution path's SV′ join OMPL's per-run properties in
 the ``.log`` files, which ``ompl_benchmark_statistics`` turns into one SQLite database
-that Planner Arena opens.
+that Planner Arena opens. The problems run one after another in this process, or as one
+Dask task each on a ``LocalCluster`` (``workers``) or a running cluster (``scheduler``; see
+:mod:`sv_planning._benchmark_dask`), with the same runs and files; the experiment
+parameters ``workers`` and ``host`` say how many ran at a time and where.
 """
 
 from __future__ import annotations
