@@ -17,6 +17,9 @@ the manifest and the same command resumes from them.
 At most ``IN_FLIGHT_PER_THREAD`` tasks per worker thread are submitted at a time (checked
 again every few seconds, so workers that join later are used), which keeps both this
 process's and the cluster's memory flat however many shards the dataset has.
+
+:func:`connect`, :func:`local_cluster` and :func:`failure_reason` serve the planning
+benchmark's tasks too (:mod:`sv_planning._benchmark_dask`).
 """
 
 from __future__ import annotations
