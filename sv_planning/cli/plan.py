@@ -60,6 +60,19 @@ def add_parser(sub) -> argparse.ArgumentParser:
     add_allow_changed_robot(p)
     add_motion_args(p, "RRT and RRT-Connect")
     p.add_argument("--seed", type=int, default=0, help="seed of the scene and the planner")
+    p.add_argument(
+        "--compare",
+        choices=["sv", "euclidean", "prefilter", "embedding", "prefilter-embedding"],
+        help="plan the same problem again with this distance (e.g. euclidean), and show both "
+        "paths in --html",
+    )
+    p.add_argument(
+        "--html",
+        metavar="FILE",
+        help="write a 3D page of the scene with the robot animated along the path and the "
+        "path's swept volume (opens offline; needs the viz extra: pip install "
+        "'sv-planning[viz]')",
+    )
     add_output_args(p, "only OMPL's errors")
     p.set_defaults(func=run)
     return p
@@ -73,14 +86,7 @@ def run(args) -> int:
 
     from ..errors import PlanningError
     from ..learn.checkpoint import CheckpointError
-    from ..planning import (
-        generate_problem,
-        make_setup,
-        path_sv,
-        read_request,
-        read_scene,
-        register_metric,
-    )
+    from ..planning import generate_problem, path_sv, read_request, read_scene
     from ._common import resolve_configuration
 
     resolve_configuration(args)
@@ -106,7 +112,8 @@ def run(args) -> int:
     if args.range is not None and args.planner not in TREE_PLANNERS:
         raise PlanningError(f"--range is for {', '.join(TREE_PLANNERS)}, not {args.planner}")
     allow = args.allow_changed_robot
-    if args.metric not in ("euclidean", "embedding") or args.model_given:
+    metrics = {args.metric, args.compare} - {None}
+    if metrics - {"euclidean", "embedding"} or args.model_given:
         model = load_model(robot, args.model, allow)
     else:
         try:  # only to report the path's SV
@@ -115,20 +122,13 @@ def run(args) -> int:
             model = None
     from ..benchmarking import make_metric
 
-    metric = make_metric(args.metric, robot, model, seed=args.seed, width=args.width)
+    if args.html:
+        from ..viz import require_meshcat
 
-    ss = make_setup(
-        robot, scene, start=start, goal=goal, workspace_resolution=args.workspace_resolution
-    )
-    options = {"seed": args.seed}
-    if args.planner in TREE_PLANNERS:
-        options["range"] = tree_range(args.range, ss.getSpaceInformation())[1]
-    planner = register_metric(ss, metric, args.planner, **options)
-    begin = time.perf_counter()
-    status = ss.solve(args.time)
-    elapsed = time.perf_counter() - begin
-    if planner.last_error is not None:
-        raise planner.last_error
+        require_meshcat()  # no meshcat: say so before the planning
+
+    metric = make_metric(args.metric, robot, model, seed=args.seed, width=args.width)
+    planner, ss, status, elapsed = _solve(robot, scene, start, goal, metric, args)
     waypoints = ss.solution()
     solved = bool(ss.haveSolutionPath())
     exact = bool(ss.haveExactSolutionPath())
@@ -176,6 +176,61 @@ def run(args) -> int:
         f"({c['local_failures']} failed), {c['metric_calls']} metric calls "
         f"({c['metric_seconds'] * 1e3:.1f} ms), {c['graph_states']} states"
     )
+    paths = {_LABELS.get(args.metric, args.metric): waypoints} if solved else {}
+    if args.compare:
+        other = make_metric(args.compare, robot, model, seed=args.seed, width=args.width)
+        planner2, ss2, status2, elapsed2 = _solve(robot, scene, start, goal, other, args)
+        path2 = ss2.solution()
+        solved2 = bool(ss2.haveSolutionPath())
+        sv2 = path_sv(model, path2) if (solved2 and model is not None) else None
+        result["compare"] = {
+            "metric": args.compare,
+            "planner": planner2.getName(),
+            "status": status2.asString(),
+            "solved": solved2,
+            "exact": bool(ss2.haveExactSolutionPath()),
+            "time": elapsed2,
+            "path_sv": sv2,
+            "waypoints": int(len(path2)),
+        }
+        line = f"compare      {args.compare}: {status2.asString()} in {elapsed2:.3f} s"
+        if solved2:
+            sv_text = f"{sv2:.4f} m³" if sv2 is not None else "n/a (no model)"
+            line += f", {len(path2)} waypoints, SV' {sv_text}"
+            label = _LABELS.get(args.compare, args.compare)
+            paths[label if label not in paths else f"{label} (compare)"] = path2
+        print(line)
+    if args.html:
+        from ..viz import path_page, save_html
+
+        if not paths:
+            raise PlanningError(f"--html {args.html}: no path to draw, the planner found none")
+        result["html"] = str(save_html(path_page(robot, scene, paths), args.html))
+        print(f"page         {result['html']}")
     if args.json:
         print(json.dumps(result))
     return 0
+
+
+#: How the page names each metric's path.
+_LABELS = {"sv": "SV′", "prefilter": "SV′ (prefiltered)", "euclidean": "Euclidean"}
+
+
+def _solve(robot, scene, start, goal, metric, args):
+    """Plan the problem with ``metric``: the planner, setup, status and seconds."""
+    from ..benchmarking import TREE_PLANNERS, tree_range
+    from ..planning import make_setup, register_metric
+
+    ss = make_setup(
+        robot, scene, start=start, goal=goal, workspace_resolution=args.workspace_resolution
+    )
+    options = {"seed": args.seed}
+    if args.planner in TREE_PLANNERS:
+        options["range"] = tree_range(args.range, ss.getSpaceInformation())[1]
+    planner = register_metric(ss, metric, args.planner, **options)
+    begin = time.perf_counter()
+    status = ss.solve(args.time)
+    elapsed = time.perf_counter() - begin
+    if planner.last_error is not None:
+        raise planner.last_error
+    return planner, ss, status, elapsed

@@ -19,6 +19,17 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--q1", type=float, nargs="+", required=True, help="start configuration")
     p.add_argument("--q2", type=float, nargs="+", required=True, help="end configuration")
     add_label_settings(p)
+    p.add_argument(
+        "--html",
+        metavar="FILE",
+        help="write a 3D page of the motion and its swept volume (opens offline; needs "
+        "the viz extra: pip install 'sv-planning[viz]')",
+    )
+    p.add_argument(
+        "--png",
+        metavar="FILE",
+        help="write a picture of that page (needs headless Chromium: apt-get install chromium)",
+    )
     add_json_arg(p)
     p.set_defaults(func=run)
     return p
@@ -28,8 +39,13 @@ def run(args) -> int:
     """Run ``sv-planning sweep`` with the parsed ``args``; returns the exit status."""
     robot = load(args)
     labeler = SweptVolumeLabeler(robot, resolution=args.resolution, steps=args.steps)
+    q1, q2 = np.array(args.q1, dtype=float), np.array(args.q2, dtype=float)
+    if args.png:
+        from ..viz import find_chromium
+
+        find_chromium()  # no browser: say so before the work
     start = time.perf_counter()
-    stats = labeler.stats(np.array(args.q1, dtype=float), np.array(args.q2, dtype=float))
+    stats = labeler.stats(q1, q2)
     elapsed = time.perf_counter() - start
     cells = int(stats.cells[0])
     volume = cells * labeler.cell_volume
@@ -48,6 +64,16 @@ def run(args) -> int:
     print(f"cells       {cells}")
     print(f"swept volume {volume:.6f} m³")
     print(f"time        {elapsed * 1e3:.2f} ms")
+    if args.html or args.png:
+        from ..viz import save_html, save_png, sweep_page
+
+        page = sweep_page(robot, q1, q2, labeler.cells(q1, q2), resolution=labeler.resolution)
+        if args.html:
+            result["html"] = str(save_html(page, args.html))
+            print(f"page        {result['html']}")
+        if args.png:
+            result["png"] = str(save_png(page, args.png))
+            print(f"picture     {result['png']}")
     if args.json:
         print(json.dumps(result))
     return 0
