@@ -19,6 +19,7 @@ import base64
 import html
 import json
 import os
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -36,7 +37,10 @@ def require_meshcat():
 
 def _meshcat():
     try:
-        import meshcat
+        with warnings.catch_warnings():
+            # meshcat's server module, which a page never starts, imports a pyzmq relic
+            warnings.filterwarnings("ignore", "zmq.eventloop.ioloop", DeprecationWarning)
+            import meshcat
         import umsgpack
     except ImportError as exc:
         raise VizError(
