@@ -56,7 +56,12 @@ def printed(out: str) -> list[str]:
 
 
 def test_every_example_is_tested():
-    tested = {"plan_iiwa14_shelf.py", "plan_lshape_window.py", "plan_panda_table.py"}
+    tested = {
+        "plan_iiwa14_shelf.py",
+        "plan_lshape_window.py",
+        "plan_panda_table.py",
+        "show_panda_shelf.py",
+    }
     assert {p.name for p in EXAMPLES.glob("*.py")} == tested
 
 
@@ -90,3 +95,17 @@ def test_panda_example_prints_a_status_and_its_counters():
     counters = ast.literal_eval(counters)
     assert counters["collision_checks"] > 0 and counters["metric_calls"] > 0
     assert counters["graph_states"] >= waypoints
+
+
+def test_show_example_writes_both_pages(tmp_path):
+    from viz.viz_helpers import read_page
+
+    out = run("show_panda_shelf.py", "--out", str(tmp_path), "--time", "1")
+    sweep = read_page(tmp_path / "panda_sweep.html")
+    assert "/meshcat/swept_volume" in sweep.objects()
+    assert any(p.startswith("/meshcat/start/visuals/panda_link") for p in sweep.objects())
+    solved = [line.split()[0] for line in printed(out) if "Exact solution" in line]
+    if solved:  # a page of the paths found in the time given
+        shelf = read_page(tmp_path / "panda_shelf.html")
+        for name in solved:
+            assert f"/meshcat/{name}/swept_volume" in shelf.objects()

@@ -222,17 +222,23 @@ def draw_cells(
 
 
 def frame_camera(page: Page, lo, hi, direction=(1.0, 0.9, 0.7)) -> None:
-    """Point the camera at the box ``[lo, hi]`` from ``direction``, far enough to see it whole."""
+    """Look at the box ``[lo, hi]`` from ``direction``, far enough to see it whole.
+
+    meshcat's orbit controls turn about the world origin whatever the camera's parent
+    transform, so the page's content (with the grid and the axes) is shifted to put the
+    box's centre there, and the camera orbits the content.
+    """
     lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
     centre = (lo + hi) / 2
     radius = max(float(np.linalg.norm(hi - lo)) / 2, 0.2)
     d = np.asarray(direction, dtype=float)
     # a sphere of the box's radius fills the 75° view at radius / sin(37.5°)
-    offset = d / np.linalg.norm(d) * radius / np.sin(np.radians(75 / 2))
-    target = np.eye(4)
-    target[:3, 3] = centre
-    page.viewer["/Cameras/default"].set_transform(target)
-    # the camera sits in meshcat's y-up frame under "rotated": world (x, y, z) is (x, -z, y)
+    offset = d / np.linalg.norm(d) * radius / np.sin(np.radians(75 / 2)) * 0.8
+    shift = np.eye(4)
+    shift[:3, 3] = -centre
+    for node in ("/meshcat", "/Grid", "/Axes"):
+        page.viewer[node].set_transform(shift)
+    # the camera sits in three.js's y-up frame: world (x, y, z) is (x, z, -y) there
     page.viewer["/Cameras/default/rotated/<object>"].set_property(
         "position", [float(offset[0]), float(offset[2]), float(-offset[1])]
     )

@@ -41,14 +41,28 @@ def check_cells(cells) -> np.ndarray:
             raise CellsError("cells must be whole cube indices (i, j, k), got fractions or NaN")
     elif arr.dtype.kind not in "iu":
         raise CellsError(f"cells must be integers (cube indices), got dtype {arr.dtype}")
-    return np.unique(arr.astype(np.int64), axis=0)
+    arr = arr.astype(np.int64)
+    lo = arr.min(axis=0)
+    span = arr.max(axis=0) - lo + 1
+    if float(span[0]) * float(span[1]) * float(span[2]) >= 2.0**56:
+        raise CellsError(f"cells span {span.tolist()} cubes: too far apart to draw as one mesh")
+    # one int64 key per cube, in lexicographic order: np.unique of the keys is far faster
+    # than np.unique(axis=0), which sorts rows as structured records
+    c = arr - lo
+    keys = np.unique((c[:, 0] * span[1] + c[:, 1]) * span[2] + c[:, 2])
+    out = np.empty((len(keys), 3), dtype=np.int64)
+    out[:, 2] = keys % span[2]
+    rest = keys // span[2]
+    out[:, 1] = rest % span[1]
+    out[:, 0] = rest // span[1]
+    return out + lo
 
 
 def _keys(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """One int64 key per cube and the key offsets of the six neighbours."""
     lo = cells.min(axis=0) - 1
     span = cells.max(axis=0) - lo + 2
-    if float(span[0]) * float(span[1]) * float(span[2]) >= 2.0**62:
+    if float(span[0]) * float(span[1]) * float(span[2]) >= 2.0**56:
         raise CellsError(f"cells span {span.tolist()} cubes: too far apart to draw as one mesh")
     c = cells - lo
     keys = (c[:, 0] * span[1] + c[:, 1]) * span[2] + c[:, 2]
@@ -70,7 +84,10 @@ def boundary_faces(cells) -> tuple[np.ndarray, np.ndarray]:
     Raises:
         CellsError: ``cells`` is not an (m, 3) array of integers.
     """
-    cells = check_cells(cells)
+    return _boundary(check_cells(cells))
+
+
+def _boundary(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if len(cells) == 0:
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     keys, offsets = _keys(cells)  # sorted, as the cells are (lexicographic order)
@@ -103,7 +120,7 @@ def cube_surface(cells, resolution: float) -> tuple[np.ndarray, np.ndarray]:
     if resolution <= 0:
         raise CellsError(f"resolution must be a positive length in metres, got {resolution!r}")
     cells = check_cells(cells)
-    cube, direction = boundary_faces(cells)
+    cube, direction = _boundary(cells)
     if len(cube) == 0:
         return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
     axis = direction // 2
@@ -117,8 +134,16 @@ def cube_surface(cells, resolution: float) -> tuple[np.ndarray, np.ndarray]:
     corners[~positive] = corners[~positive][:, ::-1]
     # one vertex per (corner, direction): faces of one direction share their corners
     flat = corners.reshape(-1, 3)
-    tagged = np.concatenate([flat, np.repeat(direction, 4)[:, None]], axis=1)
-    unique, index = np.unique(tagged, axis=0, return_inverse=True)
+    lo = flat.min(axis=0)
+    span = flat.max(axis=0) - lo + 1
+    c = flat - lo
+    keys = ((c[:, 0] * span[1] + c[:, 1]) * span[2] + c[:, 2]) * 6 + np.repeat(direction, 4)
+    unique, index = np.unique(keys, return_inverse=True)
+    corner = unique // 6
+    vertices = np.empty((len(unique), 3), dtype=np.int64)
+    vertices[:, 2] = corner % span[2]
+    vertices[:, 1] = (corner // span[2]) % span[1]
+    vertices[:, 0] = corner // span[2] // span[1]
     index = index.reshape(-1, 4)
     triangles = np.concatenate([index[:, [0, 1, 2]], index[:, [0, 2, 3]]], axis=0)
-    return unique[:, :3] * float(resolution), triangles.astype(np.int64)
+    return (vertices + lo) * float(resolution), triangles.astype(np.int64)

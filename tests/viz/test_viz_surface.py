@@ -99,3 +99,8 @@ def test_whole_floats_are_cells():
 def test_bad_resolution_is_refused(resolution):
     with pytest.raises(CellsError, match="resolution"):
         cube_surface([[0, 0, 0]], resolution)
+
+
+def test_cells_too_far_apart_are_refused():
+    with pytest.raises(CellsError, match="too far apart"):
+        boundary_faces([[0, 0, 0], [10**7, 10**7, 10**7]])
