@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..planning.scene import Scene
+from ..robots.kinematics import compose
 from ..robots.robot import Robot
 from .page import Page, VizError
 from .surface import cube_surface
@@ -172,21 +173,66 @@ class RobotDrawing:
                 raise VizError(f"{robot.name}: cannot draw its geometry: {exc}") from exc
         self.node = node
         self.geometry_names = [g.name for g in geometry.geometryObjects]
+        objects = geometry.geometryObjects
+        self._mounts = (
+            np.array([g.parentJoint for g in objects], dtype=np.intp),
+            np.array([np.array(g.placement.rotation) for g in objects]).reshape(-1, 3, 3),
+            np.array([np.array(g.placement.translation) for g in objects]).reshape(-1, 3),
+        )
 
     def pose(self, q) -> None:
         """Place the robot at configuration ``q`` (dof,)."""
         q = self.robot.check_configurations(q)[0]
         self._viz.display(self.robot.to_pinocchio(q))
 
-    def animate(self, animation, configurations: np.ndarray, frames: Sequence[float]) -> None:
-        """Add keyframes to a meshcat ``Animation``: ``configurations[i]`` at ``frames[i]``."""
-        viewer = self._viz.viewer
-        try:
-            for frame, q in zip(frames, configurations):
-                self._viz.viewer = animation.at_frame(viewer, float(frame))
-                self._viz.display(self.robot.to_pinocchio(q))
-        finally:
-            self._viz.viewer = viewer
+    def clips(self, configurations, times) -> list[dict]:
+        """Keyframes of every geometry: ``configurations[i]`` (n, dof) at ``times[i]`` (s).
+
+        Returns the clips of a meshcat ``set_animation`` command, one per geometry, each
+        with a position and a quaternion track as float32 arrays (three.js reads them as
+        they are). The placements come from the robot's batched kinematics, all frames at
+        once; the geometry's scale stays what :meth:`pose` set.
+        """
+        from scipy.spatial.transform import Rotation
+        from umsgpack import Ext
+
+        q = self.robot.check_configurations(configurations, "configurations")
+        times = np.asarray(times, dtype=np.float32)
+        rot, pos = self.robot.joint_placements(q)
+        joint, mount_rot, mount_pos = self._mounts
+        r, p = compose(rot[:, joint], pos[:, joint], mount_rot, mount_pos)  # (n, G, ...)
+        xyzw = Rotation.from_matrix(r.reshape(-1, 3, 3)).as_quat().reshape(len(q), -1, 4)
+
+        def f32(a) -> Ext:
+            return Ext(0x17, np.ascontiguousarray(a, dtype="<f4").tobytes())  # Float32Array
+
+        return [
+            {
+                "path": f"/meshcat/{self.node}/visuals/{name}",
+                "clip": {
+                    "fps": 1.0,  # times in seconds
+                    "name": "default",
+                    "tracks": [
+                        {"name": ".position", "type": "vector3", "times": f32(times),
+                         "values": f32(p[:, g])},
+                        {"name": ".quaternion", "type": "quaternion", "times": f32(times),
+                         "values": f32(xyzw[:, g])},
+                    ],
+                },
+            }
+            for g, name in enumerate(self.geometry_names)
+        ]  # fmt: skip
+
+
+class Clips:
+    """The argument of ``meshcat.Visualizer.set_animation``: clips already lowered."""
+
+    def __init__(self, clips: Sequence[dict] = ()):
+        self.clips = list(clips)
+
+    def lower(self) -> list[dict]:
+        """The clips, as meshcat's ``Animation.lower`` gives them."""
+        return self.clips
 
 
 def draw_scene(page: Page, scene: Scene, node: str = "scene", color: int = 0x8C9BAA) -> list[str]:

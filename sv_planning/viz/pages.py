@@ -11,6 +11,7 @@ from ..robots.robot import Robot
 from ..sweep import SweptVolumeLabeler
 from .drawing import (
     MESH_DETAIL,
+    Clips,
     RobotDrawing,
     draw_cells,
     draw_scene,
@@ -150,7 +151,7 @@ def path_page(
     resolution: float = 0.025,
     steps: int = 100,
     duration: float = 5.0,
-    fps: int = 30,
+    fps: int = 15,
     title: str | None = None,
     detail: float = MESH_DETAIL,
 ) -> Page:
@@ -171,7 +172,8 @@ def path_page(
         resolution: Δ of the swept volumes in metres.
         steps: N, the labeler's interpolation steps per segment.
         duration: seconds each path's animation takes.
-        fps: keyframes per second of the animation.
+        fps: keyframes per second of the animation, besides one at each waypoint; the
+            viewer interpolates each geometry's placement between them.
         title: the page's title (default: robot, scene, each path's swept volume).
         detail: the robot's mesh vertices closer than this (metres) are merged.
 
@@ -179,8 +181,6 @@ def path_page(
         ConfigurationError: waypoints of the wrong shape or out of bounds.
         VizError: no paths, a name that is empty, a bad duration or fps, meshcat missing.
     """
-    import meshcat.animation
-
     if not isinstance(robot, Robot):
         raise VizError(f"robot must be a Robot (see load_robot), got {robot!r}")
     if not isinstance(scene, Scene):
@@ -230,7 +230,7 @@ def path_page(
     legend.append("play, pause, scrub: Animations ▸ default; swept volumes: Scene ▸ meshcat")
     page = Page(title, legend)
     obstacles = draw_scene(page, scene) if len(scene) else []
-    animation = meshcat.animation.Animation(default_framerate=fps)
+    animation = Clips()
     boxes = [scene_box(scene)] if len(scene) else []
     info = {"obstacles": obstacles, "paths": {}}
     for k, (name, q) in enumerate(waypoints.items()):
@@ -239,7 +239,7 @@ def path_page(
         drawing = RobotDrawing(page, robot, f"{node}/robot", color=_lighter(colour), detail=detail)
         configurations, s = _frames(q, int(round(duration * fps)) + 1)
         drawing.pose(configurations[0])
-        drawing.animate(animation, configurations, s * duration * fps)
+        animation.clips += drawing.clips(configurations, s * duration)
         faces = 0
         if swept_volumes:
             faces = draw_cells(page, cells[name], float(resolution), f"{node}/swept_volume", colour)

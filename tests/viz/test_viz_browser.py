@@ -90,3 +90,13 @@ def test_a_missing_page_file_is_refused(tmp_path):
     with pytest.raises(VizError, match="not a file"):
         save_png(tmp_path / "none.html", tmp_path / "x.png")
     assert not os.path.exists(tmp_path / "x.png")
+
+
+@needs_chromium
+def test_the_robot_moves_along_its_path(lshape, tmp_path):
+    far = np.array([0.6, 0.4, 0.3, 2.5, 0.0, 0.0])
+    page = path_page(lshape, Scene(()), {"a": np.stack([Q1, far])}, swept_volumes=False)
+    html = save_html(page, tmp_path / "plan.html")
+    early = pixels(save_png(html, tmp_path / "early.png", SIZE, wait_ms=100))
+    later = pixels(save_png(html, tmp_path / "later.png", SIZE, wait_ms=2500))
+    assert changed(early, later) > 0.005  # the animation plays when the page opens

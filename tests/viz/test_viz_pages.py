@@ -3,6 +3,7 @@
 import numpy as np
 import pinocchio as pin
 import pytest
+from scipy.spatial.transform import Rotation
 from viz_helpers import ParsedPage, read_page
 
 import sv_planning.viz as viz
@@ -180,17 +181,24 @@ def test_path_page_has_the_obstacles_two_animated_robots_and_their_volumes(lshap
     assert set(clips) == {
         f"/meshcat/{n}/robot/visuals/{g}" for n in ("SV′", "Euclidean") for g in ("bar0", "bar1")
     }
-    # each robot runs its path in `duration` seconds: keyframes 0..duration*fps at 10 fps
+    # each robot runs its path in `duration` seconds, from its start to its goal
     for path, clip in clips.items():
-        assert clip["fps"] == 10
-        (position,) = [t for t in clip["tracks"] if t["name"] == ".position"]
-        times = [k["time"] for k in position["keys"]]
-        assert times[0] == 0 and times[-1] == pytest.approx(20) and times == sorted(times)
-        q_end = a[-1] if "SV′" in path else b[-1]
+        tracks = {t["name"]: t for t in clip["tracks"]}
+        assert set(tracks) == {".position", ".quaternion"}
+        times = np.frombuffer(tracks[".position"]["times"].data, dtype="<f4")
+        assert times[0] == 0 and times[-1] == pytest.approx(2.0) and (np.diff(times) > 0).all()
+        assert len(times) >= 2 * 10  # fps keyframes a second
+        position = np.frombuffer(tracks[".position"]["values"].data, dtype="<f4").reshape(-1, 3)
+        quaternion = np.frombuffer(tracks[".quaternion"]["values"].data, dtype="<f4")
+        quaternion = quaternion.reshape(-1, 4)
+        assert len(position) == len(quaternion) == len(times)
+        q = a if "SV′" in path else b
         g = lshape.geometry_names().index(path.rsplit("/", 1)[1])
-        np.testing.assert_allclose(
-            position["keys"][-1]["value"], lshape.geometry_placements(q_end[None])[0, g, :, 3]
-        )
+        for k, config in ((0, q[0]), (-1, q[-1])):
+            place = lshape.geometry_placements(config[None])[0, g]
+            np.testing.assert_allclose(position[k], place[:, 3], atol=1e-6)
+            rotation = Rotation.from_quat(quaternion[k]).as_matrix()  # x, y, z, w as three.js
+            np.testing.assert_allclose(rotation, place[:, :3], atol=1e-5)
     assert "SV′" in page.title and "Euclidean" in page.title and "test shelf" in page.title
 
 
