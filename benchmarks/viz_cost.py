@@ -1,6 +1,6 @@
 """What a page costs: seconds to build and write it, and its size, for each robot.
 
-    python benchmarks/viz_cost.py [--robots lshape,iiwa14,panda] [--repeats 3] [--json]
+    python benchmarks/viz_cost.py [--robots lshape,iiwa14,panda] [--repeats 3] [--quiet] [--json]
 
 Two pages per robot, as ``sv-planning sweep --html`` and ``plan --html --compare`` write
 them:
@@ -27,6 +27,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 import sv_planning as sv
 from sv_planning.benchmarking import machine
@@ -136,10 +137,14 @@ def main(argv=None):
     parser.add_argument("--robots", default="lshape,iiwa14,panda")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     rng = np.random.default_rng(args.seed)
-    rows = [row for name in args.robots.split(",") for row in measure(name, args.repeats, rng)]
+    names = args.robots.split(",")
+    rows = []
+    for name in tqdm(names, desc="viz_cost", unit="robot", disable=args.quiet):
+        rows += measure(name, args.repeats, rng)
     print(f"machine: {machine()}")
     print(
         f"{'robot':8} {'page':6} {'cubes':>7} {'faces':>7} {'waypts':>6} {'label s':>8} "

@@ -295,3 +295,40 @@ def test_page_keeps_the_latest_command_per_path():
     objects = parsed.objects()
     assert set(objects) == {"/meshcat/a"}
     assert objects["/meshcat/a"]["geometries"][0]["type"] == "SphereGeometry"
+
+
+URDF = """<?xml version="1.0"?>
+<robot name="stick">
+  <link name="base"/>
+  <link name="arm">
+    {visual}
+    <collision><geometry><box size="0.1 0.1 0.5"/></geometry></collision>
+  </link>
+  <joint name="j" type="revolute">
+    <parent link="base"/><child link="arm"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/>
+  </joint>
+</robot>
+"""
+
+
+def test_a_urdf_without_visuals_is_drawn_with_its_collision_geometry(tmp_path):
+    from sv_planning import load_robot
+
+    (tmp_path / "stick.urdf").write_text(URDF.format(visual=""))
+    robot = load_robot(tmp_path / "stick.urdf")
+    geometry, kind = visual_model(robot)
+    assert kind == "collision" and geometry is robot.collision_model
+    page = written(sweep_page(robot, [0.0], [1.0], resolution=0.05, between=0), tmp_path)
+    assert any(p.startswith("/meshcat/start/visuals/") for p in page.objects())
+
+
+def test_a_urdf_whose_visual_mesh_is_missing_warns_and_draws_collisions(tmp_path):
+    from sv_planning import load_robot
+
+    visual = '<visual><geometry><mesh filename="missing.stl"/></geometry></visual>'
+    (tmp_path / "stick.urdf").write_text(URDF.format(visual=visual))
+    robot = load_robot(tmp_path / "stick.urdf")
+    with pytest.warns(UserWarning, match="collision geometry"):
+        _, kind = visual_model(robot)
+    assert kind == "collision"
