@@ -166,7 +166,7 @@ class RobotDrawing:
         self._viz = _visualizer(robot.model, geometry, detail)
         self._viz.initViewer(viewer=page.viewer)
         with warnings.catch_warnings():
-            warnings.simplefilter("error")  # a geometry meshcat cannot draw is an error here
+            warnings.simplefilter("error", UserWarning)  # a geometry meshcat cannot draw
             try:
                 self._viz.loadViewerModel(rootNodeName=node, visual_color=_rgba(color, opacity))
             except UserWarning as exc:

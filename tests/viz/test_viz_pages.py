@@ -332,3 +332,16 @@ def test_a_urdf_whose_visual_mesh_is_missing_warns_and_draws_collisions(tmp_path
     with pytest.warns(UserWarning, match="collision geometry"):
         _, kind = visual_model(robot)
     assert kind == "collision"
+
+
+def test_a_geometry_meshcat_cannot_draw_is_an_error(lshape):
+    import coal
+
+    from sv_planning.robots import Robot
+
+    geometry = lshape.collision_model.copy()
+    triangle = coal.TriangleP(np.zeros(3), np.array([0.1, 0, 0]), np.array([0, 0.1, 0]))
+    geometry.addGeometryObject(pin.GeometryObject("odd", 6, 0, pin.SE3.Identity(), triangle))
+    robot = Robot("odd", lshape.model, geometry, lshape.joint_names, lshape.lower, lshape.upper)
+    with pytest.raises(VizError, match="cannot draw"):
+        viz.RobotDrawing(Page("t"), robot, "start")
