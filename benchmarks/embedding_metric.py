@@ -15,8 +15,9 @@ states (n in ``--sizes``), queried from a new random state each time through
 included, φ of the nodes cached beforehand) and for Euclidean distance over the same states;
 the median of many calls, µs, their ratio, and the growth exponent between the two largest
 sizes (time ∝ n^k). "add + query" is a planner's step: one node added since the last query
-(its φ is computed in the same call as the query state's). "planner query" is that step
-with the ``argmin`` a tree planner takes. ``phi per node`` is the cost of filling the cache.
+(its φ is computed in the same call as the query state's; the tree's append itself, the same
+for every metric, is not timed). "planner query" is that step with the ``argmin`` a tree
+planner takes. ``phi per node`` is the cost of filling the cache.
 
 Last, the prefilter: PrefilterDistance(fast, embedding=embed) at each width of
 ``--widths`` on the held-out recall groups (the embedding picks ``width`` candidates, the
@@ -136,17 +137,25 @@ def _cost_at(model, n: int, calls: int, rng: np.random.Generator) -> dict:
             lambda i: int(np.argmin(eu.node_distances(queries[i], tree))), calls
         ),
     }
-    # a planner's step: add a node, then query (its φ and the query's in one call)
+    # a planner's step: a node was added (the tree's append is not timed, the same for every
+    # metric), then the query: the new node's φ and the query state's in one call
     grow = EmbeddingDistance(model)
     grow.node_distances(queries[0], tree)
 
-    def add_query(i):
-        tree.add(states[n + i])
-        return grow.node_distances(queries[i], tree)
+    def timed(fn, first: int, count: int) -> float:
+        times = np.empty(count)
+        for i in range(count):
+            tree.add(states[n + first + i])
+            t = time.perf_counter()
+            fn(queries[first + i])
+            times[i] = time.perf_counter() - t
+        return float(np.median(times) * 1e6)
 
     half = calls // 2
-    row["add + query"] = _median_us(add_query, half)
-    row["planner query"] = _median_us(lambda i: int(np.argmin(add_query(i + half))), calls - half)
+    row["add + query"] = timed(lambda q: grow.node_distances(q, tree), 0, half)
+    row["planner query"] = timed(
+        lambda q: int(np.argmin(grow.node_distances(q, tree))), half, calls - half
+    )
     row["phi per node"] = fill
     row["ratio"] = row["embedding"] / row["euclidean"]
     return row
