@@ -16,8 +16,9 @@ included, φ of the nodes cached beforehand) and for Euclidean distance over the
 the median of many calls, µs, their ratio, and the growth exponent between the two largest
 sizes (time ∝ n^k). "add + query" is a planner's step: one node added since the last query
 (its φ is computed in the same call as the query state's; the tree's append itself, the same
-for every metric, is not timed). "planner query" is that step with the ``argmin`` a tree
-planner takes. ``phi per node`` is the cost of filling the cache.
+for every metric, is not timed, and the tree is cut back to n states after each step).
+"planner query" is that step with the ``argmin`` a tree planner takes. ``phi per node`` is
+the cost of filling the cache.
 
 Last, the prefilter: PrefilterDistance(fast, embedding=embed) at each width of
 ``--widths`` on the held-out recall groups (the embedding picks ``width`` candidates, the
@@ -149,6 +150,8 @@ def _cost_at(model, n: int, calls: int, rng: np.random.Generator) -> dict:
             t = time.perf_counter()
             fn(queries[first + i])
             times[i] = time.perf_counter() - t
+            tree.n = n  # cut back, so that every step runs at n states
+            grow.cache(tree).n = n
         return float(np.median(times) * 1e6)
 
     half = calls // 2
