@@ -1,6 +1,6 @@
 """The README's "What SV′ buys" table, from the databases of docs/results.md's sets.
 
-    python benchmarks/goal_summary.py [--bench bench] [--plot PNG] [--json]
+    python benchmarks/goal_summary.py [--bench bench] [--metrics M,...] [--plot PNG] [--json]
 
 Runs nothing: each row of :data:`ROWS` names a planner, a metric, a motion validator and,
 per robot, the benchmark sets (``BENCH/comparison-SET/ROBOT/ROBOT.db``, written by the
@@ -11,7 +11,8 @@ bootstrap interval), as ``planning_comparison.py`` computes them; ✓ where SV�
 least as many runs with a ratio below 1, the goal of the planning benchmark. Databases that
 differ in validator, range, network or time limit are refused, as that script refuses to
 pool them. ``--plot`` draws the table as a PNG (a cell's colour: the checks ratio);
-``--json`` prints every cell as one JSON object on the last line. It runs no planner, so
+``--json`` prints every cell as one JSON object on the last line; ``--metrics embedding``
+prints only the rows of those metrics (so only their sets need to be there). It runs no planner, so
 it has no ``--quick``.
 """
 
@@ -67,10 +68,21 @@ ROWS = [
      {"lshape": ["n", "np", "n2"]}),
     ("Lazy PRM, heaviest edge first, narrow passage", "LazyPRMheaviest", "prefilter",
      "workspace", {"lshape": ["xn", "xnp", "xn2"]}),
+    ("Lazy PRM, heaviest edge first", "LazyPRMheaviest", "embedding", "OMPL's",
+     {"lshape": ["ye-ompl"], "iiwa14": ["ye-ompl"], "panda": ["ye-ompl"]}),
+    ("Lazy PRM, heaviest edge first", "LazyPRMheaviest", "embedding", "workspace",
+     {"lshape": ["xe-prm"], "iiwa14": ["xe-prm"], "panda": ["xe-prm"]}),
+    ("RRT", "RRT", "embedding", "OMPL's",
+     {"lshape": ["ye-ompl"], "iiwa14": ["ye-ompl"], "panda": ["ye-ompl"]}),
     ("RRT", "RRT", "embedding", "workspace",
      {"iiwa14": ["xe-rrt"], "panda": ["xe-rrt"]}),
+    ("RRT-Connect backing off", "RRTConnectBackoff", "embedding", "OMPL's",
+     {"lshape": ["ye-ompl"], "iiwa14": ["ye-ompl"], "panda": ["ye-ompl"]}),
     ("RRT-Connect backing off", "RRTConnectBackoff", "embedding", "workspace",
      {"iiwa14": ["xe-rrtconnectbackoff"], "panda": ["xe-rrtconnectbackoff"]}),
+    ("Lazy PRM, heaviest edge first, narrow passage", "LazyPRMheaviest", "embedding",
+     "workspace", {"lshape": ["xe-narrow"]}),
+    ("RRT, narrow passage", "RRT", "embedding", "workspace", {"lshape": ["xe-narrow"]}),
 ]  # fmt: skip
 
 METRIC_NAMES = {"sv": "SV′", "prefilter": "SV′ prefiltered", "embedding": "SV′ embedding"}
@@ -172,11 +184,15 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--bench", default="bench", help="folder holding the comparison-SET folders")
     p.add_argument("--plot", default=None, metavar="PNG", help="draw the table to this file")
+    p.add_argument("--metrics", default=None, help="only the rows of these metrics (comma list)")
     p.add_argument("--json", action="store_true")
     args = p.parse_args()
     bench = Path(args.bench)
     table = []
+    keep = set(args.metrics.split(",")) if args.metrics else None
     for label, planner, metric, validator, sets in ROWS:
+        if keep is not None and metric not in keep:
+            continue
         cells = {
             robot: cell(_problems(bench, robot, names), planner, metric)
             for robot, names in sets.items()

@@ -107,3 +107,21 @@ def test_main_prints_the_table_plot_and_json(tmp_path, capsys, monkeypatch):
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     (row,) = json.loads(lines[-1])
     assert all(c["goal"] for c in row["cells"].values())
+
+
+def test_metrics_picks_rows_whose_sets_alone_need_be_there(tmp_path, capsys, monkeypatch):
+    runs = [("p0", "RRT[embedding]", True, 30, 1.0), ("p0", "RRT[euclidean]", True, 100, 1.0)]
+    write_db(tmp_path / "comparison-e" / "panda" / "panda.db", runs)
+    monkeypatch.setattr(goal, "ROWS", [
+        ("RRT", "RRT", "sv", "OMPL's", {"panda": ["absent"]}),
+        ("RRT", "RRT", "embedding", "OMPL's", {"panda": ["e"]}),
+    ])  # fmt: skip
+    argv = ["goal_summary.py", "--bench", str(tmp_path), "--metrics", "embedding"]
+    monkeypatch.setattr(sys, "argv", argv)
+    goal.main()
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 3 and lines[2].startswith("| RRT; SV′ embedding | OMPL's |")
+    assert "1 / 1 of 1, 0.30× ✓" in lines[2]
+    monkeypatch.setattr(sys, "argv", argv[:3])  # every row: the sv row's set is missing
+    with pytest.raises(SystemExit, match="comparison-absent"):
+        goal.main()
