@@ -1,0 +1,300 @@
+"""Mutation testing of five core modules: how many wrong programs the tests catch.
+
+For each module, mutmut (https://pypi.org/project/mutmut/, 3.10) writes small changes
+("mutants") into a copy of the code: ``<`` for ``<=``, ``+`` for ``-``, a number off by one,
+an argument dropped, a string changed. A mutant is *killed* when a test fails on it and
+*survives* when all pass. Each module runs only the test files mapped to it below, and of
+those only the tests that call the mutated function (mutmut records which test calls which
+function in a first run); every mutant has a CPU-time limit of
+``(its tests' time + --timeout-constant) x --timeout-multiplier x 2`` seconds.
+
+Not part of the test suite or CI: a run of all five modules takes tens of minutes. Needs
+mutmut in the virtual environment and the C kernels built in place (``./run.sh test`` does
+that)::
+
+    .venv/bin/pip install mutmut==3.10.0
+    .venv/bin/python benchmarks/mutation.py                      # all five modules
+    .venv/bin/python benchmarks/mutation.py --modules metric,metrics --json
+    .venv/bin/python benchmarks/mutation.py --rev d23a92c          # the tests of a commit
+
+Each module is tested in its own copy of the tree (``--workdir``, a temporary folder by
+default), so the checkout is never changed. ``--rev`` copies the tree of that commit instead
+of the working tree (the C kernels still come from the working tree), which measures the
+tests of an earlier commit. ``--survivors FILE`` writes the diff of every mutant that no test
+killed. docs/testing.md lists the survivors of the current tests and why each is equivalent.
+
+Columns: ``total`` mutants; ``killed`` by a failing test; ``survived`` with every test
+passing; ``no tests`` mutants of functions that no mapped test calls (survivors too);
+``timeout`` over the CPU-time limit (a hang the mutant caused: detected, counted apart);
+``skipped`` anything else mutmut reports (suspicious, segfault, not checked). ``score`` is
+killed / total.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from collections import Counter
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: Each module and the test files that exercise it (found by grepping tests/ for its names).
+MODULES: dict[str, tuple[str, tuple[str, ...]]] = {
+    "labeler": (
+        "sv_planning/sweep/labeler.py",
+        (
+            "tests/sweep/test_labeler_errors.py",
+            "tests/sweep/test_exact_occupancy.py",
+            "tests/sweep/test_properties.py",
+            "tests/sweep/test_convergence.py",
+            "tests/sweep/test_labeler.py",
+            "tests/test_torch_labeler.py",
+        ),
+    ),
+    "metric": (
+        "sv_planning/planning/metric.py",
+        (
+            "tests/planning/test_metrics.py",
+            "tests/planning/test_public_helpers.py",
+            "tests/planning/test_objective.py",
+        ),
+    ),
+    "motion": (
+        "sv_planning/planning/motion.py",
+        ("tests/planning/test_motion.py",),
+    ),
+    "metrics": (
+        "sv_planning/learn/metrics.py",
+        ("tests/learn/test_model.py", "tests/learn/test_accuracy_metrics.py"),
+    ),
+    "checkpoint": (
+        "sv_planning/learn/checkpoint.py",
+        (
+            "tests/learn/test_model.py",
+            "tests/learn/test_checkpoint.py",
+            "tests/robots/test_robot_spec.py",
+            "tests/planning/test_metrics.py",
+        ),
+    ),
+}
+
+#: What of the tree the tests read besides sv_planning/ and tests/ (mutmut copies those).
+ALSO_COPY = ("models/", "examples/", "benchmarks/", "scripts/", "docs/", "README.md", "setup.py")
+
+STATUSES = ("killed", "survived", "no tests", "timeout", "skipped")
+
+
+def _status(exit_code) -> str:
+    from mutmut.stats import status_by_exit_code
+
+    status = status_by_exit_code[exit_code]
+    return status if status in STATUSES else "skipped"
+
+
+def _copy_tree(dest: Path, rev: str | None) -> None:
+    """The project's files (of the working tree, or of ``rev``) and the built kernels."""
+    if rev is None:
+        names = subprocess.run(
+            ["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
+            cwd=ROOT,
+            check=True,
+            capture_output=True,
+        ).stdout.split(b"\0")
+        for name in filter(None, names):
+            src = ROOT / os.fsdecode(name)
+            if src.is_file():
+                (dest / os.fsdecode(name)).parent.mkdir(parents=True, exist_ok=True)
+                shutil.copy2(src, dest / os.fsdecode(name))
+    else:
+        archive = subprocess.run(
+            ["git", "archive", "--format=tar", rev], cwd=ROOT, check=True, capture_output=True
+        ).stdout
+        subprocess.run(["tar", "xf", "-"], cwd=dest, input=archive, check=True)
+    kernels = sorted(ROOT.glob("sv_planning/**/*.so"))
+    if not kernels:
+        sys.exit("mutation.py: no built C kernels in sv_planning/; run ./run.sh test first")
+    for so in kernels:
+        shutil.copy2(so, dest / so.relative_to(ROOT))
+
+
+def _write_config(dest: Path, module: str, tests: list[str], args) -> None:
+    lines = [
+        "[mutmut]",
+        "source_paths = sv_planning/",
+        f"only_mutate = {module}",
+        "pytest_add_cli_args_test_selection =",
+        *(f"    {t}" for t in tests),
+        "pytest_add_cli_args =",
+        "    -p",
+        "    no:cacheprovider",
+        "also_copy =",
+        *(f"    {p}" for p in ALSO_COPY if (dest / p).exists()),
+        f"timeout_multiplier = {args.timeout_multiplier}",
+        f"timeout_constant = {args.timeout_constant}",
+        "use_git_change_detection = false",
+    ]
+    (dest / "setup.cfg").write_text("\n".join(lines) + "\n")
+
+
+def _diffs(dest: Path, module: str, names: list[str]) -> dict[str, str]:
+    from mutmut.configuration import reset_config
+    from mutmut.mutation.diff_apply import get_diff_for_mutant
+
+    here = os.getcwd()
+    os.chdir(dest)
+    try:
+        reset_config()
+        return {n: get_diff_for_mutant(n, path=module) for n in names}
+    finally:
+        reset_config()
+        os.chdir(here)
+
+
+def run_module(name: str, workdir: Path, args) -> dict:
+    """Mutate one module in a fresh copy of the tree; its counts, and its survivors' diffs."""
+    module, mapped = MODULES[name]
+    dest = workdir / name
+    if dest.exists():
+        shutil.rmtree(dest)
+    dest.mkdir(parents=True)
+    _copy_tree(dest, args.rev)
+    tests = [t for t in mapped if (dest / t).is_file()]
+    if not tests:
+        sys.exit(f"mutation.py: none of the test files of {name} exist: {mapped}")
+    _write_config(dest, module, tests, args)
+    env = {
+        **os.environ,
+        "OMP_NUM_THREADS": "1",
+        "MKL_NUM_THREADS": "1",
+        "OPENBLAS_NUM_THREADS": "1",
+        "PYTHONHASHSEED": "0",
+    }
+    cmd = [sys.executable, "-m", "mutmut", "run", "--max-children", str(args.max_children)]
+    start = time.perf_counter()
+    with open(dest / "mutmut.log", "w") as log:
+        proc = subprocess.Popen(
+            cmd, cwd=dest, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT
+        )
+        for chunk in iter(lambda: proc.stdout.read1(4096), b""):
+            log.write(chunk.decode(errors="replace"))
+            if not args.quiet:
+                sys.stderr.write(chunk.decode(errors="replace"))
+                sys.stderr.flush()
+        proc.wait()
+    seconds = time.perf_counter() - start
+    meta_file = dest / "mutants" / (module + ".meta")
+    if proc.returncode != 0 or not meta_file.is_file():
+        sys.exit(
+            f"mutation.py: mutmut failed on {module} (exit {proc.returncode}); "
+            f"see {dest / 'mutmut.log'}"
+        )
+    exit_codes = json.loads(meta_file.read_text())["exit_code_by_key"]
+    status = {k: _status(v) for k, v in exit_codes.items()}
+    counts = Counter(status.values())
+    total = len(status)
+    not_killed = sorted(k for k, s in status.items() if s in ("survived", "no tests"))
+    return {
+        "module": module,
+        "tests": tests,
+        "total": total,
+        **{s.replace(" ", "_"): counts.get(s, 0) for s in STATUSES},
+        "score": counts.get("killed", 0) / total if total else float("nan"),
+        "seconds": round(seconds, 1),
+        "survivors": {k: status[k] for k in not_killed},
+        "diffs": _diffs(dest, module, not_killed) if args.survivors else {},
+    }
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--modules",
+        default=",".join(MODULES),
+        help=f"comma-separated, of {', '.join(MODULES)} (default: all)",
+    )
+    parser.add_argument(
+        "--rev", default=None, help="test the tree of this git revision instead of the working tree"
+    )
+    parser.add_argument(
+        "--workdir",
+        type=Path,
+        default=None,
+        help="where the copies go (default: a temporary folder, removed)",
+    )
+    parser.add_argument("--max-children", type=int, default=2, help="mutants run at once")
+    parser.add_argument("--timeout-multiplier", type=float, default=5.0)
+    parser.add_argument("--timeout-constant", type=float, default=5.0)
+    parser.add_argument(
+        "--survivors",
+        type=Path,
+        default=None,
+        help="write the diff of every surviving mutant to this file",
+    )
+    parser.add_argument("--quiet", action="store_true", help="no mutmut progress output")
+    parser.add_argument("--json", action="store_true", help="a JSON object as the last line")
+    args = parser.parse_args(argv)
+    names = [m.strip() for m in args.modules.split(",") if m.strip()]
+    bad = [m for m in names if m not in MODULES]
+    if bad or not names:
+        parser.error(f"--modules: unknown {bad or names}; expected some of {', '.join(MODULES)}")
+    try:
+        import mutmut  # noqa: F401
+    except ImportError:
+        sys.exit("mutation.py: mutmut is not installed; .venv/bin/pip install mutmut==3.10.0")
+
+    tmp = None
+    workdir = args.workdir
+    if workdir is None:
+        tmp = tempfile.TemporaryDirectory(prefix="sv-mutation-")
+        workdir = Path(tmp.name)
+    workdir = workdir.resolve()
+    try:
+        results = [run_module(name, workdir, args) for name in names]
+    finally:
+        if tmp is not None:
+            tmp.cleanup()
+
+    print()
+    head = (
+        f"{'module':34s} {'total':>6s} {'killed':>6s} {'surv.':>6s} {'no tests':>8s} "
+        f"{'timeout':>7s} {'skipped':>7s} {'score':>6s} {'time':>7s}"
+    )
+    print(head)
+    print("-" * len(head))
+    for r in results:
+        print(
+            f"{r['module']:34s} {r['total']:6d} {r['killed']:6d} {r['survived']:6d} "
+            f"{r['no_tests']:8d} {r['timeout']:7d} {r['skipped']:7d} {r['score']:6.1%} "
+            f"{r['seconds']:6.0f}s"
+        )
+    for r in results:
+        if r["survivors"]:
+            print(f"\n{r['module']}: {len(r['survivors'])} not killed")
+            for k, s in r["survivors"].items():
+                print(f"  {k.rpartition('.')[2]}  ({s})")
+    if args.survivors:
+        with open(args.survivors, "w") as f:
+            for r in results:
+                for k, diff in r["diffs"].items():
+                    f.write(f"# {k}: {r['survivors'][k]}\n{diff}\n\n")
+    if args.json:
+        out = {
+            "rev": args.rev,
+            "modules": {
+                r["module"]: {k: v for k, v in r.items() if k not in ("module", "diffs")}
+                for r in results
+            },
+        }
+        print(json.dumps(out))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

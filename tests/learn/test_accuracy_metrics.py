@@ -1,0 +1,73 @@
+"""The accuracy measures of sv_planning.learn.metrics against values worked out by hand."""
+
+import math
+
+import numpy as np
+import pytest
+
+from sv_planning.learn.metrics import euclidean, neighbour_recall, regression_metrics
+
+
+def test_regression_metrics_by_hand():
+    sv = [1.0, 2.0, 3.0, 4.0]
+    pred = [1.5, 2.0, 2.0, 5.0]  # errors 0.5, 0, -1, 1
+    m = regression_metrics(sv, pred)
+    assert set(m) == {"rows", "mae", "mre", "r2", "spearman"}
+    assert m["rows"] == 4 and isinstance(m["rows"], int)
+    assert m["mae"] == pytest.approx(2.5 / 4, rel=1e-12)
+    assert m["mre"] == pytest.approx((0.5 / 1 + 0 + 1 / 3 + 1 / 4) / 4, rel=1e-12)
+    # residual sum of squares 2.25 against a total of 5 about the mean 2.5
+    assert m["r2"] == pytest.approx(1 - 2.25 / 5, rel=1e-12)
+    # Pearson correlation of the ranks (1, 2, 3, 4) and (1, 2.5, 2.5, 4): 4.5 / sqrt(5 * 4.5)
+    assert m["spearman"] == pytest.approx(math.sqrt(0.9), rel=1e-12)
+    assert all(type(v) in (int, float) for v in m.values())
+
+
+def test_regression_metrics_of_a_perfect_and_a_reversed_prediction():
+    sv = np.array([0.1, 0.4, 0.2, 0.8])
+    perfect = regression_metrics(sv, sv)
+    assert (perfect["mae"], perfect["mre"], perfect["r2"]) == (0.0, 0.0, 1.0)
+    assert perfect["spearman"] == pytest.approx(1.0)
+    reversed_ = regression_metrics(sv, 1.0 - sv)
+    assert reversed_["spearman"] == pytest.approx(-1.0)
+    # the error is relative to the true value, not to the prediction
+    assert regression_metrics([2.0], [3.0])["mre"] == pytest.approx(0.5)
+    assert regression_metrics([2.0, 2.0], [1.0, 3.0])["mae"] == pytest.approx(1.0)
+
+
+def test_r2_of_constant_labels_is_nan():
+    m = regression_metrics([0.5, 0.5, 0.5], [0.4, 0.5, 0.7])
+    assert math.isnan(m["r2"])
+    assert m["mae"] == pytest.approx(0.1)
+    # a total sum of squares below one still gives a number
+    small = regression_metrics([0.1, 0.2, 0.3], [0.1, 0.2, 0.4])
+    assert small["r2"] == pytest.approx(1 - 0.01 / 0.02)
+
+
+def test_neighbour_recall_counts_shared_neighbours_per_group():
+    sv = np.arange(40.0)
+    score = sv.copy()
+    score[[0, 19]] = score[[19, 0]]  # group 0: its nearest candidate ranked last
+    # group 0 finds 9 of its 10 nearest, group 1 all 10
+    assert neighbour_recall(sv, score, 20) == pytest.approx((9 + 10) / 20)
+    assert neighbour_recall(sv, score, 20, k=5) == pytest.approx((4 + 5) / 10)
+    assert neighbour_recall(sv, score, 40) == pytest.approx(9 / 10)  # one group of 40
+    assert neighbour_recall(sv, score, 20, k=20) == 1.0  # the whole group
+    assert neighbour_recall(sv, sv, 20) == 1.0
+    assert neighbour_recall(sv, -sv, 20) == 0.0
+    assert isinstance(neighbour_recall(sv, sv, 20), float)
+
+
+def test_neighbour_recall_breaks_ties_by_position():
+    # all candidates equally far: the first k are the true ones, as a stable sort keeps them
+    sv = np.zeros(40)
+    assert neighbour_recall(sv, np.arange(40.0), 40) == 1.0
+    assert neighbour_recall(sv, -np.arange(40.0), 40) == 0.0
+
+
+def test_euclidean_distance():
+    assert euclidean(np.zeros(2), np.array([3.0, 4.0])) == pytest.approx(5.0)
+    q1 = np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]])
+    q2 = np.array([[1.0, 2.0, 2.0], [1.0, 1.0, 0.0]])
+    np.testing.assert_allclose(euclidean(q1, q2), [3.0, 1.0])
+    assert euclidean([1.0, 2.0], [1.0, 2.0]) == 0.0

@@ -1,0 +1,304 @@
+"""Checkpoint files, SVModel's attributes and loading checks, against what was written."""
+
+import json
+import warnings
+
+import numpy as np
+import pytest
+import torch
+from safetensors.torch import load_file, save_file
+
+from sv_planning.learn import SVModel, load_pretrained, save_checkpoint
+from sv_planning.learn.checkpoint import (
+    FORMAT,
+    MODELS_DIR,
+    CheckpointError,
+    load_checkpoint,
+    load_weights,
+    read_checkpoint_meta,
+    save_metrics,
+    write_checkpoint,
+)
+from sv_planning.learn.model import Architecture, Normalization, SVNet
+from sv_planning.robots import load_robot
+
+
+def _net(dof=6, hidden=(16, 8)):
+    torch.manual_seed(0)
+    return SVNet(
+        Architecture(dof=dof, hidden=hidden),
+        Normalization(-np.ones(dof), 2 * np.ones(dof), -1.5, 0.5),
+    )
+
+
+def _record(robot, **changes):
+    record = {"name": robot.name, "dof": robot.dof, "lower": robot.lower.tolist(),
+              "upper": robot.upper.tolist(), "joint_names": list(robot.joint_names)}  # fmt: skip
+    return {**record, **changes}
+
+
+@pytest.fixture
+def saved(tmp_path, lshape):
+    net = _net()
+    path = save_checkpoint(
+        tmp_path / "ck", net, _record(lshape), {"resolution": 0.05, "steps": 10},
+        dataset={"rows": 7}, training={"epochs": 3}, metrics={"mre": 0.25},
+    )  # fmt: skip
+    return path, net
+
+
+def test_save_writes_safetensors_and_json_and_nothing_else(saved, lshape):
+    path, net = saved
+    assert sorted(p.name for p in path.iterdir()) == ["checkpoint.json", "model.safetensors"]
+    meta = json.loads((path / "checkpoint.json").read_text())
+    assert meta["format"] == FORMAT == "sv-planning-checkpoint/1"
+    assert meta["robot"] == _record(lshape)
+    assert meta["architecture"] == net.arch.to_dict()
+    assert meta["normalization"] == net.norm.to_dict()
+    assert meta["label"] == {"resolution": 0.05, "steps": 10}
+    assert (meta["dataset"], meta["training"], meta["metrics"]) == (
+        {"rows": 7},
+        {"epochs": 3},
+        {"mre": 0.25},
+    )
+    weights = load_file(path / "model.safetensors")
+    assert set(weights) == set(net.state_dict())
+    for k, v in net.state_dict().items():
+        assert torch.equal(weights[k], v)
+
+
+def test_optional_sections_default_to_empty(tmp_path, lshape):
+    path = save_checkpoint(tmp_path / "ck", _net(), _record(lshape), {"steps": 10})
+    meta = json.loads((path / "checkpoint.json").read_text())
+    assert (meta["dataset"], meta["training"], meta["metrics"]) == ({}, {}, {})
+    model = SVModel.load(path)
+    assert model.metrics == {}
+
+
+def test_rewriting_replaces_both_files(saved, lshape):
+    path, _ = saved
+    other = _net(hidden=(4,))
+    write_checkpoint(path, other, {"format": FORMAT, "x": 1})
+    assert json.loads((path / "checkpoint.json").read_text()) == {"format": FORMAT, "x": 1}
+    assert set(load_file(path / "model.safetensors")) == set(other.state_dict())
+    assert sorted(p.name for p in path.iterdir()) == ["checkpoint.json", "model.safetensors"]
+
+
+def test_save_metrics_replaces_only_the_metrics(saved):
+    path, _ = saved
+    before = json.loads((path / "checkpoint.json").read_text())
+    save_metrics(path, {"r2": 0.9})
+    after = json.loads((path / "checkpoint.json").read_text())
+    assert after == {**before, "metrics": {"r2": 0.9}}
+    assert SVModel.load(path).metrics == {"r2": 0.9}
+    assert sorted(p.name for p in path.iterdir()) == ["checkpoint.json", "model.safetensors"]
+
+
+def test_save_metrics_on_an_embedding_checkpoint(tmp_path):
+    import shutil
+
+    path = tmp_path / "embed"
+    shutil.copytree(MODELS_DIR / "lshape" / "embed", path)
+    before = json.loads((path / "checkpoint.json").read_text())
+    save_metrics(path, {"r2": 0.5})
+    assert json.loads((path / "checkpoint.json").read_text()) == {**before, "metrics": {"r2": 0.5}}
+    with pytest.raises(CheckpointError, match="not found"):
+        save_metrics(tmp_path / "nowhere", {})
+
+
+def test_read_checkpoint_meta_names_what_is_wrong(saved):
+    path, _ = saved
+    meta_file = path / "checkpoint.json"
+    assert read_checkpoint_meta(path, FORMAT, ("robot", "label"))["label"]["steps"] == 10
+    with pytest.raises(CheckpointError, match="has no 'scale' section"):
+        read_checkpoint_meta(path, FORMAT, ("robot", "scale"))
+    with pytest.raises(
+        CheckpointError, match=r"has format 'sv-planning-checkpoint/1', expected 'other/1'"
+    ):
+        read_checkpoint_meta(path, "other/1", ())
+    meta_file.write_text("[1, 2]")
+    with pytest.raises(CheckpointError, match=r"has format None, expected"):
+        read_checkpoint_meta(path, FORMAT, ())
+    meta_file.write_bytes(b"\xff\xfe")
+    with pytest.raises(CheckpointError, match="not valid JSON"):
+        read_checkpoint_meta(path, FORMAT, ())
+    meta_file.unlink()
+    with pytest.raises(CheckpointError, match="is not a checkpoint: checkpoint.json not found"):
+        read_checkpoint_meta(path, FORMAT, ())
+
+
+def test_load_weights_checks_file_names_shapes_and_values(saved):
+    path, net = saved
+    fresh = _net()
+    with torch.no_grad():
+        for v in fresh.parameters():
+            v.zero_()
+    load_weights(path, fresh)
+    for k, v in net.state_dict().items():
+        assert torch.equal(fresh.state_dict()[k], v)
+    state = load_file(path / "model.safetensors")
+    key = sorted(state)[0]
+    save_file({**state, key: torch.full_like(state[key], float("inf"))}, path / "model.safetensors")
+    with pytest.raises(CheckpointError, match="non-finite weights"):
+        load_weights(path, _net())
+    save_file({**state, "extra": torch.zeros(1)}, path / "model.safetensors")
+    with pytest.raises(CheckpointError, match=r"mismatch in \['extra'\]"):
+        load_weights(path, _net())
+    save_file({**state, key: torch.zeros(3)}, path / "model.safetensors")
+    with pytest.raises(CheckpointError, match=rf"mismatch in \['{key}'\]"):
+        load_weights(path, _net())
+    (path / "model.safetensors").unlink()
+    with pytest.raises(CheckpointError, match="has no model.safetensors"):
+        load_weights(path, _net())
+
+
+def test_loaded_model_attributes(saved, lshape):
+    path, net = saved
+    model = SVModel.load(path)
+    assert model.path == path and model.robot_name == "lshape" and model.dof == 6
+    assert model.lower.dtype == np.float64 and model.upper.dtype == np.float64
+    np.testing.assert_array_equal(model.lower, lshape.lower)
+    np.testing.assert_array_equal(model.upper, lshape.upper)
+    assert model.metrics == {"mre": 0.25}
+    assert model.robot_spec is None  # not recorded
+    assert repr(model) == "SVModel('lshape', dof=6, hidden=16x8)"
+    assert model.allow_changed_robot is False
+    assert not model.net.training
+    assert model.meta == json.loads((path / "checkpoint.json").read_text())
+    in_memory = SVModel(net, model.meta)
+    assert in_memory.path is None and in_memory.dof == 6
+    meta = {**model.meta, "robot": _record(lshape, spec=lshape.spec.to_dict())}
+    assert SVModel(net, meta).robot_spec == lshape.spec
+
+
+def test_a_network_description_that_does_not_fit_is_refused(saved):
+    path, _ = saved
+    meta_file = path / "checkpoint.json"
+    meta = json.loads(meta_file.read_text())
+    for bad, message in (
+        (
+            {**meta, "architecture": {**meta["architecture"], "depth": 3}},
+            "describes no valid network",
+        ),
+        ({**meta, "normalization": {}}, "describes no valid network"),
+        ({**meta, "robot": {**meta["robot"], "dof": 5}}, "robot dof 5 and network dof 6 differ"),
+        (
+            {**meta, "robot": {**meta["robot"], "lower": [0.0] * 5}},
+            "robot dof 6 and network dof 6 differ",
+        ),
+        (
+            {**meta, "robot": {k: v for k, v in meta["robot"].items() if k != "dof"}},
+            "robot dof None",
+        ),
+    ):
+        meta_file.write_text(json.dumps(bad))
+        with pytest.raises(CheckpointError, match=message):
+            SVModel.load(path)
+
+
+def test_bounds_must_agree(saved, lshape):
+    path, _ = saved
+    meta_file = path / "checkpoint.json"
+    meta = json.loads(meta_file.read_text())
+    for side in ("lower", "upper"):
+        for shift, fits in ((1e-12, True), (1e-3, False)):
+            bounds = list(meta["robot"][side])
+            bounds[2] += shift
+            meta_file.write_text(json.dumps({**meta, "robot": {**meta["robot"], side: bounds}}))
+            if fits:
+                SVModel.load(path, robot=lshape)
+            else:
+                with pytest.raises(CheckpointError, match="other bounds of 'lshape'"):
+                    SVModel.load(path, robot=lshape)
+
+
+def test_a_changed_robot_is_refused_unless_allowed_and_then_stays_allowed(tmp_path, lshape):
+    record = _record(lshape, spec=lshape.spec.to_dict(), sha256="1" * 64)
+    assert lshape.spec.sha256 and lshape.spec.sha256 != "1" * 64
+    path = save_checkpoint(tmp_path / "ck", _net(), record, {"steps": 10})
+    with pytest.raises(CheckpointError, match="changed since training; retrain"):
+        SVModel.load(path, robot=lshape)
+    with pytest.warns(UserWarning, match="used anyway") as seen:
+        model = SVModel.load(path, robot=lshape, allow_changed_robot=True)
+    assert seen[0].filename == __file__  # the warning points at the caller
+    assert model.allow_changed_robot is True
+    with pytest.warns(UserWarning, match="used anyway"):
+        model.check_robot(lshape)  # the model's own permission
+    strict = SVModel.load(path)
+    with pytest.raises(CheckpointError, match="changed since training"):
+        strict.check_robot(lshape)
+    with pytest.warns(UserWarning, match="used anyway"):
+        strict.check_robot(lshape, allow_changed_robot=True)
+    # a checkpoint without a hash, or a robot without one, is compared without it
+    unhashed = save_checkpoint(tmp_path / "old", _net(), _record(lshape), {"steps": 10})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        SVModel.load(unhashed, robot=lshape).check_robot(lshape)
+
+
+def test_predict_shapes_and_broadcasting(saved):
+    path, net = saved
+    model = SVModel.load(path)
+    rng = np.random.default_rng(0)
+    a, b = rng.uniform(-1, 2, (5, 6)), rng.uniform(-1, 2, (5, 6))
+    pairs = model.predict(a, b)
+    assert pairs.shape == (5,) and pairs.dtype == np.float64
+    single = model.predict(a[0], b[0])
+    assert single.shape == (1,) and single[0] == pytest.approx(pairs[0], rel=1e-6)
+    np.testing.assert_allclose(model.predict(a[:1], b), model.predict(np.repeat(a[:1], 5, 0), b))
+    np.testing.assert_allclose(model.predict(a, b[:1]), model.predict(a, np.repeat(b[:1], 5, 0)))
+    with torch.no_grad():
+        ref = net(torch.tensor(a, dtype=torch.float32), torch.tensor(b, dtype=torch.float32))
+    np.testing.assert_allclose(pairs, ref.numpy(), rtol=1e-4)
+    from sv_planning import SVPlanningError
+
+    with pytest.raises(SVPlanningError, match="q1 must be numeric"):
+        model.predict([["x"] * 6], b)
+    with pytest.raises(
+        SVPlanningError, match=r"q2 must have shape \(6,\) or \(n, 6\), got \(2, 3\)"
+    ):
+        model.predict(a, np.zeros((2, 3)))
+    with pytest.raises(SVPlanningError, match="q2 holds NaN or infinite"):
+        model.predict(a, np.full((5, 6), np.inf))
+    with pytest.raises(SVPlanningError, match=r"q1 must have shape"):
+        model.predict(np.zeros((1, 1, 6)), b)
+
+
+def test_predict_torch_is_the_network_without_gradients(saved):
+    path, net = saved
+    model = SVModel.load(path)
+    a = torch.rand(4, 6, requires_grad=True)
+    b = torch.rand(4, 6)
+    out = model.predict_torch(a, b)
+    assert not out.requires_grad
+    with torch.no_grad():
+        assert torch.equal(out, model.net(a, b))
+    np.testing.assert_allclose(out.numpy(), model.predict(a.detach().numpy(), b.numpy()), rtol=1e-4)
+
+
+def test_load_pretrained_by_name_or_robot_and_load_checkpoint_dispatch(lshape, panda):
+    from sv_planning.learn import EmbedModel
+
+    by_name = load_pretrained("lshape")
+    assert isinstance(by_name, SVModel) and by_name.path == MODELS_DIR / "lshape" / "default"
+    assert load_pretrained(lshape, "fast").path == MODELS_DIR / "lshape" / "fast"
+    assert isinstance(load_pretrained("lshape", "embed"), EmbedModel)
+    assert isinstance(load_checkpoint(MODELS_DIR / "panda" / "embed"), EmbedModel)
+    assert isinstance(load_checkpoint(MODELS_DIR / "panda" / "fast"), SVModel)
+    with pytest.raises(CheckpointError, match="made for 'lshape'"):
+        load_checkpoint(MODELS_DIR / "lshape" / "fast", robot=panda)
+    with pytest.raises(CheckpointError, match="made for 'lshape'"):
+        load_checkpoint(MODELS_DIR / "lshape" / "embed", robot=panda)
+    with pytest.raises(
+        CheckpointError, match=r"available: iiwa14/default, iiwa14/embed, .*lshape/fast1"
+    ):
+        load_pretrained(lshape, "huge")
+    with pytest.raises(CheckpointError, match="not found"):
+        load_checkpoint(MODELS_DIR / "lshape" / "nowhere")
+
+
+def test_models_dir_holds_every_robots_checkpoints():
+    assert MODELS_DIR.is_dir()
+    assert {p.name for p in MODELS_DIR.iterdir() if p.is_dir()} >= {"lshape", "iiwa14", "panda"}
+    robot = load_robot("iiwa14")
+    assert load_pretrained(robot, "fast1").robot_name == "iiwa14"
