@@ -21,7 +21,12 @@ Each module is tested in its own copy of the tree (``--workdir``, a temporary fo
 default), so the checkout is never changed. ``--rev`` copies the tree of that commit instead
 of the working tree (the C kernels still come from the working tree), which measures the
 tests of an earlier commit. ``--survivors FILE`` writes the diff of every mutant that no test
-killed. docs/testing.md lists the survivors of the current tests and why each is equivalent.
+killed; ``--save FILE`` every mutant's status. ``--rerun FILE`` (a ``--save`` file of the same
+source) runs only the mutants that FILE does not count as killed and keeps its kills: valid
+when tests were only added since, as a test added cannot make a killed mutant survive.
+``--sample N`` runs N mutants a module drawn at random (``--seed``), for a module whose full
+run would take too long.
+docs/testing.md lists the survivors of the current tests and why each is equivalent.
 
 Columns: ``total`` mutants; ``killed`` by a failing test; ``survived`` with every test
 passing; ``no tests`` mutants of functions that no mapped test calls (survivors too);
@@ -35,6 +40,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import random
 import shutil
 import subprocess
 import sys
@@ -62,6 +68,7 @@ MODULES: dict[str, tuple[str, tuple[str, ...]]] = {
         "sv_planning/planning/metric.py",
         (
             "tests/planning/test_metrics.py",
+            "tests/planning/test_metric_interface.py",
             "tests/planning/test_public_helpers.py",
             "tests/planning/test_objective.py",
         ),
@@ -157,8 +164,69 @@ def _diffs(dest: Path, module: str, names: list[str]) -> dict[str, str]:
         os.chdir(here)
 
 
-def run_module(name: str, workdir: Path, args) -> dict:
-    """Mutate one module in a fresh copy of the tree; its counts, and its survivors' diffs."""
+def _run_mutmut(dest: Path, names: list[str] | None, args) -> dict[str, str]:
+    """``mutmut run`` in ``dest`` (all mutants, or ``names``); each mutant's status."""
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
+           "OPENBLAS_NUM_THREADS": "1", "PYTHONHASHSEED": "0"}  # fmt: skip
+    cmd = [sys.executable, "-m", "mutmut", "run", "--max-children", str(args.max_children)]
+    with open(dest / "mutmut.log", "w") as log:
+        proc = subprocess.Popen(
+            cmd + (names or []), cwd=dest, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT
+        )
+        for chunk in iter(lambda: proc.stdout.read1(4096), b""):
+            log.write(chunk.decode(errors="replace"))
+            if not args.quiet:
+                sys.stderr.write(chunk.decode(errors="replace"))
+                sys.stderr.flush()
+        proc.wait()
+    module = _read_setting(dest, "only_mutate")
+    meta_file = dest / "mutants" / (module + ".meta")
+    if proc.returncode != 0 or not meta_file.is_file():
+        sys.exit(f"mutation.py: mutmut failed on {module} (exit {proc.returncode}); "
+                 f"see {dest / 'mutmut.log'}")  # fmt: skip
+    exit_codes = json.loads(meta_file.read_text())["exit_code_by_key"]
+    return {k: _status(v) for k, v in exit_codes.items()}
+
+
+_GENERATE = """
+import os
+from mutmut.__main__ import create_mutants, store_lines_covered_by_tests
+from mutmut.configuration import config, get_mutants_dir
+from mutmut.mutation.trampoline import set_mutant_under_test
+from mutmut.utils.file_utils import copy_also_copy_files, copy_src_dir, setup_source_paths
+set_mutant_under_test("mutant_generation")
+config()
+os.makedirs(get_mutants_dir(), exist_ok=True)
+copy_src_dir()
+copy_also_copy_files()
+setup_source_paths()
+store_lines_covered_by_tests()
+create_mutants(1)
+"""
+
+
+def _generate(dest: Path) -> list[str]:
+    """The names of all mutants of ``dest``'s module, generated (mutmut's first step) only."""
+    subprocess.run([sys.executable, "-c", _GENERATE], cwd=dest, check=True, capture_output=True)
+    module = _read_setting(dest, "only_mutate")
+    return sorted(
+        json.loads((dest / "mutants" / (module + ".meta")).read_text())["exit_code_by_key"]
+    )
+
+
+def _read_setting(dest: Path, key: str) -> str:
+    for line in (dest / "setup.cfg").read_text().splitlines():
+        if line.startswith(f"{key} = "):
+            return line.split(" = ", 1)[1]
+    raise KeyError(key)
+
+
+def run_module(name: str, workdir: Path, args, previous: dict | None = None) -> dict:
+    """Mutate one module in a fresh copy of the tree; its counts, and its survivors' diffs.
+
+    With ``previous`` (mutant -> status of an earlier run of the same source), only the
+    mutants it does not count as killed run again; its kills stand.
+    """
     module, mapped = MODULES[name]
     dest = workdir / name
     if dest.exists():
@@ -169,34 +237,29 @@ def run_module(name: str, workdir: Path, args) -> dict:
     if not tests:
         sys.exit(f"mutation.py: none of the test files of {name} exist: {mapped}")
     _write_config(dest, module, tests, args)
-    env = {
-        **os.environ,
-        "OMP_NUM_THREADS": "1",
-        "MKL_NUM_THREADS": "1",
-        "OPENBLAS_NUM_THREADS": "1",
-        "PYTHONHASHSEED": "0",
-    }
-    cmd = [sys.executable, "-m", "mutmut", "run", "--max-children", str(args.max_children)]
     start = time.perf_counter()
-    with open(dest / "mutmut.log", "w") as log:
-        proc = subprocess.Popen(
-            cmd, cwd=dest, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT
-        )
-        for chunk in iter(lambda: proc.stdout.read1(4096), b""):
-            log.write(chunk.decode(errors="replace"))
-            if not args.quiet:
-                sys.stderr.write(chunk.decode(errors="replace"))
-                sys.stderr.flush()
-        proc.wait()
+    generated = None
+    if previous is None and args.sample:
+        everyone = _generate(dest)
+        generated = len(everyone)
+        if args.sample < generated:
+            sample = sorted(random.Random(args.seed).sample(everyone, args.sample))
+            status = _run_mutmut(dest, sample, args)
+            status = {k: status[k] for k in sample}
+        else:
+            status = _run_mutmut(dest, None, args)
+    elif previous is None:
+        status = _run_mutmut(dest, None, args)
+    else:
+        rerun = sorted(k for k, s in previous.items() if s != "killed")
+        status = dict(previous)
+        if rerun:
+            again = _run_mutmut(dest, rerun, args)
+            if not set(previous) <= set(again):
+                sys.exit(f"mutation.py: the mutants of {module} differ from --rerun's (the "
+                         "source changed?); run without --rerun")  # fmt: skip
+            status.update({k: again[k] for k in rerun})
     seconds = time.perf_counter() - start
-    meta_file = dest / "mutants" / (module + ".meta")
-    if proc.returncode != 0 or not meta_file.is_file():
-        sys.exit(
-            f"mutation.py: mutmut failed on {module} (exit {proc.returncode}); "
-            f"see {dest / 'mutmut.log'}"
-        )
-    exit_codes = json.loads(meta_file.read_text())["exit_code_by_key"]
-    status = {k: _status(v) for k, v in exit_codes.items()}
     counts = Counter(status.values())
     total = len(status)
     not_killed = sorted(k for k, s in status.items() if s in ("survived", "no tests"))
@@ -204,11 +267,14 @@ def run_module(name: str, workdir: Path, args) -> dict:
         "module": module,
         "tests": tests,
         "total": total,
+        "generated": total if generated is None else generated,
         **{s.replace(" ", "_"): counts.get(s, 0) for s in STATUSES},
         "score": counts.get("killed", 0) / total if total else float("nan"),
         "seconds": round(seconds, 1),
+        "rerun_of": None if previous is None else str(args.rerun),
         "survivors": {k: status[k] for k in not_killed},
-        "diffs": _diffs(dest, module, not_killed) if args.survivors else {},
+        "status": status,
+        "diffs": _diffs(dest, module, not_killed) if args.survivors and not_killed else {},
     }
 
 
@@ -228,6 +294,10 @@ def main(argv=None) -> int:
         default=None,
         help="where the copies go (default: a temporary folder, removed)",
     )
+    parser.add_argument(
+        "--sample", type=int, default=0, help="run this many mutants a module, drawn at random"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="of --sample's draw")
     parser.add_argument("--max-children", type=int, default=2, help="mutants run at once")
     parser.add_argument("--timeout-multiplier", type=float, default=5.0)
     parser.add_argument("--timeout-constant", type=float, default=5.0)
@@ -236,6 +306,15 @@ def main(argv=None) -> int:
         type=Path,
         default=None,
         help="write the diff of every surviving mutant to this file",
+    )
+    parser.add_argument(
+        "--save", type=Path, default=None, help="write every mutant's status to this JSON file"
+    )
+    parser.add_argument(
+        "--rerun",
+        type=Path,
+        default=None,
+        help="a --save file: run only the mutants it does not count as killed",
     )
     parser.add_argument("--quiet", action="store_true", help="no mutmut progress output")
     parser.add_argument("--json", action="store_true", help="a JSON object as the last line")
@@ -249,6 +328,13 @@ def main(argv=None) -> int:
     except ImportError:
         sys.exit("mutation.py: mutmut is not installed; .venv/bin/pip install mutmut==3.10.0")
 
+    previous = {}
+    if args.rerun is not None:
+        previous = json.loads(args.rerun.read_text())["modules"]
+        missing = [n for n in names if MODULES[n][0] not in previous]
+        if missing:
+            sys.exit(f"mutation.py: {args.rerun} has no results for {', '.join(missing)}")
+
     tmp = None
     workdir = args.workdir
     if workdir is None:
@@ -256,7 +342,10 @@ def main(argv=None) -> int:
         workdir = Path(tmp.name)
     workdir = workdir.resolve()
     try:
-        results = [run_module(name, workdir, args) for name in names]
+        results = [
+            run_module(name, workdir, args, previous.get(MODULES[name][0]) if previous else None)
+            for name in names
+        ]
     finally:
         if tmp is not None:
             tmp.cleanup()
@@ -275,6 +364,9 @@ def main(argv=None) -> int:
             f"{r['seconds']:6.0f}s"
         )
     for r in results:
+        if r["generated"] != r["total"]:
+            print(f"{r['module']}: a random sample of {r['total']} of its {r['generated']} mutants")
+    for r in results:
         if r["survivors"]:
             print(f"\n{r['module']}: {len(r['survivors'])} not killed")
             for k, s in r["survivors"].items():
@@ -284,11 +376,14 @@ def main(argv=None) -> int:
             for r in results:
                 for k, diff in r["diffs"].items():
                     f.write(f"# {k}: {r['survivors'][k]}\n{diff}\n\n")
+    if args.save:
+        saved = {"rev": args.rev, "modules": {r["module"]: r["status"] for r in results}}
+        args.save.write_text(json.dumps(saved, indent=1) + "\n")
     if args.json:
         out = {
             "rev": args.rev,
             "modules": {
-                r["module"]: {k: v for k, v in r.items() if k not in ("module", "diffs")}
+                r["module"]: {k: v for k, v in r.items() if k not in ("module", "diffs", "status")}
                 for r in results
             },
         }
