@@ -259,6 +259,7 @@ def run_module(name: str, workdir: Path, args, previous: dict | None = None) -> 
                 sys.exit(f"mutation.py: the mutants of {module} differ from --rerun's (the "
                          "source changed?); run without --rerun")  # fmt: skip
             status.update({k: again[k] for k in rerun})
+            generated = len(again)
     seconds = time.perf_counter() - start
     counts = Counter(status.values())
     total = len(status)
@@ -267,7 +268,7 @@ def run_module(name: str, workdir: Path, args, previous: dict | None = None) -> 
         "module": module,
         "tests": tests,
         "total": total,
-        "generated": total if generated is None else generated,
+        "generated": total if generated is None else max(generated, total),
         **{s.replace(" ", "_"): counts.get(s, 0) for s in STATUSES},
         "score": counts.get("killed", 0) / total if total else float("nan"),
         "seconds": round(seconds, 1),

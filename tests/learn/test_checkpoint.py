@@ -302,3 +302,111 @@ def test_models_dir_holds_every_robots_checkpoints():
     assert {p.name for p in MODELS_DIR.iterdir() if p.is_dir()} >= {"lshape", "iiwa14", "panda"}
     robot = load_robot("iiwa14")
     assert load_pretrained(robot, "fast1").robot_name == "iiwa14"
+
+
+def test_nested_folders_are_created(tmp_path, lshape):
+    path = save_checkpoint(tmp_path / "a" / "b" / "ck", _net(), _record(lshape), {"steps": 10})
+    assert path == tmp_path / "a" / "b" / "ck" and SVModel.load(path).dof == 6
+
+
+def test_shape_mismatches_are_named_three_at_most(saved):
+    path, _ = saved
+    state = load_file(path / "model.safetensors")
+    assert len(state) > 3
+    save_file({k: torch.zeros(1) for k in state}, path / "model.safetensors")
+    with pytest.raises(CheckpointError, match="does not fit") as raised:
+        load_weights(path, _net())
+    order = list(_net().state_dict())  # the network's own order
+    assert [k for k in order if repr(k) in str(raised.value)] == order[:3]
+
+
+def test_integer_bounds_and_inputs_become_float64(saved, lshape):
+    path, net = saved
+    model = SVModel.load(path)
+    meta = {**model.meta, "robot": _record(lshape, lower=[-1] * 6, upper=[2] * 6)}
+    ints = SVModel(net, meta)
+    assert ints.lower.dtype == np.float64 and ints.upper.dtype == np.float64
+    np.testing.assert_array_equal(
+        model.predict([[0, 1, 0, 1, 0, 1]], [[1, 1, 1, 0, 0, 0]]),
+        model.predict([[0.0, 1.0, 0.0, 1.0, 0.0, 1.0]], [[1.0, 1.0, 1.0, 0.0, 0.0, 0.0]]),
+    )
+
+
+def test_messages_name_the_checkpoint_and_both_hashes(tmp_path, lshape, panda):
+    import re
+
+    from sv_planning.learn.checkpoint import check_robot
+
+    record = _record(lshape, spec=lshape.spec.to_dict(), sha256="1" * 64)
+    path = save_checkpoint(tmp_path / "ck", _net(), record, {"steps": 10})
+    with pytest.raises(
+        CheckpointError, match=re.escape(f"checkpoint {path} was made for 'lshape'")
+    ):
+        SVModel.load(path, robot=panda)
+    mine = lshape.spec.sha256[:12]
+    with pytest.raises(
+        CheckpointError,
+        match=rf"hashed to 1{{12}}\.\.\.; .* hashes to {mine}\.\.\.: the robot changed since training; "
+        r"retrain on labels of this robot, or pass allow_changed_robot=True \(--allow-changed-robot\) "
+        r"to use the checkpoint anyway$",
+    ):
+        SVModel.load(path, robot=lshape)
+    # a checkpoint that records no dof is for no robot
+    meta = {"robot": {k: v for k, v in record.items() if k != "dof"}}
+    with pytest.raises(CheckpointError, match=r"made for 'lshape' \(None DOF\)"):
+        check_robot(meta, lshape, "ck")
+
+
+def test_a_robot_without_a_description_is_compared_without_a_hash(lshape):
+    import coal
+    import pinocchio as pin
+
+    from sv_planning.learn.checkpoint import check_robot
+    from sv_planning.robots.lshape import rigid_body
+
+    robot = rigid_body("lshape", [("box", coal.Box(0.1, 0.1, 0.1), pin.SE3.Identity())])
+    assert robot.spec is None
+    record = _record(robot, spec=lshape.spec.to_dict(), sha256="1" * 64)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_robot({"robot": record}, robot, "ck")
+
+
+def test_defaults_refuse_a_changed_robot(tmp_path, lshape, monkeypatch):
+    assert load_pretrained("lshape").allow_changed_robot is False
+    assert load_checkpoint(MODELS_DIR / "lshape" / "fast").allow_changed_robot is False
+    record = _record(lshape, spec=lshape.spec.to_dict(), sha256="1" * 64)
+    path = save_checkpoint(tmp_path / "ck", _net(), record, {"steps": 10})
+    with pytest.raises(CheckpointError, match="changed since training"):
+        load_checkpoint(path, lshape)
+    with pytest.warns(UserWarning, match="used anyway"):
+        assert load_checkpoint(path, lshape, allow_changed_robot=True).allow_changed_robot is True
+    import sv_planning.learn.checkpoint as ck
+
+    monkeypatch.setattr(ck, "MODELS_DIR", tmp_path / "empty")
+    (tmp_path / "empty" / "lshape" / "default").mkdir(parents=True)  # a folder, no checkpoint
+    with pytest.raises(CheckpointError, match="available: none$"):
+        load_pretrained("lshape", "fast")
+
+
+def test_models_dir_prefers_the_packaged_folder(tmp_path, monkeypatch):
+    import importlib.resources
+    from pathlib import Path
+
+    import sv_planning.learn.checkpoint as ck
+
+    checkout = Path(ck.__file__).resolve().parents[2] / "models"
+    assert ck._models_dir() == checkout == MODELS_DIR
+    (tmp_path / "models").mkdir()
+    monkeypatch.setattr(importlib.resources, "files", lambda package: tmp_path)
+    assert ck._models_dir() == tmp_path / "models"
+
+    class NotAPath:  # a resource folder that is not on the file system
+        def __truediv__(self, name):
+            return self
+
+        def is_dir(self):
+            return True
+
+    monkeypatch.setattr(importlib.resources, "files", lambda package: NotAPath())
+    assert ck._models_dir() == checkout

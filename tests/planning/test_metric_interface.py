@@ -185,3 +185,60 @@ def test_sv_distance_and_path_sv_against_the_closed_form():
     assert type(path_sv(model, W)) is float
     assert path_sv(model, W[:1]) == 0.0 and path_sv(model, [0.0, 0.0]) == 0.0
     assert path_sv(model, W[:2].tolist()) == pytest.approx(1.01, rel=1e-5)
+
+
+class _Clock:
+    """A stand-in for time.perf_counter that advances one second a reading."""
+
+    def __init__(self):
+        self.now = 100.0
+
+    def __call__(self):
+        self.now += 1.0
+        return self.now
+
+
+def test_seconds_add_up_the_time_of_every_call(monkeypatch):
+    import sv_planning.planning.metric as metric_mod
+
+    monkeypatch.setattr(metric_mod.time, "perf_counter", _Clock())
+    m = Manhattan(2)
+    m.distances(np.zeros(2), np.ones((3, 2)))
+    m.distances(np.zeros(2), np.ones((1, 2)))
+    assert (m.calls, m.seconds) == (2, 2.0)  # one reading before, one after each call
+    m.pairwise(np.zeros((2, 2)), np.ones((2, 2)))
+    m.pairwise(np.zeros((1, 2)), np.ones((1, 2)))
+    assert (m.calls, m.seconds) == (4, 4.0)
+    m.reset_counters()
+    assert (m.calls, m.seconds) == (0, 0.0)
+
+
+def test_pairwise_of_one_row_and_argument_names():
+    m = EuclideanDistance(2)
+    np.testing.assert_allclose(m.pairwise([[0.0, 0.0]], [[3.0, 4.0]]), [5.0])
+    with pytest.raises(MetricError, match=r"^A must have shape \(n, 2\), got \(2,\)$"):
+        m.pairwise([0.0, 0.0], [[3.0, 4.0]])
+    with pytest.raises(MetricError, match=r"^B must have shape \(n, 2\), got \(1, 3\)$"):
+        m.pairwise([[0.0, 0.0]], [[3.0, 4.0, 0.0]])
+
+
+def test_boolean_and_integer_configurations_are_read_as_numbers():
+    m = EuclideanDistance(2)
+    np.testing.assert_allclose(
+        m.pairwise(np.array([[True, False]]), np.array([[False, False]])), [1.0]
+    )
+    np.testing.assert_allclose(m.distances([0, 0], [[3, 4]]), [5.0])
+
+
+def test_plain_state_message_says_what_to_pass():
+    s = ob.SO2StateSpace().allocState()
+    with pytest.raises(
+        MetricError,
+        match=r"^q: cannot read a plain ob.State; pass a numpy array \(see StateConverter.to_array\)$",
+    ):
+        Manhattan(1).distances(s, [[0.0]])
+
+
+def test_sv_distance_names_what_it_got():
+    with pytest.raises(MetricError, match="SVDistance needs an SVModel, got str"):
+        SVDistance("model.safetensors")
