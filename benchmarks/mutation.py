@@ -75,7 +75,7 @@ MODULES: dict[str, tuple[str, tuple[str, ...]]] = {
     ),
     "motion": (
         "sv_planning/planning/motion.py",
-        ("tests/planning/test_motion.py",),
+        ("tests/planning/test_motion.py", "tests/planning/test_motion_bound.py"),
     ),
     "metrics": (
         "sv_planning/learn/metrics.py",
