@@ -222,3 +222,21 @@ def test_helpers():
     with pytest.raises(sv.LabelerSettingsError):
         check_device("tpu")
     assert labeler_mod.LABELER_VERSION == "1"
+
+
+def test_counts_and_stats_are_quiet_by_default(lshape, capsys):
+    q1, q2 = _motions(lshape, 2)
+    lab = SweptVolumeLabeler(lshape, resolution=0.1, steps=2)
+    lab.counts(q1, q2)
+    lab.stats(q1, q2)
+    assert capsys.readouterr().err == ""
+
+
+def test_volume_names_the_argument_that_is_not_one_motion(lshape):
+    lab = SweptVolumeLabeler(lshape, resolution=0.1, steps=2)
+    with pytest.raises(sv.LabelerSettingsError, match=r"use volumes\(\) for q2 of shape \(2, 6\)"):
+        lab.volume(np.zeros(6), np.zeros((2, 6)))
+    with pytest.raises(sv.LabelerSettingsError, match=r"use volumes\(\) for q1 of shape \(1, 6\)"):
+        lab.volume(np.zeros((1, 6)), np.zeros(6))
+    with pytest.raises(sv.ConfigurationError, match="q2"):
+        lab.volume(np.zeros(6), np.zeros((2, 5)))
