@@ -410,3 +410,21 @@ def test_models_dir_prefers_the_packaged_folder(tmp_path, monkeypatch):
 
     monkeypatch.setattr(importlib.resources, "files", lambda package: NotAPath())
     assert ck._models_dir() == checkout
+
+
+def test_locked_joints_are_compared_only_between_user_robots(panda):
+    from sv_planning.learn.checkpoint import check_robot
+    from sv_planning.robots import example_robot_data_share
+
+    share = example_robot_data_share()
+    urdf = share / "example-robot-data/robots/panda_description/urdf/panda.urdf"
+    fingers = {"panda_finger_joint1": 0.04, "panda_finger_joint2": 0.04}
+    mine = load_robot(urdf, locked_joints=fingers, package_dirs=[share], name="panda")
+    assert not mine.spec.is_builtin and panda.spec.is_builtin
+    assert dict(mine.spec.locked_joints) != dict(panda.spec.locked_joints)
+    # made for the built-in panda, recorded without a hash: a user's panda of the same
+    # name, joints and bounds is accepted, whatever it locks
+    built_in = {"robot": _record(panda, spec=panda.spec.to_dict())}
+    check_robot(built_in, mine, "ck")
+    made_by_user = {"robot": _record(mine, spec=mine.spec.to_dict())}
+    check_robot(made_by_user, panda, "ck")
