@@ -49,7 +49,8 @@ def test_repr_cell_volume_and_settings(lshape):
 
 def test_batch_memory_needs_the_torch_backend(lshape):
     with pytest.raises(
-        sv.LabelerSettingsError, match="batch_memory applies to the torch backend only"
+        sv.LabelerSettingsError,
+        match=r"^batch_memory applies to the torch backend only; pass device='cuda' or 'cpu'$",
     ):
         SweptVolumeLabeler(lshape, batch_memory=1 << 30)
 
@@ -197,7 +198,10 @@ def test_the_grid_of_a_sphere_by_hand(monkeypatch):
     monkeypatch.setattr(labeler_mod, "memory_budget", lambda: 2 * 12 * 12 * 8)
     lab.volume(q, q)  # exactly half: fits
     qs = np.stack([q, q])
-    with pytest.raises(sv.LabelerSettingsError, match="the grid of motion 1 would take"):
+    with pytest.raises(
+        sv.LabelerSettingsError,
+        match=r"the grid of motion 1 would take .* available; use a coarser resolution$",
+    ):
         lab.volumes(qs, np.stack([q, far]))
     with pytest.raises(sv.LabelerSettingsError, match="the grid of motion 0 would take"):
         lab.cells(q, far)
@@ -240,3 +244,31 @@ def test_volume_names_the_argument_that_is_not_one_motion(lshape):
         lab.volume(np.zeros((1, 6)), np.zeros(6))
     with pytest.raises(sv.ConfigurationError, match="q2"):
         lab.volume(np.zeros(6), np.zeros((2, 5)))
+
+
+def test_progress_bar_of_the_torch_backend(lshape, capsys):
+    q1, q2 = _motions(lshape, 3)
+    lab = SweptVolumeLabeler(lshape, resolution=0.1, steps=2, device="cpu")
+    lab.volumes(q1, q2, progress=True)
+    err = capsys.readouterr().err
+    assert "SV lshape" in err and "3/3" in err
+
+
+def test_the_grid_box_is_taken_per_axis():
+    import coal
+
+    robot = _body(coal.Sphere(0.25))
+    lab = SweptVolumeLabeler(robot, resolution=1 / 32, steps=1)  # sizes exact in binary
+    q = np.zeros(robot.dof)
+
+    def grid(**move):
+        b = q.copy()
+        for axis, d in move.items():
+            b["xyz".index(axis)] = d
+        return lab.grid_bytes(lab._motion_placements(q[None], b[None], 1))[0]
+
+    assert grid() == 20 * 20 * 1 * 8  # 16 cubes a side and the margin of 4
+    assert grid(x=-1.0) == 52 * 20 * 1 * 8  # the box reaches back along x only
+    # 61 + 4 = 65 cubes along z: two words of 64 a column
+    assert grid(z=1.40625) == 20 * 20 * 2 * 8
+    assert grid(z=1.375) == 20 * 20 * 1 * 8  # 64 cubes: one word
