@@ -166,6 +166,12 @@ def test_memory_budget_reads_memavailable(monkeypatch):
     monkeypatch.setattr(builtins, "open", fake("MemTotal: 9000 kB\n"))  # no MemAvailable line
     assert memory_budget() == os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
 
+    def no_sysconf(name):
+        raise ValueError(f"unrecognized configuration name {name!r}")
+
+    monkeypatch.setattr(labeler_mod.os, "sysconf", no_sysconf)
+    assert memory_budget() == 8 * 2**30  # neither: a guess of 8 GiB
+
 
 def test_a_step_count_at_the_memory_limit(lshape, monkeypatch):
     parts = len(SweptVolumeLabeler(lshape, resolution=0.05, steps=1).parts)
