@@ -214,3 +214,26 @@ def test_validator_answers_and_counts(lshape):
     a, b = right, right + [0.4, 0.3, 0, 1.0, 0, 0]
     assert mv.motion_valid(a, b)
     assert checker.valid(lshape.interpolate(a, b, mv.segment_count(a, b))[0]).all()
+
+
+def test_the_last_joints_weight_is_the_geometrys_reach_from_it(any_robot, rng):
+    """The weight of a geometry's own joint is the farthest its bounding box's corners come
+    from that joint's origin, which Pinocchio's placements show at any configuration."""
+    import pinocchio as pin
+
+    robot = any_robot
+    bound = DisplacementBound(robot)
+    q = robot.sample_uniform(1, rng)[0]
+    data, gdata = robot.model.createData(), pin.GeometryData(robot.collision_model)
+    pin.forwardKinematics(robot.model, data, robot.to_pinocchio(q))
+    pin.updateGeometryPlacements(robot.model, data, robot.collision_model, gdata)
+    objects = robot.collision_model.geometryObjects
+    for row, g, corners in zip(bound.weights, bound.geometries, bound.corners):
+        k = int(objects[int(g)].parentJoint)
+        jt = robot.kinematics.joints[k - 1]
+        if not jt.revolute:
+            continue
+        m = gdata.oMg[int(g)]
+        world = corners @ m.rotation.T + m.translation
+        reach = np.linalg.norm(world - data.oMi[k].translation, axis=1).max()
+        assert row[jt.coordinate] == pytest.approx(reach, rel=1e-9)
