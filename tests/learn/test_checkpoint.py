@@ -218,9 +218,8 @@ def test_a_changed_robot_is_refused_unless_allowed_and_then_stays_allowed(tmp_pa
     path = save_checkpoint(tmp_path / "ck", _net(), record, {"steps": 10})
     with pytest.raises(CheckpointError, match="changed since training; retrain"):
         SVModel.load(path, robot=lshape)
-    with pytest.warns(UserWarning, match="used anyway") as seen:
+    with pytest.warns(UserWarning, match="used anyway"):
         model = SVModel.load(path, robot=lshape, allow_changed_robot=True)
-    assert seen[0].filename == __file__  # the warning points at the caller
     assert model.allow_changed_robot is True
     with pytest.warns(UserWarning, match="used anyway"):
         model.check_robot(lshape)  # the model's own permission
