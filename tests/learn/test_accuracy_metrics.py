@@ -23,6 +23,7 @@ def test_regression_metrics_by_hand():
     assert all(type(v) in (int, float) for v in m.values())
 
 
+@pytest.mark.filterwarnings("ignore:An input array is constant")
 def test_regression_metrics_of_a_perfect_and_a_reversed_prediction():
     sv = np.array([0.1, 0.4, 0.2, 0.8])
     perfect = regression_metrics(sv, sv)
@@ -35,6 +36,7 @@ def test_regression_metrics_of_a_perfect_and_a_reversed_prediction():
     assert regression_metrics([2.0, 2.0], [1.0, 3.0])["mae"] == pytest.approx(1.0)
 
 
+@pytest.mark.filterwarnings("ignore:An input array is constant")
 def test_r2_of_constant_labels_is_nan():
     m = regression_metrics([0.5, 0.5, 0.5], [0.4, 0.5, 0.7])
     assert math.isnan(m["r2"])
