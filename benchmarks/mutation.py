@@ -97,6 +97,28 @@ ALSO_COPY = ("models/", "examples/", "benchmarks/", "scripts/", "docs/", "README
 
 STATUSES = ("killed", "survived", "no tests", "timeout", "skipped")
 
+#: A pytest plugin for the copies. mutmut runs each mutant in a child forked from the process
+#: that ran the tests first: tqdm's inter-process lock (and its monitor thread) taken in that
+#: process left children blocked forever, so tqdm gets a plain thread lock and no monitor; and
+#: mutmut limits CPU time only, so a child blocked on anything else ends after a wall-clock
+#: limit too, as a timeout (mutmut's exit status 36).
+PLUGIN = """
+import os
+import signal
+import threading
+
+import tqdm
+
+tqdm.tqdm.monitor_interval = 0
+tqdm.tqdm.set_lock(threading.RLock())
+
+
+def pytest_sessionstart(session):
+    if "__mutmut_" in os.environ.get("MUTANT_UNDER_TEST", ""):  # a mutant's child, not a setup run
+        signal.signal(signal.SIGALRM, lambda *_: os._exit(36))
+        signal.alarm(int(os.environ.get("SV_MUTATION_WALL_LIMIT", "600")))
+"""
+
 
 def _status(exit_code) -> str:
     from mutmut.stats import status_by_exit_code
@@ -141,13 +163,17 @@ def _write_config(dest: Path, module: str, tests: list[str], args) -> None:
         "pytest_add_cli_args =",
         "    -p",
         "    no:cacheprovider",
+        "    -p",
+        "    _mutation_plugin",
         "also_copy =",
+        "    _mutation_plugin.py",
         *(f"    {p}" for p in ALSO_COPY if (dest / p).exists()),
         f"timeout_multiplier = {args.timeout_multiplier}",
         f"timeout_constant = {args.timeout_constant}",
         "use_git_change_detection = false",
     ]
     (dest / "setup.cfg").write_text("\n".join(lines) + "\n")
+    (dest / "_mutation_plugin.py").write_text(PLUGIN)
 
 
 def _diffs(dest: Path, module: str, names: list[str]) -> dict[str, str]:
@@ -167,7 +193,8 @@ def _diffs(dest: Path, module: str, names: list[str]) -> dict[str, str]:
 def _run_mutmut(dest: Path, names: list[str] | None, args) -> dict[str, str]:
     """``mutmut run`` in ``dest`` (all mutants, or ``names``); each mutant's status."""
     env = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
-           "OPENBLAS_NUM_THREADS": "1", "PYTHONHASHSEED": "0"}  # fmt: skip
+           "OPENBLAS_NUM_THREADS": "1", "PYTHONHASHSEED": "0",
+           "SV_MUTATION_WALL_LIMIT": str(args.wall_limit)}  # fmt: skip
     cmd = [sys.executable, "-m", "mutmut", "run", "--max-children", str(args.max_children)]
     with open(dest / "mutmut.log", "w") as log:
         proc = subprocess.Popen(
@@ -302,6 +329,9 @@ def main(argv=None) -> int:
     parser.add_argument("--max-children", type=int, default=2, help="mutants run at once")
     parser.add_argument("--timeout-multiplier", type=float, default=5.0)
     parser.add_argument("--timeout-constant", type=float, default=5.0)
+    parser.add_argument(
+        "--wall-limit", type=int, default=600, help="seconds of wall-clock time a mutant may take"
+    )
     parser.add_argument(
         "--survivors",
         type=Path,
