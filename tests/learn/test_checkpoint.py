@@ -427,3 +427,62 @@ def test_locked_joints_are_compared_only_between_user_robots(panda):
     check_robot(built_in, mine, "ck")
     made_by_user = {"robot": _record(mine, spec=mine.spec.to_dict())}
     check_robot(made_by_user, panda, "ck")
+
+
+def test_a_model_built_in_memory_refuses_a_changed_robot_and_messages_name_the_path(saved, lshape):
+    path, net = saved
+    model = SVModel.load(path)
+    in_memory = SVModel(net, model.meta)
+    assert in_memory.allow_changed_robot is False
+    # the path of a loaded model is in its messages
+    import re
+
+    bounds = json.loads((path / "checkpoint.json").read_text())
+    bounds["robot"]["upper"] = [5.0] * 6
+    (path / "checkpoint.json").write_text(json.dumps(bounds))
+    with pytest.raises(
+        CheckpointError, match=re.escape(f"checkpoint {path} was made for other bounds")
+    ):
+        SVModel.load(path).check_robot(lshape)
+
+
+def _changed(tmp_path, lshape, folder):
+    record = _record(lshape, spec=lshape.spec.to_dict(), sha256="1" * 64)
+    return save_checkpoint(folder, _net(), record, {"steps": 10})
+
+
+def test_load_pretrained_checks_the_robot_it_is_given(tmp_path, lshape, monkeypatch):
+    import sv_planning.learn.checkpoint as ck
+
+    monkeypatch.setattr(ck, "MODELS_DIR", tmp_path)
+    _changed(tmp_path, lshape, tmp_path / "lshape" / "default")
+    assert load_pretrained("lshape").robot_name == "lshape"  # a name: nothing to compare
+    with pytest.raises(CheckpointError, match="changed since training"):
+        load_pretrained(lshape)
+    with pytest.warns(UserWarning, match="used anyway"):
+        assert load_pretrained(lshape, allow_changed_robot=True).allow_changed_robot is True
+
+
+def test_load_checkpoint_passes_permission_to_an_embedding(tmp_path, lshape):
+    import shutil
+
+    path = tmp_path / "embed"
+    shutil.copytree(MODELS_DIR / "lshape" / "embed", path)
+    meta = json.loads((path / "checkpoint.json").read_text())
+    meta["robot"] = {**meta["robot"], "spec": lshape.spec.to_dict(), "sha256": "1" * 64}
+    (path / "checkpoint.json").write_text(json.dumps(meta))
+    with pytest.raises(CheckpointError, match="changed since training"):
+        load_checkpoint(path, lshape)
+    with pytest.warns(UserWarning, match="used anyway"):
+        load_checkpoint(path, lshape, allow_changed_robot=True)
+
+
+def test_models_dir_falls_back_to_the_packaged_path(tmp_path, monkeypatch):
+    import importlib.resources
+
+    import sv_planning.learn.checkpoint as ck
+
+    # neither a packaged folder nor a checkout beside the package: the packaged path
+    monkeypatch.setattr(importlib.resources, "files", lambda package: tmp_path / "site")
+    monkeypatch.setattr(ck, "__file__", str(tmp_path / "nowhere" / "learn" / "checkpoint.py"))
+    assert ck._models_dir() == tmp_path / "site" / "models"
