@@ -46,6 +46,9 @@ def test_reprs():
         repr(EuclideanDistance(2, [4.0, 0.123456]))
         == "EuclideanDistance(dof=2, weights=[4.0, 0.1235])"
     )
+    integers = EuclideanDistance(2, [4, 1])  # read as numbers
+    assert repr(integers) == "EuclideanDistance(dof=2, weights=[4.0, 1.0])"
+    assert integers.weights.dtype == np.float64
     model = anisotropic_model([1.0, 2.0])
     assert repr(SVDistance(model)) == f"SVDistance({model!r})"
 
