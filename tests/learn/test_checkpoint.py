@@ -486,3 +486,39 @@ def test_models_dir_falls_back_to_the_packaged_path(tmp_path, monkeypatch):
     monkeypatch.setattr(importlib.resources, "files", lambda package: tmp_path / "site")
     monkeypatch.setattr(ck, "__file__", str(tmp_path / "nowhere" / "learn" / "checkpoint.py"))
     assert ck._models_dir() == tmp_path / "site" / "models"
+
+
+def _one_joint_robot(tmp_path, lower=0.0, upper=1.0):
+    """A slider of one prismatic joint."""
+    urdf = tmp_path / f"slider{lower}{upper}.urdf"
+    inertia = '<inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial>'
+    urdf.write_text(
+        f"""<robot name="slider"><link name="base"/>
+        <link name="tip"><collision><geometry><box size="0.2 0.2 0.2"/></geometry></collision>{inertia}</link>
+        <joint name="slide" type="prismatic"><parent link="base"/><child link="tip"/><axis xyz="1 0 0"/>
+          <limit lower="{lower}" upper="{upper}" effort="1" velocity="1"/></joint></robot>"""
+    )
+    return load_robot(urdf)
+
+
+def test_a_one_joint_robot_and_a_zero_bound(tmp_path):
+    from sv_planning.learn.checkpoint import check_robot
+
+    robot = _one_joint_robot(tmp_path)
+    assert robot.dof == 1 and robot.lower[0] == 0.0
+    record = _record(robot)
+    check_robot({"robot": record}, robot, "ck")
+    no_dof = {k: v for k, v in record.items() if k != "dof"}
+    with pytest.raises(CheckpointError, match=r"made for 'slider' \(None DOF\)"):
+        check_robot({"robot": no_dof}, robot, "ck")
+    net = SVNet(Architecture(dof=1, hidden=(4,)), Normalization([0.0], [1.0], -1.5, 0.5))
+    path = save_checkpoint(tmp_path / "ck", net, no_dof, {"steps": 10})
+    with pytest.raises(CheckpointError, match="robot dof None and network dof 1 differ"):
+        SVModel.load(path)
+    # a bound of 0 must be met to a nanometre, not to numpy's default of 10 nm
+    below = _one_joint_robot(tmp_path, lower=-1.0, upper=0.0)
+    for side, other in (("lower", robot), ("upper", below)):
+        near = _record(other)
+        with pytest.raises(CheckpointError, match="other bounds"):
+            check_robot({"robot": {**near, side: [5e-9]}}, other, "ck")
+        check_robot({"robot": {**near, side: [5e-10]}}, other, "ck")
