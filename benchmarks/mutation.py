@@ -6,7 +6,8 @@ an argument dropped, a string changed. A mutant is *killed* when a test fails on
 *survives* when all pass. Each module runs only the test files mapped to it below, and of
 those only the tests that call the mutated function (mutmut records which test calls which
 function in a first run); every mutant has a CPU-time limit of
-``(its tests' time + --timeout-constant) x --timeout-multiplier x 2`` seconds.
+``(its tests' time + --timeout-constant) x --timeout-multiplier x 2`` seconds and a
+wall-clock limit of ``--wall-limit`` seconds.
 
 Not part of the test suite or CI: a run of all five modules takes tens of minutes. Needs
 mutmut in the virtual environment and the C kernels built in place (``./run.sh test`` does
@@ -25,12 +26,13 @@ killed; ``--save FILE`` every mutant's status. ``--rerun FILE`` (a ``--save`` fi
 source) runs only the mutants that FILE does not count as killed and keeps its kills: valid
 when tests were only added since, as a test added cannot make a killed mutant survive.
 ``--sample N`` runs N mutants a module drawn at random (``--seed``), for a module whose full
-run would take too long.
-docs/testing.md lists the survivors of the current tests and why each is equivalent.
+run would take too long. docs/testing.md gives the scores of the tests of commit d23a92c
+and of the current ones, the commands that made them, and every survivor with why it is
+harmless.
 
 Columns: ``total`` mutants; ``killed`` by a failing test; ``survived`` with every test
 passing; ``no tests`` mutants of functions that no mapped test calls (survivors too);
-``timeout`` over the CPU-time limit (a hang the mutant caused: detected, counted apart);
+``timeout`` over a time limit (a hang the mutant caused: detected, counted apart);
 ``skipped`` anything else mutmut reports (suspicious, segfault, not checked). ``score`` is
 killed / total.
 """
