@@ -18,7 +18,7 @@ setup() {
     local want
     want=$(cat pyproject.toml setup.py sv_planning/*.h sv_planning/*/*.c | sha256sum | cut -d' ' -f1)
     if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ] \
-        || ! "$venv/bin/python" -c "import sv_planning.sweep._voxel, sv_planning.learn._mlp" 2>/dev/null; then
+        || ! "$venv/bin/python" -c "import sv_planning.sweep._voxel, sv_planning.learn._mlp, sv_planning.planning._collide" 2>/dev/null; then
         echo "run.sh: installing sv-planning into $venv ..." >&2
         "$venv/bin/python" -m pip install -q --upgrade pip
         # A CPU build of torch; an unpinned torch would pull a multi-GB CUDA build.

@@ -1,6 +1,6 @@
 """Build script for what pyproject.toml cannot say: the kernels' CPU builds and models/.
 
-The two C kernels are built once for any CPU of the target architecture and, on x86-64,
+The C kernels are built once for any CPU of the target architecture and, on x86-64,
 once more for each of the x86-64-v3 (AVX2, FMA, F16C) and x86-64-v4 (AVX-512) levels;
 ``sv_planning/_native.py`` imports the best one the CPU runs. So a wheel built on one
 machine runs on any other of its architecture, at the speed of a ``-march=native`` build
@@ -27,6 +27,7 @@ HERE = Path(__file__).parent
 X86_LEVELS = {"x86_64_v3": ["-march=x86-64-v3"], "x86_64_v4": ["-march=x86-64-v4"]}
 KERNELS = {
     "sv_planning.sweep._voxel": ("sv_planning/sweep/_voxel.c", ["-O3", "-std=c11"]),
+    "sv_planning.planning._collide": ("sv_planning/planning/_collide.c", ["-O3", "-std=c11"]),
     # one fused multiply-add where the CPU has FMA (see the file's header)
     "sv_planning.learn._mlp": (
         "sv_planning/learn/_mlp.c",

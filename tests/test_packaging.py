@@ -16,7 +16,7 @@ import pytest
 from sv_planning._native import LEVELS
 
 ROOT = Path(__file__).resolve().parents[1]
-KERNELS = ("sv_planning/sweep/_voxel", "sv_planning/learn/_mlp")
+KERNELS = ("sv_planning/sweep/_voxel", "sv_planning/learn/_mlp", "sv_planning/planning/_collide")
 CHECKPOINTS = sorted(p.parent.relative_to(ROOT / "models") for p in ROOT.glob("models/*/*/*.json"))
 
 

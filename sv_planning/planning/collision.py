@@ -5,6 +5,28 @@ SRDF and by adjacency) is copied, the scene's obstacles are added as geometries 
 world, and one pair is added for every moving robot geometry and every obstacle. Geometries
 fixed to the world on the robot's side (the Panda's ``panda_link0``) are not paired with the
 scene: they never move, and a base standing on a table would make every state invalid.
+
+Two ways to answer, with the same answers:
+
+- the exact check (``exact=True``): one ``pinocchio.computeCollisions`` over every pair, as
+  planning here always did; the reference;
+- the default: a :class:`~sv_planning.planning.broadphase.BroadPhase` (bounding volumes of
+  every pair, in a compiled kernel, many states at once) finds the pairs that may touch,
+  and Coal's narrow phase (``pinocchio.computeCollision``) runs on those pairs only, on
+  the same geometry, with a security margin of :data:`SAFETY_MARGIN` (10 µm). A pair the
+  broad phase drops has its bounding volumes apart, widened by more than that margin, so
+  its geometries cannot touch.
+
+Why the margin: within a micrometre of contact the exact check's own answer is not fixed.
+Coal's GJK starts from the guess its last call on the same pair left, so the same state
+checked after different states can be answered both ways (``benchmarks/collision_speed.py``
+counts it on states bisected to contact). With the margin, the default check calls a state
+colliding wherever the exact one could, and calls a free state colliding only when some
+pair is closer than 10 µm: it never calls valid a state the exact check calls colliding.
+
+Motions are checked in one call (:meth:`CollisionChecker.first_collision`): the broad phase
+runs over the motion's states in growing chunks, in the order the caller gives, and the
+narrow phase stops at the first collision.
 """
 
 from __future__ import annotations
@@ -13,20 +35,40 @@ import numpy as np
 import pinocchio as pin
 
 from ..robots import Robot
+from .broadphase import BroadPhase
 from .scene import Scene
+
+#: Metres of clearance below which the default check calls a pair colliding (Coal's
+#: ``security_margin``): ten times Coal's GJK tolerance, far below any clearance planning uses.
+SAFETY_MARGIN = 1e-5
+
+#: States per broad-phase call when a motion is checked: the first chunk is small (the
+#: first states checked are the likeliest to collide), then each chunk is four times the last.
+FIRST_CHUNK = 4
 
 
 class CollisionChecker:
     """``is_valid(q)``: no self-collision and no collision with the scene.
 
+    Args:
+        robot: the robot.
+        scene: the obstacles (None: none).
+        exact: True for the reference check, one ``computeCollisions`` over every pair;
+            False (the default) for the broad phase then Coal on the pairs it keeps, with a
+            10 µm margin (never valid where the exact check collides; many times faster).
+
     Attributes:
         robot: the robot.
         scene: the obstacles.
         geometry_model: robot geometries followed by one geometry per obstacle.
+        exact: which check runs.
+        broad_phase: the :class:`BroadPhase` over ``geometry_model``'s pairs (None when exact).
         checks: the number of configurations checked so far.
+        narrow_pairs: the pairs handed to Coal so far (all of the model's pairs for each
+            exact check).
     """
 
-    def __init__(self, robot: Robot, scene: Scene | None = None):
+    def __init__(self, robot: Robot, scene: Scene | None = None, *, exact: bool = False):
         self.robot = robot
         self.scene = scene if scene is not None else Scene()
         gm = robot.collision_model.copy()
@@ -39,15 +81,22 @@ class CollisionChecker:
             for j in self.obstacle_ids:
                 gm.addCollisionPair(pin.CollisionPair(k, j))
         self.geometry_model = gm
+        self.exact = bool(exact)
         self._data = robot.model.createData()
         self._geom_data = pin.GeometryData(gm)
         self._direct = robot.model.nq == robot.dof
+        self.broad_phase = None
+        if not self.exact:
+            for request in self._geom_data.collisionRequests:
+                request.security_margin = request.security_margin + SAFETY_MARGIN
+            self.broad_phase = BroadPhase(robot, gm, self._geom_data)
         self.checks = 0
+        self.narrow_pairs = 0
 
     def __repr__(self) -> str:
         return (
             f"CollisionChecker({self.robot.name!r}, obstacles={len(self.scene)}, "
-            f"pairs={len(self.geometry_model.collisionPairs)})"
+            f"pairs={len(self.geometry_model.collisionPairs)}, exact={self.exact})"
         )
 
     def is_valid(self, q) -> bool:
@@ -56,24 +105,78 @@ class CollisionChecker:
         ``q`` is not validated (this is the inner loop of planning): pass float64 (dof,).
         """
         self.checks += 1
+        if self.exact:
+            qp = q if self._direct else self.robot.to_pinocchio(q)
+            self.narrow_pairs += len(self.geometry_model.collisionPairs)
+            return not pin.computeCollisions(
+                self.robot.model, self._data, self.geometry_model, self._geom_data, qp, True
+            )
+        try:
+            pairs = self.broad_phase.first(q)
+        except (BufferError, ValueError, TypeError):  # not a contiguous float64 (dof,)
+            q = np.ascontiguousarray(q, dtype=np.float64)
+            pairs = self.broad_phase.first(q)
+        return not len(pairs) or self._narrow(q, pairs)
+
+    def _narrow(self, q, pairs) -> bool:
+        """Coal on ``pairs`` (indices) at ``q``: True if none of them collides."""
+        gm, gd = self.geometry_model, self._geom_data
         qp = q if self._direct else self.robot.to_pinocchio(q)
-        return not pin.computeCollisions(
-            self.robot.model, self._data, self.geometry_model, self._geom_data, qp, True
-        )
+        pin.updateGeometryPlacements(self.robot.model, self._data, gm, gd, qp)
+        compute = pin.computeCollision
+        for done, k in enumerate(pairs.tolist(), start=1):
+            if compute(gm, gd, k):
+                self.narrow_pairs += done
+                return False
+        self.narrow_pairs += len(pairs)
+        return True
 
     def valid(self, q) -> np.ndarray:
         """Validity of many configurations (n, dof) as a boolean array (n,)."""
-        arr = self.robot.check_configurations(q)
-        return np.fromiter((self.is_valid(row) for row in arr), dtype=bool, count=len(arr))
+        arr = np.ascontiguousarray(self.robot.check_configurations(q))
+        if self.exact:
+            return np.fromiter((self.is_valid(row) for row in arr), dtype=bool, count=len(arr))
+        self.checks += len(arr)
+        flags = self.broad_phase.candidates(arr)
+        out = np.ones(len(arr), dtype=bool)
+        for i in np.flatnonzero(flags.any(axis=1)):
+            out[i] = self._narrow(arr[i], np.flatnonzero(flags[i]))
+        return out
+
+    def first_collision(self, q) -> int:
+        """The index of the first configuration of ``q`` (n, dof) that collides, or -1.
+
+        The configurations are checked in the order given and the check stops at the first
+        collision: :attr:`checks` grows by the configurations checked, as a loop of
+        :meth:`is_valid` would count them. ``q`` is not validated (motions are built from
+        valid states): pass float64 (n, dof).
+        """
+        arr = np.ascontiguousarray(q, dtype=np.float64)
+        n = len(arr)
+        if self.exact:
+            for i, row in enumerate(arr):
+                if not self.is_valid(row):
+                    return i
+            return -1
+        start, chunk = 0, FIRST_CHUNK
+        while start < n:
+            stop = min(n, start + chunk)
+            flags = self.broad_phase.candidates(arr[start:stop])
+            for i in np.flatnonzero(flags.any(axis=1)):
+                if not self._narrow(arr[start + i], np.flatnonzero(flags[i])):
+                    self.checks += int(i) + 1
+                    return start + int(i)
+            self.checks += stop - start
+            start, chunk = stop, 4 * chunk
+        return -1
 
     def motion_valid(self, q1, q2, resolution: float) -> bool:
         """True if the straight line from ``q1`` to ``q2`` is valid at every ``resolution`` step.
 
-        ``resolution`` is a C-space (Euclidean) distance between checked states.
+        ``resolution`` is a C-space (Euclidean) distance between checked states; the states
+        are checked from ``q1`` to ``q2``.
         """
         a, b = np.asarray(q1, dtype=np.float64), np.asarray(q2, dtype=np.float64)
         steps = max(1, int(np.ceil(np.linalg.norm(b - a) / resolution)))
-        for t in np.linspace(0.0, 1.0, steps + 1):
-            if not self.is_valid(a + t * (b - a)):
-                return False
-        return True
+        t = np.linspace(0.0, 1.0, steps + 1)[:, None]
+        return self.first_collision(a + t * (b - a)) < 0

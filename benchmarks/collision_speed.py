@@ -1,0 +1,207 @@
+"""What one collision check costs, the exact check against the broad-phase one; do they agree.
+
+    python benchmarks/collision_speed.py [--robots panda,iiwa14,panda_spheres]
+        [--scenes bookshelf,box_pick,table_under_pick,cage,table,moveit] [--states 2000]
+        [--near 300] [--seed 0] [--quick] [--quiet] [--json]
+
+Per robot and scene (the generated scenes of seed ``--seed``, and ``moveit``: the MoveIt
+PlanningScene file ``panda_table_scene.yaml`` shipped with the package):
+
+- µs per state of ``CollisionChecker(robot, scene, exact=True).is_valid`` (one
+  ``computeCollisions`` over every pair) and of ``CollisionChecker(robot, scene).is_valid``
+  (broad phase, then Coal on the pairs it keeps): median and mean over ``--states``
+  uniform states, each call timed alone;
+- the share of those states valid, and the pairs handed to Coal per state (every pair of
+  the model for the exact check; the broad phase's survivors, up to the first collision);
+- the answers compared: states the new check calls valid that the exact one calls
+  colliding (must be none), and the other way round (conservative answers: a pair closer
+  than the new check's 10 µm margin), on the uniform states and on states near obstacles:
+  for ``--near`` motions from a valid uniform state halfway to another uniform state,
+  checked at OMPL's default resolution, the last free state and the first colliding one;
+- at contact: the same two states bisected to 1e-6 of the motion apart, where the exact
+  check itself answers differently when the states are checked in another order;
+- ``panda_spheres`` (``load_robot("panda", collision="spheres")``) is a different geometry:
+  it is compared with the exact check on its own geometry, and its times stand beside the
+  Panda's.
+
+``--json`` prints one JSON object as the last line, with every disagreeing state listed.
+The exact check is the slow part: 100 000 states a scene take about 10-20 s on a 2-core VM.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from importlib import resources
+
+import numpy as np
+from tqdm import tqdm
+
+from sv_planning import load_robot
+from sv_planning.planning import CollisionChecker, generate_scene, read_scene
+
+SCENES = ("bookshelf", "box_pick", "table_under_pick", "cage", "table", "moveit")
+
+
+def _robot(name: str):
+    if name == "panda_spheres":
+        return load_robot("panda", collision="spheres")
+    return load_robot(name)
+
+
+def _scene(robot, name: str, seed: int):
+    if name == "moveit":
+        path = resources.files("sv_planning.planning") / "data" / "panda_table_scene.yaml"
+        with resources.as_file(path) as p:
+            return read_scene(p)
+    return generate_scene(robot, name, seed)[0]
+
+
+def _time(checker: CollisionChecker, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-state seconds and answers of ``checker.is_valid``."""
+    clock, check = time.perf_counter_ns, checker.is_valid
+    times = np.empty(len(states))
+    answers = np.empty(len(states), dtype=bool)
+    for i, q in enumerate(states):
+        t = clock()
+        answers[i] = check(q)
+        times[i] = clock() - t
+    return times * 1e-9, answers
+
+
+def near_states(exact: CollisionChecker, robot, motions: int, rng) -> tuple[np.ndarray, np.ndarray]:
+    """States at the end of colliding motions, and states bisected to contact.
+
+    Motions run from a valid uniform state halfway to another uniform state, checked at
+    OMPL's default resolution (0.005 of the space's extent). Returns the last free and the
+    first colliding state of each colliding motion (the states a motion validator sees
+    nearest an obstacle), and the same pair bisected until 1e-6 of the motion apart.
+    """
+    step = 0.005 * float(np.linalg.norm(robot.upper - robot.lower))
+    ends, contact = [], []
+    tries = 0
+    while len(ends) < 2 * motions and tries < 50 * motions:
+        tries += 1
+        a = robot.sample_uniform(1, rng)[0]
+        if not exact.is_valid(a):
+            continue
+        b = a + 0.5 * (robot.sample_uniform(1, rng)[0] - a)
+        steps = max(1, int(np.ceil(np.linalg.norm(b - a) / step)))
+        ts = np.arange(steps + 1) / steps
+        hit = next((k for k, t in enumerate(ts) if not exact.is_valid(a + t * (b - a))), None)
+        if hit is None:
+            continue
+        lo, hi = ts[hit - 1], ts[hit]
+        ends += [a + lo * (b - a), a + hi * (b - a)]
+        while hi - lo > 1e-6:
+            mid = 0.5 * (lo + hi)
+            if exact.is_valid(a + mid * (b - a)):
+                lo = mid
+            else:
+                hi = mid
+        contact += [a + lo * (b - a), a + hi * (b - a)]
+    shape = (-1, robot.dof)
+    return np.array(ends).reshape(shape), np.array(contact).reshape(shape)
+
+
+def _compare(new: np.ndarray, ref: np.ndarray, states: np.ndarray) -> dict:
+    false_valid = np.flatnonzero(new & ~ref)
+    false_colliding = np.flatnonzero(~new & ref)
+    return {
+        "states": len(states),
+        "false_valid": len(false_valid),
+        "false_colliding": len(false_colliding),
+        "false_colliding_rate": len(false_colliding) / max(1, len(states)),
+        "disagreements": [
+            {"state": states[i].tolist(), "new": bool(new[i]), "exact": bool(ref[i])}
+            for i in np.r_[false_valid, false_colliding]
+        ],
+    }
+
+
+def measure(robot, scene, states: int, near: int, seed: int) -> dict:
+    exact = CollisionChecker(robot, scene, exact=True)
+    fast = CollisionChecker(robot, scene)
+    rng = np.random.default_rng([seed, 1])
+    q = np.ascontiguousarray(robot.sample_uniform(states, rng))
+    t_exact, a_exact = _time(exact, q)
+    t_fast, a_fast = _time(fast, q)
+    ends, contact = near_states(exact, robot, near, rng)
+    # within a micrometre of contact the exact check depends on the states checked before
+    # (Coal's GJK starts from its last guess for the pair): a second exact check, on the
+    # states in reverse order, measures how often
+    contact_exact = exact.valid(contact)
+    contact_again = CollisionChecker(robot, scene, exact=True).valid(contact[::-1])[::-1]
+    return {
+        "obstacles": len(scene),
+        "pairs": len(exact.geometry_model.collisionPairs),
+        "exact_us_median": float(np.median(t_exact) * 1e6),
+        "exact_us_mean": float(np.mean(t_exact) * 1e6),
+        "new_us_median": float(np.median(t_fast) * 1e6),
+        "new_us_mean": float(np.mean(t_fast) * 1e6),
+        "speedup_median": float(np.median(t_exact) / np.median(t_fast)),
+        "share_valid": float(a_exact.mean()),
+        "exact_pairs_per_state": float(len(exact.geometry_model.collisionPairs)),
+        "new_pairs_per_state": fast.narrow_pairs / states,
+        "uniform": _compare(a_fast, a_exact, q),
+        "near": _compare(fast.valid(ends), exact.valid(ends), ends),
+        "contact": {
+            **_compare(fast.valid(contact), contact_exact, contact),
+            "exact_against_itself": int((contact_exact != contact_again).sum()),
+        },
+    }
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--robots", default="panda,iiwa14,panda_spheres")
+    p.add_argument("--scenes", default=",".join(SCENES))
+    p.add_argument("--states", type=int, default=2000, help="uniform states per robot and scene")
+    p.add_argument("--near", type=int, default=300, help="colliding motions per robot and scene")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--quick", action="store_true", help="200 states, 20 motions")
+    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--json", action="store_true")
+    args = p.parse_args()
+    if args.quick:
+        args.states, args.near = 200, 20
+    cells = [(r, s) for r in args.robots.split(",") for s in args.scenes.split(",")]
+    robots = {name: _robot(name) for name in args.robots.split(",")}
+    results: dict = {name: {} for name in robots}
+    for rname, sname in tqdm(cells, disable=args.quiet, desc="robot x scene"):
+        robot = robots[rname]
+        results[rname][sname] = measure(
+            robot, _scene(robot, sname, args.seed), args.states, args.near, args.seed
+        )
+    print(
+        f"{'robot':14s} {'scene':17s} {'obst':>4s} {'pairs':>5s} {'exact µs':>9s} "
+        f"{'new µs':>7s} {'×':>5s} {'mean ex/new':>12s} {'valid':>6s} {'Coal pairs':>10s} "
+        f"{'false valid':>11s} {'false coll.':>11s} {'at contact: new valid/ex. flips':>31s}"
+    )
+    for rname, scenes in results.items():
+        for sname, r in scenes.items():
+            near = r["near"]
+            print(
+                f"{rname:14s} {sname:17s} {r['obstacles']:4d} {r['pairs']:5d} "
+                f"{r['exact_us_median']:9.1f} {r['new_us_median']:7.1f} "
+                f"{r['speedup_median']:5.1f} "
+                f"{r['exact_us_mean']:6.0f}/{r['new_us_mean']:<5.0f} "
+                f"{r['share_valid']:6.3f} {r['new_pairs_per_state']:10.2f} "
+                f"{r['uniform']['false_valid'] + near['false_valid']:11d} "
+                f"{r['uniform']['false_colliding'] + near['false_colliding']:11d} "
+                f"{r['contact']['false_valid']:>19d}/{r['contact']['exact_against_itself']:<11d}"
+            )
+    print(
+        f"(µs: median over {args.states} uniform states, each call timed alone; 'mean ex/new' "
+        f"the means; false valid / false colliding: the new check against the exact one over "
+        f"those states and the last free and first colliding states of {args.near} colliding "
+        "motions; at contact: the same motions bisected to 1e-6, the new check's false valid "
+        "and the exact check's flips when run in another order)"
+    )
+    if args.json:
+        print(json.dumps({"settings": vars(args), "robots": results}))
+
+
+if __name__ == "__main__":
+    main()
