@@ -14,13 +14,14 @@ Typical use::
 """
 
 from .benchmark import PropertyRecorder
+from .broadphase import BroadPhase
 from .collision import CollisionChecker
 from .embedding import EmbeddingCache, EmbeddingDistance
 from .generators import available_scenes, generate_problem, generate_scene
 from .graph import Roadmap, Tree
 from .lazy_prm import LazyPRM, LazyPRMOptions
 from .metric import EuclideanDistance, Metric, SVDistance, path_sv
-from .motion import DisplacementBound, WorkspaceMotionValidator
+from .motion import CSpaceMotionValidator, DisplacementBound, WorkspaceMotionValidator
 from .moveit import read_request, read_scene, write_request, write_scene
 from .objective import SVMotionCostObjective
 from .planner import MetricPlanner, solution_path
@@ -40,6 +41,8 @@ __all__ = [
     "LazyPRMOptions",
     "RRT",
     "Box",
+    "BroadPhase",
+    "CSpaceMotionValidator",
     "CollisionChecker",
     "DisplacementBound",
     "EmbeddingCache",

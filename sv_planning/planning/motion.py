@@ -24,7 +24,11 @@ metres between two checked states. This is the spacing of the adaptive checkers 
 Schwarzer, Saha and Latombe (2005) without their distance queries.
 
 :class:`WorkspaceMotionValidator` is an ``ob.MotionValidator`` that checks motions so;
-``make_setup(..., workspace_resolution=δ)`` installs it.
+``make_setup(..., workspace_resolution=δ)`` installs it. :class:`CSpaceMotionValidator` is
+OMPL's ``DiscreteMotionValidator`` (the same states, in the same order), which
+``make_setup`` installs otherwise. Both hand a motion's states to the collision checker in
+one call (:meth:`CollisionChecker.first_collision`: batched kinematics and broad phase, the
+narrow phase stopping at the first collision), instead of one Python call per state.
 """
 
 from __future__ import annotations
@@ -145,6 +149,20 @@ def _check_order(n: int) -> np.ndarray:
     return out
 
 
+def motion_states(q1: np.ndarray, q2: np.ndarray, segments: int) -> np.ndarray:
+    """The states a discrete validator checks on ``q1 -> q2`` in ``segments``, in its order.
+
+    The end ``q2`` first, then the intermediate states ``q1 + (k / segments) (q2 - q1)``
+    midpoints first (:func:`_check_order`); ``q1`` is assumed valid. The arithmetic is
+    OMPL's ``RealVectorStateSpace::interpolate``, so the states are the same bits.
+    """
+    t = _check_order(int(segments))
+    out = np.empty((len(t) + 1, len(q1)))
+    out[0] = q2
+    out[1:] = q1 + (q2 - q1) * t[:, None]
+    return out
+
+
 def check_workspace_resolution(resolution) -> float:
     """δ of :class:`WorkspaceMotionValidator` as a float, or a :class:`PlanningError`."""
     if not (
@@ -201,15 +219,64 @@ class WorkspaceMotionValidator(ob.MotionValidator):
     def motion_valid(self, q1: np.ndarray, q2: np.ndarray) -> bool:
         """The check of :meth:`checkMotion` on configurations (dof,) (``q1`` assumed valid)."""
         self.checked += 1
-        is_valid, d = self.checker.is_valid, q2 - q1
-        # the end first, then the intermediate states midpoints first; stop at the first
-        # invalid one (a one-segment motion has no intermediate states)
-        ok = is_valid(q2) and all(
-            is_valid(q1 + t * d) for t in _check_order(self.segment_count(q1, q2))
-        )
+        ok = self.checker.first_collision(motion_states(q1, q2, self.segment_count(q1, q2))) < 0
         self.invalid += not ok
         return ok
 
     def checkMotion(self, s1: ob.State, s2: ob.State) -> bool:  # noqa: N802 (OMPL's name)
         """True if the straight line from ``s1`` to ``s2`` is valid at every checked state."""
         return self.motion_valid(self._convert.to_array(s1), self._convert.to_array(s2))
+
+
+class CSpaceMotionValidator(ob.MotionValidator):
+    """OMPL's ``DiscreteMotionValidator``, with each motion's states checked in one call.
+
+    The states are OMPL's: ``space.validSegmentCount(s1, s2)`` segments (the C-space
+    distance over the longest valid segment, ``resolution`` × the space's maximum extent),
+    the end first, then midpoints first, stopping at the first invalid state; ``s1`` is
+    assumed valid. The checker counts the same states OMPL's validator would have checked.
+
+    Args:
+        si: the space information (a real-vector space over the robot's coordinates).
+        checker: the collision checker behind the setup's validity checker.
+
+    Attributes:
+        checked: motions checked so far; ``invalid``: how many of them were invalid.
+        per_state: None, or the validity checker (an ``ob.StateValidityChecker`` or a
+            function of a state) that replaced ``checker``'s on the setup
+            (:meth:`RobotSetup.setStateValidityChecker` sets it): states then go to it one
+            by one, as OMPL's validator sends them.
+
+    Raises:
+        PlanningError: a space of the wrong dimension.
+    """
+
+    def __init__(self, si: ob.SpaceInformation, checker: CollisionChecker):
+        super().__init__(si)
+        space = si.getStateSpace()
+        if space.getDimension() != checker.robot.dof:
+            raise PlanningError(
+                f"the state space has {space.getDimension()} dimensions, {checker.robot.name} "
+                f"has {checker.robot.dof} degrees of freedom"
+            )
+        self.checker = checker
+        self.per_state = None
+        self._space = space
+        self._convert = StateConverter(space)
+        self.checked = 0
+        self.invalid = 0
+
+    def checkMotion(self, s1: ob.State, s2: ob.State) -> bool:  # noqa: N802 (OMPL's name)
+        """True if the straight line from ``s1`` to ``s2`` is valid at every checked state."""
+        self.checked += 1
+        segments = int(self._space.validSegmentCount(s1, s2))
+        q1, q2 = self._convert.to_array(s1), self._convert.to_array(s2)
+        states = motion_states(q1, q2, segments)
+        if self.per_state is not None:
+            valid = getattr(self.per_state, "isValid", self.per_state)
+            scratch = self._space.allocState()
+            ok = all(valid(self._convert.to_state(q, scratch)) for q in states)
+        else:
+            ok = self.checker.first_collision(states) < 0
+        self.invalid += not ok
+        return ok

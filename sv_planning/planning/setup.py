@@ -3,10 +3,12 @@
 The state space is a ``RealVectorStateSpace(dof)`` with the robot's bounds, so OMPL's
 straight-line interpolation is exactly the motion the swept-volume labels describe. The
 validity checker is a Python ``ob.StateValidityChecker`` (self-collision and scene collision
-through :class:`CollisionChecker`). Motions are checked by OMPL's own discrete motion
-validator at the checking resolution (states a fixed C-space distance apart), or, with
-``workspace_resolution=δ``, by a :class:`~sv_planning.planning.motion.WorkspaceMotionValidator`
-at states between which no point of the robot moves more than δ metres.
+through :class:`CollisionChecker`). Motions are checked at the states of OMPL's discrete
+motion validator at the checking resolution (states a fixed C-space distance apart), by a
+:class:`~sv_planning.planning.motion.CSpaceMotionValidator` that hands each motion's states
+to the checker in one call, or, with ``workspace_resolution=δ``, by a
+:class:`~sv_planning.planning.motion.WorkspaceMotionValidator` at states between which no
+point of the robot moves more than δ metres.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from ompl import geometric as og
 from ..errors import PlanningError, SceneError
 from ..robots import Robot
 from .collision import CollisionChecker
-from .motion import WorkspaceMotionValidator
+from .motion import CSpaceMotionValidator, WorkspaceMotionValidator
 from .scene import PlanningProblem, Scene
 from .states import StateConverter
 
@@ -53,7 +55,9 @@ class RobotSetup(og.SimpleSetup):
             every state OMPL or a planner validated).
         convert: numpy <-> OMPL state conversions for this space.
         motion_validator: the :class:`WorkspaceMotionValidator` when one was asked for,
-            else None (OMPL's discrete validator).
+            else None (C-space steps, as OMPL's discrete validator).
+        cspace_validator: the :class:`CSpaceMotionValidator` installed when no workspace
+            validator was asked for, else None.
     """
 
     def __init__(self, space: ob.StateSpace, robot: Robot, scene: Scene):
@@ -66,6 +70,19 @@ class RobotSetup(og.SimpleSetup):
         self.validity_checker = RobotValidityChecker(self.getSpaceInformation(), self.checker)
         self.setStateValidityChecker(self.validity_checker)
         self.motion_validator: WorkspaceMotionValidator | None = None
+        self.cspace_validator: CSpaceMotionValidator | None = None
+
+    def setStateValidityChecker(self, checker) -> None:  # noqa: N802 (OMPL's name)
+        """Set the validity checker; another than the robot's makes motions go state by state.
+
+        The motion validators ask :attr:`checker` about a motion's states in one call; with
+        another validity checker the C-space validator asks that one about each state
+        instead, so that it decides.
+        """
+        super().setStateValidityChecker(checker)
+        validator = getattr(self, "cspace_validator", None)
+        if validator is not None:
+            validator.per_state = None if checker is self.validity_checker else checker
 
     def state(self, q) -> ob.State:
         """A new OMPL state holding configuration ``q`` (checked against the bounds)."""
@@ -179,6 +196,9 @@ def make_setup(
     if workspace_resolution is not None:
         ss.motion_validator = WorkspaceMotionValidator(si, ss.checker, workspace_resolution)
         si.setMotionValidator(ss.motion_validator)
+    else:
+        ss.cspace_validator = CSpaceMotionValidator(si, ss.checker)
+        si.setMotionValidator(ss.cspace_validator)
     if start is not None:
         ss.set_start_and_goal(start, goal)
     return ss
