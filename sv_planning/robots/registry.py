@@ -54,6 +54,24 @@ def _panda() -> Robot:
     )
 
 
+def _panda_spheres() -> Robot:
+    """The Panda with example-robot-data's primitive collision model: spheres and cylinders.
+
+    ``panda_collision.urdf`` bounds each link by one or two capsules (a cylinder and a
+    sphere at each end: 26 spheres and 13 cylinders); the kinematics, limits and SRDF are
+    the Panda's. Looser than the meshes, cheaper to check.
+    """
+    share = example_robot_data_share()
+    base = share / "example-robot-data" / "robots" / "panda_description"
+    return load_urdf(
+        base / "urdf" / "panda_collision.urdf",
+        srdf=base / "srdf" / "panda.srdf",
+        package_dirs=[share],
+        locked_joints=PANDA_FINGERS,
+        name="panda_spheres",
+    )
+
+
 def _iiwa14() -> Robot:
     return load_urdf(_DATA / "iiwa14.urdf", name="iiwa14")
 
@@ -76,6 +94,17 @@ BUILT_IN: dict[str, Callable[[], Robot]] = {
     "lshape": _lshape,
     "iiwa14": _iiwa14,
     "panda": _panda,
+}
+
+#: Other collision models of the built-in robots (:data:`COLLISION_MODELS`): built-in names
+#: as well, which a :class:`RobotSpec` carries, but not listed by :func:`available_robots`.
+VARIANTS: dict[str, Callable[[], Robot]] = {"panda_spheres": _panda_spheres}
+
+#: ``load_robot(name, collision=...)``: the built-in robot each collision model of a name is.
+COLLISION_MODELS: dict[str, dict[str, str]] = {
+    "panda": {"meshes": "panda", "spheres": "panda_spheres"},
+    "iiwa14": {"primitives": "iiwa14"},
+    "lshape": {"boxes": "lshape"},
 }
 
 
@@ -115,7 +144,7 @@ def robot_spec(
             f"RobotSpec, got {name_or_path!r}"
         )
     key = os.fspath(name_or_path)
-    if key in BUILT_IN:
+    if key in BUILT_IN or key in VARIANTS:
         if options or name not in (None, key):
             raise RobotDescriptionError(
                 f"{key!r} is a built-in robot; srdf, package_dirs, locked_joints and name "
@@ -145,6 +174,7 @@ def load_robot(
     package_dirs: Iterable[str | os.PathLike] | None = None,
     locked_joints: Mapping[str, float] | Iterable[str] | None = None,
     name: str | None = None,
+    collision: str | None = None,
 ) -> Robot:
     """Load a built-in robot by name, a robot from a URDF file, or one a RobotSpec describes.
 
@@ -159,25 +189,33 @@ def load_robot(
         locked_joints: joints to remove from the configuration, as ``{name: value}``,
             or names alone to lock them at the middle of their bounds.
         name: the robot's name (default: the URDF's robot name).
+        collision: for a built-in name, which collision model (:data:`COLLISION_MODELS`):
+            ``load_robot("panda", collision="spheres")`` is the built-in
+            ``"panda_spheres"``, the Panda bounded by spheres and cylinders (faster checks,
+            looser geometry); None or the robot's own model (``"meshes"`` for the Panda)
+            loads the name as it is.
 
     Raises:
         UnknownRobotError: a name that is not built in and no file of that name exists.
         RobotDescriptionError: a URDF/SRDF or package folder that is missing, malformed
             or unsupported, a mesh that cannot be found, a locked joint that the URDF
-            lacks or a value outside its limits.
+            lacks or a value outside its limits; a collision model the robot does not have.
         RobotChangedError: the spec's ``sha256`` differs from its files' hash now.
 
     """
+    if collision is not None:
+        name_or_path = _collision_model(name_or_path, collision)
     spec = robot_spec(
         name_or_path, srdf=srdf, package_dirs=package_dirs, locked_joints=locked_joints, name=name
     )
     if spec.is_builtin:
-        if spec.name not in BUILT_IN:
+        build = BUILT_IN.get(spec.name) or VARIANTS.get(spec.name)
+        if build is None:
             raise UnknownRobotError(
                 f"unknown built-in robot {spec.name!r}: expected one of "
                 f"{', '.join(available_robots())}"
             )
-        robot = BUILT_IN[spec.name]()
+        robot = build()
         robot.spec = RobotSpec(name=spec.name, sha256=robot.spec.sha256)
     else:
         robot = load_urdf(
@@ -193,6 +231,22 @@ def load_robot(
             f"meshes hashed to {spec.sha256[:12]}..., now to {robot.spec.sha256[:12]}..."
         )
     return robot
+
+
+def _collision_model(name_or_path, collision) -> str:
+    """The built-in name of robot ``name_or_path`` with collision model ``collision``."""
+    key = os.fspath(name_or_path) if isinstance(name_or_path, (str, os.PathLike)) else None
+    if key not in COLLISION_MODELS:
+        raise RobotDescriptionError(
+            f"collision={collision!r} applies to the built-in robots "
+            f"({', '.join(sorted(COLLISION_MODELS))}), not to {name_or_path!r}"
+        )
+    models = COLLISION_MODELS[key]
+    if collision not in models:
+        raise RobotDescriptionError(
+            f"{key} has no collision model {collision!r}; expected one of {', '.join(models)}"
+        )
+    return models[collision]
 
 
 def load_urdf(
