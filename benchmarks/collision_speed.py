@@ -2,7 +2,7 @@
 
     python benchmarks/collision_speed.py [--robots panda,iiwa14,panda_spheres]
         [--scenes bookshelf,box_pick,table_under_pick,cage,table,moveit] [--states 2000]
-        [--near 300] [--seed 0] [--quick] [--quiet] [--json]
+        [--near 300] [--motions 300] [--seed 0] [--quick] [--quiet] [--json]
 
 Per robot and scene (the generated scenes of seed ``--seed``, and ``moveit``: the MoveIt
 PlanningScene file ``panda_table_scene.yaml`` shipped with the package):
@@ -20,6 +20,10 @@ PlanningScene file ``panda_table_scene.yaml`` shipped with the package):
   checked at OMPL's default resolution, the last free state and the first colliding one;
 - at contact: the same two states bisected to 1e-6 of the motion apart, where the exact
   check itself answers differently when the states are checked in another order;
+- µs per motion check under OMPL's C-space resolution (0.005 of the extent), for
+  ``--motions`` motions a fifth of the way between uniform states: OMPL's own validator
+  calling the exact check once per state (before), the same over the new check, and the
+  one-call :class:`~sv_planning.planning.CSpaceMotionValidator` of ``make_setup``;
 - ``panda_spheres`` (``load_robot("panda", collision="spheres")``) is a different geometry:
   it is compared with the exact check on its own geometry, and its times stand beside the
   Panda's.
@@ -36,10 +40,20 @@ import time
 from importlib import resources
 
 import numpy as np
+from ompl import geometric as og
+from ompl import util as ou
 from tqdm import tqdm
 
 from sv_planning import load_robot
-from sv_planning.planning import CollisionChecker, generate_scene, read_scene
+from sv_planning.planning import (
+    CollisionChecker,
+    RobotValidityChecker,
+    StateConverter,
+    generate_scene,
+    make_setup,
+    read_scene,
+)
+from sv_planning.planning.setup import robot_space
 
 SCENES = ("bookshelf", "box_pick", "table_under_pick", "cage", "table", "moveit")
 
@@ -120,7 +134,51 @@ def _compare(new: np.ndarray, ref: np.ndarray, states: np.ndarray) -> dict:
     }
 
 
-def measure(robot, scene, states: int, near: int, seed: int) -> dict:
+def time_motions(robot, scene, motions: int, rng) -> dict:
+    """µs per motion of OMPL's C-space validator, state by state, and of the one-call one.
+
+    Motions from a valid uniform state a fifth of the way to another uniform state (about
+    a tree planner's step), at OMPL's default resolution: ``before`` is OMPL's own
+    ``DiscreteMotionValidator`` calling the exact check once per state (as planning did),
+    ``per_state`` the same over the new check, ``one_call`` the
+    :class:`~sv_planning.planning.CSpaceMotionValidator` that ``make_setup`` installs.
+    """
+    exact = CollisionChecker(robot, scene, exact=True)
+    setups = {}
+    for kind, checker in (("before", exact), ("per_state", CollisionChecker(robot, scene))):
+        ss = og.SimpleSetup(robot_space(robot))
+        ss.setStateValidityChecker(RobotValidityChecker(ss.getSpaceInformation(), checker))
+        setups[kind] = ss
+    setups["one_call"] = make_setup(robot, scene)
+    for ss in setups.values():
+        ss.getSpaceInformation().setStateValidityCheckingResolution(0.005)
+        ss.getSpaceInformation().setup()
+    convert = StateConverter(setups["one_call"].getSpaceInformation().getStateSpace())
+    starts = robot.sample_uniform(4 * motions, rng)
+    starts = starts[exact.valid(starts)][:motions]
+    ends = starts + 0.2 * (robot.sample_uniform(len(starts), rng) - starts)
+    pairs = [(convert.to_state(a), convert.to_state(b)) for a, b in zip(starts, ends)]
+    out, answers = {}, {}
+    for kind, ss in setups.items():
+        check, clock = ss.getSpaceInformation().checkMotion, time.perf_counter_ns
+        times, got = [], []
+        for s1, s2 in pairs:
+            t = clock()
+            got.append(check(s1, s2))
+            times.append(clock() - t)
+        out[f"{kind}_us_median"] = float(np.median(times) * 1e-3)
+        out[f"{kind}_us_mean"] = float(np.mean(times) * 1e-3)
+        answers[kind] = np.array(got)
+    out["motions"] = len(pairs)
+    out["share_valid"] = float(answers["before"].mean())
+    out["answers_differ"] = int(
+        (answers["before"] != answers["one_call"]).sum()
+        + (answers["before"] != answers["per_state"]).sum()
+    )
+    return out
+
+
+def measure(robot, scene, states: int, near: int, seed: int, motions: int = 0) -> dict:
     exact = CollisionChecker(robot, scene, exact=True)
     fast = CollisionChecker(robot, scene)
     rng = np.random.default_rng([seed, 1])
@@ -133,6 +191,7 @@ def measure(robot, scene, states: int, near: int, seed: int) -> dict:
     # states in reverse order, measures how often
     contact_exact = exact.valid(contact)
     contact_again = CollisionChecker(robot, scene, exact=True).valid(contact[::-1])[::-1]
+    motion = time_motions(robot, scene, motions, rng) if motions else None
     return {
         "obstacles": len(scene),
         "pairs": len(exact.geometry_model.collisionPairs),
@@ -150,6 +209,7 @@ def measure(robot, scene, states: int, near: int, seed: int) -> dict:
             **_compare(fast.valid(contact), contact_exact, contact),
             "exact_against_itself": int((contact_exact != contact_again).sum()),
         },
+        "motion_checks": motion,
     }
 
 
@@ -159,20 +219,24 @@ def main() -> None:
     p.add_argument("--scenes", default=",".join(SCENES))
     p.add_argument("--states", type=int, default=2000, help="uniform states per robot and scene")
     p.add_argument("--near", type=int, default=300, help="colliding motions per robot and scene")
+    p.add_argument(
+        "--motions", type=int, default=300, help="motions timed per robot and scene (0: none)"
+    )
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--quick", action="store_true", help="200 states, 20 motions")
+    p.add_argument("--quick", action="store_true", help="200 states, 20 motions of each kind")
     p.add_argument("--quiet", action="store_true")
     p.add_argument("--json", action="store_true")
     args = p.parse_args()
     if args.quick:
-        args.states, args.near = 200, 20
+        args.states, args.near, args.motions = 200, 20, 20
+    ou.setLogLevel(ou.LOG_WARN)
     cells = [(r, s) for r in args.robots.split(",") for s in args.scenes.split(",")]
     robots = {name: _robot(name) for name in args.robots.split(",")}
     results: dict = {name: {} for name in robots}
     for rname, sname in tqdm(cells, disable=args.quiet, desc="robot x scene"):
         robot = robots[rname]
         results[rname][sname] = measure(
-            robot, _scene(robot, sname, args.seed), args.states, args.near, args.seed
+            robot, _scene(robot, sname, args.seed), args.states, args.near, args.seed, args.motions
         )
     print(
         f"{'robot':14s} {'scene':17s} {'obst':>4s} {'pairs':>5s} {'exact µs':>9s} "
@@ -199,6 +263,25 @@ def main() -> None:
         "motions; at contact: the same motions bisected to 1e-6, the new check's false valid "
         "and the exact check's flips when run in another order)"
     )
+    if args.motions:
+        print()
+        print(
+            f"{'robot':14s} {'scene':17s} {'motions':>7s} {'valid':>6s} "
+            f"{'OMPL, exact, per state µs':>26s} {'OMPL, new, per state':>21s} "
+            f"{'one call':>9s} {'×':>5s} {'answers differ':>14s}"
+        )
+        for rname, scenes in results.items():
+            for sname, r in scenes.items():
+                m = r["motion_checks"]
+                print(
+                    f"{rname:14s} {sname:17s} {m['motions']:7d} {m['share_valid']:6.3f} "
+                    f"{m['before_us_median']:10.1f} ({m['before_us_mean']:6.0f} mean)    "
+                    f"{m['per_state_us_median']:8.1f} ({m['per_state_us_mean']:4.0f})    "
+                    f"{m['one_call_us_median']:5.1f} ({m['one_call_us_mean']:3.0f}) "
+                    f"{m['before_us_median'] / m['one_call_us_median']:5.1f} "
+                    f"{m['answers_differ']:14d}"
+                )
+        print("(µs per motion check, median (mean); × the median before over the one call's)")
     if args.json:
         print(json.dumps({"settings": vars(args), "robots": results}))
 

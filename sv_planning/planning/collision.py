@@ -15,7 +15,10 @@ Two ways to answer, with the same answers:
   and Coal's narrow phase (``pinocchio.computeCollision``) runs on those pairs only, on
   the same geometry, with a security margin of :data:`SAFETY_MARGIN` (10 µm). A pair the
   broad phase drops has its bounding volumes apart, widened by more than that margin, so
-  its geometries cannot touch.
+  its geometries cannot touch. A mesh is first tested as its convex hull (Coal's GJK on a
+  ``Convex``, a few µs, where the mesh's BVH takes tens near an obstacle): the hull holds
+  the mesh, so a hull apart (by :data:`HULL_MARGIN`) is a mesh apart, and only a hull that
+  touches goes on to the mesh itself.
 
 Why the margin: within a micrometre of contact the exact check's own answer is not fixed.
 Coal's GJK starts from the guess its last call on the same pair left, so the same state
@@ -31,6 +34,9 @@ narrow phase stops at the first collision.
 
 from __future__ import annotations
 
+import weakref
+
+import coal
 import numpy as np
 import pinocchio as pin
 
@@ -41,6 +47,33 @@ from .scene import Scene
 #: Metres of clearance below which the default check calls a pair colliding (Coal's
 #: ``security_margin``): ten times Coal's GJK tolerance, far below any clearance planning uses.
 SAFETY_MARGIN = 1e-5
+
+#: The convex-hull stage's margin: twice the mesh's, so that a hull GJK finds apart (to its
+#: 1e-6 tolerance) leaves its mesh apart by more than :data:`SAFETY_MARGIN`.
+HULL_MARGIN = 2 * SAFETY_MARGIN
+
+#: The convex hulls of each robot's meshes, by geometry index, built once per robot.
+_HULLS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def mesh_hulls(robot: Robot) -> dict[int, coal.ConvexBase]:
+    """The convex hull of each mesh geometry of ``robot``, by its index (Coal's qhull).
+
+    Built on the first call for a robot and kept while the robot lives. A mesh whose hull
+    cannot be built is left out (it is then tested as the mesh alone).
+    """
+    if robot not in _HULLS:
+        hulls = {}
+        for k, g in enumerate(robot.collision_model.geometryObjects):
+            if isinstance(g.geometry, coal.BVHModelBase):
+                try:
+                    g.geometry.buildConvexHull(True, "Qt")
+                    hulls[k] = g.geometry.convex
+                except (RuntimeError, ValueError):  # pragma: no cover - a degenerate mesh
+                    continue
+        _HULLS[robot] = hulls
+    return _HULLS[robot]
+
 
 #: States per broad-phase call when a motion is checked: the first chunk is small (the
 #: first states checked are the likeliest to collide), then each chunk is four times the last.
@@ -64,8 +97,8 @@ class CollisionChecker:
         exact: which check runs.
         broad_phase: the :class:`BroadPhase` over ``geometry_model``'s pairs (None when exact).
         checks: the number of configurations checked so far.
-        narrow_pairs: the pairs handed to Coal so far (all of the model's pairs for each
-            exact check).
+        narrow_pairs: the pair tests handed to Coal so far (all of the model's pairs for
+            each exact check; a hull and then its mesh count as two).
     """
 
     def __init__(self, robot: Robot, scene: Scene | None = None, *, exact: bool = False):
@@ -86,12 +119,31 @@ class CollisionChecker:
         self._geom_data = pin.GeometryData(gm)
         self._direct = robot.model.nq == robot.dof
         self.broad_phase = None
+        self._hull_model = self._hull_data = None
         if not self.exact:
             for request in self._geom_data.collisionRequests:
                 request.security_margin = request.security_margin + SAFETY_MARGIN
             self.broad_phase = BroadPhase(robot, gm, self._geom_data)
+            self._hull_stage(robot)
         self.checks = 0
         self.narrow_pairs = 0
+
+    def _hull_stage(self, robot: Robot) -> None:
+        """A copy of the geometry model with each mesh replaced by its hull, if any is."""
+        hulls = mesh_hulls(robot)
+        if not hulls:
+            return
+        hm = self.geometry_model.copy()
+        for k, hull in hulls.items():
+            hm.geometryObjects[k].geometry = hull
+        hd = pin.GeometryData(hm)
+        for request in hd.collisionRequests:
+            request.security_margin = request.security_margin + HULL_MARGIN
+        #: per pair: whether a hull stands in for one of its geometries
+        self._hulled = [
+            p.first in hulls or p.second in hulls for p in self.geometry_model.collisionPairs
+        ]
+        self._hull_model, self._hull_data = hm, hd
 
     def __repr__(self) -> str:
         return (
@@ -122,13 +174,30 @@ class CollisionChecker:
         """Coal on ``pairs`` (indices) at ``q``: True if none of them collides."""
         gm, gd = self.geometry_model, self._geom_data
         qp = q if self._direct else self.robot.to_pinocchio(q)
-        pin.updateGeometryPlacements(self.robot.model, self._data, gm, gd, qp)
         compute = pin.computeCollision
-        for done, k in enumerate(pairs.tolist(), start=1):
-            if compute(gm, gd, k):
-                self.narrow_pairs += done
+        if self._hull_model is None:
+            pin.updateGeometryPlacements(self.robot.model, self._data, gm, gd, qp)
+            for done, k in enumerate(pairs.tolist(), start=1):
+                if compute(gm, gd, k):
+                    self.narrow_pairs += done
+                    return False
+            self.narrow_pairs += len(pairs)
+            return True
+        hm, hd, hulled = self._hull_model, self._hull_data, self._hulled
+        pin.updateGeometryPlacements(self.robot.model, self._data, hm, hd, qp)
+        placed = False
+        for k in pairs.tolist():
+            self.narrow_pairs += 1
+            if not compute(hm, hd, k):
+                continue
+            if not hulled[k]:
                 return False
-        self.narrow_pairs += len(pairs)
+            if not placed:  # the meshes' placements, from the kinematics just computed
+                pin.updateGeometryPlacements(self.robot.model, self._data, gm, gd)
+                placed = True
+            self.narrow_pairs += 1
+            if compute(gm, gd, k):
+                return False
         return True
 
     def valid(self, q) -> np.ndarray:
