@@ -15,7 +15,7 @@ PlanningScene file ``panda_table_scene.yaml`` shipped with the package):
   the model for the exact check; the broad phase's survivors, up to the first collision);
 - the answers compared: states the new check calls valid that the exact one calls
   colliding (must be none), and the other way round (conservative answers: a pair closer
-  than the new check's 10 µm margin), on the uniform states and on states near obstacles:
+  than the new check's 3 µm margin), on the uniform states and on states near obstacles:
   for ``--near`` motions from a valid uniform state halfway to another uniform state,
   checked at OMPL's default resolution, the last free state and the first colliding one;
 - at contact: the same two states bisected to 1e-6 of the motion apart, where the exact

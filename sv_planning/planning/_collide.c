@@ -279,6 +279,66 @@ done:
 }
 
 /*
+ * candidate_lists(ints, floats, q, n, margin, counts, pairs) -> states with candidates
+ *   q: (n, dof) float64; counts: (n,) int32, written: how many pairs of each state may
+ *   touch; pairs: (n, n_pairs) int32, row s starts with those pairs' indices. Returns how
+ *   many states have any.
+ */
+static PyObject *py_lists(PyObject *self, PyObject *args) {
+    (void)self;
+    Py_buffer ib, fb, qb, cb, pb;
+    Py_ssize_t n;
+    double margin;
+    if (!PyArg_ParseTuple(args, "y*y*y*ndw*w*", &ib, &fb, &qb, &n, &margin, &cb, &pb)) return NULL;
+    PyObject *result = NULL;
+    Model m;
+    if (model_unpack(&ib, &fb, &m) < 0) {
+        PyErr_SetString(PyExc_ValueError, "malformed broad-phase model buffers");
+        goto done;
+    }
+    if (n < 0 || qb.len != n * m.dof * (Py_ssize_t)sizeof(double)
+        || cb.len != n * (Py_ssize_t)sizeof(int32_t)
+        || pb.len != n * (Py_ssize_t)m.n_pairs * (Py_ssize_t)sizeof(int32_t) || !(margin >= 0.0)) {
+        PyErr_SetString(PyExc_ValueError, "configurations, counts or pairs have the wrong size");
+        goto done;
+    }
+    size_t frames = (size_t)m.n_joints + 1;
+    double *jr = malloc(sizeof(double) * 12 * frames);
+    Body *bodies = malloc(sizeof(Body) * (m.n_bodies ? m.n_bodies : 1));
+    if (!jr || !bodies) {
+        free(jr);
+        free(bodies);
+        PyErr_NoMemory();
+        goto done;
+    }
+    double *jt = jr + 9 * frames;
+    long long busy = 0;
+    const double *q = qb.buf;
+    int32_t *counts = cb.buf, *pairs = pb.buf;
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t s = 0; s < n; s++) {
+        joint_frames(&m, q + s * m.dof, jr, jt);
+        place_bodies(&m, jr, jt, margin, bodies);
+        int32_t *row = pairs + s * m.n_pairs, count = 0;
+        for (int k = 0; k < m.n_pairs; k++)
+            if (pair_overlap(bodies + m.pair[2 * k], bodies + m.pair[2 * k + 1])) row[count++] = k;
+        counts[s] = count;
+        busy += count > 0;
+    }
+    Py_END_ALLOW_THREADS
+    free(jr);
+    free(bodies);
+    result = PyLong_FromLongLong(busy);
+done:
+    PyBuffer_Release(&ib);
+    PyBuffer_Release(&fb);
+    PyBuffer_Release(&qb);
+    PyBuffer_Release(&cb);
+    PyBuffer_Release(&pb);
+    return result;
+}
+
+/*
  * first_candidates(ints, floats, q, margin, pairs) -> count
  *   One configuration q (dof,): writes the indices of the pairs whose bounding volumes
  *   overlap into pairs (int32, n_pairs) and returns how many there are.
@@ -343,6 +403,7 @@ done:
 static PyMethodDef methods[] = {
     {"cpu_level", py_cpu_level, METH_NOARGS, "The CPU's x86-64 level: 1, 3, 4 (0: not x86-64)."},
     {"candidates", py_candidates, METH_VARARGS, "Broad-phase flags of many configurations."},
+    {"candidate_lists", py_lists, METH_VARARGS, "Broad-phase pair lists of many configurations."},
     {"first_candidates", py_first, METH_VARARGS, "Broad-phase pair indices of one configuration."},
     {NULL, NULL, 0, NULL},
 };

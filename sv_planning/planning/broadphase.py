@@ -130,6 +130,19 @@ class BroadPhase:
         _collide.candidates(self._ints, self._floats, arr, arr.shape[0], self.margin, out)
         return out.view(bool)
 
+    def lists(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The pairs that may touch at configurations (n, dof) float64 C-contiguous.
+
+        Returns ``(counts, pairs)``: (n,) how many pairs of each state may touch, and
+        (n, P) whose row ``s`` starts with their indices (``pairs[s, :counts[s]]``). For
+        motions: ``q`` is not validated beyond its size.
+        """
+        n = len(q)
+        counts = np.empty(n, dtype=np.int32)
+        pairs = np.empty((n, len(self.pairs)), dtype=np.int32)
+        _collide.candidate_lists(self._ints, self._floats, q, n, self.margin, counts, pairs)
+        return counts, pairs
+
     def first(self, q: np.ndarray) -> np.ndarray:
         """The pairs that may touch at one configuration (dof,) float64, as indices.
 

@@ -13,19 +13,23 @@ Two ways to answer, with the same answers:
 - the default: a :class:`~sv_planning.planning.broadphase.BroadPhase` (bounding volumes of
   every pair, in a compiled kernel, many states at once) finds the pairs that may touch,
   and Coal's narrow phase (``pinocchio.computeCollision``) runs on those pairs only, on
-  the same geometry, with a security margin of :data:`SAFETY_MARGIN` (10 µm). A pair the
+  the same geometry, with a security margin of :data:`SAFETY_MARGIN` (3 µm). A pair the
   broad phase drops has its bounding volumes apart, widened by more than that margin, so
   its geometries cannot touch. A mesh is first tested as its convex hull (Coal's GJK on a
   ``Convex``, a few µs, where the mesh's BVH takes tens near an obstacle): the hull holds
   the mesh, so a hull apart (by :data:`HULL_MARGIN`) is a mesh apart, and only a hull that
   touches goes on to the mesh itself.
 
-Why the margin: within a micrometre of contact the exact check's own answer is not fixed.
-Coal's GJK starts from the guess its last call on the same pair left, so the same state
-checked after different states can be answered both ways (``benchmarks/collision_speed.py``
-counts it on states bisected to contact). With the margin, the default check calls a state
-colliding wherever the exact one could, and calls a free state colliding only when some
-pair is closer than 10 µm: it never calls valid a state the exact check calls colliding.
+Why the margin, and no cached GJK guess: Pinocchio's collision requests let Coal's GJK
+start from the guess its last call on the same pair left (``enable_cached_gjk_guess``), so
+the exact check's answer depends on the states checked before it. Within a micrometre of
+contact it goes both ways (``benchmarks/collision_speed.py`` counts it on states bisected
+to contact), and it was seen to miss a collision 3.75 cm deep (the iiwa in the cage scene,
+one of 2 000 uniform states, found at once by a fresh check of that state). The default
+check starts GJK afresh on every call, so its answer is a function of the state alone, and
+adds the margin, so that it calls a state colliding wherever GJK's tolerance could let the
+exact check call it so; a free state is called colliding only when some pair is closer
+than :data:`SAFETY_MARGIN`.
 
 Motions are checked in one call (:meth:`CollisionChecker.first_collision`): the broad phase
 runs over the motion's states in growing chunks, in the order the caller gives, and the
@@ -34,6 +38,7 @@ narrow phase stops at the first collision.
 
 from __future__ import annotations
 
+import warnings
 import weakref
 
 import coal
@@ -45,11 +50,13 @@ from .broadphase import BroadPhase
 from .scene import Scene
 
 #: Metres of clearance below which the default check calls a pair colliding (Coal's
-#: ``security_margin``): ten times Coal's GJK tolerance, far below any clearance planning uses.
-SAFETY_MARGIN = 1e-5
+#: ``security_margin``): three times Coal's GJK tolerance (1e-6), so that the two checks'
+#: errors together cannot make the exact check collide where this one is free; far below
+#: any clearance planning uses.
+SAFETY_MARGIN = 3e-6
 
-#: The convex-hull stage's margin: twice the mesh's, so that a hull GJK finds apart (to its
-#: 1e-6 tolerance) leaves its mesh apart by more than :data:`SAFETY_MARGIN`.
+#: The convex-hull stage's margin: larger than the mesh's by more than GJK's tolerance, so
+#: that a hull GJK finds apart leaves its mesh apart by more than :data:`SAFETY_MARGIN`.
 HULL_MARGIN = 2 * SAFETY_MARGIN
 
 #: The convex hulls of each robot's meshes, by geometry index, built once per robot.
@@ -75,6 +82,16 @@ def mesh_hulls(robot: Robot) -> dict[int, coal.ConvexBase]:
     return _HULLS[robot]
 
 
+def _no_cached_guess(data: pin.GeometryData, margin: float) -> None:
+    """Every request of ``data``: GJK from its default guess, security margin + ``margin``."""
+    with warnings.catch_warnings():  # Coal's flag is deprecated, but it is what Pinocchio sets
+        warnings.simplefilter("ignore", DeprecationWarning)
+        for request in data.collisionRequests:
+            request.enable_cached_gjk_guess = False
+            request.gjk_initial_guess = coal.GJKInitialGuess.DefaultGuess
+            request.security_margin = request.security_margin + margin
+
+
 #: States per broad-phase call when a motion is checked: the first chunk is small (the
 #: first states checked are the likeliest to collide), then each chunk is four times the last.
 FIRST_CHUNK = 4
@@ -88,7 +105,8 @@ class CollisionChecker:
         scene: the obstacles (None: none).
         exact: True for the reference check, one ``computeCollisions`` over every pair;
             False (the default) for the broad phase then Coal on the pairs it keeps, with a
-            10 µm margin (never valid where the exact check collides; many times faster).
+            3 µm margin and no cached GJK guess (never valid where the exact check
+            collides; many times faster).
 
     Attributes:
         robot: the robot.
@@ -121,8 +139,7 @@ class CollisionChecker:
         self.broad_phase = None
         self._hull_model = self._hull_data = None
         if not self.exact:
-            for request in self._geom_data.collisionRequests:
-                request.security_margin = request.security_margin + SAFETY_MARGIN
+            _no_cached_guess(self._geom_data, SAFETY_MARGIN)
             self.broad_phase = BroadPhase(robot, gm, self._geom_data)
             self._hull_stage(robot)
         self.checks = 0
@@ -137,8 +154,7 @@ class CollisionChecker:
         for k, hull in hulls.items():
             hm.geometryObjects[k].geometry = hull
         hd = pin.GeometryData(hm)
-        for request in hd.collisionRequests:
-            request.security_margin = request.security_margin + HULL_MARGIN
+        _no_cached_guess(hd, HULL_MARGIN)
         #: per pair: whether a hull stands in for one of its geometries
         self._hulled = [
             p.first in hulls or p.second in hulls for p in self.geometry_model.collisionPairs
@@ -230,11 +246,11 @@ class CollisionChecker:
         start, chunk = 0, FIRST_CHUNK
         while start < n:
             stop = min(n, start + chunk)
-            flags = self.broad_phase.candidates(arr[start:stop])
-            for i in np.flatnonzero(flags.any(axis=1)):
-                if not self._narrow(arr[start + i], np.flatnonzero(flags[i])):
-                    self.checks += int(i) + 1
-                    return start + int(i)
+            counts, pairs = self.broad_phase.lists(arr[start:stop])
+            for i in np.flatnonzero(counts).tolist():
+                if not self._narrow(arr[start + i], pairs[i, : counts[i]]):
+                    self.checks += i + 1
+                    return start + i
             self.checks += stop - start
             start, chunk = stop, 4 * chunk
         return -1

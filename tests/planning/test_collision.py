@@ -80,14 +80,14 @@ def test_never_valid_where_the_exact_check_collides(robot_name, scene_name, pand
         false_valid = np.flatnonzero(new & ~ref)
         assert not len(false_valid), f"valid where the exact check collides: {states[false_valid]}"
         false_colliding = np.flatnonzero(~new & ref)
-        # a free state is called colliding only within the 10 µm margin: at most 0.1 %
+        # a free state is called colliding only within the 3 µm margin: at most 0.1 %
         # of uniform states; the motions' end states are a few mm from contact
         assert len(false_colliding) <= max(1, 0.001 * len(states) if states is uniform else 1)
         assert 0.05 < ref.mean() < 0.99 or states is ends
 
 
 def test_the_margin_calls_a_near_touch_colliding(panda):
-    """A state bisected to contact that the exact check calls free: the 10 µm margin collides."""
+    """A state bisected to contact that the exact check calls free: the 3 µm margin collides."""
     scene = generate_scene(panda, "table", 0)[0]
     exact, fast = CollisionChecker(panda, scene, exact=True), CollisionChecker(panda, scene)
     rng = np.random.default_rng(2)
@@ -256,3 +256,39 @@ def test_the_panda_of_spheres_and_cylinders_is_checked_as_its_exact_check_does()
     np.testing.assert_allclose(
         robot.joint_placements(q[:5])[1], panda.joint_placements(q[:5])[1], atol=1e-12
     )
+
+
+def test_the_hull_stage_answers_as_the_meshes_alone(panda):
+    """A Panda mesh is tested as its hull first; the answers are the meshes' own."""
+    import coal
+
+    scene = generate_scene(panda, "bookshelf", 3)[0]
+    hulls, meshes = CollisionChecker(panda, scene), CollisionChecker(panda, scene)
+    meshes._hull_model = None  # the mesh stage alone
+    kinds = {type(g.geometry) for g in hulls._hull_model.geometryObjects}
+    assert coal.Convex in kinds and not any(issubclass(k, coal.BVHModelBase) for k in kinds)
+    # the robot's own model keeps its meshes
+    assert isinstance(panda.collision_model.geometryObjects[3].geometry, coal.BVHModelBase)
+    rng = np.random.default_rng(6)
+    exact = CollisionChecker(panda, scene, exact=True)
+    q = np.vstack([panda.sample_uniform(1500, rng), motion_ends(exact, panda, 300, rng)])
+    np.testing.assert_array_equal(hulls.valid(q), meshes.valid(q))
+    # the hull stage ran: a touching hull is tested again as its mesh, counted twice
+    assert hulls.narrow_pairs > meshes.narrow_pairs
+
+
+def test_the_answer_is_the_states_alone_not_the_order(iiwa):
+    """No cached GJK guess: the same states in another order get the same answers."""
+    scene = generate_scene(iiwa, "cage", 0)[0]
+    rng = np.random.default_rng([0, 1])
+    q = iiwa.sample_uniform(2000, rng)
+    ends = motion_ends(CollisionChecker(iiwa, scene, exact=True), iiwa, 200, rng)
+    q = np.vstack([q, ends])
+    forward = CollisionChecker(iiwa, scene).valid(q)
+    backward = CollisionChecker(iiwa, scene).valid(q[::-1])[::-1]
+    np.testing.assert_array_equal(forward, backward)
+    # one state each of them was seen to matter for: the exact check, run through the
+    # uniform states in order, let a cylinder 3.75 cm deep in a post pass (Coal's GJK from
+    # a cached guess); a fresh exact check of it, and the new check, find the collision
+    fresh = CollisionChecker(iiwa, scene, exact=True).is_valid(q[1597])
+    assert forward[1597] == fresh is False
