@@ -18,6 +18,9 @@ PlanningScene file ``panda_table_scene.yaml`` shipped with the package):
   than the new check's 3 µm margin), on the uniform states and on states near obstacles:
   for ``--near`` motions from a valid uniform state halfway to another uniform state,
   checked at OMPL's default resolution, the last free state and the first colliding one;
+- each state the new check calls colliding and the exact one free is checked again by a
+  fresh exact checker (no cached GJK guess): if that one calls it colliding, the exact
+  check missed a collision ("exact missed"), else the new check was conservative;
 - at contact: the same two states bisected to 1e-6 of the motion apart, where the exact
   check itself answers differently when the states are checked in another order;
 - µs per motion check under OMPL's C-space resolution (0.005 of the extent), for
@@ -119,17 +122,33 @@ def near_states(exact: CollisionChecker, robot, motions: int, rng) -> tuple[np.n
     return np.array(ends).reshape(shape), np.array(contact).reshape(shape)
 
 
-def _compare(new: np.ndarray, ref: np.ndarray, states: np.ndarray) -> dict:
+def _compare(new: np.ndarray, ref: np.ndarray, states: np.ndarray, robot, scene) -> dict:
+    """Disagreements of the new check with the exact one, each rechecked by a fresh exact check.
+
+    A fresh exact checker has no cached GJK guess: where the new check calls a state
+    colliding that the exact check (run in sequence) called free and the fresh one calls
+    colliding, the exact check missed a collision (``exact_missed``); the rest are the new
+    check's conservative answers (``false_colliding``).
+    """
     false_valid = np.flatnonzero(new & ~ref)
-    false_colliding = np.flatnonzero(~new & ref)
+    other = np.flatnonzero(~new & ref)
+    fresh = {int(i): CollisionChecker(robot, scene, exact=True).is_valid(states[i]) for i in other}
+    missed = [i for i in other if not fresh[int(i)]]
+    false_colliding = [i for i in other if fresh[int(i)]]
     return {
         "states": len(states),
         "false_valid": len(false_valid),
         "false_colliding": len(false_colliding),
         "false_colliding_rate": len(false_colliding) / max(1, len(states)),
+        "exact_missed": len(missed),
         "disagreements": [
-            {"state": states[i].tolist(), "new": bool(new[i]), "exact": bool(ref[i])}
-            for i in np.r_[false_valid, false_colliding]
+            {
+                "state": states[i].tolist(),
+                "new": bool(new[i]),
+                "exact": bool(ref[i]),
+                "fresh_exact": fresh.get(int(i), bool(ref[i])),
+            }
+            for i in np.r_[false_valid, other].astype(int)
         ],
     }
 
@@ -203,10 +222,10 @@ def measure(robot, scene, states: int, near: int, seed: int, motions: int = 0) -
         "share_valid": float(a_exact.mean()),
         "exact_pairs_per_state": float(len(exact.geometry_model.collisionPairs)),
         "new_pairs_per_state": fast.narrow_pairs / states,
-        "uniform": _compare(a_fast, a_exact, q),
-        "near": _compare(fast.valid(ends), exact.valid(ends), ends),
+        "uniform": _compare(a_fast, a_exact, q, robot, scene),
+        "near": _compare(fast.valid(ends), exact.valid(ends), ends, robot, scene),
         "contact": {
-            **_compare(fast.valid(contact), contact_exact, contact),
+            **_compare(fast.valid(contact), contact_exact, contact, robot, scene),
             "exact_against_itself": int((contact_exact != contact_again).sum()),
         },
         "motion_checks": motion,
@@ -241,7 +260,8 @@ def main() -> None:
     print(
         f"{'robot':14s} {'scene':17s} {'obst':>4s} {'pairs':>5s} {'exact µs':>9s} "
         f"{'new µs':>7s} {'×':>5s} {'mean ex/new':>12s} {'valid':>6s} {'Coal pairs':>10s} "
-        f"{'false valid':>11s} {'false coll.':>11s} {'at contact: new valid/ex. flips':>31s}"
+        f"{'false valid':>11s} {'false coll.':>11s} {'ex. missed':>10s} "
+        f"{'at contact: new valid/ex. flips':>31s}"
     )
     for rname, scenes in results.items():
         for sname, r in scenes.items():
@@ -254,14 +274,16 @@ def main() -> None:
                 f"{r['share_valid']:6.3f} {r['new_pairs_per_state']:10.2f} "
                 f"{r['uniform']['false_valid'] + near['false_valid']:11d} "
                 f"{r['uniform']['false_colliding'] + near['false_colliding']:11d} "
+                f"{r['uniform']['exact_missed'] + near['exact_missed']:10d} "
                 f"{r['contact']['false_valid']:>19d}/{r['contact']['exact_against_itself']:<11d}"
             )
     print(
         f"(µs: median over {args.states} uniform states, each call timed alone; 'mean ex/new' "
         f"the means; false valid / false colliding: the new check against the exact one over "
         f"those states and the last free and first colliding states of {args.near} colliding "
-        "motions; at contact: the same motions bisected to 1e-6, the new check's false valid "
-        "and the exact check's flips when run in another order)"
+        "motions; ex. missed: states the exact check called free that a fresh exact check and "
+        "the new one call colliding; at contact: the same motions bisected to 1e-6, the new "
+        "check's false valid and the exact check's flips when run in another order)"
     )
     if args.motions:
         print()
