@@ -1,11 +1,12 @@
 """What one collision check costs, the exact check against the broad-phase one; do they agree.
 
     python benchmarks/collision_speed.py [--robots panda,iiwa14,panda_spheres]
-        [--scenes bookshelf,box_pick,table_under_pick,cage,table,moveit] [--states 2000]
+        [--scenes bookshelf,box_pick,table_under_pick,cage,table,moveit,clutter] [--states 2000]
         [--near 300] [--motions 300] [--seed 0] [--quick] [--quiet] [--json]
 
-Per robot and scene (the generated scenes of seed ``--seed``, and ``moveit``: the MoveIt
-PlanningScene file ``panda_table_scene.yaml`` shipped with the package):
+Per robot and scene (the generated scenes of seed ``--seed``; ``moveit``: the MoveIt
+PlanningScene file ``panda_table_scene.yaml`` shipped with the package; ``clutter``, not
+run by default: the bookshelf and the cage of the seed together, 18 obstacles):
 
 - µs per state of ``CollisionChecker(robot, scene, exact=True).is_valid`` (one
   ``computeCollisions`` over every pair) and of ``CollisionChecker(robot, scene).is_valid``
@@ -40,6 +41,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from dataclasses import replace
 from importlib import resources
 
 import numpy as np
@@ -51,6 +53,7 @@ from sv_planning import load_robot
 from sv_planning.planning import (
     CollisionChecker,
     RobotValidityChecker,
+    Scene,
     StateConverter,
     generate_scene,
     make_setup,
@@ -68,6 +71,12 @@ def _robot(name: str):
 
 
 def _scene(robot, name: str, seed: int):
+    if name == "clutter":  # the shelf and the cage of the seed together: 18 obstacles
+        parts = [generate_scene(robot, part, seed)[0] for part in ("bookshelf", "cage")]
+        obstacles = [
+            replace(ob, name=f"{scene.name}/{ob.name}") for scene in parts for ob in scene
+        ]
+        return Scene(tuple(obstacles), name=f"clutter-{seed}")
     if name == "moveit":
         path = resources.files("sv_planning.planning") / "data" / "panda_table_scene.yaml"
         with resources.as_file(path) as p:

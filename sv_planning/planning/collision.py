@@ -6,10 +6,10 @@ world, and one pair is added for every moving robot geometry and every obstacle.
 fixed to the world on the robot's side (the Panda's ``panda_link0``) are not paired with the
 scene: they never move, and a base standing on a table would make every state invalid.
 
-Two ways to answer, with the same answers:
+Two ways to answer, the second never valid where the first collides:
 
 - the exact check (``exact=True``): one ``pinocchio.computeCollisions`` over every pair, as
-  planning here always did; the reference;
+  planning here did before the broad phase; the reference;
 - the default: a :class:`~sv_planning.planning.broadphase.BroadPhase` (bounding volumes of
   every pair, in a compiled kernel, many states at once) finds the pairs that may touch,
   and Coal's narrow phase (``pinocchio.computeCollision``) runs on those pairs only, on
