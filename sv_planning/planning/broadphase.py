@@ -114,7 +114,6 @@ class BroadPhase:
         self._floats = np.ascontiguousarray(np.concatenate([np.ravel(f) for f in floats]))
         self.margin = float(margin)
         self._dof = robot.dof
-        self._found = np.empty(len(self.pairs), dtype=np.int32)
 
     def __len__(self) -> int:
         return len(self.pairs)
@@ -146,8 +145,9 @@ class BroadPhase:
     def first(self, q: np.ndarray) -> np.ndarray:
         """The pairs that may touch at one configuration (dof,) float64, as indices.
 
-        The inner loop of planning: ``q`` is not validated beyond its size, and the array
-        returned is a view that the next call overwrites.
+        The inner loop of planning: ``q`` is not validated beyond its size. Each call
+        writes into an array of its own (OMPL's PRM checks states from a second thread).
         """
-        count = _collide.first_candidates(self._ints, self._floats, q, self.margin, self._found)
-        return self._found[:count]
+        found = np.empty(len(self.pairs), dtype=np.int32)
+        count = _collide.first_candidates(self._ints, self._floats, q, self.margin, found)
+        return found[:count]

@@ -38,6 +38,7 @@ narrow phase stops at the first collision.
 
 from __future__ import annotations
 
+import threading
 import warnings
 import weakref
 
@@ -142,6 +143,9 @@ class CollisionChecker:
             _no_cached_guess(self._geom_data, SAFETY_MARGIN)
             self.broad_phase = BroadPhase(robot, gm, self._geom_data)
             self._hull_stage(robot)
+        # the narrow phase is several calls on shared Pinocchio data; OMPL's PRM checks
+        # states from two threads, whose Python calls may interleave between them
+        self._lock = threading.Lock()
         self.checks = 0
         self.narrow_pairs = 0
 
@@ -188,6 +192,10 @@ class CollisionChecker:
 
     def _narrow(self, q, pairs) -> bool:
         """Coal on ``pairs`` (indices) at ``q``: True if none of them collides."""
+        with self._lock:
+            return self._narrow_locked(q, pairs)
+
+    def _narrow_locked(self, q, pairs) -> bool:
         gm, gd = self.geometry_model, self._geom_data
         qp = q if self._direct else self.robot.to_pinocchio(q)
         compute = pin.computeCollision

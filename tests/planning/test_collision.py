@@ -292,3 +292,32 @@ def test_the_answer_is_the_states_alone_not_the_order(iiwa):
     # a cached guess); a fresh exact check of it, and the new check, find the collision
     fresh = CollisionChecker(iiwa, scene, exact=True).is_valid(q[1597])
     assert forward[1597] == fresh is False
+
+
+def test_two_threads_share_a_checker(panda):
+    """OMPL's PRM checks states from two threads: their answers must not mix."""
+    import sys
+    import threading
+
+    scene = generate_scene(panda, "cage", 0)[0]
+    checker = CollisionChecker(panda, scene)
+    rng = np.random.default_rng(12)
+    batches = [panda.sample_uniform(1500, rng) for _ in range(2)]
+    expected = [CollisionChecker(panda, scene).valid(b) for b in batches]
+    got = [None, None]
+
+    def work(k):
+        got[k] = np.array([checker.is_valid(q) for q in batches[k]])
+
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)  # switch threads as often as the interpreter can
+    try:
+        threads = [threading.Thread(target=work, args=(k,)) for k in range(2)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    finally:
+        sys.setswitchinterval(interval)
+    for k in range(2):
+        np.testing.assert_array_equal(got[k], expected[k])
