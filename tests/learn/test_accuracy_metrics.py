@@ -73,3 +73,22 @@ def test_euclidean_distance():
     q2 = np.array([[1.0, 2.0, 2.0], [1.0, 1.0, 0.0]])
     np.testing.assert_allclose(euclidean(q1, q2), [3.0, 1.0])
     assert euclidean([1.0, 2.0], [1.0, 2.0]) == 0.0
+
+
+def test_neighbour_recall_ties_at_the_cut_go_to_the_lower_positions():
+    """Six candidates tie for places 9 to 14 of a 200-candidate group: recall counts the two
+    of them first in the group, whatever numpy's default (unstable) sort would pick."""
+    rng = np.random.default_rng(0)
+    score = rng.permutation(np.concatenate([np.zeros(8), np.ones(6), 2 + np.arange(186.0)]))
+    order = sorted(range(200), key=lambda i: (score[i], i))  # ties by position, by hand
+    sv = np.empty(200)
+    sv[order] = np.arange(200.0)  # the true nearest: that order exactly
+    assert neighbour_recall(sv, score, 200) == 1.0
+    assert neighbour_recall(score, sv, 200) == 1.0  # ties among the true distances alike
+    # with the true nearest the 10 lowest-positioned of all 14 tied-or-better candidates
+    # but the last two zero-score ones, exactly 8 of the 10 agree
+    best = [i for i in order[:14] if score[i] == 0] + [i for i in order[:14] if score[i] == 1]
+    truth = np.empty(200)
+    truth[best[:8] + best[-2:]] = np.arange(10.0)
+    truth[[i for i in range(200) if i not in best[:8] + best[-2:]]] = 10 + np.arange(190.0)
+    assert neighbour_recall(truth, score, 200) == pytest.approx(0.8)
