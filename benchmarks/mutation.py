@@ -77,7 +77,11 @@ MODULES: dict[str, tuple[str, tuple[str, ...]]] = {
     ),
     "motion": (
         "sv_planning/planning/motion.py",
-        ("tests/planning/test_motion.py", "tests/planning/test_motion_bound.py"),
+        (
+            "tests/planning/test_motion.py",
+            "tests/planning/test_motion_bound.py",
+            "tests/planning/test_collision.py",
+        ),
     ),
     "metrics": (
         "sv_planning/learn/metrics.py",
