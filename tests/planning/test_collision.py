@@ -321,3 +321,46 @@ def test_two_threads_share_a_checker(panda):
         sys.setswitchinterval(interval)
     for k in range(2):
         np.testing.assert_array_equal(got[k], expected[k])
+
+
+def test_a_validity_checker_object_sees_each_state_of_the_motion(panda):
+    """An ``ob.StateValidityChecker`` set on the setup gets every state OMPL's validator
+    would send, with its values: a motion crossing q0 = 0 is refused by a checker that
+    refuses q0 > 0, one staying below is not."""
+    from ompl import base as ob
+
+    from sv_planning.planning import StateConverter, make_setup
+
+    ss = make_setup(panda, generate_scene(panda, "table", 0)[0])
+    si = ss.getSpaceInformation()
+    convert = StateConverter(si.getStateSpace())
+    seen = []
+
+    class BelowZero(ob.StateValidityChecker):
+        def isValid(self, state):  # noqa: N802 (OMPL's name)
+            seen.append(state[0])
+            return state[0] <= 0.0
+
+    checker = BelowZero(si)
+    ss.setStateValidityChecker(checker)
+    si.setup()
+    a = panda.lower + 0.1
+    b = a.copy()
+    b[0] = -0.2  # stays below zero
+    assert si.checkMotion(convert.to_state(a), convert.to_state(b))
+    assert len(seen) > 10 and max(seen) <= -0.2 + 1e-9 and min(seen) >= a[0] - 1e-9
+    c = a.copy()
+    c[0] = 0.5  # crosses zero
+    assert not si.checkMotion(convert.to_state(a), convert.to_state(c))
+    assert ss.checker.checks == 0  # the robot's checker was not asked
+
+
+def test_the_cspace_validator_refuses_a_space_of_another_dimension(panda):
+    from ompl import base as ob
+
+    from sv_planning.planning import CSpaceMotionValidator
+    from sv_planning.planning.setup import robot_space
+
+    si = ob.SpaceInformation(robot_space(load_robot("lshape")))
+    with pytest.raises(PlanningError, match="6 dimensions, panda has 7 degrees of freedom"):
+        CSpaceMotionValidator(si, CollisionChecker(panda))
