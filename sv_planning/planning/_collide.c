@@ -42,7 +42,7 @@ typedef struct {
     const double *joint_f, *body_f;
 } Model;
 
-static int model_unpack(const Py_buffer *ib, const Py_buffer *fb, Model *m) {
+static int model_check(const Py_buffer *ib, const Py_buffer *fb, Model *m) {
     const int32_t *iv = ib->buf;
     if (ib->len < 4 * (Py_ssize_t)sizeof(int32_t)) return -1;
     m->n_joints = iv[0];
@@ -71,6 +71,13 @@ static int model_unpack(const Py_buffer *ib, const Py_buffer *fb, Model *m) {
     for (int k = 0; k < 2 * m->n_pairs; k++)
         if (m->pair[k] < 0 || m->pair[k] >= m->n_bodies) return -1;
     return 0;
+}
+
+/* The model's buffers checked and unpacked into m; -1 and a ValueError if malformed. */
+static int model_unpack(const Py_buffer *ib, const Py_buffer *fb, Model *m) {
+    if (model_check(ib, fb, m) == 0) return 0;
+    PyErr_SetString(PyExc_ValueError, "malformed broad-phase model buffers");
+    return -1;
 }
 
 /* c = a b for row-major 3 x 3 matrices */
@@ -221,6 +228,33 @@ static int pair_overlap(const Body *a, const Body *b) {
     return obb_overlap(a, b);
 }
 
+/* Scratch for one state: joint rotations jr (9 per frame), translations jt (3 per frame)
+   and the placed bodies. */
+typedef struct {
+    double *jr, *jt;
+    Body *bodies;
+} Scratch;
+
+/* 0, or -1 and a MemoryError. */
+static int scratch_alloc(const Model *m, Scratch *s) {
+    const size_t frames = (size_t)m->n_joints + 1;
+    s->jr = malloc(sizeof(double) * 12 * frames);
+    s->bodies = malloc(sizeof(Body) * (m->n_bodies ? m->n_bodies : 1));
+    if (!s->jr || !s->bodies) {
+        free(s->jr);
+        free(s->bodies);
+        PyErr_NoMemory();
+        return -1;
+    }
+    s->jt = s->jr + 9 * frames;
+    return 0;
+}
+
+static void scratch_free(Scratch *s) {
+    free(s->jr);
+    free(s->bodies);
+}
+
 /*
  * candidates(ints, floats, q, n, margin, flags) -> total
  *   q: (n, dof) float64; flags: (n, n_pairs) uint8, written: 1 where the pair's bounding
@@ -234,25 +268,16 @@ static PyObject *py_candidates(PyObject *self, PyObject *args) {
     if (!PyArg_ParseTuple(args, "y*y*y*ndw*", &ib, &fb, &qb, &n, &margin, &out)) return NULL;
     PyObject *result = NULL;
     Model m;
-    if (model_unpack(&ib, &fb, &m) < 0) {
-        PyErr_SetString(PyExc_ValueError, "malformed broad-phase model buffers");
-        goto done;
-    }
+    if (model_unpack(&ib, &fb, &m) < 0) goto done;
     if (n < 0 || qb.len != n * m.dof * (Py_ssize_t)sizeof(double)
         || out.len != n * (Py_ssize_t)m.n_pairs || !(margin >= 0.0)) {
         PyErr_SetString(PyExc_ValueError, "configurations or flags have the wrong size");
         goto done;
     }
-    size_t frames = (size_t)m.n_joints + 1;
-    double *jr = malloc(sizeof(double) * 12 * frames);
-    Body *bodies = malloc(sizeof(Body) * (m.n_bodies ? m.n_bodies : 1));
-    if (!jr || !bodies) {
-        free(jr);
-        free(bodies);
-        PyErr_NoMemory();
-        goto done;
-    }
-    double *jt = jr + 9 * frames;
+    Scratch w;
+    if (scratch_alloc(&m, &w) < 0) goto done;
+    double *jr = w.jr, *jt = w.jt;
+    Body *bodies = w.bodies;
     long long total = 0;
     const double *q = qb.buf;
     uint8_t *flags = out.buf;
@@ -267,8 +292,7 @@ static PyObject *py_candidates(PyObject *self, PyObject *args) {
         }
     }
     Py_END_ALLOW_THREADS
-    free(jr);
-    free(bodies);
+    scratch_free(&w);
     result = PyLong_FromLongLong(total);
 done:
     PyBuffer_Release(&ib);
@@ -292,26 +316,17 @@ static PyObject *py_lists(PyObject *self, PyObject *args) {
     if (!PyArg_ParseTuple(args, "y*y*y*ndw*w*", &ib, &fb, &qb, &n, &margin, &cb, &pb)) return NULL;
     PyObject *result = NULL;
     Model m;
-    if (model_unpack(&ib, &fb, &m) < 0) {
-        PyErr_SetString(PyExc_ValueError, "malformed broad-phase model buffers");
-        goto done;
-    }
+    if (model_unpack(&ib, &fb, &m) < 0) goto done;
     if (n < 0 || qb.len != n * m.dof * (Py_ssize_t)sizeof(double)
         || cb.len != n * (Py_ssize_t)sizeof(int32_t)
         || pb.len != n * (Py_ssize_t)m.n_pairs * (Py_ssize_t)sizeof(int32_t) || !(margin >= 0.0)) {
         PyErr_SetString(PyExc_ValueError, "configurations, counts or pairs have the wrong size");
         goto done;
     }
-    size_t frames = (size_t)m.n_joints + 1;
-    double *jr = malloc(sizeof(double) * 12 * frames);
-    Body *bodies = malloc(sizeof(Body) * (m.n_bodies ? m.n_bodies : 1));
-    if (!jr || !bodies) {
-        free(jr);
-        free(bodies);
-        PyErr_NoMemory();
-        goto done;
-    }
-    double *jt = jr + 9 * frames;
+    Scratch w;
+    if (scratch_alloc(&m, &w) < 0) goto done;
+    double *jr = w.jr, *jt = w.jt;
+    Body *bodies = w.bodies;
     long long busy = 0;
     const double *q = qb.buf;
     int32_t *counts = cb.buf, *pairs = pb.buf;
@@ -326,8 +341,7 @@ static PyObject *py_lists(PyObject *self, PyObject *args) {
         busy += count > 0;
     }
     Py_END_ALLOW_THREADS
-    free(jr);
-    free(bodies);
+    scratch_free(&w);
     result = PyLong_FromLongLong(busy);
 done:
     PyBuffer_Release(&ib);
@@ -350,10 +364,7 @@ static PyObject *py_first(PyObject *self, PyObject *args) {
     if (!PyArg_ParseTuple(args, "y*y*y*dw*", &ib, &fb, &qb, &margin, &out)) return NULL;
     PyObject *result = NULL;
     Model m;
-    if (model_unpack(&ib, &fb, &m) < 0) {
-        PyErr_SetString(PyExc_ValueError, "malformed broad-phase model buffers");
-        goto done;
-    }
+    if (model_unpack(&ib, &fb, &m) < 0) goto done;
     if (qb.len != m.dof * (Py_ssize_t)sizeof(double)
         || out.len != (Py_ssize_t)m.n_pairs * (Py_ssize_t)sizeof(int32_t) || !(margin >= 0.0)) {
         PyErr_SetString(PyExc_ValueError, "configuration or pair buffer has the wrong size");
@@ -362,30 +373,18 @@ static PyObject *py_first(PyObject *self, PyObject *args) {
     /* small models on the stack: this is the per-state call of planning */
     double jbuf[12 * 64];
     Body bbuf[256];
-    double *jr = jbuf;
-    Body *bodies = bbuf;
-    int heap = m.n_joints + 1 > 64 || m.n_bodies > 256;
-    if (heap) {
-        jr = malloc(sizeof(double) * 12 * ((size_t)m.n_joints + 1));
-        bodies = malloc(sizeof(Body) * (m.n_bodies ? m.n_bodies : 1));
-        if (!jr || !bodies) {
-            free(jr);
-            free(bodies);
-            PyErr_NoMemory();
-            goto done;
-        }
-    }
-    double *jt = jr + 9 * ((size_t)m.n_joints + 1);
+    Scratch w = {jbuf, jbuf + 9 * ((size_t)m.n_joints + 1), bbuf};
+    const int heap = m.n_joints + 1 > 64 || m.n_bodies > 256;
+    if (heap && scratch_alloc(&m, &w) < 0) goto done;
+    double *jr = w.jr, *jt = w.jt;
+    Body *bodies = w.bodies;
     joint_frames(&m, qb.buf, jr, jt);
     place_bodies(&m, jr, jt, margin, bodies);
     int32_t *idx = out.buf;
     long count = 0;
     for (int k = 0; k < m.n_pairs; k++)
         if (pair_overlap(bodies + m.pair[2 * k], bodies + m.pair[2 * k + 1])) idx[count++] = k;
-    if (heap) {
-        free(jr);
-        free(bodies);
-    }
+    if (heap) scratch_free(&w);
     result = PyLong_FromLong(count);
 done:
     PyBuffer_Release(&ib);
