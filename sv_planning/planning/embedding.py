@@ -250,9 +250,7 @@ class EmbeddingIndex:
             raise MetricError(f"EmbeddingIndex needs an EmbedModel, got {type(model).__name__}")
         Q = np.asarray(states, dtype=np.float64)
         if Q.ndim != 2 or Q.shape[1] != model.dof or len(Q) == 0:
-            raise MetricError(
-                f"states must have shape (n >= 1, {model.dof}), got {Q.shape}"
-            )
+            raise MetricError(f"states must have shape (n >= 1, {model.dof}), got {Q.shape}")
         if not np.isfinite(Q).all():
             raise MetricError("states hold NaN or infinite values")
         self.model = model
@@ -347,11 +345,12 @@ class EmbeddingIndex:
         return int(k)
 
     # -- files
-    def _model_digest(self) -> str:
+    @staticmethod
+    def _model_digest(m) -> str:
+        """sha256 of an EmbedModel's serving weights: what φ depends on."""
         import hashlib
 
         h = hashlib.sha256()
-        m = self.model
         for arr in (m._dims, m._first_w, m._half_w, m._flat_b, m._skip):
             h.update(np.ascontiguousarray(arr).tobytes())
         return h.hexdigest()
@@ -369,7 +368,7 @@ class EmbeddingIndex:
         path = Path(path)
         tmp = path.with_name(path.name + ".partial")
         meta = {"format": self.FORMAT, "robot": self.model.robot_name,
-                "model": self._model_digest(), "n": len(self)}  # fmt: skip
+                "model": self._model_digest(self.model), "n": len(self)}  # fmt: skip
         with open(tmp, "wb") as f:
             np.savez(f, states=self.states, vectors=self.vectors, a=self.a,
                      meta=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8))  # fmt: skip
@@ -394,11 +393,11 @@ class EmbeddingIndex:
             raise MetricError(f"{path}: not a readable embedding index ({exc})") from exc
         if not isinstance(meta, dict) or meta.get("format") != cls.FORMAT:
             raise MetricError(f"{path}: not an embedding index (format {meta!r})")
-        index = cls.__new__(cls)
-        index.model = model
-        if meta.get("robot") != getattr(model, "robot_name", None) or (
-            meta.get("model") != cls._model_digest(index)
-        ):
+        from ..learn.embed import EmbedModel
+
+        if not isinstance(model, EmbedModel):
+            raise MetricError(f"EmbeddingIndex needs an EmbedModel, got {type(model).__name__}")
+        if meta.get("robot") != model.robot_name or (meta.get("model") != cls._model_digest(model)):
             raise MetricError(
                 f"{path} was written with another embedding model (robot {meta.get('robot')!r}); "
                 "rebuild it with this one"

@@ -223,6 +223,8 @@ def test_index_round_trip_and_refusals(tmp_path, monkeypatch):
     bad.write_bytes(b"not a zip file")
     with pytest.raises(MetricError, match="not a readable"):
         EmbeddingIndex.load(bad, model)
+    with pytest.raises(MetricError, match="needs an EmbedModel"):
+        EmbeddingIndex.load(path, object())
     with pytest.raises(MetricError, match="not a readable"):
         EmbeddingIndex.load(tmp_path / "missing.npz", model)
     # a failed save leaves the earlier file whole
