@@ -26,12 +26,12 @@ import os
 import tempfile
 import threading
 import uuid
-import warnings
 from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from . import benchmarking
+from ._warn import warn
 from .errors import PlanningError
 from .learn._dask import TASK_RETRIES, failure_reason
 
@@ -135,19 +135,17 @@ def check_workers(client: Client) -> int:
     for host, addresses in sorted(hosts.items()):
         have = max((cores[a] for a in addresses if a in cores), default=None)
         if have is not None and len(addresses) > have:
-            warnings.warn(
+            warn(
                 f"{len(addresses)} Dask workers share the {have} cores of {host}: time-limited "
                 "runs that share a core solve less; use at most one worker per core",
                 RuntimeWarning,
-                stacklevel=3,
             )
     several = sorted(a for a, n in threads.items() if n > 1)
     if several:
-        warnings.warn(
+        warn(
             f"Dask workers {', '.join(several)} have several threads; each runs one problem "
             "at a time on one thread, so the others idle: start workers with --nthreads 1",
             RuntimeWarning,
-            stacklevel=3,
         )
     return len(threads)
 

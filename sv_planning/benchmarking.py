@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ._warn import warn
 from .learn.checkpoint import load_pretrained
 from .robots import Robot, RobotSpec, load_robot
 from .robots.robot import BoundsWarning
@@ -330,7 +331,7 @@ def read_problems(
                     warnings.simplefilter("always", BoundsWarning)
                     start, goal = read_request(request, robot)
                 for w in moved:
-                    warnings.warn(f"{request}: {w.message}", w.category, stacklevel=2)
+                    warn(f"{request}: {w.message}", w.category)
                 problem = PlanningProblem(read_scene(scene_file), start, goal, robot.name)
                 check(problem)
             except SVPlanningError as exc:

@@ -127,7 +127,8 @@ def test_a_changed_mesh_is_refused_unless_allowed(walk, tmp_path):
     robot = load_robot(URDF, srdf=SRDF, package_dirs=[pkg])
     with pytest.raises(CheckpointError, match="changed since training"):
         SVModel.load(model, robot)
-    assert SVModel.load(model, robot, allow_changed_robot=True).robot_name == "ur5"
+    with pytest.warns(UserWarning, match="used anyway"):
+        assert SVModel.load(model, robot, allow_changed_robot=True).robot_name == "ur5"
     # a description that recorded the old hash is refused by load_robot itself
     with pytest.raises(RobotChangedError, match="changed since it was described"):
         load_robot(RobotSpec(**{**robot.spec.to_dict(), "package_dirs": (str(pkg),),

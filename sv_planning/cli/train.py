@@ -263,8 +263,7 @@ def _run_embed(args) -> int:
 
     if args.features or args.rank_weight and not (args.rank_data or args.distil_groups):
         raise SVPlanningError(
-            "--recipe embed takes no --features; --rank-weight needs --rank-data or "
-            "--distil-groups"
+            "--recipe embed takes no --features; --rank-weight needs --rank-data or --distil-groups"
         )
     if args.distil < 0:
         raise SVPlanningError(f"--distil must be >= 0, got {args.distil}")

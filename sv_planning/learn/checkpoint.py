@@ -20,7 +20,6 @@ from __future__ import annotations
 import importlib.resources
 import json
 import os
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +27,7 @@ import torch
 from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 
+from .._warn import warn
 from ..errors import SVPlanningError
 from ..robots import Robot, RobotSpec
 from .model import Architecture, Normalization, NumpyMLP, SVNet
@@ -323,7 +323,7 @@ def check_robot(meta: dict, robot: Robot, path, allow_changed_robot: bool = Fals
                 f"{message}; retrain on labels of this robot, or pass "
                 "allow_changed_robot=True (--allow-changed-robot) to use the checkpoint anyway"
             )
-        warnings.warn(f"{message}; used anyway (allow_changed_robot)", stacklevel=3)
+        warn(f"{message}; used anyway (allow_changed_robot)")
 
 
 def _as_batch(q, dof: int, what: str) -> np.ndarray:

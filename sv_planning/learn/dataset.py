@@ -31,7 +31,6 @@ import json
 import os
 import tempfile
 import threading
-import warnings
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
@@ -39,6 +38,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .._warn import warn
 from ..errors import SVPlanningError
 from ..robots import Robot, RobotSpec, load_robot, robot_spec
 from ..sweep import LABELER_VERSION, SweptVolumeLabeler
@@ -385,9 +385,7 @@ def _build_locked(spec, out, robot, manifest, workers, progress, client, device=
     for name in list(done):  # a recorded shard that is gone or changed is labeled again
         file = out / name
         if not file.is_file() or _checksum(file) != done[name]["sha256"]:
-            warnings.warn(
-                f"{file} is missing or does not match its checksum; labeling it again", stacklevel=3
-            )
+            warn(f"{file} is missing or does not match its checksum; labeling it again")
             del done[name]
     todo = [k for k in range(spec.shards) if shard_name(k) not in done]
     bar = None

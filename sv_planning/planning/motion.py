@@ -165,9 +165,7 @@ def motion_states(q1: np.ndarray, q2: np.ndarray, segments: int) -> np.ndarray:
 
 def check_workspace_resolution(resolution) -> float:
     """δ of :class:`WorkspaceMotionValidator` as a float, or a :class:`PlanningError`."""
-    if not (
-        isinstance(resolution, (int, float)) and np.isfinite(resolution) and resolution > 0
-    ):
+    if not (isinstance(resolution, (int, float)) and np.isfinite(resolution) and resolution > 0):
         raise PlanningError(
             f"workspace resolution must be a positive number of metres, got {resolution!r}"
         )

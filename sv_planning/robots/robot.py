@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
 
+from .._warn import warn
 from ..errors import ConfigurationError
 from .kinematics import ChainKinematics, compose
 from .spec import RobotSpec
@@ -146,12 +146,11 @@ class Robot:
             clamped = np.clip(arr, self.lower, self.upper)
             moved = np.flatnonzero((clamped != arr) & (np.abs(clamped - arr) <= tolerance))
             for col in moved:
-                warnings.warn(
+                warn(
                     f"{what}: {self.joint_names[col]} = {arr[col]:.6g} is outside its limits "
                     f"[{self.lower[col]:.6g}, {self.upper[col]:.6g}] by "
                     f"{abs(clamped[col] - arr[col]):.2g}; moved onto the limit",
                     BoundsWarning,
-                    stacklevel=2,
                 )
             arr[moved] = clamped[moved]
         return self.check_configurations(arr, what)[0]  # shape, NaN, and what stays outside

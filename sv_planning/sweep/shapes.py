@@ -27,13 +27,13 @@ Two of these are approximations, both conservative (the part contains the shape)
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass
 
 import coal
 import numpy as np
 from scipy.spatial import ConvexHull
 
+from .._warn import warn
 from ..errors import RobotDescriptionError
 from ..robots.kinematics import compose
 
@@ -245,10 +245,9 @@ def pack_robot(robot, resolution: float) -> Parts:
         if ex > 0:
             excess[obj.name] = ex
         if ex > HULL_WARNING:
-            warnings.warn(
+            warn(
                 f"mesh {obj.name!r} is not convex: its convex hull, which the labeler uses, "
-                f"is {100 * ex:.1f} % larger; split it into convex parts for exact labels",
-                stacklevel=3,
+                f"is {100 * ex:.1f} % larger; split it into convex parts for exact labels"
             )
     if not parts:
         raise RobotDescriptionError(f"robot {robot.name!r} has no collision geometry")

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from .._warn import warn
 from ..planning.scene import Scene
 from ..robots.kinematics import compose
 from ..robots.robot import Robot
@@ -54,10 +55,9 @@ def visual_model(robot: Robot) -> tuple[pin.GeometryModel, str]:
             # hang there, placed at the locked value
             visual = pin.buildGeomFromUrdf(robot.model, str(urdf), pin.VISUAL, package_dirs=dirs)
         except (RuntimeError, ValueError, OSError) as exc:
-            warnings.warn(
+            warn(
                 f"{robot.name}: drawing its collision geometry, as its visual geometry "
-                f"cannot be loaded from {urdf}: {exc}",
-                stacklevel=2,
+                f"cannot be loaded from {urdf}: {exc}"
             )
         else:
             if visual.ngeoms:

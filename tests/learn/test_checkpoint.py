@@ -2,6 +2,7 @@
 
 import json
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,6 +15,7 @@ from sv_planning.learn.checkpoint import (
     MODELS_DIR,
     CheckpointError,
     load_checkpoint,
+    check_robot,
     load_weights,
     read_checkpoint_meta,
     save_metrics,
@@ -210,6 +212,24 @@ def test_bounds_must_agree(saved, lshape):
             else:
                 with pytest.raises(CheckpointError, match="other bounds of 'lshape'"):
                     SVModel.load(path, robot=lshape)
+
+
+def test_the_changed_robot_warning_names_the_callers_line_on_every_path(tmp_path, lshape):
+    # SVModel.load, the model's check_robot and the module's check_robot reach the warning
+    # through different depths of sv-planning's frames; each names the line that called it
+    record = _record(lshape, spec=lshape.spec.to_dict(), sha256="1" * 64)
+    path = save_checkpoint(tmp_path / "ck", _net(), record, {"steps": 10})
+    calls = [
+        lambda: SVModel.load(path, robot=lshape, allow_changed_robot=True),
+        lambda: SVModel.load(path).check_robot(lshape, allow_changed_robot=True),
+        lambda: check_robot(SVModel.load(path).meta, lshape, path, allow_changed_robot=True),
+    ]
+    for call in calls:
+        with pytest.warns(UserWarning, match="used anyway") as caught:
+            call()
+        (w,) = caught
+        assert Path(w.filename) == Path(__file__)
+        assert w.lineno == call.__code__.co_firstlineno
 
 
 def test_a_changed_robot_is_refused_unless_allowed_and_then_stays_allowed(tmp_path, lshape):
