@@ -102,7 +102,9 @@ def test_srdf_and_package_dir_reach_the_robot():
     without = load(parser.parse_args([*base, "--package-dir", str(share)]))
     assert with_srdf.dof == without.dof == 9  # nothing locked from the command line
     # the SRDF's disabled pairs are gone
-    assert len(with_srdf.collision_model.collisionPairs) < len(without.collision_model.collisionPairs)
+    assert len(with_srdf.collision_model.collisionPairs) < len(
+        without.collision_model.collisionPairs
+    )
     expected = sv.load_robot(panda / "urdf/panda.urdf", srdf=panda / "srdf/panda.srdf",
                              package_dirs=[share])  # fmt: skip
     assert len(with_srdf.collision_model.collisionPairs) == len(

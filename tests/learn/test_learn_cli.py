@@ -196,7 +196,9 @@ def test_train_embed_fine_tunes_with_the_ranking_term(tmp_path, capsys):
     base, tuned = tmp_path / "base", tmp_path / "tuned"
     common = ["train", "--recipe", "embed", "--robot", "iiwa14", "--teacher", "fast",
               "--epochs", "1", "--quiet"]  # fmt: skip
-    assert main([*common, "--distil", "400", "--hidden", "8", "--dim", "3", "--out", str(base)]) == 0
+    assert (
+        main([*common, "--distil", "400", "--hidden", "8", "--dim", "3", "--out", str(base)]) == 0
+    )
     rc = main([*common, "--distil", "300", "--init", str(base), "--distil-groups", "4",
                "--rank-weight", "1", "--lr", "1e-4", "--out", str(tuned)])  # fmt: skip
     assert rc == 0

@@ -185,9 +185,7 @@ def test_a_worker_killed_mid_problem_is_rerun_and_counted_once(client, tmp_path)
     run = bm.run_benchmark("lshape", ["window"], out=out, scheduler=client, **QUICK)
     assert marker.exists(), "no worker died: the test did not test anything"
     assert not run.failed and run.resumed == []
-    assert sorted(p.name for p in out.glob("*.log")) == [
-        f"lshape-window-{k}.log" for k in range(3)
-    ]
+    assert sorted(p.name for p in out.glob("*.log")) == [f"lshape-window-{k}.log" for k in range(3)]
     assert not list(out.glob("*.partial"))
     runs = _runs(run.database)
     assert sorted(runs) == [(f"lshape-window-{k}", "geometric_RRTConnect[euclidean]")

@@ -107,7 +107,9 @@ def test_continuous_joint_urdf(tmp_path, rng):
 
 def _pairs(robot):
     names = robot.geometry_names()
-    return {frozenset((names[p.first], names[p.second])) for p in robot.collision_model.collisionPairs}
+    return {
+        frozenset((names[p.first], names[p.second])) for p in robot.collision_model.collisionPairs
+    }
 
 
 def test_user_urdf_with_locked_joint_by_name(panda, rng):
