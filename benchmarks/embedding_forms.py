@@ -1,0 +1,247 @@
+"""What the embedding's accuracy is limited by: variants of its form, inputs and size.
+
+    python benchmarks/embedding_forms.py [--robot panda] [--variants base,pow,...]
+        [--rows 400000] [--epochs 8] [--data data] [--quick] [--json]
+
+Each variant is trained exactly as ``sv-planning train --recipe embed --distil ROWS
+--epochs E`` trains ``models/ROBOT/embed`` (the same distilled rows, seed, optimiser and
+schedule; :func:`sv_planning.learn.embed.fit_dataset`) with one thing changed, then
+evaluated on the held-out sets of ``benchmarks/embedding_metric.py`` (MRE on uniform and
+short motions, recall@10 on the uniform and short groups), beside the pretrained ``fast``
+pairwise network on the same rows. The variants:
+
+- ``base``: the shipped recipe, SV′ = s (a1 + a2 + ‖e1 − e2‖).
+- ``pow``: SV′ = s (a1 + a2 + ‖e1 − e2‖)^p, p learned (monotone in the metric's value, so
+  every nearest-neighbour answer is the one of the inner sum).
+- ``rational``: SV′ = s (a1 + a2 + f(‖e1 − e2‖)) with f(d) = d / (1 + d / c), c learned
+  (concave and increasing from 0: f(‖·‖) is still a metric; long motions saturate).
+- ``mixture``: f(d) = w0 d + Σ_k w_k c_k (1 − exp(−d / c_k)), w ≥ 0 learned, c_k fixed at
+  0.25 … 8 (a richer concave f, also a metric).
+- ``fk``: the inputs gain each joint frame's position and its z and x axes from forward
+  kinematics (arms only).
+- ``dim64``: e in ℝ⁶⁴ instead of ℝ³².
+- ``hidden512``: 512-512-512 hidden layers instead of 256-256-256 (3.4× the multiply-adds
+  of φ, so of a planner's per-node cost).
+- ``epochs2x``: twice the epochs.
+- ``uniform80``: 80 % of the distilled motions uniform instead of half (the rest short).
+- ``rank``: the ranking term from the start (weight 1, on 2 000 distilled groups of 100
+  motions from one start, half uniform and half short), as the Panda's shipped fine-tuning.
+
+Nothing here ships: the variants live in this script. ``--quick`` trains on 5 000 rows for
+one epoch (20 ranking groups; a smoke run). On the project's 2-core VM a variant takes
+1.5–3 minutes on one core (``hidden512`` about 7).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+sys.path.insert(0, str(Path(__file__).parent))
+import embedding_metric  # noqa: E402
+
+import sv_planning.learn.embed as embed  # noqa: E402
+from sv_planning.learn.checkpoint import load_pretrained  # noqa: E402
+from sv_planning.learn.metrics import neighbour_recall, regression_metrics  # noqa: E402
+from sv_planning.robots import load_robot  # noqa: E402
+from sv_planning.robots.kinematics import ChainKinematics  # noqa: E402
+
+VARIANTS = (
+    "base",
+    "pow",
+    "rational",
+    "mixture",
+    "fk",
+    "dim64",
+    "hidden512",
+    "epochs2x",
+    "uniform80",
+    "rank",
+)
+#: the fixed scales of the mixture's saturating terms, in units of s
+MIXTURE_SCALES = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
+
+
+def variant_net(variant: str, robot):
+    """An :class:`~sv_planning.learn.embed.EmbedNet` subclass for ``variant``."""
+    kin = ChainKinematics(robot.model) if variant == "fk" else None
+    scales = torch.tensor(MIXTURE_SCALES)
+
+    def fk_features(q: torch.Tensor) -> torch.Tensor:
+        R, p = kin.joint_placements(q.detach().double().numpy())
+        n = len(q)  # frames 0 (world) and 1 (the first joint's) do not move with q
+        parts = [
+            p[:, 2:].reshape(n, -1),
+            R[:, 2:, :, 2].reshape(n, -1),
+            R[:, 2:, :, 0].reshape(n, -1),
+        ]
+        return torch.as_tensor(np.concatenate(parts, 1), dtype=torch.float32)
+
+    class Net(embed.EmbedNet):
+        def __init__(self, arch, lower, upper, scale):
+            super().__init__(arch, lower, upper, scale)
+            if kin is not None:
+                first = self.body[0]
+                extra = fk_features(torch.zeros(1, arch.dof)).shape[1]
+                self.body[0] = nn.Linear(first.in_features + extra, first.out_features)
+            if variant == "pow":
+                self.log_p = nn.Parameter(torch.tensor(0.0))
+            if variant == "rational":
+                self.log_c = nn.Parameter(torch.tensor(math.log(4.0)))
+            if variant == "mixture":
+                self.w = nn.Parameter(torch.full((len(MIXTURE_SCALES) + 1,), -2.0))
+
+        def features(self, q):
+            f, x = super().features(q)
+            return (torch.cat([f, fk_features(q)], -1), x) if kin is not None else (f, x)
+
+        def forward(self, q1, q2):
+            e1, a1 = self.embed(q1)
+            e2, a2 = self.embed(q2)
+            d = torch.sqrt(((e1 - e2) ** 2).sum(-1) + embed.EPS**2)
+            if variant == "rational":
+                d = d / (1 + d / torch.exp(self.log_c))
+            elif variant == "mixture":
+                w = nn.functional.softplus(self.w)
+                d = w[0] * d + (w[1:] * scales * (1 - torch.exp(-d[:, None] / scales))).sum(-1)
+            inner = a1 + a2 + d
+            if variant == "pow":
+                return self.scale * inner ** torch.exp(self.log_p)
+            return self.scale * inner
+
+        def learned(self) -> dict:
+            if variant == "pow":
+                return {"p": float(torch.exp(self.log_p))}
+            if variant == "rational":
+                return {"c": float(torch.exp(self.log_c))}
+            if variant == "mixture":
+                return {"w": [round(v, 4) for v in nn.functional.softplus(self.w).tolist()]}
+            return {}
+
+    return Net
+
+
+def config_for(variant: str, epochs: int) -> embed.EmbedConfig:
+    """The shipped recipe with the variant's change of size or epochs."""
+    base = embed.EmbedConfig(epochs=epochs)
+    if variant == "dim64":
+        return embed.EmbedConfig(epochs=epochs, dim=64)
+    if variant == "hidden512":
+        return embed.EmbedConfig(epochs=epochs, hidden=(512, 512, 512))
+    if variant == "epochs2x":
+        return embed.EmbedConfig(epochs=2 * epochs)
+    if variant == "rank":
+        return embed.EmbedConfig(epochs=epochs, rank_weight=1.0)
+    return base
+
+
+def evaluate(predict, data: dict) -> dict:
+    """MRE on the motion sets and recall@10 on the group sets of ``data``."""
+    out = {}
+    for name, ds in data.items():
+        pred = predict(ds.q1, ds.q2)
+        group = int(ds.manifest["spec"].get("group_size", 1))
+        if group > 1:
+            out[name] = neighbour_recall(ds.sv, pred, group)
+        else:
+            out[name] = regression_metrics(ds.sv, pred)["mre"]
+    return out
+
+
+def train_variant(
+    variant: str, robot_name: str, rows: int, epochs: int, data: dict, groups: int = 2000
+) -> dict:
+    """Train ``variant`` on ``rows`` distilled motions and evaluate it on ``data``.
+
+    ``groups``: the ranking set's groups of 100 for the ``rank`` variant.
+    """
+    robot = load_robot(robot_name)
+    original = embed.EmbedNet
+    embed.EmbedNet = variant_net(variant, robot)  # train_embed builds the module's EmbedNet
+    try:
+        config = config_for(variant, epochs)
+        result, _ = embed.fit_dataset(
+            None, config, distil_rows=rows, robot=robot_name, progress=False,
+            distil_local_fraction=0.2 if variant == "uniform80" else 0.5,
+            distil_groups=groups if variant == "rank" else 0,
+        )  # fmt: skip
+    finally:
+        embed.EmbedNet = original
+    net = result.net.eval()
+
+    def predict(q1, q2):
+        with torch.no_grad():
+            t = lambda a: torch.as_tensor(np.asarray(a), dtype=torch.float32)  # noqa: E731
+            return net(t(q1), t(q2)).double().numpy()
+
+    hidden = config.hidden
+    macs = net.body[0].in_features * hidden[0]
+    macs += sum(a * b for a, b in zip(hidden, hidden[1:])) + hidden[-1] * (config.dim + 1)
+    return {"seconds": round(result.seconds, 1), "phi_macs": macs, **net.learned(),
+            **evaluate(predict, data)}  # fmt: skip
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--robot", default="panda")
+    p.add_argument("--variants", default=",".join(VARIANTS))
+    p.add_argument("--rows", type=int, default=400_000, help="distilled training motions")
+    p.add_argument("--epochs", type=int, default=8)
+    p.add_argument("--data", default="data", help="folder of the held-out sets")
+    p.add_argument("--quick", action="store_true", help="5 000 rows, one epoch, small sets")
+    p.add_argument("--json", action="store_true")
+    args = p.parse_args()
+    variants = [v for v in args.variants.split(",") if v]
+    unknown = sorted(set(variants) - set(VARIANTS))
+    if unknown:
+        p.error(f"unknown variants {unknown}; known: {', '.join(VARIANTS)}")
+    if "fk" in variants and args.robot == "lshape":
+        p.error("the fk variant is for the arms (the L-shape's configuration is its pose)")
+    torch.set_num_threads(1)
+    rows, epochs = (5000, 1) if args.quick else (args.rows, args.epochs)
+    with embedding_metric.tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp) if args.quick else Path(args.data)
+        data = embedding_metric._datasets(args.robot, root, args.quick)
+        if not data:
+            p.error(f"no held-out sets under {root / args.robot}")
+        fast = load_pretrained(args.robot, "fast")
+        report = {"robot": args.robot, "rows": rows, "epochs": epochs,
+                  "held_out": {k: len(v) for k, v in data.items()},
+                  "fast": evaluate(fast.predict, data), "variants": {}}  # fmt: skip
+        for v in variants:
+            start = time.perf_counter()
+            groups = 20 if args.quick else 2000
+            report["variants"][v] = train_variant(v, args.robot, rows, epochs, data, groups)
+            print(f"{v}: {report['variants'][v]} ({time.perf_counter() - start:.0f} s)",
+                  file=sys.stderr, flush=True)  # fmt: skip
+    _print(report)
+    if args.json:
+        print(json.dumps(report))
+
+
+def _print(report: dict) -> None:
+    names = list(report["held_out"])
+    label = {"uniform": "MRE uniform", "short": "MRE short",
+             "recall-uniform": "recall@10 uniform", "recall-short": "recall@10 short"}  # fmt: skip
+    fmt = lambda n, v: f"{100 * v:.2f} %" if not n.startswith("recall") else f"{v:.3f}"  # noqa: E731
+    print(f"\n{report['robot']}: {report['rows']} distilled motions, {report['epochs']} epochs")
+    print("| variant | " + " | ".join(label[n] for n in names) + " | φ multiply-adds | train s |")
+    print("|---" * (len(names) + 3) + "|")
+    fast = report["fast"]
+    print("| `fast` (pairwise) | " + " | ".join(fmt(n, fast[n]) for n in names) + " | | |")
+    for v, r in report["variants"].items():
+        cells = " | ".join(fmt(n, r[n]) for n in names)
+        macs = f"{r['phi_macs']:,}".replace(",", " ")
+        print(f"| {v} | {cells} | {macs} | {r['seconds']:.0f} |")
+
+
+if __name__ == "__main__":
+    main()

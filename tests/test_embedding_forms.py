@@ -1,0 +1,82 @@
+"""benchmarks/embedding_forms.py: each variant trains, is evaluated, and is what it says."""
+
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import torch
+
+import sv_planning.learn.embed as embed
+from sv_planning import load_robot
+
+path = Path(__file__).parents[1] / "benchmarks" / "embedding_forms.py"
+spec = importlib.util.spec_from_file_location("embedding_forms", path)
+forms = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(forms)
+
+
+def _net(variant, robot, config=None):
+    config = config or embed.EmbedConfig()
+    arch = embed.EmbedArchitecture(robot.dof, config.hidden, config.dim,
+                                   robot.revolute_coordinates, robot.shift_invariant)  # fmt: skip
+    torch.manual_seed(0)
+    return forms.variant_net(variant, robot)(arch, robot.lower, robot.upper, 0.1)
+
+
+def test_quick_run_trains_every_variant_and_restores_the_recipe(monkeypatch, capsys):
+    variants = ["base", "pow", "rational", "mixture", "dim64", "uniform80", "rank"]
+    argv = ["embedding_forms.py", "--robot", "lshape", "--quick", "--variants",
+            ",".join(variants), "--json"]  # fmt: skip
+    monkeypatch.setattr(sys, "argv", argv)
+    forms.main()
+    out = capsys.readouterr().out.strip().splitlines()
+    report = json.loads(out[-1])
+    assert embed.EmbedNet is forms.embed.EmbedNet and embed.EmbedNet.__name__ == "EmbedNet"
+    assert list(report["variants"]) == variants and report["rows"] == 5000
+    for r in [report["fast"], *report["variants"].values()]:
+        assert np.isfinite(r["uniform"]) and r["uniform"] > 0 and r["short"] > 0
+        assert 0 <= r["recall-uniform"] <= 1 and 0 <= r["recall-short"] <= 1
+    v = report["variants"]
+    assert v["pow"]["p"] > 0 and v["rational"]["c"] > 0 and len(v["mixture"]["w"]) == 7
+    assert v["dim64"]["phi_macs"] - v["base"]["phi_macs"] == 256 * 32
+    assert sum(line.startswith("| ") for line in out) == 2 + len(variants)  # header, fast
+
+
+def test_the_saturating_forms_keep_the_triangle_inequality():
+    robot = load_robot("lshape")
+    rng = np.random.default_rng(0)
+    q = torch.as_tensor(rng.uniform(robot.lower, robot.upper, (3, 300, robot.dof)),
+                        dtype=torch.float32)  # fmt: skip
+    for variant in ("rational", "mixture"):
+        net = _net(variant, robot)
+        with torch.no_grad():
+            if variant == "rational":
+                net.log_c.fill_(np.log(0.05))  # saturating well inside the data's distances
+            else:
+                net.w.copy_(torch.linspace(-3, 2, 7))
+            e = [net.embed(q[i])[0] for i in range(3)]
+            a = [net.embed(q[i])[1] for i in range(3)]
+            # SV′ - s (a1 + a2) is the metric part f(‖e1 - e2‖)
+            d12, d23, d13 = (net(q[i], q[j]) / net.scale - a[i] - a[j]
+                             for i, j in ((0, 1), (1, 2), (0, 2)))  # fmt: skip
+            raw = torch.linalg.norm(e[0] - e[2], dim=1)
+            # concave from 0: below its tangent there, slope 1 or w0 + Σ w_k
+            slope = 1.0 if variant == "rational" else torch.nn.functional.softplus(net.w).sum()
+        assert torch.all(d13 <= d12 + d23 + 1e-5)
+        assert torch.all(d13 < slope * raw)
+
+
+def test_fk_inputs_are_the_joint_frames_and_move_with_the_configuration():
+    robot = load_robot("iiwa14")
+    base, fk = _net("base", robot), _net("fk", robot)
+    q = torch.zeros(2, robot.dof)
+    q[1, 0] = 1.0
+    f_base, _ = base.features(q)
+    f_fk, _ = fk.features(q)
+    moving = robot.model.njoints - 2  # the world frame and the first joint's do not move
+    assert f_fk.shape[1] - f_base.shape[1] == 9 * moving
+    assert fk.body[0].in_features == f_fk.shape[1]
+    assert not torch.allclose(f_fk[0, f_base.shape[1] :], f_fk[1, f_base.shape[1] :])
+    assert fk(q, q.flip(0)).shape == (2,)
