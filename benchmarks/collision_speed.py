@@ -73,9 +73,7 @@ def _robot(name: str):
 def _scene(robot, name: str, seed: int):
     if name == "clutter":  # the shelf and the cage of the seed together: 18 obstacles
         parts = [generate_scene(robot, part, seed)[0] for part in ("bookshelf", "cage")]
-        obstacles = [
-            replace(ob, name=f"{scene.name}/{ob.name}") for scene in parts for ob in scene
-        ]
+        obstacles = [replace(ob, name=f"{scene.name}/{ob.name}") for scene in parts for ob in scene]
         return Scene(tuple(obstacles), name=f"clutter-{seed}")
     if name == "moveit":
         path = resources.files("sv_planning.planning") / "data" / "panda_table_scene.yaml"
