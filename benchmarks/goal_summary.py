@@ -1,20 +1,22 @@
 """The README's "What SV′ buys" table, from the databases of docs/results.md's sets.
 
-    python benchmarks/goal_summary.py [--bench bench] [--metrics M,...] [--plot PNG] [--json]
+    python benchmarks/goal_summary.py [--bench bench] [--rows current|exact] [--metrics M,...]
+        [--plot PNG] [--json]
 
 Runs nothing: each row of :data:`ROWS` names a planner, a metric, a motion validator and,
 per robot, the benchmark sets (``BENCH/comparison-SET/ROBOT/ROBOT.db``, written by the
 ``planning_comparison.py`` commands in docs/results.md) whose runs it pools. A cell gives
-the runs solved with SV′ and with Euclidean distance, and SV′'s collision checks against
+the runs solved with SV′ and with Euclidean distance, SV′'s collision checks against
 Euclidean distance's on the problems both solved (geometric mean of the ratio, 95 %
-bootstrap interval), as ``planning_comparison.py`` computes them; ✓ where SV′ solves at
-least as many runs with a ratio below 1, the goal of the planning benchmark. Databases that
-differ in validator, range, network or time limit are refused, as that script refuses to
-pool them. ``--plot`` draws the table as a PNG (a cell's colour: the checks ratio);
-``--json`` prints every cell as one JSON object on the last line; ``--metrics embedding``
-prints only the rows of those metrics (so only their sets need to be there). It runs no planner, so
-it has no ``--quick``.
-"""
+bootstrap interval), as ``planning_comparison.py`` computes them, ✓ where SV′ solves at
+least as many runs with a ratio below 1 (the goal of the planning benchmark), and last its
+time to solution against Euclidean distance's on the same problems (geometric mean).
+Databases that differ in validator, range, network or time limit are refused, as that
+script refuses to pool them. ``--rows exact`` gives the table of the sets measured with the
+exact collision check (:data:`EXACT_ROWS`). ``--plot`` draws the table as a PNG (a cell's
+colour: the checks ratio); ``--json`` prints every cell as one JSON object on the last line;
+``--metrics embedding`` prints only the rows of those metrics (so only their sets need to be
+there). It runs no planner, so it has no ``--quick``."""
 
 from __future__ import annotations
 
@@ -30,10 +32,51 @@ import planning_comparison as comparison  # noqa: E402
 ROBOTS = ("lshape", "iiwa14", "panda")
 
 #: (planner label, planner, metric, validator, {robot: set names}); a robot left out has
-#: no cell. Sets prefixed "x" ran the workspace validator at 0.07 m, "y" and "n"
+#: no cell. Set names: "y…" ran OMPL's validator, "x…" the workspace validator at 0.07 m;
+#: "…k-tree" and "…k-prm" ran with the default collision check (broad phase, then Coal;
+#: docs/collision.md), SV′ from `fast1`, and "…-e" adds the embedding on their problems and
+#: samples. The narrow passage's set ("xe-narrow") ran with the exact check.
+ALL = ("lshape", "iiwa14", "panda")
+ROWS = [
+    ("Lazy PRM, heaviest edge first", "LazyPRMheaviest", "prefilter", "OMPL's",
+     dict.fromkeys(ALL, ["yk-prm"])),
+    ("Lazy PRM, heaviest edge first", "LazyPRMheaviest", "prefilter", "workspace",
+     dict.fromkeys(ALL, ["xk-prm"])),
+    ("RRT", "RRT", "sv", "OMPL's", dict.fromkeys(ALL, ["yk-tree"])),
+    ("RRT", "RRT", "sv", "workspace", dict.fromkeys(ALL, ["xk-tree"])),
+    ("RRT", "RRT", "prefilter", "OMPL's", dict.fromkeys(ALL, ["yk-tree"])),
+    ("RRT", "RRT", "prefilter", "workspace", dict.fromkeys(ALL, ["xk-tree"])),
+    ("RRT-Connect backing off", "RRTConnectBackoff", "sv", "OMPL's",
+     dict.fromkeys(ALL, ["yk-tree"])),
+    ("RRT-Connect backing off", "RRTConnectBackoff", "sv", "workspace",
+     dict.fromkeys(ALL, ["xk-tree"])),
+    ("RRT-Connect backing off", "RRTConnectBackoff", "prefilter", "OMPL's",
+     dict.fromkeys(ALL, ["yk-tree"])),
+    ("RRT-Connect backing off", "RRTConnectBackoff", "prefilter", "workspace",
+     dict.fromkeys(ALL, ["xk-tree"])),
+    ("PRMcomponents", "PRMcomponents", "sv", "OMPL's", dict.fromkeys(ALL, ["yk-prm"])),
+    ("PRMcomponents", "PRMcomponents", "sv", "workspace", dict.fromkeys(ALL, ["xk-prm"])),
+    ("Lazy PRM, heaviest edge first", "LazyPRMheaviest", "embedding", "OMPL's",
+     dict.fromkeys(ALL, ["yk-prm", "yk-prm-e"])),
+    ("Lazy PRM, heaviest edge first", "LazyPRMheaviest", "embedding", "workspace",
+     dict.fromkeys(ALL, ["xk-prm", "xk-prm-e"])),
+    ("RRT", "RRT", "embedding", "OMPL's", dict.fromkeys(ALL, ["yk-tree", "yk-tree-e"])),
+    ("RRT", "RRT", "embedding", "workspace", dict.fromkeys(ALL, ["xk-tree", "xk-tree-e"])),
+    ("RRT-Connect backing off", "RRTConnectBackoff", "embedding", "OMPL's",
+     dict.fromkeys(ALL, ["yk-tree", "yk-tree-e"])),
+    ("RRT-Connect backing off", "RRTConnectBackoff", "embedding", "workspace",
+     dict.fromkeys(ALL, ["xk-tree", "xk-tree-e"])),
+    ("Lazy PRM, heaviest edge first, narrow passage (exact check)", "LazyPRMheaviest",
+     "embedding", "workspace", {"lshape": ["xe-narrow"]}),
+    ("RRT, narrow passage (exact check)", "RRT", "embedding", "workspace",
+     {"lshape": ["xe-narrow"]}),
+]  # fmt: skip
+
+#: The same table from the sets measured with the exact collision check (``--rows exact``;
+#: docs/results.md's sets): prefixed "x" the workspace validator at 0.07 m, "y" and "n"
 #: OMPL's; the L-shape's Lazy PRM and PRMcomponents sets (Y, Y2, X, X2) ran the `fast`
 #: network, every other set `fast1`.
-ROWS = [
+EXACT_ROWS = [
     ("Lazy PRM, heaviest edge first", "LazyPRMheaviest", "prefilter", "OMPL's",
      {"lshape": ["y", "y2"], "iiwa14": ["ylf", "ylfp"], "panda": ["ylf", "ylfp"]}),
     ("Lazy PRM, heaviest edge first", "LazyPRMheaviest", "prefilter", "workspace",
@@ -123,12 +166,15 @@ def cell(problems: dict, planner: str, metric: str) -> dict:
     solved, solved_euclidean = sum(r.solved for r in mine), sum(r.solved for r in theirs)
     r = comparison.paired_ratio(problems, planner, metric)
     ratio, low, high = (r.mean, r.low, r.high) if r else (math.nan,) * 3
+    t = comparison.paired_ratio(problems, planner, metric, field="time")
     return {
         "runs": len(mine),
         "solved": solved,
         "solved_euclidean": solved_euclidean,
         "checks_ratio": ratio,
         "interval": [low, high],
+        "time_ratio": t.mean if t else math.nan,
+        "time_interval": [t.low, t.high] if t else [math.nan, math.nan],
         "goal": solved >= solved_euclidean and ratio < 1,
     }
 
@@ -138,7 +184,8 @@ def _text(c: dict | None, total: bool) -> str:
         return ""
     of = f" of {c['runs']}" if total else ""
     mark = " ✓" if c["goal"] else ""
-    return f"{c['solved']} / {c['solved_euclidean']}{of}, {c['checks_ratio']:.2f}×{mark}"
+    checks = f"{c['solved']} / {c['solved_euclidean']}{of}, {c['checks_ratio']:.2f}×{mark}"
+    return f"{checks}; time {c['time_ratio']:.2f}×"
 
 
 def plot(table: list[dict], path: Path) -> Path:
@@ -185,12 +232,14 @@ def main() -> None:
     p.add_argument("--bench", default="bench", help="folder holding the comparison-SET folders")
     p.add_argument("--plot", default=None, metavar="PNG", help="draw the table to this file")
     p.add_argument("--metrics", default=None, help="only the rows of these metrics (comma list)")
+    p.add_argument("--rows", choices=("current", "exact"), default="current",
+                   help="the sets of the default collision check, or of the exact one")  # fmt: skip
     p.add_argument("--json", action="store_true")
     args = p.parse_args()
     bench = Path(args.bench)
     table = []
     keep = set(args.metrics.split(",")) if args.metrics else None
-    for label, planner, metric, validator, sets in ROWS:
+    for label, planner, metric, validator, sets in ROWS if args.rows == "current" else EXACT_ROWS:
         if keep is not None and metric not in keep:
             continue
         cells = {

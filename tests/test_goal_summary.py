@@ -44,7 +44,7 @@ def test_a_cell_pools_sets_and_pairs_the_checks(tmp_path):
     # set a: SV′ solves p0 with half Euclidean distance's checks, fails p1; set b adds p2,
     # where SV′ needs a quarter; Euclidean distance solves all three
     write_db(tmp_path / "comparison-a" / "panda" / "panda.db", [
-        ("p0", "RRT[sv]", True, 50, 1.0), ("p0", "RRT[euclidean]", True, 100, 1.0),
+        ("p0", "RRT[sv]", True, 50, 0.5), ("p0", "RRT[euclidean]", True, 100, 1.0),
         ("p1", "RRT[sv]", False, 900, 5.0), ("p1", "RRT[euclidean]", True, 300, 2.0),
     ])  # fmt: skip
     write_db(tmp_path / "comparison-b" / "panda" / "panda.db", [
@@ -55,7 +55,8 @@ def test_a_cell_pools_sets_and_pairs_the_checks(tmp_path):
     assert (c["runs"], c["solved"], c["solved_euclidean"]) == (3, 2, 3)
     assert c["checks_ratio"] == pytest.approx((0.5 * 0.25) ** 0.5, abs=0.005)
     assert not c["goal"]  # fewer checks, but one run fewer solved
-    assert goal._text(c, True) == "2 / 3 of 3, 0.35×"
+    assert c["time_ratio"] == pytest.approx(0.5**0.5)  # p0 half the time, p2 the same
+    assert goal._text(c, True) == "2 / 3 of 3, 0.35×; time 0.71×"
     only_a = goal.cell(goal._problems(tmp_path, "panda", ["a"]), "RRT", "sv")
     assert only_a["runs"] == 2 and only_a["checks_ratio"] == pytest.approx(0.5)
 
@@ -66,7 +67,7 @@ def test_the_goal_needs_as_many_solved_and_fewer_checks(tmp_path):
         ("p1", "RRT[sv]", True, 120, 1.0), ("p1", "RRT[euclidean]", False, 300, 5.0),
     ])  # fmt: skip
     c = goal.cell(goal._problems(tmp_path, "lshape", ["a"]), "RRT", "sv")
-    assert c["goal"] and goal._text(c, False) == "2 / 1, 0.80× ✓"
+    assert c["goal"] and goal._text(c, False) == "2 / 1, 0.80× ✓; time 1.00×"
 
 
 def test_missing_or_unlike_sets_are_refused(tmp_path):
@@ -83,7 +84,7 @@ def test_missing_or_unlike_sets_are_refused(tmp_path):
 
 
 def test_rows_name_known_planners_metrics_and_robots():
-    for _, planner, metric, validator, sets in goal.ROWS:
+    for _, planner, metric, validator, sets in goal.ROWS + goal.EXACT_ROWS:
         assert planner in goal.comparison.PLANNERS
         assert metric in goal.METRIC_NAMES
         assert validator in ("OMPL's", "workspace")
@@ -103,7 +104,8 @@ def test_main_prints_the_table_plot_and_json(tmp_path, capsys, monkeypatch):
     )
     goal.main()
     lines = capsys.readouterr().out.strip().splitlines()
-    assert lines[2] == "| RRT; SV′ | OMPL's | " + " | ".join(["1 / 1 of 1, 0.50× ✓"] * 3) + " |"
+    cells = ["1 / 1 of 1, 0.50× ✓; time 1.00×"] * 3
+    assert lines[2] == "| RRT; SV′ | OMPL's | " + " | ".join(cells) + " |"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     (row,) = json.loads(lines[-1])
     assert all(c["goal"] for c in row["cells"].values())
@@ -122,6 +124,12 @@ def test_metrics_picks_rows_whose_sets_alone_need_be_there(tmp_path, capsys, mon
     lines = capsys.readouterr().out.strip().splitlines()
     assert len(lines) == 3 and lines[2].startswith("| RRT; SV′ embedding | OMPL's |")
     assert "1 / 1 of 1, 0.30× ✓" in lines[2]
+    monkeypatch.setattr(
+        goal, "EXACT_ROWS", [("RRT", "RRT", "embedding", "OMPL's", {"panda": ["e"]})]
+    )
+    monkeypatch.setattr(sys, "argv", [*argv[:3], "--rows", "exact"])  # the sv row is not there
+    goal.main()
+    assert capsys.readouterr().out.strip().splitlines()[2] == lines[2]
     monkeypatch.setattr(sys, "argv", argv[:3])  # every row: the sv row's set is missing
     with pytest.raises(SystemExit, match="comparison-absent"):
         goal.main()
