@@ -119,9 +119,9 @@ def variant_net(variant: str, robot):
 
         def learned(self) -> dict:
             if variant == "pow":
-                return {"p": float(torch.exp(self.log_p))}
+                return {"p": torch.exp(self.log_p).item()}
             if variant == "rational":
-                return {"c": float(torch.exp(self.log_c))}
+                return {"c": torch.exp(self.log_c).item()}
             if variant == "mixture":
                 return {"w": [round(v, 4) for v in nn.functional.softplus(self.w).tolist()]}
             return {}
