@@ -24,6 +24,9 @@ pairwise network on the same rows. The variants:
   of φ, so of a planner's per-node cost).
 - ``epochs2x``: twice the epochs.
 - ``uniform80``: 80 % of the distilled motions uniform instead of half (the rest short).
+- ``short80``: 80 % of them short.
+- ``multiscale``: the short half's steps at a scale drawn per motion, log-uniform from 2 % to
+  50 % of each range, instead of a fixed ±10 % (motions between short and uniform too).
 - ``rank``: the ranking term from the start (weight 1, on 2 000 distilled groups of 100
   motions from one start, half uniform and half short), as the Panda's shipped fine-tuning.
 
@@ -64,8 +67,14 @@ VARIANTS = (
     "hidden512",
     "epochs2x",
     "uniform80",
+    "short80",
+    "multiscale",
     "rank",
 )
+#: the multiscale variant's range of step scales, as shares of each coordinate's range
+MULTISCALE = (0.02, 0.5)
+#: the recipe's own draw of distilled motions
+RECIPE_DISTIL = embed.distil
 #: the fixed scales of the mixture's saturating terms, in units of s
 MIXTURE_SCALES = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
 
@@ -129,6 +138,20 @@ def variant_net(variant: str, robot):
     return Net
 
 
+def _multiscale_distil(teacher, n, rng, local_fraction=0.3, local_scale=0.1, group_size=1):
+    """:func:`~sv_planning.learn.embed.distil` with each short motion's step scale drawn
+    log-uniform from :data:`MULTISCALE` (``local_scale`` is ignored)."""
+    if group_size != 1:  # the ranking set's groups keep the recipe's motions
+        return RECIPE_DISTIL(teacher, n, rng, local_fraction, local_scale, group_size)
+    lower, upper = teacher.lower, teacher.upper
+    q1 = rng.uniform(lower, upper, size=(n, len(lower)))
+    far = rng.uniform(lower, upper, size=(n, len(lower)))
+    scale = np.exp(rng.uniform(*np.log(MULTISCALE), size=(n, 1)))
+    near = np.clip(q1 + rng.uniform(-1, 1, size=q1.shape) * scale * (upper - lower), lower, upper)
+    q2 = np.where((rng.random(n) < local_fraction)[:, None], near, far)
+    return q1, q2, np.maximum(teacher.predict(q1, q2), 1e-9)
+
+
 def config_for(variant: str, epochs: int) -> embed.EmbedConfig:
     """The shipped recipe with the variant's change of size or epochs."""
     base = embed.EmbedConfig(epochs=epochs)
@@ -164,17 +187,19 @@ def train_variant(
     ``groups``: the ranking set's groups of 100 for the ``rank`` variant.
     """
     robot = load_robot(robot_name)
-    original = embed.EmbedNet
+    original, original_distil = embed.EmbedNet, embed.distil
     embed.EmbedNet = variant_net(variant, robot)  # train_embed builds the module's EmbedNet
+    if variant == "multiscale":
+        embed.distil = _multiscale_distil
     try:
         config = config_for(variant, epochs)
         result, _ = embed.fit_dataset(
             None, config, distil_rows=rows, robot=robot_name, progress=False,
-            distil_local_fraction=0.2 if variant == "uniform80" else 0.5,
+            distil_local_fraction={"uniform80": 0.2, "short80": 0.8}.get(variant, 0.5),
             distil_groups=groups if variant == "rank" else 0,
         )  # fmt: skip
     finally:
-        embed.EmbedNet = original
+        embed.EmbedNet, embed.distil = original, original_distil
     net = result.net.eval()
 
     def predict(q1, q2):

@@ -26,7 +26,7 @@ def _net(variant, robot, config=None):
 
 
 def test_quick_run_trains_every_variant_and_restores_the_recipe(monkeypatch, capsys):
-    variants = ["base", "pow", "rational", "mixture", "dim64", "uniform80", "rank"]
+    variants = ["base", "pow", "rational", "mixture", "dim64", "uniform80", "multiscale", "rank"]
     argv = ["embedding_forms.py", "--robot", "lshape", "--quick", "--variants",
             ",".join(variants), "--json"]  # fmt: skip
     monkeypatch.setattr(sys, "argv", argv)
@@ -80,3 +80,18 @@ def test_fk_inputs_are_the_joint_frames_and_move_with_the_configuration():
     assert fk.body[0].in_features == f_fk.shape[1]
     assert not torch.allclose(f_fk[0, f_base.shape[1] :], f_fk[1, f_base.shape[1] :])
     assert fk(q, q.flip(0)).shape == (2,)
+
+
+def test_multiscale_motions_span_short_to_half_range_steps():
+    class Teacher:  # labels every motion by its length, as the distillation would
+        lower, upper = np.zeros(3), np.full(3, 2.0)
+
+        def predict(self, q1, q2):
+            return np.linalg.norm(q1 - q2, axis=1)
+
+    q1, q2, sv = forms._multiscale_distil(Teacher(), 20_000, np.random.default_rng(0), 1.0)
+    step = np.abs(q2 - q1).max(axis=1) / 2.0  # the largest step, as a share of the range
+    assert np.allclose(sv, np.linalg.norm(q1 - q2, axis=1))
+    assert step.max() <= forms.MULTISCALE[1] + 1e-12
+    assert (step < 0.05).mean() > 0.1 and (step > 0.25).mean() > 0.1  # not ±10 % alone
+    assert embed.distil is forms.RECIPE_DISTIL  # a run leaves the recipe's draw in place
