@@ -7,7 +7,8 @@ Each variant is trained exactly as ``sv-planning train --recipe embed --distil R
 --epochs E`` trains ``models/ROBOT/embed`` (the same distilled rows, seed, optimiser and
 schedule; :func:`sv_planning.learn.embed.fit_dataset`) with one thing changed, then
 evaluated on the held-out sets of ``benchmarks/embedding_metric.py`` (MRE on uniform and
-short motions, recall@10 on the uniform and short groups), beside the pretrained ``fast``
+short motions, recall@10 on the uniform and short groups, and the signed relative error of
+the smallest and the largest tenth of the uniform labels), beside the pretrained ``fast``
 pairwise network on the same rows. The variants:
 
 - ``base``: the shipped recipe, SV′ = s (a1 + a2 + ‖e1 − e2‖).
@@ -176,6 +177,11 @@ def evaluate(predict, data: dict) -> dict:
             out[name] = neighbour_recall(ds.sv, pred, group)
         else:
             out[name] = regression_metrics(ds.sv, pred)["mre"]
+            # the signed relative error of the smallest and the largest tenth of the labels
+            low, high = np.quantile(ds.sv, [0.1, 0.9])
+            rel = (pred - ds.sv) / ds.sv
+            out[f"{name} bias low"] = float(rel[ds.sv <= low].mean())
+            out[f"{name} bias high"] = float(rel[ds.sv >= high].mean())
     return out
 
 
@@ -258,12 +264,19 @@ def _print(report: dict) -> None:
              "recall-uniform": "recall@10 uniform", "recall-short": "recall@10 short"}  # fmt: skip
     fmt = lambda n, v: f"{100 * v:.2f} %" if not n.startswith("recall") else f"{v:.3f}"  # noqa: E731
     print(f"\n{report['robot']}: {report['rows']} distilled motions, {report['epochs']} epochs")
-    print("| variant | " + " | ".join(label[n] for n in names) + " | φ multiply-adds | train s |")
-    print("|---" * (len(names) + 3) + "|")
+    bias = [f"{n} bias {end}" for n in names if f"{n} bias low" in report["fast"]
+            for end in ("low", "high")]  # fmt: skip
+    ends = {"low": "smallest", "high": "largest"}
+    heads = [label[n] for n in names]
+    heads += [f"{b.split()[0]} error, {ends[b.split()[-1]]} tenth" for b in bias]
+    print("| variant | " + " | ".join(heads) + " | φ multiply-adds | train s |")
+    print("|---" * (len(heads) + 3) + "|")
+    signed = lambda v: f"{100 * v:+.1f} %"  # noqa: E731
     fast = report["fast"]
-    print("| `fast` (pairwise) | " + " | ".join(fmt(n, fast[n]) for n in names) + " | | |")
+    row = [fmt(n, fast[n]) for n in names] + [signed(fast[b]) for b in bias]
+    print("| `fast` (pairwise) | " + " | ".join(row) + " | | |")
     for v, r in report["variants"].items():
-        cells = " | ".join(fmt(n, r[n]) for n in names)
+        cells = " | ".join([fmt(n, r[n]) for n in names] + [signed(r[b]) for b in bias])
         macs = f"{r['phi_macs']:,}".replace(",", " ")
         print(f"| {v} | {cells} | {macs} | {r['seconds']:.0f} |")
 

@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 import torch
 
 import sv_planning.learn.embed as embed
@@ -95,3 +96,18 @@ def test_multiscale_motions_span_short_to_half_range_steps():
     assert step.max() <= forms.MULTISCALE[1] + 1e-12
     assert (step < 0.05).mean() > 0.1 and (step > 0.25).mean() > 0.1  # not ±10 % alone
     assert embed.distil is forms.RECIPE_DISTIL  # a run leaves the recipe's draw in place
+
+
+def test_evaluate_gives_the_signed_error_of_the_smallest_and_largest_tenth():
+    class Set:
+        manifest = {"spec": {"group_size": 1}}
+        sv = np.linspace(1.0, 2.0, 101)
+        q1 = q2 = np.zeros((101, 2))
+
+    def predict(q1, q2):  # 10 % high below 1.5, 20 % low above it
+        return np.where(Set.sv < 1.5, 1.1, 0.8) * Set.sv
+
+    out = forms.evaluate(predict, {"uniform": Set()})
+    assert out["uniform bias low"] == pytest.approx(0.1)
+    assert out["uniform bias high"] == pytest.approx(-0.2)
+    assert out["uniform"] == pytest.approx((50 * 0.1 + 51 * 0.2) / 101)
