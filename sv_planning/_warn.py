@@ -2,9 +2,10 @@
 
 ``warnings.warn(..., stacklevel=N)`` names the right line for one call path only: a
 checkpoint whose robot changed warns from ``check_robot`` whether the user called
-``SVModel.load`` (two frames up) or ``load_pretrained`` (three). :func:`warn` walks up
-from its caller past every frame of this package and gives the first frame outside it,
-or the outermost one when all are inside (the command line).
+``SVModel.load`` (two frames up) or ``load_pretrained`` (three). :func:`warn` names the
+frame that called into sv-planning: the one above the outermost frame of this package on
+the stack, so that frames of other libraries between the package's own (a decorator's
+wrapper, a test tool's trampoline) do not stop it short.
 """
 
 from __future__ import annotations
@@ -18,18 +19,21 @@ PACKAGE = os.path.dirname(os.path.abspath(__file__)) + os.sep
 
 
 def stacklevel() -> int:
-    """The ``stacklevel`` at which the caller's warning names the first frame outside sv-planning.
+    """The ``stacklevel`` at which the caller's warning names the frame that called sv-planning.
 
-    Counted as :func:`warnings.warn` counts from the caller: 1 is the caller itself.
+    Counted as :func:`warnings.warn` counts from the caller: 1 is the caller itself, which
+    is what a caller outside the package gets.
     """
     frame = sys._getframe(1)  # the function that warns: stacklevel 1
-    level = 1
-    while frame.f_back is not None and frame.f_code.co_filename.startswith(PACKAGE):
-        frame = frame.f_back
+    level = outermost = 0
+    while frame is not None:
         level += 1
-    return level
+        if frame.f_code.co_filename.startswith(PACKAGE):
+            outermost = level
+        frame = frame.f_back
+    return min(outermost + 1, level)  # the frame above it, or the bottom one (a CLI run)
 
 
 def warn(message: str, category: type[Warning] = UserWarning) -> None:
-    """``warnings.warn(message, category)`` attributed to the first frame outside the package."""
+    """``warnings.warn(message, category)`` attributed to the frame that called sv-planning."""
     warnings.warn(message, category, stacklevel=stacklevel())

@@ -39,6 +39,22 @@ def test_a_warning_names_the_first_line_outside_the_package_whatever_the_depth()
         assert w.category is category and str(w.message) == text
 
 
+def test_frames_of_other_code_between_the_packages_do_not_stop_the_walk():
+    # a wrapper from another library (a decorator, a test tool's trampoline) between two of
+    # sv-planning's frames: the warning still names the line that called sv-planning
+    inner = _inside("def inner():\n    _warn.warn('wrapped')\n", "inner")
+
+    def wrapper():  # this file is outside the package
+        inner()
+
+    outer = _inside("def outer(f):\n    f()\n", "outer")
+    def call():
+        outer(wrapper)
+
+    w, _ = _caught(call)
+    assert (Path(w.filename), w.lineno) == (Path(__file__), call.__code__.co_firstlineno + 1)
+
+
 def test_warn_called_from_outside_names_its_own_caller():
     def call():
         _warn.warn("direct")
