@@ -1,6 +1,7 @@
 """SweptVolumeLabeler's public methods against each other, Pinocchio and closed forms."""
 
 import io
+import re
 
 import numpy as np
 import pytest
@@ -278,3 +279,40 @@ def test_the_grid_box_is_taken_per_axis():
     # 61 + 4 = 65 cubes along z: two words of 64 a column
     assert grid(z=1.40625) == 20 * 20 * 2 * 8
     assert grid(z=1.375) == 20 * 20 * 1 * 8  # 64 cubes: one word
+
+
+def test_the_progress_bar_counts_each_motion_once_in_labels(lshape, capsys):
+    # more motions than one chunk, so that the bar advances by chunks of lo..hi
+    lab = SweptVolumeLabeler(lshape, resolution=0.1, steps=2)
+    n = lab._chunk + 7
+    q1, q2 = _motions(lshape, n)
+    lab.stats(q1, q2, progress=True)
+    err = capsys.readouterr().err
+    final = err.replace("\r", "\n").strip().splitlines()[-1]
+    assert f"{n}/{n}" in final and ("label/s" in final or "s/label" in final)
+
+
+def test_a_bad_start_or_end_is_named_as_q1_or_q2(lshape):
+    lab = SweptVolumeLabeler(lshape, resolution=0.1, steps=2)
+    q1, q2 = _motions(lshape, 3)
+    bad = q1.copy()
+    bad[1, 0] = np.nan
+    for args, name in (((bad, q2), "q1"), ((q1, bad), "q2")):
+        with pytest.raises(sv.errors.ConfigurationError) as info:
+            lab.volumes(*args)
+        assert re.match(rf"{name}\b", str(info.value)), str(info.value)
+
+
+def test_the_torch_backend_is_built_on_the_labelers_device(lshape, monkeypatch):
+    import sv_planning.sweep._torch as torch_backend
+
+    seen = []
+
+    class Recorder(torch_backend.TorchSweep):
+        def __init__(self, robot, parts, resolution, steps, device, memory):
+            seen.append(device)
+            super().__init__(robot, parts, resolution, steps, device, memory)
+
+    monkeypatch.setattr(torch_backend, "TorchSweep", Recorder)
+    lab = SweptVolumeLabeler(lshape, resolution=0.1, steps=2, device="cpu")
+    assert seen == [lab.device] and seen[0] is not None and str(seen[0]) == "cpu"
