@@ -217,6 +217,11 @@ def test_bounds_must_agree(saved, lshape):
 def test_the_changed_robot_warning_names_the_callers_line_on_every_path(tmp_path, lshape):
     # SVModel.load, the model's check_robot and the module's check_robot reach the warning
     # through different depths of sv-planning's frames; each names the line that called it
+    from sv_planning import _warn
+
+    own = (SVModel.load.__func__, SVModel.check_robot, check_robot)
+    if not all(f.__code__.co_filename.startswith(_warn.PACKAGE) for f in own):
+        pytest.skip("a tool (mutation testing) runs these functions inside wrappers of its own")
     record = _record(lshape, spec=lshape.spec.to_dict(), sha256="1" * 64)
     path = save_checkpoint(tmp_path / "ck", _net(), record, {"steps": 10})
     calls = [
