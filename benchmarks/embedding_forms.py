@@ -21,7 +21,7 @@ pairwise network on the same rows. The variants:
 - ``fk``: the inputs gain each joint frame's position and its z and x axes from forward
   kinematics (arms only).
 - ``dim64``: e in ℝ⁶⁴ instead of ℝ³².
-- ``hidden512``: 512-512-512 hidden layers instead of 256-256-256 (3.4× the multiply-adds
+- ``hidden512``: 512-512-512 hidden layers instead of 256-256-256 (3.8× the multiply-adds
   of φ, so of a planner's per-node cost).
 - ``epochs2x``: twice the epochs.
 - ``uniform80``: 80 % of the distilled motions uniform instead of half (the rest short).
