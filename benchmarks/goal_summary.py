@@ -193,7 +193,7 @@ def plot(table: list[dict], path: Path) -> Path:
     from sv_planning.benchmarking import pyplot
 
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(11, 0.42 * len(table) + 1.2))
+    fig, ax = plt.subplots(figsize=(14, 0.55 * len(table) + 1.4))
     cmap = plt.get_cmap("RdYlGn_r")
     for i, row in enumerate(table):
         for j, robot in enumerate(ROBOTS):
@@ -203,8 +203,8 @@ def plot(table: list[dict], path: Path) -> Path:
             shade = min(max((math.log(c["checks_ratio"]) / math.log(2) + 1) / 2, 0), 1)
             ax.add_patch(plt.Rectangle((j, i), 1, 1, color=cmap(shade), alpha=0.55))
             weight = "bold" if c["goal"] else "normal"
-            ax.text(j + 0.5, i + 0.5, _text(c, False), ha="center", va="center",
-                    fontsize=9, weight=weight)  # fmt: skip
+            ax.text(j + 0.5, i + 0.5, _text(c, False).replace("; ", "\n"), ha="center",
+                    va="center", fontsize=8, weight=weight)  # fmt: skip
     ax.set_xlim(0, len(ROBOTS))
     ax.set_ylim(len(table), 0)
     ax.set_xticks([j + 0.5 for j in range(len(ROBOTS))], ROBOTS)
@@ -215,8 +215,9 @@ def plot(table: list[dict], path: Path) -> Path:
     for spine in ax.spines.values():
         spine.set_visible(False)
     ax.set_title(
-        "runs solved with SV′ / with Euclidean distance, SV′'s checks on the problems both\n"
-        "solved against Euclidean distance's (green: fewer, red: more; bold ✓: the goal holds)",
+        "runs solved with SV′ / with Euclidean distance, SV′'s checks on the problems both solved\n"
+        "against Euclidean distance's (green: fewer, red: more; bold ✓: the goal holds), then\n"
+        "its time to solution against Euclidean distance's",
         fontsize=9,
         pad=24,
     )
