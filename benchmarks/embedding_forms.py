@@ -11,13 +11,26 @@ short motions, recall@10 on the uniform and short groups, and the signed relativ
 the smallest and the largest tenth of the uniform labels), beside the pretrained ``fast``
 pairwise network on the same rows. The variants:
 
-- ``base``: the shipped recipe, SV′ = s (a1 + a2 + ‖e1 − e2‖).
+The shipped form, ``base``: SV′ = s (a1 + a2 + ‖e1 − e2‖ + ‖u1 − u2‖²), e ∈ ℝ²⁴, u ∈ ℝ⁸.
+Its variants:
+
+- ``quad8-e32``: e in ℝ³² (and u in ℝ⁸).
+- ``quad16-e16``: e in ℝ¹⁶, u in ℝ¹⁶.
+- ``quad8-pow``: the whole sum to a learned power p.
+- ``quad8-rank``: the ranking term from the start (weight 1, on 2 000 distilled groups of
+  100 motions from one start, half uniform and half short).
+
+The metric-only form, ``metric``: SV′ = s (a1 + a2 + ‖e1 − e2‖), e ∈ ℝ³² (no u: a sum of
+per-state terms and a true metric), and its variants:
+
 - ``pow``: SV′ = s (a1 + a2 + ‖e1 − e2‖)^p, p learned (monotone in the metric's value, so
   every nearest-neighbour answer is the one of the inner sum).
 - ``rational``: SV′ = s (a1 + a2 + f(‖e1 − e2‖)) with f(d) = d / (1 + d / c), c learned
   (concave and increasing from 0: f(‖·‖) is still a metric; long motions saturate).
 - ``mixture``: f(d) = w0 d + Σ_k w_k c_k (1 − exp(−d / c_k)), w ≥ 0 learned, c_k fixed at
   0.25 … 8 (a richer concave f, also a metric).
+- ``l1``: the ℓ1 distance Σ|e1 − e2| instead of the Euclidean one (a zonotope's norm, the
+  form of a convex body's swept volume under small translations).
 - ``fk``: the inputs gain each joint frame's position and its z and x axes from forward
   kinematics (arms only).
 - ``dim64``: e in ℝ⁶⁴ instead of ℝ³².
@@ -28,8 +41,7 @@ pairwise network on the same rows. The variants:
 - ``short80``: 80 % of them short.
 - ``multiscale``: the short half's steps at a scale drawn per motion, log-uniform from 2 % to
   50 % of each range, instead of a fixed ±10 % (motions between short and uniform too).
-- ``rank``: the ranking term from the start (weight 1, on 2 000 distilled groups of 100
-  motions from one start, half uniform and half short), as the Panda's shipped fine-tuning.
+- ``rank``: the ranking term from the start, as ``quad8-rank``.
 
 Nothing here ships: the variants live in this script. ``--quick`` trains on 5 000 rows for
 one epoch (20 ranking groups; a smoke run). On the project's 2-core VM a variant takes
@@ -60,9 +72,15 @@ from sv_planning.robots.kinematics import ChainKinematics  # noqa: E402
 
 VARIANTS = (
     "base",
+    "quad8-e32",
+    "quad16-e16",
+    "quad8-pow",
+    "quad8-rank",
+    "metric",
     "pow",
     "rational",
     "mixture",
+    "l1",
     "fk",
     "dim64",
     "hidden512",
@@ -72,6 +90,8 @@ VARIANTS = (
     "multiscale",
     "rank",
 )
+#: the variants of the shipped form (the rest have no squared-distance term)
+QUADRATIC = ("base", "quad8-e32", "quad16-e16", "quad8-pow", "quad8-rank")
 #: the multiscale variant's range of step scales, as shares of each coordinate's range
 MULTISCALE = (0.02, 0.5)
 #: the recipe's own draw of distilled motions
@@ -102,7 +122,7 @@ def variant_net(variant: str, robot):
                 first = self.body[0]
                 extra = fk_features(torch.zeros(1, arch.dof)).shape[1]
                 self.body[0] = nn.Linear(first.in_features + extra, first.out_features)
-            if variant == "pow":
+            if variant in ("pow", "quad8-pow"):
                 self.log_p = nn.Parameter(torch.tensor(0.0))
             if variant == "rational":
                 self.log_c = nn.Parameter(torch.tensor(math.log(4.0)))
@@ -114,9 +134,17 @@ def variant_net(variant: str, robot):
             return (torch.cat([f, fk_features(q)], -1), x) if kin is not None else (f, x)
 
         def forward(self, q1, q2):
+            if variant in QUADRATIC:
+                out = super().forward(q1, q2)
+                if variant == "quad8-pow":
+                    return self.scale * (out / self.scale) ** torch.exp(self.log_p)
+                return out
             e1, a1 = self.embed(q1)
             e2, a2 = self.embed(q2)
-            d = torch.sqrt(((e1 - e2) ** 2).sum(-1) + embed.EPS**2)
+            if variant == "l1":
+                d = (e1 - e2).abs().sum(-1)
+            else:
+                d = torch.sqrt(((e1 - e2) ** 2).sum(-1) + embed.EPS**2)
             if variant == "rational":
                 d = d / (1 + d / torch.exp(self.log_c))
             elif variant == "mixture":
@@ -128,7 +156,7 @@ def variant_net(variant: str, robot):
             return self.scale * inner
 
         def learned(self) -> dict:
-            if variant == "pow":
+            if variant in ("pow", "quad8-pow"):
                 return {"p": torch.exp(self.log_p).item()}
             if variant == "rational":
                 return {"c": torch.exp(self.log_c).item()}
@@ -154,17 +182,21 @@ def _multiscale_distil(teacher, n, rng, local_fraction=0.3, local_scale=0.1, gro
 
 
 def config_for(variant: str, epochs: int) -> embed.EmbedConfig:
-    """The shipped recipe with the variant's change of size or epochs."""
-    base = embed.EmbedConfig(epochs=epochs)
+    """The shipped recipe with the variant's form, size or epochs."""
+    if variant in QUADRATIC:
+        sizes = {"quad8-e32": (32, 8), "quad16-e16": (16, 16)}.get(variant, (24, 8))
+        rank = 1.0 if variant == "quad8-rank" else 0.0
+        return embed.EmbedConfig(epochs=epochs, dim=sizes[0], quad=sizes[1], rank_weight=rank)
+    metric = {"epochs": epochs, "dim": 32, "quad": 0}
     if variant == "dim64":
-        return embed.EmbedConfig(epochs=epochs, dim=64)
+        metric["dim"] = 64
     if variant == "hidden512":
-        return embed.EmbedConfig(epochs=epochs, hidden=(512, 512, 512))
+        metric["hidden"] = (512, 512, 512)
     if variant == "epochs2x":
-        return embed.EmbedConfig(epochs=2 * epochs)
+        metric["epochs"] = 2 * epochs
     if variant == "rank":
-        return embed.EmbedConfig(epochs=epochs, rank_weight=1.0)
-    return base
+        metric["rank_weight"] = 1.0
+    return embed.EmbedConfig(**metric)
 
 
 def evaluate(predict, data: dict) -> dict:
@@ -202,7 +234,7 @@ def train_variant(
         result, _ = embed.fit_dataset(
             None, config, distil_rows=rows, robot=robot_name, progress=False,
             distil_local_fraction={"uniform80": 0.2, "short80": 0.8}.get(variant, 0.5),
-            distil_groups=groups if variant == "rank" else 0,
+            distil_groups=groups if variant in ("rank", "quad8-rank") else 0,
         )  # fmt: skip
     finally:
         embed.EmbedNet, embed.distil = original, original_distil
@@ -215,7 +247,8 @@ def train_variant(
 
     hidden = config.hidden
     macs = net.body[0].in_features * hidden[0]
-    macs += sum(a * b for a, b in zip(hidden, hidden[1:])) + hidden[-1] * (config.dim + 1)
+    macs += sum(a * b for a, b in zip(hidden, hidden[1:]))
+    macs += hidden[-1] * (config.dim + config.quad + 1)
     return {"seconds": round(result.seconds, 1), "phi_macs": macs, **net.learned(),
             **evaluate(predict, data)}  # fmt: skip
 

@@ -18,16 +18,18 @@ forms = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(forms)
 
 
-def _net(variant, robot, config=None):
-    config = config or embed.EmbedConfig()
+def _net(variant, robot):
+    config = forms.config_for(variant, 1)
     arch = embed.EmbedArchitecture(robot.dof, config.hidden, config.dim,
-                                   robot.revolute_coordinates, robot.shift_invariant)  # fmt: skip
+                                   robot.revolute_coordinates, robot.shift_invariant,
+                                   config.quad)  # fmt: skip
     torch.manual_seed(0)
     return forms.variant_net(variant, robot)(arch, robot.lower, robot.upper, 0.1)
 
 
 def test_quick_run_trains_every_variant_and_restores_the_recipe(monkeypatch, capsys):
-    variants = ["base", "pow", "rational", "mixture", "dim64", "uniform80", "multiscale", "rank"]
+    variants = ["base", "quad8-pow", "metric", "pow", "rational", "mixture", "l1", "dim64",
+                "uniform80", "multiscale", "rank"]  # fmt: skip
     argv = ["embedding_forms.py", "--robot", "lshape", "--quick", "--variants",
             ",".join(variants), "--json"]  # fmt: skip
     monkeypatch.setattr(sys, "argv", argv)
@@ -41,7 +43,9 @@ def test_quick_run_trains_every_variant_and_restores_the_recipe(monkeypatch, cap
         assert 0 <= r["recall-uniform"] <= 1 and 0 <= r["recall-short"] <= 1
     v = report["variants"]
     assert v["pow"]["p"] > 0 and v["rational"]["c"] > 0 and len(v["mixture"]["w"]) == 7
-    assert v["dim64"]["phi_macs"] - v["base"]["phi_macs"] == 256 * 32
+    assert v["quad8-pow"]["p"] > 0
+    assert v["dim64"]["phi_macs"] - v["metric"]["phi_macs"] == 256 * 32
+    assert v["base"]["phi_macs"] == v["metric"]["phi_macs"]  # e and u: 32 outputs as e alone
     assert sum(line.startswith("| ") for line in out) == 2 + len(variants)  # header, fast
 
 
@@ -71,7 +75,7 @@ def test_the_saturating_forms_keep_the_triangle_inequality():
 
 def test_fk_inputs_are_the_joint_frames_and_move_with_the_configuration():
     robot = load_robot("iiwa14")
-    base, fk = _net("base", robot), _net("fk", robot)
+    base, fk = _net("metric", robot), _net("fk", robot)
     q = torch.zeros(2, robot.dof)
     q[1, 0] = 1.0
     f_base, _ = base.features(q)

@@ -50,7 +50,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
         default="default",
         help="embed: the pretrained variant that labels the distilled rows (default)",
     )
-    p.add_argument("--dim", type=int, help="embed: length of the embedding vector (32)")
+    p.add_argument("--dim", type=int, help="embed: length of the metric's vector e (24)")
+    p.add_argument(
+        "--quad", type=int, help="embed: length of u, whose squared distance joins SV′ (8; 0: none)"
+    )
     p.add_argument(
         "--distil-groups",
         type=int,
@@ -107,9 +110,9 @@ def run(args) -> int:
         return _run_embed(args)
     if not args.data:
         raise SVPlanningError(f"--recipe {args.recipe} needs --data (a labeled dataset)")
-    if args.distil or args.dim or args.init or args.distil_groups or args.lr:
+    if args.distil or args.dim or args.quad is not None or args.init or args.distil_groups or args.lr:
         raise SVPlanningError(
-            "--distil, --distil-groups, --dim, --init and --lr belong to --recipe embed"
+            "--distil, --distil-groups, --dim, --quad, --init and --lr belong to --recipe embed"
         )
     ds = load_dataset(args.data)
     config = RECIPES[args.recipe]
@@ -277,6 +280,10 @@ def _run_embed(args) -> int:
         changes["epochs"] = args.epochs
     if args.dim:
         changes["dim"] = args.dim
+    if args.quad is not None:
+        if args.quad < 0:
+            raise SVPlanningError(f"--quad must be >= 0, got {args.quad}")
+        changes["quad"] = args.quad
     if args.lr:
         changes["lr"] = args.lr
     init = None
@@ -289,6 +296,7 @@ def _run_embed(args) -> int:
         arch = init.arch
         changes.setdefault("hidden", arch.hidden)
         changes.setdefault("dim", arch.dim)
+        changes.setdefault("quad", arch.quad)
     if args.rank_weight:
         changes["rank_weight"] = args.rank_weight
     ranking = None

@@ -239,88 +239,122 @@ done:
     return result;
 }
 
-/* SV' from the query to `total` cached rows F (each [E - o, |E - o|^2, 1], D + 2 floats)
-   with per-row terms A: aq + A_i + sqrt(max(|F_i|^2 + c2 + F_i . e, 0)), e = -2 (e_q - o),
-   c2 = |e_q - o|^2. The dot products run in VW lanes per row; with AVX2 eight rows at a
-   time, their lane sums reduced together (three rounds of pairwise adds) and the square
-   root, the a terms and the conversion to double done on all eight at once. */
+/* SV' from the query to `total` cached rows F with per-row terms A. A row is
+   [E - o, |E - o|^2, 1] (D + 2 floats), and with R > 0 quadratic coordinates
+   [e - o, |e - o|^2, 1, u - o, |u - o|^2, 1] (D + R + 4 floats: e the first D of E, u the
+   other R). The result is aq + A_i + sqrt(max(|e_i - o|^2 + c2 + (e_i - o) . v, 0))
+   + max(|u_i - o|^2 + c2u + (u_i - o) . vu, 0), with v = -2 (e_q - o), c2 = |e_q - o|^2 and
+   vu, c2u the same for u (the last term only when R > 0). The dot products run in VW lanes
+   per row; with AVX2 eight rows at a time, their lane sums reduced together (three rounds
+   of pairwise adds) and the square root, the a terms and the conversion to double done on
+   all eight at once. */
+#if defined(__AVX2__) && defined(__FMA__)
+/* Lane r: the dot product of v (len floats, a multiple of 8) with row r of eight rows
+   `stride` floats apart, from `base`. */
+static inline __m256 dots8(const float *base, Py_ssize_t stride, Py_ssize_t len, const float *v) {
+    __m256 acc[8];
+    for (int r = 0; r < 8; ++r) {
+        const float *row = base + r * stride;
+        __m256 s = _mm256_mul_ps(_mm256_loadu_ps(row), _mm256_loadu_ps(v));
+        for (Py_ssize_t j = 8; j < len; j += 8)
+            s = _mm256_fmadd_ps(_mm256_loadu_ps(row + j), _mm256_loadu_ps(v + j), s);
+        acc[r] = s;
+    }
+    const __m256 h01 = _mm256_hadd_ps(acc[0], acc[1]), h23 = _mm256_hadd_ps(acc[2], acc[3]);
+    const __m256 h45 = _mm256_hadd_ps(acc[4], acc[5]), h67 = _mm256_hadd_ps(acc[6], acc[7]);
+    const __m256 q0 = _mm256_hadd_ps(h01, h23), q1 = _mm256_hadd_ps(h45, h67);
+    return _mm256_add_ps(_mm256_permute2f128_ps(q0, q1, 0x20), _mm256_permute2f128_ps(q0, q1, 0x31));
+}
+
+/* The column `col` of eight rows `stride` floats apart, in lanes. */
+static inline __m256 column8(const float *base, Py_ssize_t stride, Py_ssize_t col) {
+    float c[8];
+    for (int r = 0; r < 8; ++r) c[r] = base[r * stride + col];
+    return _mm256_loadu_ps(c);
+}
+#endif
+
+/* The dot product of a (n floats) and b, in VW lanes of partial sums (a plain running sum
+   would be one dependent add per element). */
+static inline float dot_lanes(const float *a, const float *b, Py_ssize_t n) {
+    vf acc = {0};
+    Py_ssize_t j = 0;
+    for (; j + VW <= n; j += VW) acc += load_f32(a + j) * load_f32(b + j);
+    float s = 0.0f;
+    for (int l = 0; l < VW; ++l) s += acc[l];
+    for (; j < n; ++j) s += a[j] * b[j];
+    return s;
+}
+
 static void query_pass(const float *F, const float *A, Py_ssize_t total, Py_ssize_t D,
-                       const float *e, float c2, float aq, double *res) {
+                       Py_ssize_t R, const float *v, float c2, const float *vu, float c2u,
+                       float aq, double *res) {
+    const Py_ssize_t stride = R ? D + R + 4 : D + 2;
     Py_ssize_t i = 0;
 #if defined(__AVX2__) && defined(__FMA__)
-    if (D % 8 == 0) {
-        const Py_ssize_t stride = D + 2;
-        const __m256 vc2 = _mm256_set1_ps(c2), zero = _mm256_setzero_ps();
+    if (D % 8 == 0 && R % 8 == 0) {
+        const __m256 vc2 = _mm256_set1_ps(c2), vc2u = _mm256_set1_ps(c2u);
+        const __m256 zero = _mm256_setzero_ps();
         const __m256d vaq = _mm256_set1_pd((double)aq);
         for (; i + 8 <= total; i += 8) {
             const float *base = F + (size_t)i * stride;
-            __m256 acc[8];
-            float n2[8];
-            for (int r = 0; r < 8; ++r) {
-                const float *row = base + r * stride;
-                __m256 s = _mm256_mul_ps(_mm256_loadu_ps(row), _mm256_loadu_ps(e));
-                for (Py_ssize_t j = 8; j < D; j += 8)
-                    s = _mm256_fmadd_ps(_mm256_loadu_ps(row + j), _mm256_loadu_ps(e + j), s);
-                acc[r] = s;
-                n2[r] = row[D];
-            }
-            /* lane sums of the eight accumulators, lane r of the result for row i + r */
-            const __m256 h01 = _mm256_hadd_ps(acc[0], acc[1]), h23 = _mm256_hadd_ps(acc[2], acc[3]);
-            const __m256 h45 = _mm256_hadd_ps(acc[4], acc[5]), h67 = _mm256_hadd_ps(acc[6], acc[7]);
-            const __m256 q0 = _mm256_hadd_ps(h01, h23), q1 = _mm256_hadd_ps(h45, h67);
-            const __m256 dot = _mm256_add_ps(_mm256_permute2f128_ps(q0, q1, 0x20),
-                                             _mm256_permute2f128_ps(q0, q1, 0x31));
-            __m256 d2 = _mm256_add_ps(_mm256_add_ps(_mm256_loadu_ps(n2), vc2), dot);
+            __m256 d2 = _mm256_add_ps(_mm256_add_ps(column8(base, stride, D), vc2),
+                                      dots8(base, stride, D, v));
             d2 = _mm256_sqrt_ps(_mm256_max_ps(d2, zero));
             d2 = _mm256_add_ps(d2, _mm256_loadu_ps(A + i));
+            if (R) {
+                const float *ub = base + D + 2;
+                const __m256 u2 = _mm256_add_ps(_mm256_add_ps(column8(ub, stride, R), vc2u),
+                                                dots8(ub, stride, R, vu));
+                d2 = _mm256_add_ps(d2, _mm256_max_ps(u2, zero));
+            }
             _mm256_storeu_pd(res + i, _mm256_add_pd(_mm256_cvtps_pd(_mm256_castps256_ps128(d2)), vaq));
             _mm256_storeu_pd(res + i + 4, _mm256_add_pd(_mm256_cvtps_pd(_mm256_extractf128_ps(d2, 1)), vaq));
         }
     }
 #endif
-    /* VW lanes of partial sums per row: the dot products vectorise (a plain running sum
-       would be one dependent add per element) */
     for (; i < total; ++i) {
-        const float *row = F + (size_t)i * (D + 2);
-        vf acc = {0};
-        Py_ssize_t j = 0;
-        for (; j + VW <= D; j += VW) acc += load_f32(row + j) * load_f32(e + j);
-        float d2 = row[D] + c2;
-        for (int l = 0; l < VW; ++l) d2 += acc[l];
-        for (; j < D; ++j) d2 += row[j] * e[j];
-        res[i] = (double)(sqrtf(d2 > 0.0f ? d2 : 0.0f) + A[i]) + (double)aq;
+        const float *row = F + (size_t)i * stride;
+        const float d2 = row[D] + c2 + dot_lanes(row, v, D);
+        float sv = sqrtf(d2 > 0.0f ? d2 : 0.0f) + A[i];
+        if (R) {
+            const float u2 = row[D + 2 + R] + c2u + dot_lanes(row + D + 2, vu, R);
+            sv += u2 > 0.0f ? u2 : 0.0f;
+        }
+        res[i] = (double)sv + (double)aq;
     }
 }
 
 /* embed_query(dims, first-layer weights, other weights, biases, trig (int32 indices),
-                skip float32 (M, d), s (the a term's scale), query float64 (M,),
-                new float64 (n - 1, M), F float32 (cap, d + 2), A float32 (cap,), start,
-                origin float32 (d,), out float64 (start + n - 1,))
+                skip float32 (M, D + R), s (the a term's scale), D (the metric's
+                coordinates), query float64 (M,), new float64 (n - 1, M), F float32
+                (cap, stride), A float32 (cap,), start, origin float32 (D + R,),
+                out float64 (start + n - 1,))
    A planner's whole query through the embedding in one call: phi = (E, a) of the n rows
    (the query state, then the nodes added since the last query), those nodes appended to
-   the cache at rows start.. (F: [E - origin, |E - origin|^2, 1], A: a; origin is set from
-   the first of them when start is 0), then SV' from the query to every cached row,
-   a_q + A_i + sqrt(max(|F_i - o|^2 + |c|^2 - 2 (F_i - o) . c, 0)) with c = e_q - origin,
-   the arithmetic of EmbeddingCache.query. E = head(h)[:d] + q skip, a = s softplus(head(h)[d]). */
+   the cache at rows start.. (F in query_pass's layout, A: a; origin is set from the first
+   of them when start is 0), then SV' from the query to every cached row (query_pass), the
+   arithmetic of EmbeddingCache.query. E = head(h)[:D + R] + q skip,
+   a = s softplus(head(h)[D + R]); R is the width of E less D. */
 static PyObject *py_embed_query(PyObject *self, PyObject *args) {
     Py_buffer dims, w1, wh, b, trig, skip, query_b, new_b, F_b, A_b, origin_b, out_b;
     double s;
-    Py_ssize_t start;
-    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*dy*y*w*w*nw*w*", &dims, &w1, &wh, &b, &trig, &skip,
-                          &s, &query_b, &new_b, &F_b, &A_b, &start, &origin_b, &out_b))
+    Py_ssize_t start, Dm;
+    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*dny*y*w*w*nw*w*", &dims, &w1, &wh, &b, &trig, &skip,
+                          &s, &Dm, &query_b, &new_b, &F_b, &A_b, &start, &origin_b, &out_b))
         return NULL;
     PyObject *result = NULL;
     const int32_t *d = dims.buf;
     Py_ssize_t layers = dims.len / (Py_ssize_t)sizeof(int32_t) - 1, widest;
     if (!check_sizes(d, layers, &w1, &wh, &b, "embed_query", &widest, 0)) goto done;
     const Py_ssize_t K = trig.len / (Py_ssize_t)sizeof(int32_t), on = d[layers], D = on - 1;
-    const Py_ssize_t M = d[0] - 2 * K;
+    const Py_ssize_t M = d[0] - 2 * K, R = D - Dm, stride = R ? D + 4 : D + 2;
     const Py_ssize_t n = 1 + new_b.len / (Py_ssize_t)(sizeof(double) * (M > 0 ? M : 1));
     const Py_ssize_t cap = A_b.len / (Py_ssize_t)sizeof(float), total = start + n - 1;
-    if (M < 1 || D < 1 || query_b.len != M * (Py_ssize_t)sizeof(double) ||
+    if (M < 1 || Dm < 1 || R < 0 || query_b.len != M * (Py_ssize_t)sizeof(double) ||
         new_b.len != (n - 1) * M * (Py_ssize_t)sizeof(double) ||
         skip.len != M * D * (Py_ssize_t)sizeof(float) ||
-        F_b.len != cap * (D + 2) * (Py_ssize_t)sizeof(float) ||
+        F_b.len != cap * stride * (Py_ssize_t)sizeof(float) ||
         origin_b.len != D * (Py_ssize_t)sizeof(float) || start < 0 || total > cap ||
         out_b.len != total * (Py_ssize_t)sizeof(double)) {
         PyErr_SetString(PyExc_ValueError, "embed_query: buffers do not match the layer sizes");
@@ -352,25 +386,40 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
         for (Py_ssize_t r = 0; r < n; ++r) {
             const float *y = o + r * widest;
             const double *q = r ? qn + (r - 1) * M : qq;
-            float *row = r ? F + (size_t)(start + r - 1) * (D + 2) : e;
+            float *row = r ? F + (size_t)(start + r - 1) * stride : NULL, full[D > 0 ? D : 1];
+            float *vec = r ? full : e;
             for (Py_ssize_t j = 0; j < D; ++j) {
                 float v = y[j];
                 for (Py_ssize_t i = 0; i < M; ++i) v += (float)q[i] * S[i * D + j];
-                row[j] = v;
+                vec[j] = v;
             }
             const double z = (double)y[D];
             const float a = (float)(s * (z > 0 ? z + log1p(exp(-z)) : log1p(exp(z))));
             if (r == 0) { aq = a; continue; }
-            if (start == 0 && r == 1) memcpy(origin, row, (size_t)D * sizeof(float));
-            float n2 = 0.0f;
-            for (Py_ssize_t j = 0; j < D; ++j) { row[j] -= origin[j]; n2 += row[j] * row[j]; }
-            row[D] = n2;
-            row[D + 1] = 1.0f;
+            if (start == 0 && r == 1) memcpy(origin, full, (size_t)D * sizeof(float));
+            /* [e - o, |e - o|^2, 1] and, with R, [u - o, |u - o|^2, 1] */
+            float n2 = 0.0f, u2 = 0.0f;
+            for (Py_ssize_t j = 0; j < Dm; ++j) { row[j] = full[j] - origin[j]; n2 += row[j] * row[j]; }
+            row[Dm] = n2;
+            row[Dm + 1] = 1.0f;
+            if (R) {
+                float *ur = row + Dm + 2;
+                for (Py_ssize_t j = 0; j < R; ++j) {
+                    ur[j] = full[Dm + j] - origin[Dm + j];
+                    u2 += ur[j] * ur[j];
+                }
+                ur[R] = u2;
+                ur[R + 1] = 1.0f;
+            }
             A[start + r - 1] = a;
         }
-        float c2 = 0.0f;
-        for (Py_ssize_t j = 0; j < D; ++j) { e[j] -= origin[j]; c2 += e[j] * e[j]; e[j] *= -2.0f; }
-        query_pass(F, A, total, D, e, c2, aq, res);
+        float c2 = 0.0f, c2u = 0.0f;
+        for (Py_ssize_t j = 0; j < D; ++j) {
+            e[j] -= origin[j];
+            if (j < Dm) c2 += e[j] * e[j]; else c2u += e[j] * e[j];
+            e[j] *= -2.0f;
+        }
+        query_pass(F, A, total, Dm, R, e, c2, e + Dm, c2u, aq, res);
     }
     Py_END_ALLOW_THREADS
     free(buf);

@@ -1,24 +1,34 @@
-"""A learned swept-volume embedding: SV′ as per-state terms plus a Euclidean distance.
+"""A learned swept-volume embedding: SV′ from per-state terms and distances between vectors.
 
 The pairwise :class:`~sv_planning.learn.model.SVNet` runs once per pair, so a nearest-neighbour
 query over n stored states costs n network passes. The embedding network maps one
-configuration to φ(q) = (e(q) ∈ ℝ^d, a(q) ≥ 0) and predicts
+configuration to φ(q) = (e(q) ∈ ℝ^d, u(q) ∈ ℝ^r, a(q) ≥ 0) and predicts
 
-    SV′(q1, q2) = s · (a(q1) + a(q2) + ‖e(q1) − e(q2)‖),
+    SV′(q1, q2) = s · (a(q1) + a(q2) + ‖e(q1) − e(q2)‖ + ‖u(q1) − u(q2)‖²),
 
-with ``s`` a fixed scale (the median training label, m³). ‖e1 − e2‖ is a true metric between
-the stored vectors and the ``a`` terms are per state, so a planner evaluates φ once when it
-adds a state, and a query is one φ evaluation plus a Euclidean-type pass over the stored
-vectors (what :class:`~sv_planning.planning.EmbeddingDistance` does). The form is symmetric
-in the pair by construction, and SV′(q, q) = 2 s a(q), the volume of a motion that does not
-move (about the robot's own volume).
+with ``s`` a fixed scale (the median training label, m³). Every term is either per state or
+a function of the difference of two stored vectors, so a planner evaluates φ once when it
+adds a state, and a query is one φ evaluation plus a pass over the stored vectors that costs
+what a Euclidean one does (what :class:`~sv_planning.planning.EmbeddingDistance` does). The
+form is symmetric in the pair by construction, and SV′(q, q) = 2 s a(q), the volume of a
+motion that does not move (about the robot's own volume).
+
+‖e1 − e2‖ is a true metric; the squared distance ‖u1 − u2‖² (``quad``, r = 0 leaves it out)
+is not one: it grows faster than the sum of its parts along a line, as swept volumes do.
+With only the metric, SV′ obeys the triangle inequality SV′(q1, q3) ≤ SV′(q1, q2) +
+SV′(q2, q3) − SV′(q2, q2), which the labels break for motions a middle state sits beside, and
+a metric that is additive along every straight line must be a linear map of q; the metric
+alone underestimates long motions and overestimates short ones (docs/learning.md, "What
+limits its accuracy"). Nearest-neighbour search stays exact with both terms: the sum is at
+least min(D, D²) for D the Euclidean distance between the concatenated vectors [e, u]
+(:class:`~sv_planning.planning.EmbeddingIndex`).
 
 Inputs are the pairwise network's per-state ones: every coordinate normalised from the
 robot's bounds to [−1, 1], and sin and cos of every revolute coordinate. Coordinates that a
 common offset leaves SV unchanged for (the position of a free-flying body, ``invariant``)
-enter only through a linear map added to ``e``, so e(q1) − e(q2) depends on their
-difference alone and SV′ is exactly shift invariant; every other coordinate feeds the MLP
-and the same linear map.
+enter only through a linear map added to ``e`` and ``u``, so their differences depend on the
+coordinates' difference alone and SV′ is exactly shift invariant; every other coordinate
+feeds the MLP and the same linear map.
 
 Training fits log SV′ to log SV by squared error (relative error, as the pairwise network's
 log target), optionally with the pairwise recipe's ranking term on groups of motions that
@@ -76,7 +86,8 @@ class EmbedArchitecture:
         hidden: widths of the hidden ReLU layers.
         dim: d, the length of e(q).
         periodic: indices of the revolute coordinates (sin and cos are inputs).
-        invariant: coordinates that enter only through the linear map to ``e``.
+        invariant: coordinates that enter only through the linear map to ``e`` and ``u``.
+        quad: r, the length of u(q), whose squared distance joins SV′ (0: none).
     """
 
     dof: int
@@ -84,15 +95,18 @@ class EmbedArchitecture:
     dim: int = 32
     periodic: tuple[int, ...] = ()
     invariant: tuple[int, ...] = ()
+    quad: int = 0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
         object.__setattr__(self, "periodic", tuple(int(i) for i in self.periodic))
         object.__setattr__(self, "invariant", tuple(int(i) for i in self.invariant))
-        if self.dof < 1 or self.dim < 1 or not self.hidden or any(h < 1 for h in self.hidden):
+        bad = self.dof < 1 or self.dim < 1 or not self.hidden or any(h < 1 for h in self.hidden)
+        if bad or isinstance(self.quad, bool) or not isinstance(self.quad, int) or self.quad < 0:
             raise SVPlanningError(
                 f"bad embedding architecture: dof={self.dof}, hidden={self.hidden}, "
-                f"dim={self.dim}; expected positive sizes and at least one hidden layer"
+                f"dim={self.dim}, quad={self.quad!r}; expected positive sizes, at least one "
+                "hidden layer and an integer quad >= 0"
             )
         if any(not 0 <= i < self.dof for i in self.periodic + self.invariant):
             raise SVPlanningError(
@@ -123,7 +137,10 @@ class EmbedArchitecture:
 
 
 class EmbedNet(nn.Module):
-    """φ(q) = (e(q), a(q)) and SV′(q1, q2) = s (a1 + a2 + ‖e1 − e2‖), in torch."""
+    """φ(q) = (e(q), u(q), a(q)) and SV′ = s (a1 + a2 + ‖e1 − e2‖ + ‖u1 − u2‖²), in torch.
+
+    The head's outputs are ``[e (d), a before its softplus, u (r)]``.
+    """
 
     def __init__(self, arch: EmbedArchitecture, lower, upper, scale: float):
         super().__init__()
@@ -148,8 +165,8 @@ class EmbedNet(nn.Module):
             layers += [nn.Linear(width, h), nn.ReLU()]
             width = h
         self.body = nn.Sequential(*layers)
-        self.head = nn.Linear(width, arch.dim + 1)  # e, then the pre-softplus a
-        self.skip = nn.Linear(arch.dof, arch.dim, bias=False)
+        self.head = nn.Linear(width, arch.dim + 1 + arch.quad)  # e, the pre-softplus a, u
+        self.skip = nn.Linear(arch.dof, arch.dim + arch.quad, bias=False)
 
     def features(self, q: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """The MLP's input and the normalised configuration, for raw configurations (n, M)."""
@@ -161,19 +178,23 @@ class EmbedNet(nn.Module):
         return torch.cat(parts, dim=-1), x
 
     def embed(self, q: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """``(e, a)``: (n, d) and (n,) for configurations (n, M)."""
+        """``(eu, a)``: [e, u] (n, d + r) and a (n,) for configurations (n, M)."""
         f, x = self.features(q)
         out = self.head(self.body(f))
-        e = out[:, :-1] + self.skip(x)
-        a = nn.functional.softplus(out[:, -1])
-        return e, a
+        d = self.arch.dim
+        eu = torch.cat([out[:, :d], out[:, d + 1 :]], 1) if self.arch.quad else out[:, :d]
+        return eu + self.skip(x), nn.functional.softplus(out[:, d])
 
     def forward(self, q1: torch.Tensor, q2: torch.Tensor) -> torch.Tensor:
         """SV′(q1, q2) in m³, (batch,)."""
-        e1, a1 = self.embed(q1)
-        e2, a2 = self.embed(q2)
-        d = torch.sqrt(((e1 - e2) ** 2).sum(-1) + EPS**2)
-        return self.scale * (a1 + a2 + d)
+        eu1, a1 = self.embed(q1)
+        eu2, a2 = self.embed(q2)
+        diff = eu1 - eu2
+        d = self.arch.dim
+        inner = a1 + a2 + torch.sqrt((diff[:, :d] ** 2).sum(-1) + EPS**2)
+        if self.arch.quad:
+            inner = inner + (diff[:, d:] ** 2).sum(-1)
+        return self.scale * inner
 
     # the pairwise recipe's ranking term asks for these two
     def raw(self, q1: torch.Tensor, q2: torch.Tensor) -> torch.Tensor:
@@ -203,8 +224,10 @@ class EmbedModel:
         meta: the checkpoint's metadata.
         path: where it was loaded from (None when built in memory).
         dim: d, the length of e(q).
-        scale: s, m³; SV′ = s (a1 + a2 + ‖e1 − e2‖) with ``E`` and ``a`` from :meth:`embed`
-            already multiplied by ``s`` (so SV′ = a1 + a2 + ‖E1 − E2‖ in m³).
+        quad: r, the length of u(q) (0: SV′ has no squared-distance term).
+        scale: s, m³. The rows ``E`` of :meth:`embed` are [s e, √s u] and its ``a`` is s a,
+            so SV′ = a1 + a2 + ‖E1 − E2‖ over the first d columns + ‖E1 − E2‖² over the
+            last r, in m³.
     """
 
     kind = KIND
@@ -219,6 +242,7 @@ class EmbedModel:
         self.lower = np.asarray(r["lower"], dtype=np.float64)
         self.upper = np.asarray(r["upper"], dtype=np.float64)
         self.dim = net.arch.dim
+        self.quad = net.arch.quad
         self.scale = net.scale
         self._build(net)
 
@@ -237,16 +261,20 @@ class EmbedModel:
         first[arch.dof :] = w1[k:]
         bias = b1 - (c[arch.kept] / r[arch.kept]) @ w1[:k]
         s = self.scale
-        head_w, head_b = w(net.head), b(net.head)
-        skip = net.skip.weight.detach().double().numpy().T  # (M, d)
-        # e = s (head(h)[:d] + skip x) with x = (q - c) / r: the skip's constant joins the
-        # head's bias, its linear part is applied to q beside the MLP
-        self._skip = np.ascontiguousarray(s * skip / r[:, None], dtype=np.float32)
+        d = arch.dim
+        # the head's outputs reordered to [e, u, a]: E is then every output but the last
+        order = list(range(d)) + list(range(d + 1, d + 1 + arch.quad)) + [d]
+        head_w, head_b = w(net.head)[:, order], b(net.head)[order]
+        skip = net.skip.weight.detach().double().numpy().T  # (M, d + r)
+        # E = [s e, √s u], e and u = head(h) + skip x with x = (q - c) / r: the skip's
+        # constant joins the head's bias, its linear part is applied to q beside the MLP
+        fold = np.concatenate([np.full(d, s), np.full(arch.quad, math.sqrt(s))])
+        self._skip = np.ascontiguousarray(fold * skip / r[:, None], dtype=np.float32)
         head_b = head_b.copy()
         head_b[:-1] -= (c / r) @ skip
-        head_w = head_w.copy()  # s folded into the e columns (a goes through softplus first)
-        head_w[:, :-1] *= s
-        head_b[:-1] *= s
+        head_w = head_w.copy()  # the scales folded into the E columns (a: softplus first)
+        head_w[:, :-1] *= fold
+        head_b[:-1] *= fold
         # the weights after the first layer rounded to float16 once, as NumpyMLP does: the C
         # loop reads them as float16, BLAS reads the same values as float32
         hidden = [(w(m), b(m)) for m in lin[1:]] + [(head_w, head_b)]
@@ -308,21 +336,23 @@ class EmbedModel:
     def _query_cache(self, q, new, F, A, start: int, origin, out) -> None:
         """φ of the query state ``q`` (M,) and of ``new`` nodes (m, M), float64, one query: in C.
 
-        The nodes are appended to a cache at rows ``start..``: ``F`` (cap, d + 2) float32
-        holds ``[E - origin, ‖E - origin‖², 1]``, ``A`` (cap,) the a terms, ``origin`` (d,)
-        is set from the first node when ``start`` is 0; ``out`` (start + m,) float64
+        The nodes are appended to a cache at rows ``start..``: ``F`` (cap, stride) float32
+        holds ``[E - origin, ‖E - origin‖², 1]`` (with a quadratic part, that for e and then
+        for u: :class:`~sv_planning.planning.embedding.EmbeddingCache`), ``A`` (cap,) the
+        a terms, ``origin`` (d + r,) is set from the first node when ``start`` is 0; ``out``
+        (start + m,) float64
         receives SV′ from the query to every cached row (see ``_mlp.c``'s ``embed_query``
         and :class:`~sv_planning.planning.embedding.EmbeddingCache`).
         """
         _mlp.embed_query(
             self._dims, self._first_w, self._half_w, self._flat_b, self._trig32, self._skip,
-            self._scale, q, new, F, A, start, origin, out,
+            self._scale, self.dim, q, new, F, A, start, origin, out,
         )  # fmt: skip
 
     def embed(self, Q) -> tuple[np.ndarray, np.ndarray]:
-        """φ of configurations (n, M) or (M,): ``E`` (n, d) float32 and ``a`` (n,) float32.
+        """φ of configurations (n, M) or (M,): ``E`` (n, d + r) float32 and ``a`` (n,) float32.
 
-        Both are in m³: SV′(q1, q2) = a1 + a2 + ‖E1 − E2‖.
+        SV′(q1, q2) = a1 + a2 + ‖ΔE[:d]‖ + ‖ΔE[d:]‖² in m³, ΔE = E1 − E2 (see :func:`sv_of`).
 
         Raises:
             SVPlanningError: wrong shapes or non-finite values.
@@ -338,8 +368,7 @@ class EmbedModel:
             raise SVPlanningError(f"q1 has {len(a)} rows and q2 {len(b)}; expected equal or 1")
         E1, a1 = self._phi(a)
         E2, a2 = self._phi(b)
-        d = E1.astype(np.float64) - E2.astype(np.float64)
-        return a1.astype(np.float64) + a2 + np.sqrt(np.einsum("ij,ij->i", d, d))
+        return sv_of(E1.astype(np.float64) - E2, a1.astype(np.float64) + a2, self.dim)
 
     def predict_torch(self, q1: torch.Tensor, q2: torch.Tensor) -> torch.Tensor:
         """SV′ with torch, on whatever device the network was moved to."""
@@ -386,6 +415,18 @@ class EmbedModel:
             check_robot(meta, robot, path, allow_changed_robot)
         load_weights(path, net)
         return cls(net, meta, path)
+
+
+def sv_of(diff: np.ndarray, a: np.ndarray, dim: int) -> np.ndarray:
+    """SV′ from differences of embedded rows ``diff`` (n, d + r) and summed a terms (n,).
+
+    ``a + ‖diff[:, :d]‖ + ‖diff[:, d:]‖²``: the embedding's form on served rows (m³).
+    """
+    e, u = diff[:, :dim], diff[:, dim:]
+    out = a + np.sqrt(np.einsum("ij,ij->i", e, e))
+    if u.shape[1]:
+        out += np.einsum("ij,ij->i", u, u)
+    return out
 
 
 def _softplus(v: float) -> float:
@@ -442,6 +483,7 @@ class EmbedConfig:
     Attributes:
         hidden: hidden layer widths.
         dim: d, the length of e(q).
+        quad: r, the length of u(q), whose squared distance joins SV′ (0: none).
         lr: peak learning rate (AdamW, cosine schedule with a 2 % warm-up).
         weight_decay: AdamW's decoupled weight decay.
         batch_size: pairs per step.
@@ -456,7 +498,8 @@ class EmbedConfig:
     """
 
     hidden: tuple[int, ...] = (256, 256, 256)
-    dim: int = 32
+    dim: int = 24
+    quad: int = 8
     lr: float = 2e-3
     weight_decay: float = 1e-5
     batch_size: int = 1024
@@ -572,6 +615,7 @@ def train_embed(
         dim=config.dim,
         periodic=periodic,
         invariant=invariant,
+        quad=config.quad,
     )
     if init is not None:
         if init.arch != arch:

@@ -2,19 +2,20 @@
 
 The embedding network (:class:`~sv_planning.learn.embed.EmbedModel`) predicts
 
-    SV′(q1, q2) = a(q1) + a(q2) + ‖E(q1) − E(q2)‖      (m³),
+    SV′(q1, q2) = a(q1) + a(q2) + ‖e(q1) − e(q2)‖ + ‖u(q1) − u(q2)‖²      (m³),
 
-so the per-state part φ(q) = (E(q), a(q)) can be computed once per state. A planner's
+with E = [e, u] (u empty for a model without the quadratic term), so the per-state part
+φ(q) = (E(q), a(q)) can be computed once per state. A planner's
 nearest-neighbour query goes through :meth:`Metric.node_distances` with the planner's
 :class:`~sv_planning.planning.graph.NodeArray`; this metric keeps φ of every node of that
 array in an :class:`EmbeddingCache` (keyed by the array, dropped with it) and evaluates φ
 only for the query state and the nodes added since the last query, in one call. The pass
-over the cache is one matrix-vector product:
+over the cache is one matrix product:
 
-    ‖E_i − e‖² = ‖E_i − o‖² + ‖e − o‖² − 2 (E_i − o)·(e − o),
+    ‖e_i − e‖² = ‖e_i − o‖² + ‖e − o‖² − 2 (e_i − o)·(e − o),
 
-with ‖E_i − o‖² stored per node and the origin ``o`` the first cached node's vector, which
-keeps the float32 cancellation small for near neighbours. ``distances(q, Q)`` for any
+the same for u, with ‖e_i − o‖² stored per node and the origin ``o`` the first cached
+node's vector, which keeps the float32 cancellation small for near neighbours. ``distances(q, Q)`` for any
 ``Q`` (no cache) computes φ of ``Q`` and uses the same arithmetic, so both give the same
 numbers.
 """
@@ -38,19 +39,30 @@ C_ROWS = 16
 class EmbeddingCache:
     """φ of the first ``n`` rows of one NodeArray: vectors, their squared norms, a terms.
 
+    Args:
+        dim: d, the length of e.
+        capacity: rows to allocate at first.
+        quad: r, the length of u (0: none).
+
     Attributes:
         n: rows cached.
         generation: the NodeArray generation they belong to (its ``clear()`` bumps it).
     """
 
-    def __init__(self, dim: int, capacity: int = 1024):
-        # rows [E - o, ‖E - o‖², 1]: one matrix-vector product with [-2 (e - o), 1, ‖e - o‖²]
-        # gives ‖E - o‖² - 2 (E - o)·(e - o) + ‖e - o‖² = ‖E - e‖²
-        self._F = np.empty((max(1, capacity), dim + 2), dtype=np.float32)
+    def __init__(self, dim: int, capacity: int = 1024, quad: int = 0):
+        # rows [e - o, ‖e - o‖², 1] (then [u - o, ‖u - o‖², 1] with a quadratic part): the
+        # product with [-2 (e_q - o), 1, ‖e_q - o‖²] gives ‖e - o‖² - 2 (e - o)·(e_q - o) +
+        # ‖e_q - o‖² = ‖e - e_q‖², the one with its u column that for u
+        width = dim + 2 + (quad + 2 if quad else 0)
+        self._F = np.empty((max(1, capacity), width), dtype=np.float32)
         self._a = np.empty(max(1, capacity), dtype=np.float32)
-        self._v = np.empty(dim + 2, dtype=np.float32)
-        self._v[-2] = 1.0
+        self._V = np.zeros((width, 2 if quad else 1), dtype=np.float32)
+        self._V[dim, 0] = 1.0
+        if quad:
+            self._V[-2, 1] = 1.0
         self.dim = dim
+        self.quad = quad
+        self._u = slice(dim + 2, dim + 2 + quad)  # u's columns in a row
         self.origin: np.ndarray | None = None
         self.n = 0
         self.generation: int | None = None
@@ -74,7 +86,7 @@ class EmbeddingCache:
                 setattr(self, name, new)
 
     def append(self, E: np.ndarray, a: np.ndarray) -> None:
-        """Add rows (m, d) and (m,)."""
+        """Add rows (m, d + r) and (m,)."""
         m = len(E)
         if not m:
             return
@@ -83,16 +95,25 @@ class EmbeddingCache:
         need = self.n + m
         self._reserve(need)
         rows = self._F[self.n : need]
-        np.subtract(E, self.origin, out=rows[:, :-2])
-        rows[:, -2] = np.einsum("ij,ij->i", rows[:, :-2], rows[:, :-2])
-        rows[:, -1] = 1.0
+        d = self.dim
+        np.subtract(E[:, :d], self.origin[:d], out=rows[:, :d])
+        rows[:, d] = np.einsum("ij,ij->i", rows[:, :d], rows[:, :d])
+        rows[:, d + 1] = 1.0
+        if self.quad:
+            u = rows[:, self._u]
+            np.subtract(E[:, d:], self.origin[d:], out=u)
+            rows[:, -2] = np.einsum("ij,ij->i", u, u)
+            rows[:, -1] = 1.0
         self._a[self.n : need] = a
         self.n = need
 
     @property
     def vectors(self) -> np.ndarray:
-        """E − origin of the cached rows (n, d), float32 (a view)."""
-        return self._F[: self.n, :-2]
+        """E − origin of the cached rows (n, d + r), float32 (a copy when r > 0)."""
+        F = self._F[: self.n]
+        if not self.quad:
+            return F[:, : self.dim]
+        return np.concatenate([F[:, : self.dim], F[:, self._u]], 1)
 
     @property
     def a(self) -> np.ndarray:
@@ -109,8 +130,8 @@ class EmbeddingCache:
         m = len(new)
         if self.n + m > len(self._F):
             self._reserve(self.n + m)
-        if self.origin is None:
-            self.origin = np.zeros(self.dim, dtype=np.float32)  # set from the first node
+        if self.origin is None:  # set from the first node
+            self.origin = np.zeros(self.dim + self.quad, dtype=np.float32)
         out = np.empty(self.n + m)
         model._query_cache(q, new, self._F, self._a, self.n, self.origin, out)
         self.n += m
@@ -121,15 +142,21 @@ class EmbeddingCache:
         F, A = self._F[: self.n], self._a[: self.n]
         if index is not None:
             F, A = F[index], A[index]
-        v = self._v
-        c = np.subtract(e, self.origin, out=v[:-2])
-        v[-1] = c @ c
+        V, d = self._V, self.dim
+        c = np.subtract(e[:d], self.origin[:d], out=V[:d, 0])
+        V[d + 1, 0] = c @ c
         c *= -2.0
-        d2 = F @ v
+        if self.quad:
+            cu = np.subtract(e[d:], self.origin[d:], out=V[self._u, 1])
+            V[-1, 1] = cu @ cu
+            cu *= -2.0
+        d2 = F @ V
         np.maximum(d2, 0.0, out=d2)
-        np.sqrt(d2, out=d2)
-        d2 += A
-        out = d2.astype(np.float64)
+        out = np.sqrt(d2[:, 0])
+        if self.quad:
+            out += d2[:, 1]
+        out += A
+        out = out.astype(np.float64)
         out += float(a)
         return out
 
@@ -168,7 +195,7 @@ class EmbeddingDistance(Metric):
         """The cache of ``nodes`` (created empty on first use; stale ones are reset)."""
         cache = self._caches.get(nodes)
         if cache is None:
-            cache = EmbeddingCache(self.model.dim, len(nodes._q))
+            cache = EmbeddingCache(self.model.dim, len(nodes._q), self.model.quad)
             cache.generation = nodes.generation
             self._caches[nodes] = cache
         elif cache.generation != nodes.generation or cache.n > nodes.n:
@@ -210,7 +237,7 @@ class EmbeddingDistance(Metric):
 
     def _distances(self, q, Q):
         E, A = self._phi(np.concatenate([q[None], Q]))
-        cache = EmbeddingCache(self.model.dim, len(Q))
+        cache = EmbeddingCache(self.model.dim, len(Q), self.model.quad)
         cache.append(E[1:], A[1:])
         return cache.query(E[0], A[0])
 
@@ -223,25 +250,29 @@ class EmbeddingIndex:
 
     For a roadmap built once and queried many times (10⁵–10⁶ states): φ of every state is
     computed once, in batches through BLAS, and scipy's ``cKDTree`` is built over the
-    vectors E. A query asks the tree for k′ = 4k neighbours by ‖ΔE‖, re-ranks them by
-    a(x) + ‖ΔE‖ and doubles k′ until the k-th best score is at most the k′-th distance plus
-    the smallest stored a, so no state left out can beat it: the answer is the exact k
-    nearest under SV′(q, x) = a(q) + a(x) + ‖E(q) − E(x)‖ (ties aside), what a brute-force
-    pass over :class:`EmbeddingCache` gives. A growing tree or roadmap uses that pass
-    instead (:class:`EmbeddingDistance`): the kd-tree is static.
+    vectors [e, λ u] (e alone for λ = 0 or a model without u). A query asks the tree for
+    k′ = 4k neighbours by their distance D there, re-ranks them by SV′ and doubles k′
+    until the k-th best is at most the smallest stored a plus the least that ‖Δe‖ + ‖Δu‖²
+    can be at the k′-th distance D: D with e alone, min(D, D²/λ²) with u (‖Δe‖² + λ²‖Δu‖²
+    = D² puts the least at an end). No state left out can then beat it: the answer is the
+    exact k nearest under SV′ (ties aside), what a brute-force pass over
+    :class:`EmbeddingCache` gives. A growing tree or roadmap uses that pass instead
+    (:class:`EmbeddingDistance`): the kd-tree is static.
 
     Args:
         model: an :class:`~sv_planning.learn.embed.EmbedModel`.
         states: the stored configurations (n, dof).
+        u_weight: λ, the weight of u in the tree's vectors, in units of √s (the model's
+            scale): the default 0.5 makes the bound D²/λ² reach D at a quarter of s.
 
     Raises:
-        MetricError: ``model`` is not an EmbedModel, or ``states`` has the wrong shape or
-            non-finite values.
+        MetricError: ``model`` is not an EmbedModel, ``states`` has the wrong shape or
+            non-finite values, or ``u_weight`` is negative.
     """
 
     FORMAT = "sv-planning-embedding-index/1"
 
-    def __init__(self, model, states, *, _phi=None):
+    def __init__(self, model, states, u_weight: float = 0.5, *, _phi=None):
         from scipy.spatial import cKDTree
 
         from ..learn.embed import EmbedModel
@@ -262,13 +293,26 @@ class EmbeddingIndex:
         self.vectors = np.ascontiguousarray(E, dtype=np.float32)
         self.a = np.ascontiguousarray(a, dtype=np.float64)
         self._a_min = float(self.a.min())
-        self.tree = cKDTree(self.vectors)
+        if isinstance(u_weight, bool) or not isinstance(u_weight, (int, float, np.floating)) or not (
+            np.isfinite(u_weight) and u_weight >= 0
+        ):
+            raise MetricError(f"u_weight must be a number >= 0, got {u_weight!r}")
+        self.u_weight = float(u_weight)
+        self._lam = self.u_weight * float(np.sqrt(model.scale)) if model.quad else 0.0
+        self.tree = cKDTree(self._tree_points(self.vectors))
 
     def __len__(self) -> int:
         return len(self.states)
 
     def __repr__(self) -> str:
         return f"EmbeddingIndex({len(self)} states, {self.model!r})"
+
+    def _tree_points(self, E: np.ndarray) -> np.ndarray:
+        """Rows of E as the tree sees them: [e, λ u], or e alone."""
+        d = self.model.dim
+        if not self.model.quad or self._lam == 0:
+            return E[:, :d]
+        return np.concatenate([E[:, :d], self._lam * E[:, d:]], 1)
 
     def _search(self, E: np.ndarray, a_q: np.ndarray, k: int, workers: int):
         """The k nearest of each row of E (m, d): indices and SV′ (m, k), k′ used (m,)."""
@@ -278,13 +322,24 @@ class EmbeddingIndex:
         used = np.empty(m, dtype=np.intp)
         todo = np.arange(m)
         kk = min(4 * k, n)
+        from ..learn.embed import sv_of
+
+        quad, dim, lam = self.model.quad, self.model.dim, self._lam
+        P = self._tree_points(E)
         while len(todo):
-            d, idx = self.tree.query(E[todo], k=kk, workers=workers)
+            d, idx = self.tree.query(P[todo], k=kk, workers=workers)
             d, idx = d.reshape(len(todo), kk), idx.reshape(len(todo), kk)
-            score = self.a[idx] + d
+            if quad:  # SV′'s parts from the vectors; the tree's D bounds them
+                diff = self.vectors[idx] - E[todo][:, None]
+                part = sv_of(diff.reshape(-1, dim + quad), 0.0, dim).reshape(d.shape)
+                far = d[:, -1]
+                bound = np.minimum(far, far**2 / lam**2) if lam else far
+            else:
+                part, bound = d, d[:, -1]
+            score = self.a[idx] + part
             best = np.argsort(score, axis=1, kind="stable")[:, :k]
             top = np.take_along_axis(score, best, 1)
-            done = (top[:, -1] <= d[:, -1] + self._a_min) | (kk == n)
+            done = (top[:, -1] <= bound + self._a_min) | (kk == n)
             rows = todo[done]
             idx_out[rows] = np.take_along_axis(idx, best, 1)[done]
             sv_out[rows] = top[done] + a_q[rows, None]
@@ -375,8 +430,10 @@ class EmbeddingIndex:
         os.replace(tmp, path)
 
     @classmethod
-    def load(cls, path, model) -> EmbeddingIndex:
+    def load(cls, path, model, u_weight: float = 0.5) -> EmbeddingIndex:
         """Read an index written by :meth:`save`; ``model`` must be the one that wrote it.
+
+        ``u_weight``: as for the constructor (the tree is rebuilt).
 
         Raises:
             MetricError: a missing, corrupt or foreign file, or one written with another
@@ -404,4 +461,4 @@ class EmbeddingIndex:
             )
         if not (len(states) == len(vectors) == len(a) == meta.get("n")):
             raise MetricError(f"{path}: arrays of different lengths")
-        return cls(model, states, _phi=(vectors, a))
+        return cls(model, states, u_weight, _phi=(vectors, a))

@@ -36,10 +36,10 @@ def _meta(robot):
     }
 
 
-def _model(robot, seed=0, dim=6):
+def _model(robot, seed=0, dim=6, quad=0):
     torch.manual_seed(seed)
     arch = EmbedArchitecture(
-        robot.dof, (16, 16), dim, robot.revolute_coordinates, robot.shift_invariant
+        robot.dof, (16, 16), dim, robot.revolute_coordinates, robot.shift_invariant, quad
     )
     return EmbedModel(EmbedNet(arch, robot.lower, robot.upper, 0.05), {"robot": _meta(robot)})
 
@@ -89,15 +89,17 @@ def test_bad_training_input_is_refused(lshape, rng):
         EmbedArchitecture(6, (), 8)
 
 
-def test_prediction_is_symmetric_with_nonnegative_state_terms(any_robot, rng):
-    m = _model(any_robot)
+@pytest.mark.parametrize("quad", [0, 3])
+def test_prediction_is_symmetric_with_nonnegative_state_terms(any_robot, rng, quad):
+    m = _model(any_robot, quad=quad)
     q1 = any_robot.sample_uniform(200, rng)
     q2 = any_robot.sample_uniform(200, rng)
     assert m.predict(q1, q2) == pytest.approx(m.predict(q2, q1), rel=1e-6)
     E, a = m.embed(q1)
-    assert E.shape == (200, m.dim) and a.shape == (200,) and (a >= 0).all()
-    d = np.linalg.norm(E[:, None].astype(float) - E[None, :5], axis=2)
-    want = a[:, None] + a[None, :5] + d
+    assert E.shape == (200, 6 + quad) and a.shape == (200,) and (a >= 0).all()
+    diff = E[:, None].astype(float) - E[None, :5]
+    d = np.linalg.norm(diff[..., :6], axis=2)
+    want = a[:, None] + a[None, :5] + d + (diff[..., 6:] ** 2).sum(2)
     assert m.predict(q1[:5], q1[:5]) == pytest.approx(2 * a[:5], rel=1e-5)
     assert m.predict(q1, q1[0]) == pytest.approx(want[:, 0], rel=1e-5)
     # the numpy serving path is the torch network
@@ -107,8 +109,9 @@ def test_prediction_is_symmetric_with_nonnegative_state_terms(any_robot, rng):
     assert m.predict(q1, q2) == pytest.approx(t.numpy(), rel=1e-4)
 
 
-def test_free_body_embedding_is_shift_invariant(lshape, rng):
-    m = _model(lshape)
+@pytest.mark.parametrize("quad", [0, 3])
+def test_free_body_embedding_is_shift_invariant(lshape, rng, quad):
+    m = _model(lshape, quad=quad)
     q1 = lshape.sample_uniform(50, rng)
     q2 = lshape.sample_uniform(50, rng)
     shift = np.zeros(6)
@@ -150,6 +153,25 @@ def test_checkpoint_round_trip_and_refusals(tmp_path, lshape, panda, rng):
     (path / "checkpoint.json").write_text("{not json")
     with pytest.raises(CheckpointError, match="JSON"):
         EmbedModel.load(path)
+
+
+def test_quadratic_checkpoint_round_trip_and_one_without_the_field(tmp_path, lshape, rng):
+    m = _model(lshape, quad=4)
+    path = save_embed_checkpoint(tmp_path / "q", m.net, _meta(lshape), {})
+    meta = json.loads((path / "checkpoint.json").read_text())
+    assert meta["architecture"]["quad"] == 4
+    back = EmbedModel.load(path, lshape)
+    q1, q2 = lshape.sample_uniform(20, rng), lshape.sample_uniform(20, rng)
+    assert back.quad == 4 and back.predict(q1, q2) == pytest.approx(m.predict(q1, q2), rel=1e-7)
+    # a checkpoint written before the field existed is the metric-only form
+    plain = save_embed_checkpoint(tmp_path / "p", _model(lshape).net, _meta(lshape), {})
+    meta = json.loads((plain / "checkpoint.json").read_text())
+    del meta["architecture"]["quad"]
+    (plain / "checkpoint.json").write_text(json.dumps(meta))
+    assert EmbedModel.load(plain).quad == 0
+    for bad in (-1, 1.5, True):
+        with pytest.raises(SVPlanningError, match="quad"):
+            EmbedArchitecture(6, (8,), 4, quad=bad)
 
 
 def test_checkpoint_with_wrong_weights_is_refused(tmp_path, lshape):

@@ -18,16 +18,21 @@ from sv_planning.planning import (
 )
 
 
-def toy_embedding(dof=2, seed=0, name="toy"):
+def toy_embedding(dof=2, seed=0, name="toy", dim=4, quad=0):
     torch.manual_seed(seed)
     lower, upper = [-1.0] * dof, [1.0] * dof
-    net = EmbedNet(EmbedArchitecture(dof, (16, 16), 4), lower, upper, 0.1)
+    net = EmbedNet(EmbedArchitecture(dof, (16, 16), dim, quad=quad), lower, upper, 0.1)
     meta = {"robot": {"name": name, "dof": dof, "lower": lower, "upper": upper}}
     return EmbedModel(net, meta)
 
 
-def test_cached_query_equals_the_uncached_one_and_the_model():
-    metric = EmbeddingDistance(toy_embedding())
+# (d, r): the metric alone; both parts in whole AVX2 blocks of eight; parts that are not
+SIZES = [(4, 0), (8, 8), (5, 3)]
+
+
+@pytest.mark.parametrize("dim,quad", SIZES)
+def test_cached_query_equals_the_uncached_one_and_the_model(dim, quad):
+    metric = EmbeddingDistance(toy_embedding(dim=dim, quad=quad))
     rng = np.random.default_rng(0)
     tree = Tree(2, capacity=4)  # grows past its capacity below
     for _ in range(37):
@@ -39,6 +44,30 @@ def test_cached_query_equals_the_uncached_one_and_the_model():
     assert cached == pytest.approx(metric.model.predict(q, tree.states), rel=1e-4)
     idx = np.array([3, 0, 30])
     assert metric.node_distances(q, tree, idx) == pytest.approx(cached[idx], rel=1e-6)
+
+
+@pytest.mark.parametrize("dim,quad", SIZES)
+def test_one_call_query_is_the_numpy_pass_for_every_layout(dim, quad, monkeypatch):
+    """The C call (φ of the query and the new nodes, the append, the pass) against φ through
+    numpy and EmbeddingCache.query, for the metric alone and with the quadratic part, in
+    the vector lanes and past them (37 rows: four blocks of eight and five more)."""
+    from sv_planning.planning import embedding
+
+    model = toy_embedding(dof=3, dim=dim, quad=quad, seed=2)
+    fast, slow = EmbeddingDistance(model), EmbeddingDistance(model)
+    rng = np.random.default_rng(3)
+    tree = Tree(3, capacity=4)
+    for step in range(20):
+        for _ in range(int(rng.integers(1, 4))):
+            tree.add(rng.uniform(-1, 1, 3))
+        q = rng.uniform(-1, 1, 3)
+        got = fast.node_distances(q, tree)
+        monkeypatch.setattr(embedding, "C_ROWS", 0)
+        want = slow.node_distances(q, tree)
+        monkeypatch.setattr(embedding, "C_ROWS", 16)
+        assert got == pytest.approx(want, rel=1e-4, abs=1e-7), step
+        assert got == pytest.approx(model.predict(q, tree.states), rel=1e-4, abs=1e-7)
+    assert len(tree) >= 37
 
 
 def test_cache_grows_with_the_nodes_and_resets_on_clear():
@@ -165,16 +194,17 @@ def _brute_nearest(model, q, states, k):
     return order, sv[order]
 
 
-def test_index_nearest_is_the_brute_force_k_nearest():
+@pytest.mark.parametrize("quad,u_weight", [(0, 0.5), (3, 0.5), (3, 0.0), (3, 4.0)])
+def test_index_nearest_is_the_brute_force_k_nearest(quad, u_weight):
     """The kd-tree's answer, with its widening k′, is the exact k nearest under SV′: the same
     sets as sorting every stored state's predicted SV′. The toy model's a terms vary enough
     that a k′ of 4k is too few for some queries, so the widening is exercised too."""
     from sv_planning.planning import EmbeddingIndex
 
-    model = toy_embedding(dof=3, seed=5)
+    model = toy_embedding(dof=3, seed=5, quad=quad)
     rng = np.random.default_rng(5)
     states = rng.uniform(-1, 1, (600, 3))
-    index = EmbeddingIndex(model, states)
+    index = EmbeddingIndex(model, states, u_weight)
     queries = rng.uniform(-1, 1, (40, 3))
     idx, sv = index.nearest(queries, k=7)
     for q, got, got_sv in zip(queries, idx, sv):
@@ -183,7 +213,9 @@ def test_index_nearest_is_the_brute_force_k_nearest():
         assert got_sv == pytest.approx(want_sv, rel=1e-4)
         assert np.all(np.diff(got_sv) >= 0)
     _, _, used = index._search(*model._phi(queries), 7, 1)
-    assert used.min() == 28 and used.max() > 28  # some queries needed k′ doubled
+    assert used.max() > 28  # some queries needed k′ doubled
+    if not quad:
+        assert used.min() == 28
     one, one_sv = index.nearest(queries[0], k=7)
     assert one.tolist() == idx[0].tolist() and one_sv == pytest.approx(sv[0])
 
