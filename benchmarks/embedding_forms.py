@@ -19,6 +19,8 @@ Its variants:
 - ``quad8-pow``: the whole sum to a learned power p.
 - ``quad8-rank``: the ranking term from the start (weight 1, on 2 000 distilled groups of
   100 motions from one start, half uniform and half short).
+- ``conformal``: the metric's part scaled by both ends, (b(q1) + b(q2)) / 2 ‖e1 − e2‖ with
+  b ≥ 0 a further output of φ (one more multiply per stored state in a query).
 
 The metric-only form, ``metric``: SV′ = s (a1 + a2 + ‖e1 − e2‖), e ∈ ℝ³² (no u: a sum of
 per-state terms and a true metric), and its variants:
@@ -76,6 +78,7 @@ VARIANTS = (
     "quad16-e16",
     "quad8-pow",
     "quad8-rank",
+    "conformal",
     "metric",
     "pow",
     "rational",
@@ -91,7 +94,7 @@ VARIANTS = (
     "rank",
 )
 #: the variants of the shipped form (the rest have no squared-distance term)
-QUADRATIC = ("base", "quad8-e32", "quad16-e16", "quad8-pow", "quad8-rank")
+QUADRATIC = ("base", "quad8-e32", "quad16-e16", "quad8-pow", "quad8-rank", "conformal")
 #: the multiscale variant's range of step scales, as shares of each coordinate's range
 MULTISCALE = (0.02, 0.5)
 #: the recipe's own draw of distilled motions
@@ -128,12 +131,22 @@ def variant_net(variant: str, robot):
                 self.log_c = nn.Parameter(torch.tensor(math.log(4.0)))
             if variant == "mixture":
                 self.w = nn.Parameter(torch.full((len(MIXTURE_SCALES) + 1,), -2.0))
+            if variant == "conformal":
+                self.bhead = nn.Linear(arch.hidden[-1], 1)
+                nn.init.zeros_(self.bhead.weight)
+                nn.init.constant_(self.bhead.bias, math.log(math.e - 1))  # softplus: 1
 
         def features(self, q):
             f, x = super().features(q)
             return (torch.cat([f, fk_features(q)], -1), x) if kin is not None else (f, x)
 
         def forward(self, q1, q2):
+            if variant == "conformal":  # the metric's scale set by both ends: (b1 + b2) / 2
+                (eu1, a1, b1), (eu2, a2, b2) = self._parts(q1), self._parts(q2)
+                diff, d = eu1 - eu2, self.arch.dim
+                metric = torch.sqrt((diff[:, :d] ** 2).sum(-1) + embed.EPS**2)
+                quad = (diff[:, d:] ** 2).sum(-1)
+                return self.scale * (a1 + a2 + (b1 + b2) / 2 * metric + quad)
             if variant in QUADRATIC:
                 out = super().forward(q1, q2)
                 if variant == "quad8-pow":
@@ -154,6 +167,14 @@ def variant_net(variant: str, robot):
             if variant == "pow":
                 return self.scale * inner ** torch.exp(self.log_p)
             return self.scale * inner
+
+        def _parts(self, q):
+            f, x = self.features(q)
+            h = self.body(f)
+            out, d = self.head(h), self.arch.dim
+            eu = torch.cat([out[:, :d], out[:, d + 1 :]], 1) + self.skip(x)
+            b = nn.functional.softplus(self.bhead(h)[:, 0])
+            return eu, nn.functional.softplus(out[:, d]), b
 
         def learned(self) -> dict:
             if variant in ("pow", "quad8-pow"):

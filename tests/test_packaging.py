@@ -138,6 +138,7 @@ def test_the_baseline_builds_use_no_avx(installed):
 LABEL_AND_PREDICT = """
 import json, numpy as np, sv_planning as sv
 from sv_planning._native import variant
+from sv_planning.planning import EmbeddingDistance, Tree
 rng = np.random.default_rng(3)
 out = {"builds": [variant("sv_planning.sweep._voxel"), variant("sv_planning.learn._mlp")]}
 for name in ("lshape", "panda"):
@@ -150,6 +151,13 @@ for name in ("lshape", "panda"):
         model = sv.load_pretrained(name, v)
         single = [float(model.predict(a, b)[0]) for a, b in zip(q1, q2)]
         out[name + "_" + v] = single + model.predict(q1, q2).tolist()
+    # the embedding's one-call query (C loop and pass) as a tree grows to 37 nodes
+    metric = EmbeddingDistance(sv.load_pretrained(name, "embed"))
+    tree, query = Tree(robot.dof), []
+    for q in robot.lower + (robot.upper - robot.lower) * rng.random((37, robot.dof)):
+        tree.add(q)
+        query += metric.node_distances(q, tree).tolist()
+    out[name + "_embed"] = query
 print(json.dumps(out))
 """
 

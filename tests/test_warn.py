@@ -48,6 +48,7 @@ def test_frames_of_other_code_between_the_packages_do_not_stop_the_walk():
         inner()
 
     outer = _inside("def outer(f):\n    f()\n", "outer")
+
     def call():
         outer(wrapper)
 

@@ -110,7 +110,8 @@ def run(args) -> int:
         return _run_embed(args)
     if not args.data:
         raise SVPlanningError(f"--recipe {args.recipe} needs --data (a labeled dataset)")
-    if args.distil or args.dim or args.quad is not None or args.init or args.distil_groups or args.lr:
+    embed_only = args.distil or args.dim or args.init or args.distil_groups or args.lr
+    if embed_only or args.quad is not None:
         raise SVPlanningError(
             "--distil, --distil-groups, --dim, --quad, --init and --lr belong to --recipe embed"
         )

@@ -15,9 +15,9 @@ over the cache is one matrix product:
     ‖e_i − e‖² = ‖e_i − o‖² + ‖e − o‖² − 2 (e_i − o)·(e − o),
 
 the same for u, with ‖e_i − o‖² stored per node and the origin ``o`` the first cached
-node's vector, which keeps the float32 cancellation small for near neighbours. ``distances(q, Q)`` for any
-``Q`` (no cache) computes φ of ``Q`` and uses the same arithmetic, so both give the same
-numbers.
+node's vector, which keeps the float32 cancellation small for near neighbours.
+``distances(q, Q)`` for any ``Q`` (no cache) computes φ of ``Q`` and uses the same
+arithmetic, so both give the same numbers.
 """
 
 from __future__ import annotations
@@ -293,9 +293,8 @@ class EmbeddingIndex:
         self.vectors = np.ascontiguousarray(E, dtype=np.float32)
         self.a = np.ascontiguousarray(a, dtype=np.float64)
         self._a_min = float(self.a.min())
-        if isinstance(u_weight, bool) or not isinstance(u_weight, (int, float, np.floating)) or not (
-            np.isfinite(u_weight) and u_weight >= 0
-        ):
+        number = isinstance(u_weight, (int, float, np.floating)) and not isinstance(u_weight, bool)
+        if not (number and np.isfinite(u_weight) and u_weight >= 0):
             raise MetricError(f"u_weight must be a number >= 0, got {u_weight!r}")
         self.u_weight = float(u_weight)
         self._lam = self.u_weight * float(np.sqrt(model.scale)) if model.quad else 0.0
