@@ -35,7 +35,7 @@ ROBOTS = ("lshape", "iiwa14", "panda")
 #: no cell. Set names: "y…" ran OMPL's validator, "x…" the workspace validator at 0.07 m;
 #: "…k-tree" and "…k-prm" ran with the default collision check (broad phase, then Coal;
 #: docs/collision.md), SV′ from `fast1`, and "…-e" adds the embedding on their problems and
-#: samples. The narrow passage's set ("xe-narrow") ran with the exact check.
+#: samples; "xk-narrow-e" is the narrow passage's, the embedding beside Euclidean distance.
 ALL = ("lshape", "iiwa14", "panda")
 ROWS = [
     ("Lazy PRM, heaviest edge first", "LazyPRMheaviest", "prefilter", "OMPL's",
@@ -66,10 +66,9 @@ ROWS = [
      dict.fromkeys(ALL, ["yk-tree", "yk-tree-e"])),
     ("RRT-Connect backing off", "RRTConnectBackoff", "embedding", "workspace",
      dict.fromkeys(ALL, ["xk-tree", "xk-tree-e"])),
-    ("Lazy PRM, heaviest edge first, narrow passage (exact check)", "LazyPRMheaviest",
-     "embedding", "workspace", {"lshape": ["xe-narrow"]}),
-    ("RRT, narrow passage (exact check)", "RRT", "embedding", "workspace",
-     {"lshape": ["xe-narrow"]}),
+    ("Lazy PRM, heaviest edge first, narrow passage", "LazyPRMheaviest", "embedding",
+     "workspace", {"lshape": ["xk-narrow-e"]}),
+    ("RRT, narrow passage", "RRT", "embedding", "workspace", {"lshape": ["xk-narrow-e"]}),
 ]  # fmt: skip
 
 #: The same table from the sets measured with the exact collision check (``--rows exact``;

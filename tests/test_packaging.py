@@ -151,12 +151,12 @@ for name in ("lshape", "panda"):
         model = sv.load_pretrained(name, v)
         single = [float(model.predict(a, b)[0]) for a, b in zip(q1, q2)]
         out[name + "_" + v] = single + model.predict(q1, q2).tolist()
-    # the embedding's one-call query (C loop and pass) as a tree grows to 37 nodes
+    # the embedding's one-call query (C loop and pass) from other states as a tree grows
     metric = EmbeddingDistance(sv.load_pretrained(name, "embed"))
     tree, query = Tree(robot.dof), []
-    for q in robot.lower + (robot.upper - robot.lower) * rng.random((37, robot.dof)):
+    for q, x in (robot.lower + (robot.upper - robot.lower) * rng.random((37, 2, robot.dof))):
         tree.add(q)
-        query += metric.node_distances(q, tree).tolist()
+        query += metric.node_distances(x, tree).tolist()
     out[name + "_embed"] = query
 print(json.dumps(out))
 """

@@ -190,20 +190,30 @@ def test_train_embed_then_evaluate(data, tmp_path, capsys):
     assert "--robot with --distil" in capsys.readouterr().err
     assert main(["train", "--data", str(data / "train"), "--out", str(ck), "--dim", "4"]) == 2
     assert "--recipe embed" in capsys.readouterr().err
+    assert main(["train", "--data", str(data / "train"), "--out", str(ck), "--quad", "0"]) == 2
+    assert "--quad" in capsys.readouterr().err
+    # the squared-distance part: its length from --quad (the recipe's 8 by default)
+    assert meta["architecture"]["quad"] == 8
+    quad = tmp_path / "quad"
+    robot = ["--distil", "300", "--robot", "lshape", "--teacher", "fast"]
+    assert main([*args[:4], str(quad), *args[5:], *robot, "--quad", "2"]) == 0
+    assert json.loads((quad / "checkpoint.json").read_text())["architecture"]["quad"] == 2
+    assert main([*args, *robot, "--quad", "-1"]) == 2
+    assert "--quad must be >= 0" in capsys.readouterr().err
 
 
 def test_train_embed_fine_tunes_with_the_ranking_term(tmp_path, capsys):
     base, tuned = tmp_path / "base", tmp_path / "tuned"
     common = ["train", "--recipe", "embed", "--robot", "iiwa14", "--teacher", "fast",
               "--epochs", "1", "--quiet"]  # fmt: skip
-    assert (
-        main([*common, "--distil", "400", "--hidden", "8", "--dim", "3", "--out", str(base)]) == 0
-    )
+    base_args = ["--distil", "400", "--hidden", "8", "--dim", "3", "--quad", "0"]
+    assert main([*common, *base_args, "--out", str(base)]) == 0
     rc = main([*common, "--distil", "300", "--init", str(base), "--distil-groups", "4",
                "--rank-weight", "1", "--lr", "1e-4", "--out", str(tuned)])  # fmt: skip
     assert rc == 0
     meta = json.loads((tuned / "checkpoint.json").read_text())
-    assert meta["architecture"]["dim"] == 3 and meta["training"]["config"]["rank_weight"] == 1
+    assert meta["architecture"]["dim"] == 3 and meta["architecture"]["quad"] == 0  # the init's
+    assert meta["training"]["config"]["rank_weight"] == 1
     assert meta["dataset"]["ranking_distilled"]["groups"] == 4
     assert meta["dataset"]["fine_tuned_from"] == str(base)
     assert "rank_loss" in meta["training"]["history"][0]

@@ -235,6 +235,16 @@ def test_index_neighbours_leave_each_state_out():
         assert sv[i] == pytest.approx(want_sv, rel=1e-4)
 
 
+def test_index_refuses_a_bad_u_weight():
+    from sv_planning.planning import EmbeddingIndex
+
+    model = toy_embedding(dof=2, quad=2)
+    states = np.random.default_rng(8).uniform(-1, 1, (20, 2))
+    for bad in (-1.0, float("nan"), "0.5", True):
+        with pytest.raises(MetricError, match="u_weight"):
+            EmbeddingIndex(model, states, bad)
+
+
 def test_index_round_trip_and_refusals(tmp_path, monkeypatch):
     from sv_planning.planning import EmbeddingIndex
 
