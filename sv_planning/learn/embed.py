@@ -299,9 +299,8 @@ class EmbedModel:
     def __repr__(self) -> str:
         hidden = "x".join(map(str, self.net.arch.hidden))
         quad = f", quad={self.quad}" if self.quad else ""
-        return (
-            f"EmbedModel({self.robot_name!r}, dof={self.dof}, hidden={hidden}, dim={self.dim}{quad})"
-        )
+        name = f"{self.robot_name!r}, dof={self.dof}"
+        return f"EmbedModel({name}, hidden={hidden}, dim={self.dim}{quad})"
 
     # -- φ
     def _phi(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

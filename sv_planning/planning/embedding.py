@@ -250,11 +250,14 @@ class EmbeddingIndex:
 
     For a roadmap built once and queried many times (10⁵–10⁶ states): φ of every state is
     computed once, in batches through BLAS, and scipy's ``cKDTree`` is built over the
-    vectors [e, λ u] (e alone for λ = 0 or a model without u). A query asks the tree for
-    k′ = 4k neighbours by their distance D there, re-ranks them by SV′ and doubles k′
-    until the k-th best is at most the smallest stored a plus the least that ‖Δe‖ + ‖Δu‖²
-    can be at the k′-th distance D: D with e alone, min(D, D²/λ²) with u (‖Δe‖² + λ²‖Δu‖²
-    = D² puts the least at an end). No state left out can then beat it: the answer is the
+    vectors [e, λ u, α], α = a − min a the state's a above the smallest (u left out for
+    λ = 0 or a model without u), a query's α being 0. A query asks the tree for k′ = 4k
+    neighbours by their distance D there, re-ranks them by SV′ and doubles k′ until the
+    k-th best is at most the smallest stored a plus the least that α + ‖Δe‖ + ‖Δu‖² can be
+    at the k′-th distance D: D without u (α + ‖Δe‖ ≥ √(α² + ‖Δe‖²)), min(D, D²/λ²) with it
+    (a sum r + ‖Δu‖² with r² + λ²‖Δu‖² = D² is least at an end). Putting α in the tree
+    keeps states whose a is large out of the first candidates. No state left out can then
+    beat it: the answer is the
     exact k nearest under SV′ (ties aside), what a brute-force pass over
     :class:`EmbeddingCache` gives. A growing tree or roadmap uses that pass instead
     (:class:`EmbeddingDistance`): the kd-tree is static.
@@ -263,7 +266,8 @@ class EmbeddingIndex:
         model: an :class:`~sv_planning.learn.embed.EmbedModel`.
         states: the stored configurations (n, dof).
         u_weight: λ, the weight of u in the tree's vectors, in units of √s (the model's
-            scale): the default 0.5 makes the bound D²/λ² reach D at a quarter of s.
+            scale): the default 0.25 gave the Panda's shipped embedding the fewest candidates
+            and the fastest queries at 10⁶ states (0, 0.25 and 0.5 tried).
 
     Raises:
         MetricError: ``model`` is not an EmbedModel, ``states`` has the wrong shape or
@@ -272,7 +276,7 @@ class EmbeddingIndex:
 
     FORMAT = "sv-planning-embedding-index/1"
 
-    def __init__(self, model, states, u_weight: float = 0.5, *, _phi=None):
+    def __init__(self, model, states, u_weight: float = 0.25, *, _phi=None):
         from scipy.spatial import cKDTree
 
         from ..learn.embed import EmbedModel
@@ -298,7 +302,7 @@ class EmbeddingIndex:
             raise MetricError(f"u_weight must be a number >= 0, got {u_weight!r}")
         self.u_weight = float(u_weight)
         self._lam = self.u_weight * float(np.sqrt(model.scale)) if model.quad else 0.0
-        self.tree = cKDTree(self._tree_points(self.vectors))
+        self.tree = cKDTree(self._tree_points(self.vectors, self.a - self._a_min))
 
     def __len__(self) -> int:
         return len(self.states)
@@ -306,12 +310,17 @@ class EmbeddingIndex:
     def __repr__(self) -> str:
         return f"EmbeddingIndex({len(self)} states, {self.model!r})"
 
-    def _tree_points(self, E: np.ndarray) -> np.ndarray:
-        """Rows of E as the tree sees them: [e, λ u], or e alone."""
+    def _tree_points(self, E: np.ndarray, rise=None) -> np.ndarray:
+        """Rows of E as the tree sees them: [e, λ u, a − min a] (u left out for λ = 0).
+
+        A query's last coordinate is 0 (``rise`` None).
+        """
         d = self.model.dim
-        if not self.model.quad or self._lam == 0:
-            return E[:, :d]
-        return np.concatenate([E[:, :d], self._lam * E[:, d:]], 1)
+        parts = [E[:, :d]]
+        if self.model.quad and self._lam:
+            parts.append(self._lam * E[:, d:])
+        parts.append(np.zeros((len(E), 1)) if rise is None else np.asarray(rise)[:, None])
+        return np.concatenate(parts, 1)
 
     def _search(self, E: np.ndarray, a_q: np.ndarray, k: int, workers: int):
         """The k nearest of each row of E (m, d): indices and SV′ (m, k), k′ used (m,)."""
@@ -328,13 +337,11 @@ class EmbeddingIndex:
         while len(todo):
             d, idx = self.tree.query(P[todo], k=kk, workers=workers)
             d, idx = d.reshape(len(todo), kk), idx.reshape(len(todo), kk)
-            if quad:  # SV′'s parts from the vectors; the tree's D bounds them
-                diff = self.vectors[idx] - E[todo][:, None]
-                part = sv_of(diff.reshape(-1, dim + quad), 0.0, dim).reshape(d.shape)
-                far = d[:, -1]
-                bound = np.minimum(far, far**2 / lam**2) if lam else far
-            else:
-                part, bound = d, d[:, -1]
+            # SV′ from the vectors; the tree's D bounds what a state left out can score
+            diff = self.vectors[idx] - E[todo][:, None]
+            part = sv_of(diff.reshape(-1, dim + quad), 0.0, dim).reshape(d.shape)
+            far = d[:, -1]
+            bound = np.minimum(far, far**2 / lam**2) if quad and lam else far
             score = self.a[idx] + part
             best = np.argsort(score, axis=1, kind="stable")[:, :k]
             top = np.take_along_axis(score, best, 1)
@@ -429,7 +436,7 @@ class EmbeddingIndex:
         os.replace(tmp, path)
 
     @classmethod
-    def load(cls, path, model, u_weight: float = 0.5) -> EmbeddingIndex:
+    def load(cls, path, model, u_weight: float = 0.25) -> EmbeddingIndex:
         """Read an index written by :meth:`save`; ``model`` must be the one that wrote it.
 
         ``u_weight``: as for the constructor (the tree is rebuilt).
