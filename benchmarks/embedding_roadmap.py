@@ -107,7 +107,7 @@ def run(robot_name: str, n: int, queries: int, k: int, scene_name: str | None,
             brute = np.argpartition(d, k - 1)[:k]
             brute_t.append(time.perf_counter() - t)
             t = time.perf_counter()
-            got, _ = index.nearest(q, k)
+            got, _ = index.nearest(q, k, method="kdtree")
             kd_t.append(time.perf_counter() - t)
             e, aq = model._phi(q[None])
             kks.append(int(index._search(e, aq.astype(np.float64), k, 1)[2][0]))

@@ -35,6 +35,13 @@ from .metric import Metric
 #: once) go through numpy's BLAS.
 C_ROWS = 16
 
+#: ``EmbeddingIndex.nearest(method="auto")`` passes over every state below this many
+#: stored states and asks the kd-tree from there on: the measured crossover of the two
+#: lies between 10⁵ and 10⁶ states (benchmarks/embedding_roadmap.py).
+BRUTE_BELOW = 300_000
+#: Candidates beyond k that the brute-force pass re-scores in float64.
+BRUTE_MARGIN = 16
+
 
 class EmbeddingCache:
     """φ of the first ``n`` rows of one NodeArray: vectors, their squared norms, a terms.
@@ -303,6 +310,7 @@ class EmbeddingIndex:
         self.u_weight = float(u_weight)
         self._lam = self.u_weight * float(np.sqrt(model.scale)) if model.quad else 0.0
         self.tree = cKDTree(self._tree_points(self.vectors, self.a - self._a_min))
+        self._cache: EmbeddingCache | None = None  # the brute-force pass's rows, on first use
 
     def __len__(self) -> int:
         return len(self.states)
@@ -338,7 +346,7 @@ class EmbeddingIndex:
             d, idx = self.tree.query(P[todo], k=kk, workers=workers)
             d, idx = d.reshape(len(todo), kk), idx.reshape(len(todo), kk)
             # SV′ from the vectors; the tree's D bounds what a state left out can score
-            diff = self.vectors[idx] - E[todo][:, None]
+            diff = self.vectors[idx].astype(np.float64) - E[todo][:, None]
             part = sv_of(diff.reshape(-1, dim + quad), 0.0, dim).reshape(d.shape)
             far = d[:, -1]
             bound = np.minimum(far, far**2 / lam**2) if quad and lam else far
@@ -354,16 +362,28 @@ class EmbeddingIndex:
             kk = min(2 * kk, n)
         return idx_out, sv_out, used
 
-    def nearest(self, q, k: int = 10, workers: int = 1):
+    def nearest(self, q, k: int = 10, workers: int = 1, method: str = "auto"):
         """The ``k`` stored states nearest to ``q`` (dof,) or to each row of ``q`` (m, dof).
+
+        Args:
+            q: the query configuration(s).
+            k: how many.
+            workers: threads of the kd-tree's query.
+            method: ``"kdtree"``, ``"brute"`` (a pass over every stored state, as
+                :class:`EmbeddingDistance` makes, its best candidates re-scored in float64)
+                or ``"auto"``: the pass below :data:`BRUTE_BELOW` stored states, where it is
+                the faster (docs/learning.md), the tree from there on. All give the exact k
+                nearest (ties aside).
 
         Returns:
             ``(indices, sv)``: (k,) or (m, k) indices into :attr:`states`, nearest first,
             and their SV′ from ``q`` in m³.
 
         Raises:
-            MetricError: a bad ``k`` or a query of the wrong shape or with NaN.
+            MetricError: a bad ``k``, ``method``, or a query of the wrong shape or with NaN.
         """
+        if method not in ("auto", "kdtree", "brute"):
+            raise MetricError(f"method must be 'auto', 'kdtree' or 'brute', got {method!r}")
         Q = np.asarray(q, dtype=np.float64)
         one = Q.ndim == 1
         Q = Q[None] if one else Q
@@ -374,8 +394,31 @@ class EmbeddingIndex:
             )
         k = self._check_k(k)
         E, a = self.model._phi(Q)
-        idx, sv, _ = self._search(E, a.astype(np.float64), k, workers)
+        if method == "brute" or (method == "auto" and len(self) < BRUTE_BELOW):
+            idx, sv = self._brute(E, a.astype(np.float64), k)
+        else:
+            idx, sv, _ = self._search(E, a.astype(np.float64), k, workers)
         return (idx[0], sv[0]) if one else (idx, sv)
+
+    def _brute(self, E: np.ndarray, a_q: np.ndarray, k: int):
+        """The k nearest of each row of E by a pass over every stored state."""
+        from ..learn.embed import sv_of
+
+        if self._cache is None:
+            self._cache = EmbeddingCache(self.model.dim, len(self), self.model.quad)
+            self._cache.append(self.vectors, self.a.astype(np.float32))
+        n, dim = len(self), self.model.dim
+        wide = min(n, k + BRUTE_MARGIN)
+        idx_out = np.empty((len(E), k), dtype=np.intp)
+        sv_out = np.empty((len(E), k))
+        for i in range(len(E)):
+            rough = self._cache.query(E[i], 0.0)  # float32 arithmetic: keep a margin
+            cand = np.argpartition(rough, wide - 1)[:wide] if wide < n else np.arange(n)
+            diff = self.vectors[cand].astype(np.float64) - E[i]
+            score = sv_of(diff, self.a[cand], dim)
+            best = np.argsort(score, kind="stable")[:k]
+            idx_out[i], sv_out[i] = cand[best], score[best] + a_q[i]
+        return idx_out, sv_out
 
     def neighbours(self, k: int = 10, workers: int = 1, batch: int = 4096):
         """The k nearest other stored states of every stored state: a roadmap's edges.

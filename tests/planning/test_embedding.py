@@ -212,6 +212,9 @@ def test_index_nearest_is_the_brute_force_k_nearest(quad, u_weight):
         assert set(got.tolist()) == set(want.tolist())
         assert got_sv == pytest.approx(want_sv, rel=1e-4)
         assert np.all(np.diff(got_sv) >= 0)
+    for method in ("kdtree", "brute"):  # "auto" took the pass: 600 states
+        m_idx, m_sv = index.nearest(queries, k=7, method=method)
+        assert m_idx.tolist() == idx.tolist() and m_sv == pytest.approx(sv, rel=1e-7)
     _, _, used = index._search(*model._phi(queries), 7, 1)
     assert used.max() > 28  # some queries needed k′ doubled
     if not quad:
@@ -243,6 +246,24 @@ def test_index_refuses_a_bad_u_weight():
     for bad in (-1.0, float("nan"), "0.5", True):
         with pytest.raises(MetricError, match="u_weight"):
             EmbeddingIndex(model, states, bad)
+    with pytest.raises(MetricError, match="method"):
+        EmbeddingIndex(model, states).nearest(states[0], 3, method="ball")
+
+
+def test_index_auto_method_passes_below_the_threshold_and_asks_the_tree_above(monkeypatch):
+    from sv_planning.planning import EmbeddingIndex, embedding
+
+    index = EmbeddingIndex(
+        toy_embedding(dof=2, quad=2), np.random.default_rng(9).uniform(-1, 1, (50, 2))
+    )
+    calls = []
+    real_brute, real_search = index._brute, index._search
+    monkeypatch.setattr(index, "_brute", lambda *a: calls.append("brute") or real_brute(*a))
+    monkeypatch.setattr(index, "_search", lambda *a: calls.append("tree") or real_search(*a))
+    index.nearest(np.zeros(2), 3)
+    monkeypatch.setattr(embedding, "BRUTE_BELOW", 50)
+    index.nearest(np.zeros(2), 3)
+    assert calls == ["brute", "tree"]
 
 
 def test_index_round_trip_and_refusals(tmp_path, monkeypatch):
