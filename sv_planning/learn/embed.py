@@ -19,9 +19,8 @@ With only the metric, SV′ obeys the triangle inequality SV′(q1, q3) ≤ SV�
 SV′(q2, q3) − SV′(q2, q2), which the labels break for motions a middle state sits beside, and
 a metric that is additive along every straight line must be a linear map of q; the metric
 alone underestimates long motions and overestimates short ones (docs/learning.md, "What
-limits its accuracy"). Nearest-neighbour search stays exact with both terms: the sum is at
-least min(D, D²) for D the Euclidean distance between the concatenated vectors [e, u]
-(:class:`~sv_planning.planning.EmbeddingIndex`).
+limits its accuracy"). Nearest-neighbour search through a kd-tree stays exact with both
+terms (:class:`~sv_planning.planning.EmbeddingIndex` bounds what the tree leaves out).
 
 Inputs are the pairwise network's per-state ones: every coordinate normalised from the
 robot's bounds to [−1, 1], and sin and cos of every revolute coordinate. Coordinates that a

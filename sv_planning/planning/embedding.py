@@ -264,17 +264,16 @@ class EmbeddingIndex:
     at the k′-th distance D: D without u (α + ‖Δe‖ ≥ √(α² + ‖Δe‖²)), min(D, D²/λ²) with it
     (a sum r + ‖Δu‖² with r² + λ²‖Δu‖² = D² is least at an end). Putting α in the tree
     keeps states whose a is large out of the first candidates. No state left out can then
-    beat it: the answer is the
-    exact k nearest under SV′ (ties aside), what a brute-force pass over
-    :class:`EmbeddingCache` gives. A growing tree or roadmap uses that pass instead
-    (:class:`EmbeddingDistance`): the kd-tree is static.
+    beat it: the answer is the exact k nearest under SV′ (ties aside), what a brute-force
+    pass over :class:`EmbeddingCache` gives. A growing tree or roadmap uses that pass
+    instead (:class:`EmbeddingDistance`): the kd-tree is static.
 
     Args:
         model: an :class:`~sv_planning.learn.embed.EmbedModel`.
         states: the stored configurations (n, dof).
         u_weight: λ, the weight of u in the tree's vectors, in units of √s (the model's
-            scale): the default 0.25 gave the Panda's shipped embedding the fewest candidates
-            and the fastest queries at 10⁶ states (0, 0.25 and 0.5 tried).
+            scale); any λ ≥ 0 gives the exact answer, λ sets how many candidates it takes
+            (benchmarks/embedding_roadmap.py measures the default).
 
     Raises:
         MetricError: ``model`` is not an EmbedModel, ``states`` has the wrong shape or
