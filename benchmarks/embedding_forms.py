@@ -11,8 +11,9 @@ short motions, recall@10 on the uniform and short groups, and the signed relativ
 the smallest and the largest tenth of the uniform labels), beside the pretrained ``fast``
 pairwise network on the same rows. The variants:
 
-The shipped form, ``base``: SV′ = s (a1 + a2 + ‖e1 − e2‖ + ‖u1 − u2‖²), e ∈ ℝ²⁴, u ∈ ℝ⁸.
-Its variants:
+The shipped form, ``base``: SV′ = s (a1 + a2 + ‖e1 − e2‖ + ‖u1 − u2‖²), e ∈ ℝ²⁴, u ∈ ℝ⁸;
+for a robot with shift-invariant coordinates (the L-shape's position p) e also holds 16
+waves, amplitude pairs from the MLP turned by the angles ω_k · p. Its variants:
 
 - ``quad8-e32``: e in ℝ³² (and u in ℝ⁸).
 - ``quad16-e16``: e in ℝ¹⁶, u in ℝ¹⁶.
@@ -20,7 +21,15 @@ Its variants:
 - ``quad8-rank``: the ranking term from the start (weight 1, on 2 000 distilled groups of
   100 motions from one start, half uniform and half short).
 - ``conformal``: the metric's part scaled by both ends, (b(q1) + b(q2)) / 2 ‖e1 − e2‖ with
-  b ≥ 0 a further output of φ (one more multiply per stored state in a query).
+  b ≥ 0 a further output of φ (one more multiply per stored state in a query); no waves.
+- ``waves0``: no waves (the position enters e and u through the linear map alone).
+- ``waves32``: 32 waves.
+- ``waves-low``: the waves' initial frequencies from 0.1 rad/m (instead of 1) to 30 rad/m.
+- ``quad8-multiscale``: the short motions' step scales as ``multiscale``'s (below).
+- ``quad8-h512``: 512-512-512 hidden layers.
+- ``waves-sum``: each wave's own distance summed, ‖Δe‖ + Σ_k ‖Δw_k‖ (a sum of norms, as a
+  convex body's projected area sums its faces' terms), instead of one norm over e and the
+  waves.
 
 The metric-only form, ``metric``: SV′ = s (a1 + a2 + ‖e1 − e2‖), e ∈ ℝ³² (no u: a sum of
 per-state terms and a true metric), and its variants:
@@ -79,6 +88,12 @@ VARIANTS = (
     "quad8-pow",
     "quad8-rank",
     "conformal",
+    "waves0",
+    "waves32",
+    "waves-low",
+    "quad8-multiscale",
+    "waves-sum",
+    "quad8-h512",
     "metric",
     "pow",
     "rational",
@@ -94,7 +109,9 @@ VARIANTS = (
     "rank",
 )
 #: the variants of the shipped form (the rest have no squared-distance term)
-QUADRATIC = ("base", "quad8-e32", "quad16-e16", "quad8-pow", "quad8-rank", "conformal")
+QUADRATIC = ("base", "quad8-e32", "quad16-e16", "quad8-pow", "quad8-rank", "conformal",
+             "waves0", "waves32", "waves-low", "quad8-multiscale", "waves-sum",
+             "quad8-h512")
 #: the multiscale variant's range of step scales, as shares of each coordinate's range
 MULTISCALE = (0.02, 0.5)
 #: the recipe's own draw of distilled motions
@@ -147,6 +164,13 @@ def variant_net(variant: str, robot):
                 metric = torch.sqrt((diff[:, :d] ** 2).sum(-1) + embed.EPS**2)
                 quad = (diff[:, d:] ** 2).sum(-1)
                 return self.scale * (a1 + a2 + (b1 + b2) / 2 * metric + quad)
+            if variant == "waves-sum":
+                (eu1, a1), (eu2, a2) = self.embed(q1), self.embed(q2)
+                diff, d, k = eu1 - eu2, self.arch.dim, self.arch.fourier
+                norm = lambda v: torch.sqrt((v**2).sum(-1) + embed.EPS**2)  # noqa: E731
+                waves = norm(diff[:, d : d + 2 * k].reshape(-1, k, 2)).sum(-1)
+                quad = (diff[:, d + 2 * k :] ** 2).sum(-1)
+                return self.scale * (a1 + a2 + norm(diff[:, :d]) + waves + quad)
             if variant in QUADRATIC:
                 out = super().forward(q1, q2)
                 if variant == "quad8-pow":
@@ -207,8 +231,13 @@ def config_for(variant: str, epochs: int) -> embed.EmbedConfig:
     if variant in QUADRATIC:
         sizes = {"quad8-e32": (32, 8), "quad16-e16": (16, 16)}.get(variant, (24, 8))
         rank = 1.0 if variant == "quad8-rank" else 0.0
-        return embed.EmbedConfig(epochs=epochs, dim=sizes[0], quad=sizes[1], rank_weight=rank)
-    metric = {"epochs": epochs, "dim": 32, "quad": 0}
+        waves = {"waves0": 0, "waves32": 32, "conformal": 0}.get(variant, embed.EMBED.fourier)
+        hidden = (512, 512, 512) if variant == "quad8-h512" else embed.EMBED.hidden
+        return embed.EmbedConfig(
+            epochs=epochs, dim=sizes[0], quad=sizes[1], fourier=waves, rank_weight=rank,
+            hidden=hidden,
+        )  # fmt: skip
+    metric = {"epochs": epochs, "dim": 32, "quad": 0, "fourier": 0}
     if variant == "dim64":
         metric["dim"] = 64
     if variant == "hidden512":
@@ -247,9 +276,12 @@ def train_variant(
     """
     robot = load_robot(robot_name)
     original, original_distil = embed.EmbedNet, embed.distil
+    original_frequencies = embed.FREQUENCIES
     embed.EmbedNet = variant_net(variant, robot)  # train_embed builds the module's EmbedNet
-    if variant == "multiscale":
+    if variant.endswith("multiscale"):
         embed.distil = _multiscale_distil
+    if variant == "waves-low":
+        embed.FREQUENCIES = (0.1, original_frequencies[1])
     try:
         config = config_for(variant, epochs)
         result, _ = embed.fit_dataset(
@@ -259,6 +291,7 @@ def train_variant(
         )  # fmt: skip
     finally:
         embed.EmbedNet, embed.distil = original, original_distil
+        embed.FREQUENCIES = original_frequencies
     net = result.net.eval()
 
     def predict(q1, q2):
@@ -269,7 +302,7 @@ def train_variant(
     hidden = config.hidden
     macs = net.body[0].in_features * hidden[0]
     macs += sum(a * b for a, b in zip(hidden, hidden[1:]))
-    macs += hidden[-1] * (config.dim + config.quad + 1)
+    macs += hidden[-1] * (net.head.out_features)
     return {"seconds": round(result.seconds, 1), "phi_macs": macs, **net.learned(),
             **evaluate(predict, data)}  # fmt: skip
 

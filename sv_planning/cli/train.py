@@ -55,6 +55,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "--quad", type=int, help="embed: length of u, whose squared distance joins SV′ (8; 0: none)"
     )
     p.add_argument(
+        "--fourier",
+        type=int,
+        help="embed: waves whose phases follow a free-flying body's position (16; 0: none; "
+        "robots without shift-invariant coordinates have none)",
+    )
+    p.add_argument(
         "--distil-groups",
         type=int,
         default=0,
@@ -111,9 +117,10 @@ def run(args) -> int:
     if not args.data:
         raise SVPlanningError(f"--recipe {args.recipe} needs --data (a labeled dataset)")
     embed_only = args.distil or args.dim or args.init or args.distil_groups or args.lr
-    if embed_only or args.quad is not None:
+    if embed_only or args.quad is not None or args.fourier is not None:
         raise SVPlanningError(
-            "--distil, --distil-groups, --dim, --quad, --init and --lr belong to --recipe embed"
+            "--distil, --distil-groups, --dim, --quad, --fourier, --init and --lr belong to "
+            "--recipe embed"
         )
     ds = load_dataset(args.data)
     config = RECIPES[args.recipe]
@@ -285,6 +292,10 @@ def _run_embed(args) -> int:
         if args.quad < 0:
             raise SVPlanningError(f"--quad must be >= 0, got {args.quad}")
         changes["quad"] = args.quad
+    if args.fourier is not None:
+        if args.fourier < 0:
+            raise SVPlanningError(f"--fourier must be >= 0, got {args.fourier}")
+        changes["fourier"] = args.fourier
     if args.lr:
         changes["lr"] = args.lr
     init = None
@@ -298,6 +309,7 @@ def _run_embed(args) -> int:
         changes.setdefault("hidden", arch.hidden)
         changes.setdefault("dim", arch.dim)
         changes.setdefault("quad", arch.quad)
+        changes.setdefault("fourier", arch.fourier)
     if args.rank_weight:
         changes["rank_weight"] = args.rank_weight
     ranking = None

@@ -329,19 +329,21 @@ static void query_pass(const float *F, const float *A, Py_ssize_t total, Py_ssiz
                 skip float32 (M, D + R), s (the a term's scale), D (the metric's
                 coordinates), query float64 (M,), new float64 (n - 1, M), F float32
                 (cap, stride), A float32 (cap,), start, origin float32 (D + R,),
-                out float64 (start + n - 1,))
+                out float64 (start + n - 1,), omega float32 (W, P), inv int32 (P,), w0)
    A planner's whole query through the embedding in one call: phi = (E, a) of the n rows
    (the query state, then the nodes added since the last query), those nodes appended to
    the cache at rows start.. (F in query_pass's layout, A: a; origin is set from the first
    of them when start is 0), then SV' from the query to every cached row (query_pass), the
    arithmetic of EmbeddingCache.query. E = head(h)[:D + R] + q skip,
-   a = s softplus(head(h)[D + R]); R is the width of E less D. */
+   a = s softplus(head(h)[D + R]); R is the width of E less D. With W waves, E's pairs at
+   w0 + 2j, w0 + 2j + 1 are turned by the angle omega_j . q[inv] (EmbedModel._turn). */
 static PyObject *py_embed_query(PyObject *self, PyObject *args) {
-    Py_buffer dims, w1, wh, b, trig, skip, query_b, new_b, F_b, A_b, origin_b, out_b;
+    Py_buffer dims, w1, wh, b, trig, skip, query_b, new_b, F_b, A_b, origin_b, out_b, om_b, inv_b;
     double s;
-    Py_ssize_t start, Dm;
-    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*dny*y*w*w*nw*w*", &dims, &w1, &wh, &b, &trig, &skip,
-                          &s, &Dm, &query_b, &new_b, &F_b, &A_b, &start, &origin_b, &out_b))
+    Py_ssize_t start, Dm, w0;
+    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*dny*y*w*w*nw*w*y*y*n", &dims, &w1, &wh, &b, &trig,
+                          &skip, &s, &Dm, &query_b, &new_b, &F_b, &A_b, &start, &origin_b, &out_b,
+                          &om_b, &inv_b, &w0))
         return NULL;
     PyObject *result = NULL;
     const int32_t *d = dims.buf;
@@ -351,7 +353,15 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
     const Py_ssize_t M = d[0] - 2 * K, R = D - Dm, stride = R ? D + 4 : D + 2;
     const Py_ssize_t n = 1 + new_b.len / (Py_ssize_t)(sizeof(double) * (M > 0 ? M : 1));
     const Py_ssize_t cap = A_b.len / (Py_ssize_t)sizeof(float), total = start + n - 1;
-    if (M < 1 || Dm < 1 || R < 0 || query_b.len != M * (Py_ssize_t)sizeof(double) ||
+    const Py_ssize_t P = inv_b.len / (Py_ssize_t)sizeof(int32_t);
+    const Py_ssize_t W = P ? om_b.len / (Py_ssize_t)(sizeof(float) * P) : 0;
+    int bad_inv = 0;
+    for (Py_ssize_t p = 0; p < P; ++p) {
+        const int32_t j = ((const int32_t *)inv_b.buf)[p];
+        bad_inv |= j < 0 || j >= M;
+    }
+    if (bad_inv || om_b.len != W * P * (Py_ssize_t)sizeof(float) || w0 < 0 || w0 + 2 * W > Dm ||
+        M < 1 || Dm < 1 || R < 0 || query_b.len != M * (Py_ssize_t)sizeof(double) ||
         new_b.len != (n - 1) * M * (Py_ssize_t)sizeof(double) ||
         skip.len != M * D * (Py_ssize_t)sizeof(float) ||
         F_b.len != cap * stride * (Py_ssize_t)sizeof(float) ||
@@ -366,7 +376,8 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
     Py_BEGIN_ALLOW_THREADS
     const double *qq = query_b.buf, *qn = new_b.buf;
     const int32_t *ti = trig.buf;
-    const float *S = skip.buf;
+    const float *S = skip.buf, *om = om_b.buf;
+    const int32_t *iv = inv_b.buf;
     float *F = F_b.buf, *A = A_b.buf, *origin = origin_b.buf;
     double *res = out_b.buf;
     float *h = buf, *g = buf + (size_t)widest * n, *zero = g + (size_t)widest * n;
@@ -392,6 +403,15 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
                 float v = y[j];
                 for (Py_ssize_t i = 0; i < M; ++i) v += (float)q[i] * S[i * D + j];
                 vec[j] = v;
+            }
+            for (Py_ssize_t k = 0; k < W; ++k) { /* the waves */
+                float phase = 0.0f;
+                for (Py_ssize_t p = 0; p < P; ++p) phase += (float)q[iv[p]] * om[k * P + p];
+                const float c = cosf(phase), sn = sinf(phase);
+                float *pair = vec + w0 + 2 * k;
+                const float x = pair[0], yv = pair[1];
+                pair[0] = x * c - yv * sn;
+                pair[1] = x * sn + yv * c;
             }
             const double z = (double)y[D];
             const float a = (float)(s * (z > 0 ? z + log1p(exp(-z)) : log1p(exp(z))));
@@ -430,7 +450,7 @@ done:
     PyBuffer_Release(&trig); PyBuffer_Release(&skip); PyBuffer_Release(&query_b);
     PyBuffer_Release(&new_b);
     PyBuffer_Release(&F_b); PyBuffer_Release(&A_b); PyBuffer_Release(&origin_b);
-    PyBuffer_Release(&out_b);
+    PyBuffer_Release(&out_b); PyBuffer_Release(&om_b); PyBuffer_Release(&inv_b);
     return result;
 }
 

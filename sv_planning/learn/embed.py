@@ -29,6 +29,16 @@ enter only through a linear map added to ``e`` and ``u``, so their differences d
 coordinates' difference alone and SV′ is exactly shift invariant; every other coordinate
 feeds the MLP and the same linear map.
 
+A linear map of the position gives every orientation the same response to a translation,
+while a body's swept volume under a translation Δp grows with its extent across Δp, which
+its orientation sets. So for such robots e also holds K waves (``fourier``): the MLP gives
+each of K learned frequencies ω_k an amplitude pair, which is turned by the angle ω_k · p
+(a rotation of the pair; p the invariant coordinates). Two waves' difference then depends on
+the amplitudes, so on both orientations, and on ω_k · Δp alone: SV′ stays exactly shift
+invariant and its response to Δp follows the orientation, at the scale 1/|ω_k| (the waves
+are the Fourier coefficients of an orientation-dependent profile, as the body's occupancy
+has; docs/learning.md, "Waves").
+
 Training fits log SV′ to log SV by squared error (relative error, as the pairwise network's
 log target), optionally with the pairwise recipe's ranking term on groups of motions that
 share their start (:class:`~sv_planning.learn.train.RankingSet`). :func:`distil` labels extra
@@ -85,8 +95,12 @@ class EmbedArchitecture:
         hidden: widths of the hidden ReLU layers.
         dim: d, the length of e(q).
         periodic: indices of the revolute coordinates (sin and cos are inputs).
-        invariant: coordinates that enter only through the linear map to ``e`` and ``u``.
+        invariant: coordinates that enter only through the linear map to ``e`` and ``u``
+            (and the phases of the waves).
         quad: r, the length of u(q), whose squared distance joins SV′ (0: none).
+        fourier: K, the waves that join e: for each frequency ω_k (learned, in radians per
+            unit of the invariant coordinates p), an amplitude pair from the MLP turned by the
+            angle ω_k · p (0: none; needs ``invariant``).
     """
 
     dof: int
@@ -95,17 +109,23 @@ class EmbedArchitecture:
     periodic: tuple[int, ...] = ()
     invariant: tuple[int, ...] = ()
     quad: int = 0
+    fourier: int = 0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
         object.__setattr__(self, "periodic", tuple(int(i) for i in self.periodic))
         object.__setattr__(self, "invariant", tuple(int(i) for i in self.invariant))
         bad = self.dof < 1 or self.dim < 1 or not self.hidden or any(h < 1 for h in self.hidden)
-        if bad or isinstance(self.quad, bool) or not isinstance(self.quad, int) or self.quad < 0:
+        counts = (self.quad, self.fourier)
+        if bad or any(isinstance(v, bool) or not isinstance(v, int) or v < 0 for v in counts):
             raise SVPlanningError(
                 f"bad embedding architecture: dof={self.dof}, hidden={self.hidden}, "
-                f"dim={self.dim}, quad={self.quad!r}; expected positive sizes, at least one "
-                "hidden layer and an integer quad >= 0"
+                f"dim={self.dim}, quad={self.quad!r}, fourier={self.fourier!r}; expected "
+                "positive sizes, at least one hidden layer and integers quad, fourier >= 0"
+            )
+        if self.fourier and not self.invariant:
+            raise SVPlanningError(
+                f"fourier={self.fourier} needs shift-invariant coordinates (the waves' phases)"
             )
         if any(not 0 <= i < self.dof for i in self.periodic + self.invariant):
             raise SVPlanningError(
@@ -127,6 +147,11 @@ class EmbedArchitecture:
         """Width of the MLP's input."""
         return len(self.kept) + 2 * len(self.trig)
 
+    @property
+    def metric_dim(self) -> int:
+        """Length of the vector whose distance is SV′'s metric part: e and the waves."""
+        return self.dim + 2 * self.fourier
+
     def to_dict(self) -> dict:
         """JSON-ready form."""
         d = asdict(self)
@@ -138,7 +163,8 @@ class EmbedArchitecture:
 class EmbedNet(nn.Module):
     """φ(q) = (e(q), u(q), a(q)) and SV′ = s (a1 + a2 + ‖e1 − e2‖ + ‖u1 − u2‖²), in torch.
 
-    The head's outputs are ``[e (d), a before its softplus, u (r)]``.
+    The head's outputs are ``[e (d), a before its softplus, u (r), wave amplitudes (2K)]``;
+    with K waves, e is [e (d), waves (2K)] (:attr:`EmbedArchitecture.fourier`).
     """
 
     def __init__(self, arch: EmbedArchitecture, lower, upper, scale: float):
@@ -164,8 +190,11 @@ class EmbedNet(nn.Module):
             layers += [nn.Linear(width, h), nn.ReLU()]
             width = h
         self.body = nn.Sequential(*layers)
-        self.head = nn.Linear(width, arch.dim + 1 + arch.quad)  # e, the pre-softplus a, u
+        # e, the pre-softplus a, u, the waves' amplitudes
+        self.head = nn.Linear(width, arch.dim + 1 + arch.quad + 2 * arch.fourier)
         self.skip = nn.Linear(arch.dof, arch.dim + arch.quad, bias=False)
+        if arch.fourier:
+            self.omega = nn.Parameter(initial_frequencies(arch.fourier, len(arch.invariant)))
 
     def features(self, q: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """The MLP's input and the normalised configuration, for raw configurations (n, M)."""
@@ -177,19 +206,28 @@ class EmbedNet(nn.Module):
         return torch.cat(parts, dim=-1), x
 
     def embed(self, q: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """``(eu, a)``: [e, u] (n, d + r) and a (n,) for configurations (n, M)."""
+        """``(eu, a)``: [e, u] (n, d + 2K + r) and a (n,) for configurations (n, M)."""
         f, x = self.features(q)
         out = self.head(self.body(f))
-        d = self.arch.dim
-        eu = torch.cat([out[:, :d], out[:, d + 1 :]], 1) if self.arch.quad else out[:, :d]
-        return eu + self.skip(x), nn.functional.softplus(out[:, d])
+        d, r, k = self.arch.dim, self.arch.quad, self.arch.fourier
+        eu = torch.cat([out[:, :d], out[:, d + 1 : d + 1 + r]], 1) if r else out[:, :d]
+        eu = eu + self.skip(x)
+        if k:  # the amplitude pairs turned by ω·p: differences depend on Δp alone
+            amp = out[:, d + 1 + r :].reshape(-1, k, 2)
+            phase = q[:, list(self.arch.invariant)] @ self.omega.T
+            c, s = torch.cos(phase), torch.sin(phase)
+            wave = torch.stack(
+                [amp[..., 0] * c - amp[..., 1] * s, amp[..., 0] * s + amp[..., 1] * c], -1
+            )
+            eu = torch.cat([eu[:, :d], wave.reshape(-1, 2 * k), eu[:, d:]], 1)
+        return eu, nn.functional.softplus(out[:, d])
 
     def forward(self, q1: torch.Tensor, q2: torch.Tensor) -> torch.Tensor:
         """SV′(q1, q2) in m³, (batch,)."""
         eu1, a1 = self.embed(q1)
         eu2, a2 = self.embed(q2)
         diff = eu1 - eu2
-        d = self.arch.dim
+        d = self.arch.metric_dim
         inner = a1 + a2 + torch.sqrt((diff[:, :d] ** 2).sum(-1) + EPS**2)
         if self.arch.quad:
             inner = inner + (diff[:, d:] ** 2).sum(-1)
@@ -222,7 +260,8 @@ class EmbedModel:
         net: the torch network.
         meta: the checkpoint's metadata.
         path: where it was loaded from (None when built in memory).
-        dim: d, the length of e(q).
+        dim: the length of the metric's part of a served row: d, plus 2K with K waves
+            (:attr:`EmbedArchitecture.fourier`).
         quad: r, the length of u(q) (0: SV′ has no squared-distance term).
         scale: s, m³. The rows ``E`` of :meth:`embed` are [s e, √s u] and its ``a`` is s a,
             so SV′ = a1 + a2 + ‖E1 − E2‖ over the first d columns + ‖E1 − E2‖² over the
@@ -240,7 +279,7 @@ class EmbedModel:
         self.dof: int = int(r["dof"])
         self.lower = np.asarray(r["lower"], dtype=np.float64)
         self.upper = np.asarray(r["upper"], dtype=np.float64)
-        self.dim = net.arch.dim
+        self.dim = net.arch.metric_dim
         self.quad = net.arch.quad
         self.scale = net.scale
         self._build(net)
@@ -260,14 +299,17 @@ class EmbedModel:
         first[arch.dof :] = w1[k:]
         bias = b1 - (c[arch.kept] / r[arch.kept]) @ w1[:k]
         s = self.scale
-        d = arch.dim
-        # the head's outputs reordered to [e, u, a]: E is then every output but the last
-        order = list(range(d)) + list(range(d + 1, d + 1 + arch.quad)) + [d]
+        d, rq, k = arch.dim, arch.quad, 2 * arch.fourier
+        # the head's outputs reordered to [e, amplitudes, u, a]: E is then every output but
+        # the last, once the amplitudes are turned into waves (_turn)
+        order = list(range(d)) + list(range(d + 1 + rq, d + 1 + rq + k))
+        order += list(range(d + 1, d + 1 + rq)) + [d]
         head_w, head_b = w(net.head)[:, order], b(net.head)[order]
         skip = net.skip.weight.detach().double().numpy().T  # (M, d + r)
-        # E = [s e, √s u], e and u = head(h) + skip x with x = (q - c) / r: the skip's
-        # constant joins the head's bias, its linear part is applied to q beside the MLP
-        fold = np.concatenate([np.full(d, s), np.full(arch.quad, math.sqrt(s))])
+        skip = np.concatenate([skip[:, :d], np.zeros((arch.dof, k)), skip[:, d:]], 1)
+        # E = [s e, s waves, √s u], e and u = head(h) + skip x with x = (q - c) / r: the
+        # skip's constant joins the head's bias, its linear part is applied to q beside the MLP
+        fold = np.concatenate([np.full(d + k, s), np.full(rq, math.sqrt(s))])
         self._skip = np.ascontiguousarray(fold * skip / r[:, None], dtype=np.float32)
         head_b = head_b.copy()
         head_b[:-1] -= (c / r) @ skip
@@ -294,12 +336,20 @@ class EmbedModel:
         self._all_trig = list(arch.trig) == list(range(arch.dof))
         self._s = np.float32(s)
         self._scale = float(s)
+        # the waves: E[:, d + 2j : d + 2j + 2] turned by ω_j · q[invariant]
+        omega = net.omega.detach().numpy() if k else np.zeros((0, 0))
+        self._omega = np.ascontiguousarray(omega, dtype=np.float32)
+        self._inv = np.asarray(arch.invariant if k else (), dtype=np.intp)
+        self._inv32 = self._inv.astype(np.int32)
+        self._wave0 = d
 
     def __repr__(self) -> str:
-        hidden = "x".join(map(str, self.net.arch.hidden))
+        arch = self.net.arch
+        hidden = "x".join(map(str, arch.hidden))
         quad = f", quad={self.quad}" if self.quad else ""
+        waves = f", fourier={arch.fourier}" if arch.fourier else ""
         name = f"{self.robot_name!r}, dof={self.dof}"
-        return f"EmbedModel({name}, hidden={hidden}, dim={self.dim}{quad})"
+        return f"EmbedModel({name}, hidden={hidden}, dim={arch.dim}{quad}{waves})"
 
     # -- φ
     def _phi(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -328,11 +378,23 @@ class EmbedModel:
                 out[lo : lo + ROWS] = h
         E = out[:, :-1]
         E += Qf @ self._skip
+        if len(self._omega):
+            self._turn(E, Qf)
         if n <= 4:  # softplus of a few numbers: plain floats cost less than ufunc calls
             a = np.array([self.scale * _softplus(float(v)) for v in out[:, -1]], np.float32)
         else:
             a = np.logaddexp(np.float32(0.0), out[:, -1]) * self._s
         return E, a
+
+    def _turn(self, E: np.ndarray, Qf: np.ndarray) -> None:
+        """Turn E's amplitude pairs in place by the angles ω · q[invariant]: the waves."""
+        phase = Qf[:, self._inv] @ self._omega.T
+        c, s = np.cos(phase), np.sin(phase)
+        k = len(self._omega)
+        pairs = E[:, self._wave0 : self._wave0 + 2 * k]
+        x, y = pairs[:, 0::2].copy(), pairs[:, 1::2].copy()
+        pairs[:, 0::2] = x * c - y * s
+        pairs[:, 1::2] = x * s + y * c
 
     def _query_cache(self, q, new, F, A, start: int, origin, out) -> None:
         """φ of the query state ``q`` (M,) and of ``new`` nodes (m, M), float64, one query: in C.
@@ -348,6 +410,7 @@ class EmbedModel:
         _mlp.embed_query(
             self._dims, self._first_w, self._half_w, self._flat_b, self._trig32, self._skip,
             self._scale, self.dim, q, new, F, A, start, origin, out,
+            self._omega, self._inv32, self._wave0,
         )  # fmt: skip
 
     def embed(self, Q) -> tuple[np.ndarray, np.ndarray]:
@@ -418,6 +481,21 @@ class EmbedModel:
         return cls(net, meta, path)
 
 
+#: The waves' initial frequencies: magnitudes log-spaced over this range (radians per unit of
+#: the invariant coordinates, so per metre for a position), directions drawn once from a
+#: fixed seed; training moves them.
+FREQUENCIES = (1.0, 30.0)
+
+
+def initial_frequencies(k: int, p: int) -> torch.Tensor:
+    """ω (k, p): the waves' starting frequencies (:data:`FREQUENCIES`)."""
+    g = torch.Generator().manual_seed(0)
+    direction = torch.randn(k, p, generator=g)
+    direction /= direction.norm(dim=1, keepdim=True)
+    lo, hi = FREQUENCIES
+    return direction * torch.exp(torch.linspace(math.log(lo), math.log(hi), k))[:, None]
+
+
 def sv_of(diff: np.ndarray, a: np.ndarray, dim: int) -> np.ndarray:
     """SV′ from differences of embedded rows ``diff`` (n, d + r) and summed a terms (n,).
 
@@ -485,6 +563,8 @@ class EmbedConfig:
         hidden: hidden layer widths.
         dim: d, the length of e(q).
         quad: r, the length of u(q), whose squared distance joins SV′ (0: none).
+        fourier: K, waves whose phases follow the shift-invariant coordinates (a free-flying
+            body's position), for robots that have such coordinates; ignored for others.
         lr: peak learning rate (AdamW, cosine schedule with a 2 % warm-up).
         weight_decay: AdamW's decoupled weight decay.
         batch_size: pairs per step.
@@ -501,6 +581,7 @@ class EmbedConfig:
     hidden: tuple[int, ...] = (256, 256, 256)
     dim: int = 24
     quad: int = 8
+    fourier: int = 16
     lr: float = 2e-3
     weight_decay: float = 1e-5
     batch_size: int = 1024
@@ -617,6 +698,7 @@ def train_embed(
         periodic=periodic,
         invariant=invariant,
         quad=config.quad,
+        fourier=config.fourier if invariant else 0,
     )
     if init is not None:
         if init.arch != arch:

@@ -36,10 +36,10 @@ def _meta(robot):
     }
 
 
-def _model(robot, seed=0, dim=6, quad=0):
+def _model(robot, seed=0, dim=6, quad=0, fourier=0):
     torch.manual_seed(seed)
     arch = EmbedArchitecture(
-        robot.dof, (16, 16), dim, robot.revolute_coordinates, robot.shift_invariant, quad
+        robot.dof, (16, 16), dim, robot.revolute_coordinates, robot.shift_invariant, quad, fourier
     )
     return EmbedModel(EmbedNet(arch, robot.lower, robot.upper, 0.05), {"robot": _meta(robot)})
 
@@ -109,14 +109,42 @@ def test_prediction_is_symmetric_with_nonnegative_state_terms(any_robot, rng, qu
     assert m.predict(q1, q2) == pytest.approx(t.numpy(), rel=1e-4)
 
 
-@pytest.mark.parametrize("quad", [0, 3])
-def test_free_body_embedding_is_shift_invariant(lshape, rng, quad):
-    m = _model(lshape, quad=quad)
+@pytest.mark.parametrize("quad, fourier", [(0, 0), (3, 0), (0, 4), (3, 4)])
+def test_free_body_embedding_is_shift_invariant(lshape, rng, quad, fourier):
+    m = _model(lshape, quad=quad, fourier=fourier)
     q1 = lshape.sample_uniform(50, rng)
     q2 = lshape.sample_uniform(50, rng)
     shift = np.zeros(6)
     shift[:3] = [0.3, -0.2, 0.1]
     assert m.predict(q1 + shift, q2 + shift) == pytest.approx(m.predict(q1, q2), rel=1e-4)
+
+
+def test_waves_join_the_metric_and_follow_the_position(lshape, rng):
+    m = _model(lshape, quad=3, fourier=4)
+    assert m.dim == 6 + 8 and "fourier=4" in repr(m)
+    q1, q2 = lshape.sample_uniform(100, rng), lshape.sample_uniform(100, rng)
+    E1, a1 = m.embed(q1)
+    E2, a2 = m.embed(q2)
+    assert E1.shape == (100, 6 + 8 + 3)
+    diff = E1.astype(float) - E2
+    want = a1 + a2 + np.linalg.norm(diff[:, :14], axis=1) + (diff[:, 14:] ** 2).sum(1)
+    assert m.predict(q1, q2) == pytest.approx(want, rel=1e-5)
+    t = m.predict_torch(
+        torch.as_tensor(q1, dtype=torch.float32), torch.as_tensor(q2, dtype=torch.float32)
+    )
+    assert m.predict(q1, q2) == pytest.approx(t.numpy(), rel=1e-4)
+    # a wave's pair keeps its length and turns by ω · Δp when the body moves
+    shift = np.zeros(6)
+    shift[:3] = [0.2, 0.1, -0.3]
+    moved, _ = m.embed(q1 + shift)
+    w, wm = E1[:, 6:14].reshape(100, 4, 2), moved[:, 6:14].reshape(100, 4, 2)
+    assert np.linalg.norm(wm, axis=2) == pytest.approx(np.linalg.norm(w, axis=2), rel=1e-4)
+    angle = np.arctan2(wm[..., 1], wm[..., 0]) - np.arctan2(w[..., 1], w[..., 0])
+    turn = m.net.omega.detach().numpy() @ shift[:3]
+    assert np.allclose(np.angle(np.exp(1j * (angle - turn))), 0, atol=1e-3)
+    assert not np.allclose(angle, 0, atol=1e-2)
+    with pytest.raises(SVPlanningError, match="shift-invariant"):
+        EmbedArchitecture(7, (8,), 4, fourier=2)
 
 
 def test_predict_checks_shapes(lshape):
@@ -166,12 +194,25 @@ def test_quadratic_checkpoint_round_trip_and_one_without_the_field(tmp_path, lsh
     # a checkpoint written before the field existed is the metric-only form
     plain = save_embed_checkpoint(tmp_path / "p", _model(lshape).net, _meta(lshape), {})
     meta = json.loads((plain / "checkpoint.json").read_text())
-    del meta["architecture"]["quad"]
+    del meta["architecture"]["quad"], meta["architecture"]["fourier"]
     (plain / "checkpoint.json").write_text(json.dumps(meta))
-    assert EmbedModel.load(plain).quad == 0
+    old = EmbedModel.load(plain)
+    assert old.quad == 0 and old.net.arch.fourier == 0
     for bad in (-1, 1.5, True):
         with pytest.raises(SVPlanningError, match="quad"):
             EmbedArchitecture(6, (8,), 4, quad=bad)
+        with pytest.raises(SVPlanningError, match="fourier"):
+            EmbedArchitecture(6, (8,), 4, invariant=(0,), fourier=bad)
+
+
+def test_wave_checkpoint_round_trip(tmp_path, lshape, rng):
+    m = _model(lshape, quad=2, fourier=3)
+    path = save_embed_checkpoint(tmp_path / "w", m.net, _meta(lshape), {})
+    back = EmbedModel.load(path, lshape)
+    assert back.net.arch.fourier == 3
+    assert torch.equal(back.net.omega, m.net.omega)
+    q1, q2 = lshape.sample_uniform(20, rng), lshape.sample_uniform(20, rng)
+    assert back.predict(q1, q2) == pytest.approx(m.predict(q1, q2), rel=1e-7)
 
 
 def test_checkpoint_with_wrong_weights_is_refused(tmp_path, lshape):

@@ -200,6 +200,17 @@ def test_train_embed_then_evaluate(data, tmp_path, capsys):
     assert json.loads((quad / "checkpoint.json").read_text())["architecture"]["quad"] == 2
     assert main([*args, *robot, "--quad", "-1"]) == 2
     assert "--quad must be >= 0" in capsys.readouterr().err
+    # the L-shape's position drives the waves: 16 by default, --fourier sets them
+    lshape = json.loads((quad / "checkpoint.json").read_text())["architecture"]
+    assert lshape["fourier"] == 16 and lshape["invariant"] == [0, 1, 2]
+    waves = tmp_path / "waves"
+    assert main([*args[:4], str(waves), *args[5:], *robot, "--fourier", "3"]) == 0
+    assert json.loads((waves / "checkpoint.json").read_text())["architecture"]["fourier"] == 3
+    assert EmbedModel.load(waves).dim == 4 + 6
+    assert main([*args, *robot, "--fourier", "-2"]) == 2
+    assert "--fourier must be >= 0" in capsys.readouterr().err
+    assert main(["train", "--data", str(data / "train"), "--out", str(ck), "--fourier", "4"]) == 2
+    assert "--fourier" in capsys.readouterr().err
 
 
 def test_train_embed_fine_tunes_with_the_ranking_term(tmp_path, capsys):
@@ -213,6 +224,7 @@ def test_train_embed_fine_tunes_with_the_ranking_term(tmp_path, capsys):
     assert rc == 0
     meta = json.loads((tuned / "checkpoint.json").read_text())
     assert meta["architecture"]["dim"] == 3 and meta["architecture"]["quad"] == 0  # the init's
+    assert meta["architecture"]["fourier"] == 0  # an arm has no shift-invariant coordinates
     assert meta["training"]["config"]["rank_weight"] == 1
     assert meta["dataset"]["ranking_distilled"]["groups"] == 4
     assert meta["dataset"]["fine_tuned_from"] == str(base)

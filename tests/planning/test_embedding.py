@@ -18,21 +18,26 @@ from sv_planning.planning import (
 )
 
 
-def toy_embedding(dof=2, seed=0, name="toy", dim=4, quad=0):
+def toy_embedding(dof=2, seed=0, name="toy", dim=4, quad=0, fourier=0):
+    """A random embedding; with ``fourier`` waves, coordinate 0 is shift invariant."""
     torch.manual_seed(seed)
     lower, upper = [-1.0] * dof, [1.0] * dof
-    net = EmbedNet(EmbedArchitecture(dof, (16, 16), dim, quad=quad), lower, upper, 0.1)
+    arch = EmbedArchitecture(
+        dof, (16, 16), dim, quad=quad, fourier=fourier, invariant=(0,) if fourier else ()
+    )
+    net = EmbedNet(arch, lower, upper, 0.1)
     meta = {"robot": {"name": name, "dof": dof, "lower": lower, "upper": upper}}
     return EmbedModel(net, meta)
 
 
-# (d, r): the metric alone; both parts in whole AVX2 blocks of eight; parts that are not
-SIZES = [(4, 0), (8, 8), (5, 3)]
+# (d, r, K): the metric alone; both parts in whole AVX2 blocks of eight; parts that are not;
+# waves in the metric (d + 2K = 8 and 5)
+SIZES = [(4, 0, 0), (8, 8, 0), (5, 3, 0), (4, 8, 2), (3, 3, 1)]
 
 
-@pytest.mark.parametrize("dim,quad", SIZES)
-def test_cached_query_equals_the_uncached_one_and_the_model(dim, quad):
-    metric = EmbeddingDistance(toy_embedding(dim=dim, quad=quad))
+@pytest.mark.parametrize("dim,quad,fourier", SIZES)
+def test_cached_query_equals_the_uncached_one_and_the_model(dim, quad, fourier):
+    metric = EmbeddingDistance(toy_embedding(dim=dim, quad=quad, fourier=fourier))
     rng = np.random.default_rng(0)
     tree = Tree(2, capacity=4)  # grows past its capacity below
     for _ in range(37):
@@ -46,14 +51,14 @@ def test_cached_query_equals_the_uncached_one_and_the_model(dim, quad):
     assert metric.node_distances(q, tree, idx) == pytest.approx(cached[idx], rel=1e-6)
 
 
-@pytest.mark.parametrize("dim,quad", SIZES)
-def test_one_call_query_is_the_numpy_pass_for_every_layout(dim, quad, monkeypatch):
+@pytest.mark.parametrize("dim,quad,fourier", SIZES)
+def test_one_call_query_is_the_numpy_pass_for_every_layout(dim, quad, fourier, monkeypatch):
     """The C call (φ of the query and the new nodes, the append, the pass) against φ through
     numpy and EmbeddingCache.query, for the metric alone and with the quadratic part, in
     the vector lanes and past them (37 rows: four blocks of eight and five more)."""
     from sv_planning.planning import embedding
 
-    model = toy_embedding(dof=3, dim=dim, quad=quad, seed=2)
+    model = toy_embedding(dof=3, dim=dim, quad=quad, fourier=fourier, seed=2)
     fast, slow = EmbeddingDistance(model), EmbeddingDistance(model)
     rng = np.random.default_rng(3)
     tree = Tree(3, capacity=4)
@@ -194,14 +199,16 @@ def _brute_nearest(model, q, states, k):
     return order, sv[order]
 
 
-@pytest.mark.parametrize("quad,u_weight", [(0, 0.5), (3, 0.5), (3, 0.0), (3, 4.0)])
-def test_index_nearest_is_the_brute_force_k_nearest(quad, u_weight):
+@pytest.mark.parametrize(
+    "quad,u_weight,fourier", [(0, 0.5, 0), (3, 0.5, 0), (3, 0.0, 0), (3, 4.0, 0), (3, 0.5, 2)]
+)
+def test_index_nearest_is_the_brute_force_k_nearest(quad, u_weight, fourier):
     """The kd-tree's answer, with its widening k′, is the exact k nearest under SV′: the same
     sets as sorting every stored state's predicted SV′. The toy model's a terms vary enough
     that a k′ of 4k is too few for some queries, so the widening is exercised too."""
     from sv_planning.planning import EmbeddingIndex
 
-    model = toy_embedding(dof=3, seed=5, quad=quad)
+    model = toy_embedding(dof=3, seed=5, quad=quad, fourier=fourier)
     rng = np.random.default_rng(5)
     states = rng.uniform(-1, 1, (600, 3))
     index = EmbeddingIndex(model, states, u_weight)
