@@ -17,8 +17,9 @@ the median of many calls, µs, their ratio, and the growth exponent between the 
 sizes (time ∝ n^k). "add + query" is a planner's step: one node added since the last query
 (its φ is computed in the same call as the query state's; the tree's append itself, the same
 for every metric, is not timed, and the tree is cut back to n states after each step).
-"planner query" is that step with the ``argmin`` a tree planner takes. ``phi per node`` is
-the cost of filling the cache.
+"planner query" is that step as a tree planner takes it, ``Metric.nearest_node`` (the
+index of the nearest node; the embedding takes the ``argmin`` in the same C call, Euclidean
+distance over ``node_distances``). ``phi per node`` is the cost of filling the cache.
 
 Last, the prefilter: PrefilterDistance(fast, embedding=embed) at each width of
 ``--widths`` on the held-out recall groups (the embedding picks ``width`` candidates, the
@@ -134,9 +135,7 @@ def _cost_at(model, n: int, calls: int, rng: np.random.Generator) -> dict:
     row = {
         "euclidean": _median_us(lambda i: eu.node_distances(queries[i], tree), calls),
         "embedding": _median_us(lambda i: emb.node_distances(queries[i], tree), calls),
-        "euclidean planner query": _median_us(
-            lambda i: int(np.argmin(eu.node_distances(queries[i], tree))), calls
-        ),
+        "euclidean planner query": _median_us(lambda i: eu.nearest_node(queries[i], tree), calls),
     }
     # a planner's step: a node was added (the tree's append is not timed, the same for every
     # metric), then the query: the new node's φ and the query state's in one call
@@ -156,9 +155,7 @@ def _cost_at(model, n: int, calls: int, rng: np.random.Generator) -> dict:
 
     half = calls // 2
     row["add + query"] = timed(lambda q: grow.node_distances(q, tree), 0, half)
-    row["planner query"] = timed(
-        lambda q: int(np.argmin(grow.node_distances(q, tree))), half, calls - half
-    )
+    row["planner query"] = timed(lambda q: grow.nearest_node(q, tree), half, calls - half)
     row["phi per node"] = fill
     row["ratio"] = row["embedding"] / row["euclidean"]
     return row

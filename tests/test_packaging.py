@@ -153,11 +153,15 @@ for name in ("lshape", "panda"):
         out[name + "_" + v] = single + model.predict(q1, q2).tolist()
     # the embedding's one-call query (C loop and pass) from other states as a tree grows
     metric = EmbeddingDistance(sv.load_pretrained(name, "embed"))
-    tree, query = Tree(robot.dof), []
+    near = EmbeddingDistance(metric.model)  # the tree planners' query: its argmin in C
+    tree, query, agree = Tree(robot.dof), [], []
     for q, x in (robot.lower + (robot.upper - robot.lower) * rng.random((37, 2, robot.dof))):
         tree.add(q)
-        query += metric.node_distances(x, tree).tolist()
+        d = metric.node_distances(x, tree)
+        query += d.tolist()
+        agree.append(near.nearest_node(x, tree) == int(np.argmin(d)))
     out[name + "_embed"] = query
+    out[name + "_nearest"] = agree
 print(json.dumps(out))
 """
 
@@ -178,6 +182,8 @@ def test_every_build_the_cpu_runs_gives_the_same_answers(tmp_path):
         for key, value in res.items():
             if key.endswith("_cells"):
                 assert value == base[key], (name, key)  # the labels are exact in every build
+            elif key.endswith("_nearest"):
+                assert all(value), (name, key)
             elif key != "builds":  # float16 weights and fused multiply-adds: last bits only
                 np.testing.assert_allclose(value, base[key], rtol=2e-3, err_msg=f"{name} {key}")
 

@@ -288,11 +288,17 @@ static inline float dot_lanes(const float *a, const float *b, Py_ssize_t n) {
 
 static void query_pass(const float *F, const float *A, Py_ssize_t total, Py_ssize_t D,
                        Py_ssize_t R, const float *v, float c2, const float *vu, float c2u,
-                       float aq, double *res) {
+                       float aq, double *res, Py_ssize_t *best) {
     const Py_ssize_t stride = R ? D + R + 4 : D + 2;
     Py_ssize_t i = 0;
+    /* with best: the index of the least row (the first of equals), tracked per lane */
+    float least = INFINITY;
+    Py_ssize_t at = -1;
 #if defined(__AVX2__) && defined(__FMA__)
     if (D % 8 == 0 && R % 8 == 0) {
+        __m256 lmin = _mm256_set1_ps(INFINITY);
+        __m256i lidx = _mm256_set1_epi32(-1), cur = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        const __m256i eight = _mm256_set1_epi32(8);
         const __m256 vc2 = _mm256_set1_ps(c2), vc2u = _mm256_set1_ps(c2u);
         const __m256 zero = _mm256_setzero_ps();
         const __m256d vaq = _mm256_set1_pd((double)aq);
@@ -310,6 +316,23 @@ static void query_pass(const float *F, const float *A, Py_ssize_t total, Py_ssiz
             }
             _mm256_storeu_pd(res + i, _mm256_add_pd(_mm256_cvtps_pd(_mm256_castps256_ps128(d2)), vaq));
             _mm256_storeu_pd(res + i + 4, _mm256_add_pd(_mm256_cvtps_pd(_mm256_extractf128_ps(d2, 1)), vaq));
+            if (best) {
+                const __m256 lt = _mm256_cmp_ps(d2, lmin, _CMP_LT_OQ);
+                lmin = _mm256_blendv_ps(lmin, d2, lt);
+                lidx = _mm256_blendv_epi8(lidx, cur, _mm256_castps_si256(lt));
+                cur = _mm256_add_epi32(cur, eight);
+            }
+        }
+        if (best && i) {
+            float lv[8];
+            int32_t li[8];
+            _mm256_storeu_ps(lv, lmin);
+            _mm256_storeu_si256((__m256i *)li, lidx);
+            for (int l = 0; l < 8; ++l)
+                if (li[l] >= 0 && (lv[l] < least || (lv[l] == least && li[l] < at))) {
+                    least = lv[l];
+                    at = li[l];
+                }
         }
     }
 #endif
@@ -322,28 +345,33 @@ static void query_pass(const float *F, const float *A, Py_ssize_t total, Py_ssiz
             sv += u2 > 0.0f ? u2 : 0.0f;
         }
         res[i] = (double)sv + (double)aq;
+        if (sv < least) { least = sv; at = i; }
     }
+    if (best) *best = at < 0 && total > 0 ? 0 : at;
 }
 
 /* embed_query(dims, first-layer weights, other weights, biases, trig (int32 indices),
                 skip float32 (M, D + R), s (the a term's scale), D (the metric's
                 coordinates), query float64 (M,), new float64 (n - 1, M), F float32
                 (cap, stride), A float32 (cap,), start, origin float32 (D + R,),
-                out float64 (start + n - 1,), omega float32 (W, P), inv int32 (P,), w0)
+                out float64 (start + n - 1,), omega float32 (W, P), inv int32 (P,), w0,
+                nearest)
    A planner's whole query through the embedding in one call: phi = (E, a) of the n rows
    (the query state, then the nodes added since the last query), those nodes appended to
    the cache at rows start.. (F in query_pass's layout, A: a; origin is set from the first
    of them when start is 0), then SV' from the query to every cached row (query_pass), the
    arithmetic of EmbeddingCache.query. E = head(h)[:D + R] + q skip,
    a = s softplus(head(h)[D + R]); R is the width of E less D. With W waves, E's pairs at
-   w0 + 2j, w0 + 2j + 1 are turned by the angle omega_j . q[inv] (EmbedModel._turn). */
+   w0 + 2j, w0 + 2j + 1 are turned by the angle omega_j . q[inv] (EmbedModel._turn).
+   Returns None, or with nearest the index of the least SV' in out (the first of equals). */
 static PyObject *py_embed_query(PyObject *self, PyObject *args) {
     Py_buffer dims, w1, wh, b, trig, skip, query_b, new_b, F_b, A_b, origin_b, out_b, om_b, inv_b;
     double s;
-    Py_ssize_t start, Dm, w0;
-    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*dny*y*w*w*nw*w*y*y*n", &dims, &w1, &wh, &b, &trig,
+    Py_ssize_t start, Dm, w0, best = -1;
+    int nearest;
+    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*dny*y*w*w*nw*w*y*y*np", &dims, &w1, &wh, &b, &trig,
                           &skip, &s, &Dm, &query_b, &new_b, &F_b, &A_b, &start, &origin_b, &out_b,
-                          &om_b, &inv_b, &w0))
+                          &om_b, &inv_b, &w0, &nearest))
         return NULL;
     PyObject *result = NULL;
     const int32_t *d = dims.buf;
@@ -439,12 +467,12 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
             if (j < Dm) c2 += e[j] * e[j]; else c2u += e[j] * e[j];
             e[j] *= -2.0f;
         }
-        query_pass(F, A, total, Dm, R, e, c2, e + Dm, c2u, aq, res);
+        query_pass(F, A, total, Dm, R, e, c2, e + Dm, c2u, aq, res, nearest ? &best : NULL);
     }
     Py_END_ALLOW_THREADS
     free(buf);
     if (!o) { PyErr_NoMemory(); goto done; }
-    result = Py_NewRef(Py_None);
+    result = nearest ? PyLong_FromSsize_t(best) : Py_NewRef(Py_None);
 done:
     PyBuffer_Release(&dims); PyBuffer_Release(&w1); PyBuffer_Release(&wh); PyBuffer_Release(&b);
     PyBuffer_Release(&trig); PyBuffer_Release(&skip); PyBuffer_Release(&query_b);

@@ -396,7 +396,7 @@ class EmbedModel:
         pairs[:, 0::2] = x * c - y * s
         pairs[:, 1::2] = x * s + y * c
 
-    def _query_cache(self, q, new, F, A, start: int, origin, out) -> None:
+    def _query_cache(self, q, new, F, A, start: int, origin, out, nearest: bool = False):
         """φ of the query state ``q`` (M,) and of ``new`` nodes (m, M), float64, one query: in C.
 
         The nodes are appended to a cache at rows ``start..``: ``F`` (cap, stride) float32
@@ -405,12 +405,13 @@ class EmbedModel:
         a terms, ``origin`` (d + r,) is set from the first node when ``start`` is 0; ``out``
         (start + m,) float64
         receives SV′ from the query to every cached row (see ``_mlp.c``'s ``embed_query``
-        and :class:`~sv_planning.planning.embedding.EmbeddingCache`).
+        and :class:`~sv_planning.planning.embedding.EmbeddingCache`). Returns None, or with
+        ``nearest`` the index of the least of them (the first of equals).
         """
-        _mlp.embed_query(
+        return _mlp.embed_query(
             self._dims, self._first_w, self._half_w, self._flat_b, self._trig32, self._skip,
             self._scale, self.dim, q, new, F, A, start, origin, out,
-            self._omega, self._inv32, self._wave0,
+            self._omega, self._inv32, self._wave0, nearest,
         )  # fmt: skip
 
     def embed(self, Q) -> tuple[np.ndarray, np.ndarray]:

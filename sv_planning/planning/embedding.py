@@ -73,6 +73,7 @@ class EmbeddingCache:
         self.origin: np.ndarray | None = None
         self.n = 0
         self.generation: int | None = None
+        self._scratch = np.empty(0)  # append_and_nearest's distances
 
     def __len__(self) -> int:
         return self.n
@@ -143,6 +144,21 @@ class EmbeddingCache:
         model._query_cache(q, new, self._F, self._a, self.n, self.origin, out)
         self.n += m
         return out
+
+    def append_and_nearest(self, model, q: np.ndarray, new: np.ndarray) -> int:
+        """:meth:`append_and_query`, returning the index of the least SV′ (the first of
+        equals) instead of every one: no array is handed back, the pass writes to scratch."""
+        m = len(new)
+        if self.n + m > len(self._F):
+            self._reserve(self.n + m)
+        if self.origin is None:
+            self.origin = np.zeros(self.dim + self.quad, dtype=np.float32)
+        if len(self._scratch) < self.n + m:
+            self._scratch = np.empty(len(self._F))
+        out = self._scratch[: self.n + m]
+        best = model._query_cache(q, new, self._F, self._a, self.n, self.origin, out, True)
+        self.n += m
+        return best
 
     def query(self, e: np.ndarray, a: float, index=None) -> np.ndarray:
         """SV′ from a state with embedding ``(e, a)`` to the cached rows (all, or ``index``)."""
@@ -241,6 +257,26 @@ class EmbeddingDistance(Metric):
         self.seconds += time.perf_counter() - start
         self.calls += 1
         return out
+
+    def nearest_node(self, q, nodes) -> int:
+        """The index of the node nearest to ``q`` under SV′, φ cached as in
+        :meth:`node_distances`: with at most ``C_ROWS`` new nodes, one C call that also takes
+        the ``argmin``, so a tree planner's step builds no array of distances."""
+        import time
+
+        a = self._config(q, "q")
+        if nodes.n == 0:
+            raise MetricError("nearest_node needs at least one node")
+        cache = self.cache(nodes)
+        new = nodes.states[cache.n : nodes.n]
+        if len(new) >= C_ROWS or not a.flags.c_contiguous:
+            return int(np.argmin(self.node_distances(a, nodes)))
+        start = time.perf_counter()
+        self.phi_rows += 1 + len(new)
+        best = cache.append_and_nearest(self.model, a, new)
+        self.seconds += time.perf_counter() - start
+        self.calls += 1
+        return best
 
     def _distances(self, q, Q):
         E, A = self._phi(np.concatenate([q[None], Q]))

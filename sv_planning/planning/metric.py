@@ -84,6 +84,21 @@ class Metric(abc.ABC):
         states = nodes.states if index is None else nodes.states[index]
         return self.distances(q, states)
 
+    def nearest_node(self, q, nodes) -> int:
+        """The index of the node nearest to ``q``: a tree planner's query, its ``argmin``.
+
+        ``int(np.argmin(node_distances(q, nodes)))`` (the first of equal distances); a
+        metric that can answer without the array of every distance overrides it
+        (:class:`~sv_planning.planning.EmbeddingDistance`: one C call).
+
+        Raises:
+            MetricError: ``nodes`` is empty, or as :meth:`node_distances`.
+        """
+        d = self.node_distances(q, nodes)
+        if len(d) == 0:
+            raise MetricError("nearest_node needs at least one node")
+        return int(np.argmin(d))
+
     def pairwise(self, A, B) -> np.ndarray:
         """Distances between matching rows of ``A`` and ``B`` (n, dof), shape (n,)."""
         a, b = self._batch(A, "A"), self._batch(B, "B")

@@ -91,7 +91,7 @@ class RRT(MetricPlanner):
         """
         states, target = self.tree.states, self._goal_qs[goal]
         if self.options.retry_goal:
-            return int(np.argmin(self.metric.node_distances(target, self.tree)))
+            return self.metric.nearest_node(target, self.tree)
         tried = self._tried.setdefault(goal, [])
         untried = np.ones(len(states), bool)
         untried[tried] = False
@@ -136,7 +136,7 @@ class RRT(MetricPlanner):
                 target = self._goal_qs[goal]
             if near is None:
                 target = self.sample()
-                near = int(np.argmin(self.metric.node_distances(target, tree)))
+                near = self.metric.nearest_node(target, tree)
             q_new, _ = self.steer(tree[near], target, step)
             if not self.check_motion(tree[near], q_new):
                 continue

@@ -134,11 +134,11 @@ class RRTConnect(MetricPlanner):
         while not ptc():
             self._counters["iterations"] += 1
             target = self.sample()
-            near = int(np.argmin(self.metric.node_distances(target, grow)))
+            near = self.metric.nearest_node(target, grow)
             i, _ = self._extend(grow, near, target, step)
             if i is not None:
                 q_new = grow[i]
-                j = int(np.argmin(self.metric.node_distances(q_new, other)))
+                j = self.metric.nearest_node(q_new, other)
                 reached = False
                 while j is not None and not reached:
                     j, reached = self._extend(other, j, q_new, step)

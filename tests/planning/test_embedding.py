@@ -59,7 +59,7 @@ def test_one_call_query_is_the_numpy_pass_for_every_layout(dim, quad, fourier, m
     from sv_planning.planning import embedding
 
     model = toy_embedding(dof=3, dim=dim, quad=quad, fourier=fourier, seed=2)
-    fast, slow = EmbeddingDistance(model), EmbeddingDistance(model)
+    fast, slow, near = EmbeddingDistance(model), EmbeddingDistance(model), EmbeddingDistance(model)
     rng = np.random.default_rng(3)
     tree = Tree(3, capacity=4)
     for step in range(20):
@@ -67,12 +67,21 @@ def test_one_call_query_is_the_numpy_pass_for_every_layout(dim, quad, fourier, m
             tree.add(rng.uniform(-1, 1, 3))
         q = rng.uniform(-1, 1, 3)
         got = fast.node_distances(q, tree)
+        # the tree planners' step: the same C call, its argmin taken there
+        assert near.nearest_node(q, tree) == int(np.argmin(got)), step
         monkeypatch.setattr(embedding, "C_ROWS", 0)
         want = slow.node_distances(q, tree)
         monkeypatch.setattr(embedding, "C_ROWS", 16)
         assert got == pytest.approx(want, rel=1e-4, abs=1e-7), step
         assert got == pytest.approx(model.predict(q, tree.states), rel=1e-4, abs=1e-7)
     assert len(tree) >= 37
+    assert len(near.cache(tree)) == len(tree) and near.phi_rows == fast.phi_rows
+    monkeypatch.setattr(embedding, "C_ROWS", 0)  # past the C call: the argmin of the numpy path
+    tree.add(rng.uniform(-1, 1, 3))
+    q = rng.uniform(-1, 1, 3)
+    assert near.nearest_node(q, tree) == int(np.argmin(slow.node_distances(q, tree)))
+    with pytest.raises(MetricError, match="at least one node"):
+        near.nearest_node(q, Tree(3))
 
 
 def test_cache_grows_with_the_nodes_and_resets_on_clear():

@@ -129,6 +129,10 @@ def test_node_distances_measure_the_planners_nodes():
     np.testing.assert_array_equal(m.node_distances([0, 0], nodes), [0.0, 1.0, 3.0])
     np.testing.assert_array_equal(m.node_distances([0, 0], nodes, np.array([2, 0])), [3.0, 0.0])
     assert m.calls == 2
+    # a tree planner's query: the first nearest node
+    assert m.nearest_node([0.9, 2.0], nodes) == 2 and m.nearest_node([0.5, 0.0], nodes) == 0
+    with pytest.raises(MetricError, match="at least one node"):
+        m.nearest_node([0, 0], NodeArray(2))
 
 
 def test_check_dof_names_what_it_checks():
