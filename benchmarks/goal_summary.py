@@ -34,8 +34,10 @@ ROBOTS = ("lshape", "iiwa14", "panda")
 #: (planner label, planner, metric, validator, {robot: set names}); a robot left out has
 #: no cell. Set names: "y…" ran OMPL's validator, "x…" the workspace validator at 0.07 m;
 #: "…k-tree" and "…k-prm" ran with the default collision check (broad phase, then Coal;
-#: docs/collision.md), SV′ from `fast1`, and "…-e" adds the embedding on their problems and
-#: samples; "xk-narrow-e" is the narrow passage's, the embedding beside Euclidean distance.
+#: docs/collision.md), SV′ from `fast1`; "…-ee" ran the embedding and Euclidean distance
+#: again on the same problems and samples, so that the embedding's time ratios pair runs of
+#: one set (sets run at different times pair runs on a machine whose speed may differ);
+#: "xk-narrow-e" is the narrow passage's, the embedding beside Euclidean distance.
 ALL = ("lshape", "iiwa14", "panda")
 ROWS = [
     ("Lazy PRM, heaviest edge first", "LazyPRMheaviest", "prefilter", "OMPL's",
@@ -57,15 +59,15 @@ ROWS = [
     ("PRMcomponents", "PRMcomponents", "sv", "OMPL's", dict.fromkeys(ALL, ["yk-prm"])),
     ("PRMcomponents", "PRMcomponents", "sv", "workspace", dict.fromkeys(ALL, ["xk-prm"])),
     ("Lazy PRM, heaviest edge first", "LazyPRMheaviest", "embedding", "OMPL's",
-     dict.fromkeys(ALL, ["yk-prm", "yk-prm-e"])),
+     dict.fromkeys(ALL, ["yk-prm-ee"])),
     ("Lazy PRM, heaviest edge first", "LazyPRMheaviest", "embedding", "workspace",
-     dict.fromkeys(ALL, ["xk-prm", "xk-prm-e"])),
-    ("RRT", "RRT", "embedding", "OMPL's", dict.fromkeys(ALL, ["yk-tree", "yk-tree-e"])),
-    ("RRT", "RRT", "embedding", "workspace", dict.fromkeys(ALL, ["xk-tree", "xk-tree-e"])),
+     dict.fromkeys(ALL, ["xk-prm-ee"])),
+    ("RRT", "RRT", "embedding", "OMPL's", dict.fromkeys(ALL, ["yk-tree-ee"])),
+    ("RRT", "RRT", "embedding", "workspace", dict.fromkeys(ALL, ["xk-tree-ee"])),
     ("RRT-Connect backing off", "RRTConnectBackoff", "embedding", "OMPL's",
-     dict.fromkeys(ALL, ["yk-tree", "yk-tree-e"])),
+     dict.fromkeys(ALL, ["yk-tree-ee"])),
     ("RRT-Connect backing off", "RRTConnectBackoff", "embedding", "workspace",
-     dict.fromkeys(ALL, ["xk-tree", "xk-tree-e"])),
+     dict.fromkeys(ALL, ["xk-tree-ee"])),
     ("Lazy PRM, heaviest edge first, narrow passage", "LazyPRMheaviest", "embedding",
      "workspace", {"lshape": ["xk-narrow-e"]}),
     ("RRT, narrow passage", "RRT", "embedding", "workspace", {"lshape": ["xk-narrow-e"]}),

@@ -37,7 +37,7 @@ each of K learned frequencies ω_k an amplitude pair, which is turned by the ang
 the amplitudes, so on both orientations, and on ω_k · Δp alone: SV′ stays exactly shift
 invariant and its response to Δp follows the orientation, at the scale 1/|ω_k| (the waves
 are the Fourier coefficients of an orientation-dependent profile, as the body's occupancy
-has; docs/learning.md, "Waves").
+has; docs/learning.md, "Waves for a free body's position").
 
 Training fits log SV′ to log SV by squared error (relative error, as the pairwise network's
 log target), optionally with the pairwise recipe's ranking term on groups of motions that
