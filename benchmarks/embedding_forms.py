@@ -111,7 +111,7 @@ VARIANTS = (
 #: the variants of the shipped form (the rest have no squared-distance term)
 QUADRATIC = ("base", "quad8-e32", "quad16-e16", "quad8-pow", "quad8-rank", "conformal",
              "waves0", "waves32", "waves-low", "quad8-multiscale", "waves-sum",
-             "quad8-h512")
+             "quad8-h512")  # fmt: skip
 #: the multiscale variant's range of step scales, as shares of each coordinate's range
 MULTISCALE = (0.02, 0.5)
 #: the recipe's own draw of distilled motions

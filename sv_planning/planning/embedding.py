@@ -146,8 +146,10 @@ class EmbeddingCache:
         return out
 
     def append_and_nearest(self, model, q: np.ndarray, new: np.ndarray) -> int:
-        """:meth:`append_and_query`, returning the index of the least SV′ (the first of
-        equals) instead of every one: no array is handed back, the pass writes to scratch."""
+        """:meth:`append_and_query`, returning the index of the least SV′ instead.
+
+        The first of equal ones; no array is handed back (the pass writes to scratch).
+        """
         m = len(new)
         if self.n + m > len(self._F):
             self._reserve(self.n + m)
@@ -259,9 +261,11 @@ class EmbeddingDistance(Metric):
         return out
 
     def nearest_node(self, q, nodes) -> int:
-        """The index of the node nearest to ``q`` under SV′, φ cached as in
-        :meth:`node_distances`: with at most ``C_ROWS`` new nodes, one C call that also takes
-        the ``argmin``, so a tree planner's step builds no array of distances."""
+        """The index of the node nearest to ``q`` under SV′, φ cached as in :meth:`node_distances`.
+
+        With at most ``C_ROWS`` new nodes it is one C call that also takes the ``argmin``, so
+        a tree planner's step builds no array of distances.
+        """
         import time
 
         a = self._config(q, "q")
