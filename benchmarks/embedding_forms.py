@@ -27,6 +27,9 @@ waves, amplitude pairs from the MLP turned by the angles ω_k · p. Its variants
 - ``waves-low``: the waves' initial frequencies from 0.1 rad/m (instead of 1) to 30 rad/m.
 - ``quad8-multiscale``: the short motions' step scales as ``multiscale``'s (below).
 - ``quad8-h512``: 512-512-512 hidden layers.
+- ``quad8-nearest``: half the uniform motions replaced by the nearest ones of uniform
+  candidates: from each start 20 uniform ends, the 2 the teacher gives the least SV′ kept
+  (the motions a uniform group's ten nearest of 200 are).
 - ``waves-sum``: each wave's own distance summed, ‖Δe‖ + Σ_k ‖Δw_k‖ (a sum of norms, as a
   convex body's projected area sums its faces' terms), instead of one norm over e and the
   waves.
@@ -94,6 +97,7 @@ VARIANTS = (
     "quad8-multiscale",
     "waves-sum",
     "quad8-h512",
+    "quad8-nearest",
     "metric",
     "pow",
     "rational",
@@ -111,7 +115,7 @@ VARIANTS = (
 #: the variants of the shipped form (the rest have no squared-distance term)
 QUADRATIC = ("base", "quad8-e32", "quad16-e16", "quad8-pow", "quad8-rank", "conformal",
              "waves0", "waves32", "waves-low", "quad8-multiscale", "waves-sum",
-             "quad8-h512")  # fmt: skip
+             "quad8-h512", "quad8-nearest")  # fmt: skip
 #: the multiscale variant's range of step scales, as shares of each coordinate's range
 MULTISCALE = (0.02, 0.5)
 #: the recipe's own draw of distilled motions
@@ -226,6 +230,28 @@ def _multiscale_distil(teacher, n, rng, local_fraction=0.3, local_scale=0.1, gro
     return q1, q2, np.maximum(teacher.predict(q1, q2), 1e-9)
 
 
+#: quad8-nearest: uniform candidates per start, and how many of the nearest are kept
+NEAREST = (20, 2)
+
+
+def _nearest_distil(teacher, n, rng, local_fraction=0.3, local_scale=0.1, group_size=1):
+    """:func:`~sv_planning.learn.embed.distil` with half its uniform motions the nearest
+    of :data:`NEAREST` uniform candidates from their start."""
+    if group_size != 1:
+        return RECIPE_DISTIL(teacher, n, rng, local_fraction, local_scale, group_size)
+    per, keep = NEAREST
+    starts = (n - int(round(local_fraction * n))) // 2 // keep
+    q1, q2, sv = RECIPE_DISTIL(teacher, n - starts * keep, rng, local_fraction, local_scale)
+    lower, upper = teacher.lower, teacher.upper
+    a = np.repeat(rng.uniform(lower, upper, size=(starts, len(lower))), per, axis=0)
+    b = rng.uniform(lower, upper, size=a.shape)
+    v = np.maximum(teacher.predict(a, b), 1e-9).reshape(starts, per)
+    best = np.argsort(v, axis=1)[:, :keep] + np.arange(starts)[:, None] * per
+    best = best.ravel()
+    return (np.concatenate([q1, a[best]]), np.concatenate([q2, b[best]]),
+            np.concatenate([sv, v.ravel()[best]]))  # fmt: skip
+
+
 def config_for(variant: str, epochs: int) -> embed.EmbedConfig:
     """The shipped recipe with the variant's form, size or epochs."""
     if variant in QUADRATIC:
@@ -280,6 +306,8 @@ def train_variant(
     embed.EmbedNet = variant_net(variant, robot)  # train_embed builds the module's EmbedNet
     if variant.endswith("multiscale"):
         embed.distil = _multiscale_distil
+    if variant == "quad8-nearest":
+        embed.distil = _nearest_distil
     if variant == "waves-low":
         embed.FREQUENCIES = (0.1, original_frequencies[1])
     try:

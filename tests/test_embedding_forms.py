@@ -28,8 +28,8 @@ def _net(variant, robot):
 
 
 def test_quick_run_trains_every_variant_and_restores_the_recipe(monkeypatch, capsys):
-    variants = ["base", "quad8-pow", "metric", "pow", "rational", "mixture", "l1", "dim64",
-                "uniform80", "multiscale", "rank"]  # fmt: skip
+    variants = ["base", "waves0", "waves-low", "quad8-nearest", "quad8-pow", "metric", "pow",
+                "rational", "mixture", "l1", "dim64", "uniform80", "multiscale", "rank"]  # fmt: skip
     argv = ["embedding_forms.py", "--robot", "lshape", "--quick", "--variants",
             ",".join(variants), "--json"]  # fmt: skip
     monkeypatch.setattr(sys, "argv", argv)
@@ -37,6 +37,7 @@ def test_quick_run_trains_every_variant_and_restores_the_recipe(monkeypatch, cap
     out = capsys.readouterr().out.strip().splitlines()
     report = json.loads(out[-1])
     assert embed.EmbedNet is forms.embed.EmbedNet and embed.EmbedNet.__name__ == "EmbedNet"
+    assert embed.distil is forms.RECIPE_DISTIL and embed.FREQUENCIES == (1.0, 30.0)
     assert list(report["variants"]) == variants and report["rows"] == 5000
     for r in [report["fast"], *report["variants"].values()]:
         assert np.isfinite(r["uniform"]) and r["uniform"] > 0 and r["short"] > 0
@@ -45,7 +46,8 @@ def test_quick_run_trains_every_variant_and_restores_the_recipe(monkeypatch, cap
     assert v["pow"]["p"] > 0 and v["rational"]["c"] > 0 and len(v["mixture"]["w"]) == 7
     assert v["quad8-pow"]["p"] > 0
     assert v["dim64"]["phi_macs"] - v["metric"]["phi_macs"] == 256 * 32
-    assert v["base"]["phi_macs"] == v["metric"]["phi_macs"]  # e and u: 32 outputs as e alone
+    assert v["waves0"]["phi_macs"] == v["metric"]["phi_macs"]  # e and u: 32 outputs as e alone
+    assert v["base"]["phi_macs"] - v["waves0"]["phi_macs"] == 256 * 32  # the L-shape's waves
     assert sum(line.startswith("| ") for line in out) == 2 + len(variants)  # header, fast
 
 
