@@ -330,7 +330,7 @@ def train_variant(
     hidden = config.hidden
     macs = net.body[0].in_features * hidden[0]
     macs += sum(a * b for a, b in zip(hidden, hidden[1:]))
-    macs += hidden[-1] * (net.head.out_features)
+    macs += hidden[-1] * net.head.out_features
     return {"seconds": round(result.seconds, 1), "phi_macs": macs, **net.learned(),
             **evaluate(predict, data)}  # fmt: skip
 

@@ -22,6 +22,7 @@ arithmetic, so both give the same numbers.
 
 from __future__ import annotations
 
+import time
 import weakref
 
 import numpy as np
@@ -128,39 +129,29 @@ class EmbeddingCache:
         """The per-state terms of the cached rows (n,), float32 (a view)."""
         return self._a[: self.n]
 
-    def append_and_query(self, model, q: np.ndarray, new: np.ndarray) -> np.ndarray:
+    def append_and_query(self, model, q: np.ndarray, new: np.ndarray, nearest: bool = False):
         """φ of the query state ``q`` (M,) and of ``new`` nodes (m, M), those appended, one query.
 
         The same arithmetic as :meth:`append` and :meth:`query`, in one C call of ``model``
         (an EmbedModel): what keeps a planner's query near a Euclidean one's cost. ``q`` and
         ``new`` are float64 and C-contiguous (``new`` may be a view of a NodeArray's rows).
+        Returns SV′ to every cached row, or with ``nearest`` the index of the least (the
+        first of equals; the pass then writes to scratch and no array is handed back).
         """
         m = len(new)
         if self.n + m > len(self._F):
             self._reserve(self.n + m)
         if self.origin is None:  # set from the first node
             self.origin = np.zeros(self.dim + self.quad, dtype=np.float32)
-        out = np.empty(self.n + m)
-        model._query_cache(q, new, self._F, self._a, self.n, self.origin, out)
+        if nearest:
+            if len(self._scratch) < self.n + m:
+                self._scratch = np.empty(len(self._F))
+            out = self._scratch[: self.n + m]
+        else:
+            out = np.empty(self.n + m)
+        best = model._query_cache(q, new, self._F, self._a, self.n, self.origin, out, nearest)
         self.n += m
-        return out
-
-    def append_and_nearest(self, model, q: np.ndarray, new: np.ndarray) -> int:
-        """:meth:`append_and_query`, returning the index of the least SV′ instead.
-
-        The first of equal ones; no array is handed back (the pass writes to scratch).
-        """
-        m = len(new)
-        if self.n + m > len(self._F):
-            self._reserve(self.n + m)
-        if self.origin is None:
-            self.origin = np.zeros(self.dim + self.quad, dtype=np.float32)
-        if len(self._scratch) < self.n + m:
-            self._scratch = np.empty(len(self._F))
-        out = self._scratch[: self.n + m]
-        best = model._query_cache(q, new, self._F, self._a, self.n, self.origin, out, True)
-        self.n += m
-        return best
+        return best if nearest else out
 
     def query(self, e: np.ndarray, a: float, index=None) -> np.ndarray:
         """SV′ from a state with embedding ``(e, a)`` to the cached rows (all, or ``index``)."""
@@ -236,20 +227,16 @@ class EmbeddingDistance(Metric):
 
         One φ evaluation covers the query state and every node added since the last call.
         """
-        import time
-
         a = self._config(q, "q")
         if nodes.n == 0:
             return np.empty(0)
+        if index is None:
+            out = self._one_call(a, nodes, nearest=False)
+            if out is not None:
+                return out
         start = time.perf_counter()
         cache = self.cache(nodes)
         new = nodes.states[cache.n : nodes.n]
-        if index is None and len(new) < C_ROWS and a.flags.c_contiguous:
-            self.phi_rows += 1 + len(new)
-            out = cache.append_and_query(self.model, a, new)
-            self.seconds += time.perf_counter() - start
-            self.calls += 1
-            return out
         rows = np.concatenate([a[None], new]) if len(new) else a[None]
         E, A = self._phi(rows)
         cache.append(E[1:], A[1:])
@@ -266,21 +253,28 @@ class EmbeddingDistance(Metric):
         With at most ``C_ROWS`` new nodes it is one C call that also takes the ``argmin``, so
         a tree planner's step builds no array of distances.
         """
-        import time
-
         a = self._config(q, "q")
         if nodes.n == 0:
             raise MetricError("nearest_node needs at least one node")
+        best = self._one_call(a, nodes, nearest=True)
+        return super().nearest_node(a, nodes) if best is None else best
+
+    def _one_call(self, a: np.ndarray, nodes, nearest: bool):
+        """The query of ``a`` against every node in one C call, the new nodes' φ appended.
+
+        None where that path does not apply: ``C_ROWS`` or more new nodes, or a query that
+        is not C-contiguous.
+        """
+        start = time.perf_counter()
         cache = self.cache(nodes)
         new = nodes.states[cache.n : nodes.n]
         if len(new) >= C_ROWS or not a.flags.c_contiguous:
-            return int(np.argmin(self.node_distances(a, nodes)))
-        start = time.perf_counter()
+            return None
         self.phi_rows += 1 + len(new)
-        best = cache.append_and_nearest(self.model, a, new)
+        out = cache.append_and_query(self.model, a, new, nearest)
         self.seconds += time.perf_counter() - start
         self.calls += 1
-        return best
+        return out
 
     def _distances(self, q, Q):
         E, A = self._phi(np.concatenate([q[None], Q]))

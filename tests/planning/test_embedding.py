@@ -178,9 +178,9 @@ def test_the_one_call_query_agrees_with_the_numpy_path(robot_name, monkeypatch):
     calls = []
     real = embedding.EmbeddingCache.append_and_query
 
-    def counted(self, model, q, new):
+    def counted(self, model, q, new, nearest=False):
         calls.append(1 + len(new))
-        return real(self, model, q, new)
+        return real(self, model, q, new, nearest)
 
     monkeypatch.setattr(embedding.EmbeddingCache, "append_and_query", counted)
     for step in range(40):
