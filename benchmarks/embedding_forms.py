@@ -30,6 +30,10 @@ waves, amplitude pairs from the MLP turned by the angles ω_k · p. Its variants
 - ``quad8-nearest``: half the uniform motions replaced by the nearest ones of uniform
   candidates: from each start 20 uniform ends, the 2 the teacher gives the least SV′ kept
   (the motions a uniform group's ten nearest of 200 are).
+- ``free-position``: a free body's position feeds the MLP like every other coordinate (no
+  exact shift invariance, so no waves): φ may then answer a translation according to the
+  orientation at any length, and learns the invariance from the data alone.
+- ``uniform70``: 70 % of the distilled motions uniform instead of half (the rest short).
 - ``waves-sum``: each wave's own distance summed, ‖Δe‖ + Σ_k ‖Δw_k‖ (a sum of norms, as a
   convex body's projected area sums its faces' terms), instead of one norm over e and the
   waves.
@@ -98,6 +102,8 @@ VARIANTS = (
     "waves-sum",
     "quad8-h512",
     "quad8-nearest",
+    "free-position",
+    "uniform70",
     "metric",
     "pow",
     "rational",
@@ -115,7 +121,7 @@ VARIANTS = (
 #: the variants of the shipped form (the rest have no squared-distance term)
 QUADRATIC = ("base", "quad8-e32", "quad16-e16", "quad8-pow", "quad8-rank", "conformal",
              "waves0", "waves32", "waves-low", "quad8-multiscale", "waves-sum",
-             "quad8-h512", "quad8-nearest")  # fmt: skip
+             "quad8-h512", "quad8-nearest", "free-position", "uniform70")  # fmt: skip
 #: the multiscale variant's range of step scales, as shares of each coordinate's range
 MULTISCALE = (0.02, 0.5)
 #: the recipe's own draw of distilled motions
@@ -303,6 +309,9 @@ def train_variant(
     robot = load_robot(robot_name)
     original, original_distil = embed.EmbedNet, embed.distil
     original_frequencies = embed.FREQUENCIES
+    original_train = embed.train_embed
+    if variant == "free-position":  # the position as an input like the rest: no invariance
+        embed.train_embed = lambda *a, **kw: original_train(*a, **{**kw, "invariant": ()})
     embed.EmbedNet = variant_net(variant, robot)  # train_embed builds the module's EmbedNet
     if variant.endswith("multiscale"):
         embed.distil = _multiscale_distil
@@ -314,12 +323,14 @@ def train_variant(
         config = config_for(variant, epochs)
         result, _ = embed.fit_dataset(
             None, config, distil_rows=rows, robot=robot_name, progress=False,
-            distil_local_fraction={"uniform80": 0.2, "short80": 0.8}.get(variant, 0.5),
+            distil_local_fraction={"uniform80": 0.2, "short80": 0.8, "uniform70": 0.3}.get(
+                variant, 0.5),
             distil_groups=groups if variant in ("rank", "quad8-rank") else 0,
         )  # fmt: skip
     finally:
         embed.EmbedNet, embed.distil = original, original_distil
         embed.FREQUENCIES = original_frequencies
+        embed.train_embed = original_train
     net = result.net.eval()
 
     def predict(q1, q2):
@@ -376,7 +387,9 @@ def main() -> None:
 def _print(report: dict) -> None:
     names = list(report["held_out"])
     label = {"uniform": "MRE uniform", "short": "MRE short",
-             "recall-uniform": "recall@10 uniform", "recall-short": "recall@10 short"}  # fmt: skip
+             "recall-uniform": "recall@10 uniform", "recall-short": "recall@10 short",
+             "recall-uniform-large": "recall@10 uniform (large)",
+             "recall-short-large": "recall@10 short (large)"}  # fmt: skip
     fmt = lambda n, v: f"{100 * v:.2f} %" if not n.startswith("recall") else f"{v:.3f}"  # noqa: E731
     print(f"\n{report['robot']}: {report['rows']} distilled motions, {report['epochs']} epochs")
     bias = [f"{n} bias {end}" for n in names if f"{n} bias low" in report["fast"]

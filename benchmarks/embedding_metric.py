@@ -4,10 +4,15 @@
         [--sizes 1000,10000,100000] [--widths 10,15,20,30,40] [--quick] [--json]
 
 Per robot, on the held-out sets under ``--data``/ROBOT/ (test-uniform, test-short,
-recall-uniform, recall-short, as scripts/make_datasets.sh labels them; whichever rows are
-there): mean relative error, R², Spearman ρ and neighbour recall@10 (50 queries × 200
-candidates, uniform and nearby) of ``models/ROBOT/embed`` beside the pairwise ``fast``
-network and Euclidean C-space distance, on the same rows and groups.
+recall-uniform, recall-short, recall-uniform-large, recall-short-large, as
+scripts/make_datasets.sh labels them; whichever rows are there): mean relative error, R²,
+Spearman ρ and neighbour recall@10 (queries × 200 candidates, uniform and nearby: 50 queries
+in recall-*, 500 in recall-*-large for the L-shape and 250 for the arms) of
+``models/ROBOT/embed`` beside the pairwise ``fast`` network and Euclidean C-space distance,
+on the same rows and groups. On the group sets also the paired difference of the
+embedding's recall and the fast network's (the mean of the per-query differences) with its
+95 % bootstrap interval over queries: at 50 queries the interval is about ±0.03 wide, so
+only the large sets can tell differences of a hundredth.
 
 Then the query cost, BLAS on one thread as inside a planner's solve: a tree of n uniform
 states (n in ``--sizes``), queried from a new random state each time through
@@ -40,7 +45,12 @@ import numpy as np
 
 from sv_planning.learn.checkpoint import load_pretrained
 from sv_planning.learn.dataset import DatasetSpec, build_dataset, load_dataset
-from sv_planning.learn.metrics import euclidean, neighbour_recall, regression_metrics
+from sv_planning.learn.metrics import (
+    euclidean,
+    neighbour_recall,
+    paired_recall,
+    regression_metrics,
+)
 from sv_planning.planning import EmbeddingDistance, EuclideanDistance, Tree
 from sv_planning.planning.planner import blas_threads
 
@@ -50,8 +60,12 @@ SETS = {
     "short": ("test-short", 5_000, 3, 1.0, 1),
     "recall-uniform": ("recall-uniform", 10_000, 4, 0.0, 200),
     "recall-short": ("recall-short", 10_000, 5, 1.0, 200),
+    "recall-uniform-large": ("recall-uniform-large", 100_000, 14, 0.0, 200),
+    "recall-short-large": ("recall-short-large", 100_000, 15, 1.0, 200),
 }
-QUICK = {"uniform": 200, "short": 200, "recall-uniform": 1000, "recall-short": 1000}
+QUICK = {"uniform": 200, "short": 200, "recall-uniform": 1000, "recall-short": 1000,
+         "recall-uniform-large": 1000, "recall-short-large": 1000}  # fmt: skip
+GROUP_SETS = ("recall-uniform", "recall-short", "recall-uniform-large", "recall-short-large")
 
 
 def _datasets(robot: str, root: Path, quick: bool) -> dict:
@@ -74,8 +88,8 @@ def accuracy(robot: str, data: dict) -> dict:
         eu = euclidean(ds.q1, ds.q2)
         group = int(ds.manifest["spec"].get("group_size", 1))
         row = {"rows": len(ds)}
-        for key, model in models.items():
-            pred = model.predict(ds.q1, ds.q2)
+        preds = {key: model.predict(ds.q1, ds.q2) for key, model in models.items()}
+        for key, pred in preds.items():
             if group > 1:
                 row[key] = {"recall@10": neighbour_recall(ds.sv, pred, group)}
             else:
@@ -83,6 +97,7 @@ def accuracy(robot: str, data: dict) -> dict:
                 row[key] = {k: m[k] for k in ("mre", "r2", "spearman")}
         if group > 1:
             row["euclidean"] = {"recall@10": neighbour_recall(ds.sv, eu, group)}
+            row["embed - fast"] = paired_recall(ds.sv, preds["embed"], preds["fast"], group)
         else:
             row["euclidean"] = {"spearman": regression_metrics(ds.sv, eu)["spearman"]}
         out[name] = row
@@ -94,7 +109,7 @@ def prefilter_recall(robot: str, data: dict, widths) -> dict:
     fast = load_pretrained(robot, "fast")
     emb = EmbeddingDistance(load_pretrained(robot, "embed"))
     out = {}
-    for name in ("recall-uniform", "recall-short"):
+    for name in GROUP_SETS:
         if name not in data:
             continue
         ds = data[name]
@@ -222,6 +237,17 @@ def _print(report: dict, sizes, widths) -> None:
                 f"| {f(s.get('spearman'))} | {f(u.get('spearman'))} | {f(e.get('recall@10'))} "
                 f"| {f(s.get('recall@10'))} | {f(u.get('recall@10'))} |"
             )
+    print("\nrecall@10 of the embedding minus the fast network's, same groups (95 % interval)")
+    print("| robot | set | queries | embed − fast | 95 % interval | standard error |")
+    print("|---" * 6 + "|")
+    for robot, r in report.items():
+        for name, row in r["accuracy"].items():
+            if "embed - fast" in row:
+                d = row["embed - fast"]
+                print(
+                    f"| {robot} | {name} | {d['queries']} | {d['difference']:+.3f} "
+                    f"| [{d['low']:+.3f}, {d['high']:+.3f}] | {d['se']:.3f} |"
+                )
     print("\nquery µs over n cached states, BLAS on one thread (median)")
     print(
         "| robot | n | Euclidean | embedding | × Euclidean | add + query | planner query "

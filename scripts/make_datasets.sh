@@ -9,6 +9,8 @@
 #   test-short        5 000 held-out short motions
 #   recall-uniform   50 queries x 200 uniform candidates (neighbour recall@10)
 #   recall-short     50 queries x 200 nearby candidates
+#   recall-uniform-large   more uniform groups: 500 queries (L-shape), 250 (arms)
+#   recall-short-large     500 queries x 200 nearby candidates (L-shape)
 # and for the L-shape also train-1m, 1 000 000 motions (30 % short).
 # Rerunning the script resumes whatever an interrupted run left unfinished.
 set -euo pipefail
@@ -24,7 +26,12 @@ for r in "${robots[@]}"; do
         --out "data/$r/recall-uniform"
     "$sv" label --robot "$r" --pairs 10000 --group-size 200 --seed 5 --local-fraction 1.0 \
         --shard-size 1000 --out "data/$r/recall-short"
+    if [ "$r" = lshape ]; then large=100000; else large=50000; fi
+    "$sv" label --robot "$r" --pairs "$large" --group-size 200 --seed 14 --shard-size 5000 \
+        --out "data/$r/recall-uniform-large"
     if [ "$r" = lshape ]; then
+        "$sv" label --robot lshape --pairs 100000 --group-size 200 --seed 15 \
+            --local-fraction 1.0 --shard-size 5000 --out data/lshape/recall-short-large
         "$sv" label --robot lshape --pairs 1000000 --seed 11 --local-fraction 0.3 \
             --shard-size 5000 --out data/lshape/train-1m
     fi

@@ -23,6 +23,13 @@ def test_quick_run_reports_accuracy_cost_and_prefilter(monkeypatch, capsys):
     acc = report["accuracy"]
     assert acc["uniform"]["rows"] == 200 and 0 < acc["uniform"]["embed"]["mre"] < 0.3
     assert 0 <= acc["recall-short"]["embed"]["recall@10"] <= 1
+    # the paired difference on the same groups: the two recalls' difference, inside its interval
+    for name in ("recall-uniform", "recall-short-large"):
+        d = acc[name]["embed - fast"]
+        assert d["queries"] == 5 and d["low"] <= d["difference"] <= d["high"]
+        recalls = acc[name]["embed"]["recall@10"] - acc[name]["fast"]["recall@10"]
+        assert abs(d["difference"] - recalls) < 1e-9
+    assert "embed - fast" not in acc["uniform"]
     pre = report["prefilter"]["recall-uniform"]
     assert pre["width 200"] == pre["fast"]  # every candidate kept: the network's own ranking
     assert pre["width 5"] <= 0.5 + 1e-9  # 5 kept can hold at most half of the true 10
@@ -30,6 +37,7 @@ def test_quick_run_reports_accuracy_cost_and_prefilter(monkeypatch, capsys):
     assert set(q["200"]) >= {"euclidean", "embedding", "planner query", "ratio"}
     assert "growth embedding" in q
     assert any(line.startswith("| lshape | recall-short |") for line in out)
+    assert any(line.startswith("| lshape | recall-uniform-large | 5 |") for line in out)
 
 
 def test_kd_tree_gives_the_brute_force_answer():

@@ -5,7 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from sv_planning.learn.metrics import euclidean, neighbour_recall, regression_metrics
+from sv_planning.learn.metrics import (
+    euclidean,
+    neighbour_hits,
+    neighbour_recall,
+    paired_recall,
+    regression_metrics,
+)
 
 
 def test_regression_metrics_by_hand():
@@ -58,6 +64,25 @@ def test_neighbour_recall_counts_shared_neighbours_per_group():
     assert neighbour_recall(sv, sv, 20) == 1.0
     assert neighbour_recall(sv, -sv, 20) == 0.0
     assert isinstance(neighbour_recall(sv, sv, 20), float)
+
+
+def test_neighbour_hits_per_group_and_the_paired_difference():
+    sv = np.arange(60.0)
+    worse = sv.copy()
+    worse[[0, 19]] = worse[[19, 0]]  # group 0 loses one of its 10
+    worse[[40, 59]] = worse[[59, 40]]  # group 2 too
+    np.testing.assert_array_equal(neighbour_hits(sv, worse, 20), [9, 10, 9])
+    d = paired_recall(sv, worse, sv, 20, resamples=2000)
+    assert d["queries"] == 3
+    assert d["difference"] == pytest.approx(-2 / 30)  # per query -0.1, 0, -0.1
+    assert -0.1 - 1e-12 <= d["low"] <= d["difference"] <= d["high"] <= 1e-12
+    assert d["se"] == pytest.approx(np.std([-0.1, 0, -0.1], ddof=1) / math.sqrt(3))
+    same = paired_recall(sv, sv, sv, 20)
+    assert same["difference"] == same["low"] == same["high"] == same["se"] == 0.0
+    # the difference of the two recalls, whichever way round
+    assert paired_recall(sv, sv, worse, 20)["difference"] == pytest.approx(
+        neighbour_recall(sv, sv, 20) - neighbour_recall(sv, worse, 20)
+    )
 
 
 def test_neighbour_recall_breaks_ties_by_position():
