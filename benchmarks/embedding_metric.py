@@ -7,7 +7,7 @@ Per robot, on the held-out sets under ``--data``/ROBOT/ (test-uniform, test-shor
 recall-uniform, recall-short, recall-uniform-large, recall-short-large, as
 scripts/make_datasets.sh labels them; whichever rows are there): mean relative error, R²,
 Spearman ρ and neighbour recall@10 (queries × 200 candidates, uniform and nearby: 50 queries
-in recall-*, 500 in recall-*-large for the L-shape and 250 for the arms) of
+in recall-*, 500 in the L-shape's recall-*-large, 250 in the arms' recall-uniform-large) of
 ``models/ROBOT/embed`` beside the pairwise ``fast`` network and Euclidean C-space distance,
 on the same rows and groups. On the group sets also the paired difference of the
 embedding's recall and the fast network's (the mean of the per-query differences) with its
@@ -60,7 +60,7 @@ SETS = {
     "short": ("test-short", 5_000, 3, 1.0, 1),
     "recall-uniform": ("recall-uniform", 10_000, 4, 0.0, 200),
     "recall-short": ("recall-short", 10_000, 5, 1.0, 200),
-    "recall-uniform-large": ("recall-uniform-large", 100_000, 14, 0.0, 200),
+    "recall-uniform-large": ("recall-uniform-large", 100_000, 14, 0.0, 200),  # arms: 50 000
     "recall-short-large": ("recall-short-large", 100_000, 15, 1.0, 200),
 }
 QUICK = {"uniform": 200, "short": 200, "recall-uniform": 1000, "recall-short": 1000,
