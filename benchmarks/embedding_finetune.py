@@ -1,0 +1,212 @@
+"""How hard to fine-tune an embedding with the ranking term: chosen on validation groups.
+
+    python benchmarks/embedding_finetune.py --robot panda --init data/ckpt/q/panda-base
+        [--configs 4:2:2000,8:2:2000,16:2:2000,8:4:4000,16:4:4000] [--rows 200000]
+        [--test] [--data data] [--out DIR] [--quick] [--json]
+
+Each config ``W:E:G`` fine-tunes ``--init`` (a first training run, ``sv-planning train
+--recipe embed``) as ``sv-planning train --recipe embed --init INIT --distil ROWS
+--distil-groups G --rank-weight W --lr 5e-4 --epochs E --seed 1`` does (the same
+distilled rows and ranking groups, :func:`sv_planning.learn.embed.fit_dataset`), then scores
+it on **validation groups**: 1 000 uniform and 500 short groups of one start and 200
+candidates, drawn with their own seed and labeled by the teacher (``models/ROBOT/default``),
+the recall@10 of the network's ranking against the teacher's. The labeler's held-out
+groups stay out of the choice. ``--test`` adds, for the config with the best validation
+recall on uniform groups (ties: the later config), its recall@10 on the held-out group sets
+of ``benchmarks/embedding_metric.py`` beside the pairwise ``fast`` network's, with the
+paired difference and its 95 % interval; ``--out`` writes every fine-tuned network as a
+checkpoint folder (``DIR/ROBOT-wW-eE-gG``).
+
+On the project's 2-core VM a config takes 1–4 minutes on one core. ``--quick`` fine-tunes
+on 2 000 rows and 20 groups for one epoch and scores 20 and 10 validation groups (a smoke
+run).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import torch
+
+sys.path.insert(0, str(Path(__file__).parent))
+import embedding_metric  # noqa: E402
+
+import sv_planning.learn.embed as embed  # noqa: E402
+from sv_planning.errors import SVPlanningError  # noqa: E402
+from sv_planning.learn.checkpoint import load_pretrained  # noqa: E402
+from sv_planning.learn.metrics import neighbour_recall, paired_recall  # noqa: E402
+from sv_planning.robots import load_robot  # noqa: E402
+
+#: the validation groups' seed (the labeler's sets use 1–15, the distilled rows [seed, 7|8])
+VALIDATION_SEED = (2026, 12, 18)
+GROUP = 200
+
+
+def parse_configs(text: str) -> list[tuple[float, int, int]]:
+    """``"W:E:G,..."`` as (rank weight, epochs, groups) triples."""
+    out = []
+    for item in (t for t in text.split(",") if t):
+        parts = item.split(":")
+        try:
+            w, e, g = float(parts[0]), int(parts[1]), int(parts[2])
+        except (ValueError, IndexError):
+            raise SVPlanningError(f"bad config {item!r}: expected WEIGHT:EPOCHS:GROUPS") from None
+        if len(parts) != 3 or w <= 0 or e < 1 or g < 2:
+            raise SVPlanningError(f"bad config {item!r}: weight > 0, epochs >= 1, groups >= 2")
+        out.append((w, e, g))
+    if not out:
+        raise SVPlanningError("no configs given")
+    return out
+
+
+def validation_groups(robot: str, uniform: int, short: int) -> dict:
+    """Groups of one start and :data:`GROUP` candidates, labeled by the teacher."""
+    teacher = load_pretrained(robot, "default")
+    rng = np.random.default_rng(VALIDATION_SEED)
+    return {
+        "uniform": embed.distil(teacher, uniform * GROUP, rng, local_fraction=0.0,
+                                group_size=GROUP),
+        "short": embed.distil(teacher, short * GROUP, rng, local_fraction=1.0,
+                              group_size=GROUP),
+    }  # fmt: skip
+
+
+def score(predict, groups: dict) -> dict:
+    """Recall@10 of ``predict``'s ranking against the labels of each kind of group."""
+    return {k: neighbour_recall(sv, predict(q1, q2), GROUP) for k, (q1, q2, sv) in groups.items()}
+
+
+def fine_tune(init: embed.EmbedModel, robot: str, weight: float, epochs: int, groups: int,
+              rows: int) -> tuple:  # fmt: skip
+    """``(result, dataset record, config)`` of ``sv-planning train --init``'s fine-tuning."""
+    arch = init.net.arch
+    config = replace(embed.EMBED, hidden=arch.hidden, dim=arch.dim, quad=arch.quad,
+                     fourier=arch.fourier, rank_weight=weight, epochs=epochs, lr=5e-4,
+                     seed=1)  # fmt: skip
+    net = init.net
+    net.origin = str(init.path)
+    result, record = embed.fit_dataset(None, config, distil_rows=rows, robot=robot,
+                                       progress=False, distil_groups=groups, init=net)  # fmt: skip
+    return result, record, config
+
+
+def torch_predict(net):
+    """SV′ of the torch network, numpy in and out."""
+    net = net.eval()
+
+    def predict(q1, q2):
+        with torch.no_grad():
+            t = lambda a: torch.as_tensor(np.asarray(a), dtype=torch.float32)  # noqa: E731
+            return net(t(q1), t(q2)).double().numpy()
+
+    return predict
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--robot", default="panda")
+    p.add_argument("--init", required=True, help="the first run's embedding checkpoint")
+    p.add_argument("--configs", default="4:2:2000,8:2:2000,16:2:2000,8:4:4000,16:4:4000",
+                   help="WEIGHT:EPOCHS:GROUPS,...")  # fmt: skip
+    p.add_argument("--rows", type=int, default=200_000, help="distilled rows")
+    p.add_argument("--test", action="store_true", help="the chosen config on the test sets")
+    p.add_argument("--data", default="data", help="folder of the held-out sets (--test)")
+    p.add_argument("--out", default=None, help="write each network here")
+    p.add_argument("--quick", action="store_true")
+    p.add_argument("--json", action="store_true")
+    args = p.parse_args()
+    try:
+        configs = parse_configs(args.configs)
+        init = embed.EmbedModel.load(args.init)
+    except SVPlanningError as e:
+        p.error(str(e))
+    if init.robot_name != args.robot:
+        p.error(f"{args.init} is an embedding of {init.robot_name!r}, not {args.robot!r}")
+    torch.set_num_threads(1)
+    rows, n_uniform, n_short = (2000, 20, 10) if args.quick else (args.rows, 1000, 500)
+    groups = validation_groups(args.robot, n_uniform, n_short)
+    fast = load_pretrained(args.robot, "fast")
+    report = {"robot": args.robot, "init": str(args.init), "rows": rows,
+              "validation_groups": {"uniform": n_uniform, "short": n_short},
+              "validation": {"fast": score(fast.predict, groups), "init": score(init.predict,
+                                                                                groups)},
+              "configs": {}}  # fmt: skip
+    nets = {}
+    robot = load_robot(args.robot)
+    for w, e, g in configs:
+        name = f"w{w:g}-e{e}-g{g}"
+        start = time.perf_counter()
+        result, record, config = fine_tune(init, args.robot, w, e, 20 if args.quick else g, rows)
+        nets[name] = result.net
+        report["configs"][name] = {"weight": w, "epochs": e, "groups": g,
+                                   "seconds": round(result.seconds, 1),
+                                   **score(torch_predict(result.net), groups)}  # fmt: skip
+        if args.out:
+            embed.save_result(Path(args.out) / f"{args.robot}-{name}", result, robot, record,
+                              config)  # fmt: skip
+        print(f"{name}: {report['configs'][name]} ({time.perf_counter() - start:.0f} s)",
+              file=sys.stderr, flush=True)  # fmt: skip
+    names = list(report["configs"])
+    best = max(reversed(names), key=lambda n: report["configs"][n]["uniform"])
+    report["chosen"] = best
+    if args.test:
+        report["test"] = test(args, nets[best], fast)
+    _print(report)
+    if args.json:
+        print(json.dumps(report))
+
+
+def test(args, net, fast) -> dict:
+    """The chosen network against ``fast`` on the held-out group sets."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp) if args.quick else Path(args.data)
+        data = embedding_metric._datasets(args.robot, root, args.quick)
+        predict = torch_predict(net)
+        out = {}
+        for name, ds in data.items():
+            g = int(ds.manifest["spec"].get("group_size", 1))
+            if g == 1:
+                continue
+            mine, theirs = predict(ds.q1, ds.q2), fast.predict(ds.q1, ds.q2)
+            out[name] = {"embed": neighbour_recall(ds.sv, mine, g),
+                         "fast": neighbour_recall(ds.sv, theirs, g),
+                         "embed - fast": paired_recall(ds.sv, mine, theirs, g)}  # fmt: skip
+    return out
+
+
+def _print(report: dict) -> None:
+    v = report["validation"]
+    vg = report["validation_groups"]
+    print(
+        f"\n{report['robot']}: fine-tuning {report['init']} on {report['rows']} distilled "
+        f"rows; validation: {vg['uniform']} uniform and {vg['short']} short groups of {GROUP}, "
+        "teacher-labeled"
+    )
+    print("| network | weight | epochs | groups | recall@10 uniform | recall@10 short | train s |")
+    print("|---" * 7 + "|")
+    print(f"| `fast` (pairwise) | | | | {v['fast']['uniform']:.4f} | {v['fast']['short']:.4f} | |")
+    print(f"| first run (init) | | | | {v['init']['uniform']:.4f} | {v['init']['short']:.4f} | |")
+    for name, r in report["configs"].items():
+        mark = " (chosen)" if name == report["chosen"] else ""
+        print(f"| {name}{mark} | {r['weight']:g} | {r['epochs']} | {r['groups']} "
+              f"| {r['uniform']:.4f} | {r['short']:.4f} | {r['seconds']:.0f} |")  # fmt: skip
+    if "test" in report:
+        print(f"\n{report['chosen']} on the held-out groups (labeler), beside `fast`")
+        print("| set | queries | embed | fast | embed − fast | 95 % interval |")
+        print("|---" * 6 + "|")
+        for name, r in report["test"].items():
+            d = r["embed - fast"]
+            print(f"| {name} | {d['queries']} | {r['embed']:.3f} | {r['fast']:.3f} "
+                  f"| {d['difference']:+.3f} | [{d['low']:+.3f}, {d['high']:+.3f}] |")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()

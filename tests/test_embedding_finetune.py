@@ -1,0 +1,57 @@
+"""benchmarks/embedding_finetune.py: configs fine-tune, are scored on validation groups, the
+best is chosen by them alone and tested on the held-out groups."""
+
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+from sv_planning.errors import SVPlanningError
+
+path = Path(__file__).parents[1] / "benchmarks" / "embedding_finetune.py"
+spec = importlib.util.spec_from_file_location("embedding_finetune", path)
+bench = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(bench)
+MODEL = Path(__file__).parents[1] / "models" / "lshape" / "embed"
+
+
+def test_quick_run_chooses_on_validation_and_tests_the_choice(monkeypatch, capsys, tmp_path):
+    argv = ["embedding_finetune.py", "--robot", "lshape", "--init", str(MODEL), "--quick",
+            "--configs", "2:1:20,8:1:20", "--test", "--out", str(tmp_path), "--json"]  # fmt: skip
+    monkeypatch.setattr(sys, "argv", argv)
+    bench.main()
+    out = capsys.readouterr().out.strip().splitlines()
+    report = json.loads(out[-1])
+    configs = report["configs"]
+    assert list(configs) == ["w2-e1-g20", "w8-e1-g20"]
+    best = max(configs.values(), key=lambda r: r["uniform"])["uniform"]
+    assert configs[report["chosen"]]["uniform"] == best
+    for r in list(configs.values()) + list(report["validation"].values()):
+        assert 0 <= r["uniform"] <= 1 and 0 <= r["short"] <= 1
+    assert set(report["test"]) >= {"recall-uniform", "recall-short-large"}
+    d = report["test"]["recall-uniform"]
+    assert abs(d["embed - fast"]["difference"] - (d["embed"] - d["fast"])) < 1e-9
+    # each network written as a checkpoint that loads, marked as fine-tuned from the init
+    from sv_planning.learn.embed import EmbedModel
+
+    for name in configs:
+        m = EmbedModel.load(tmp_path / f"lshape-{name}")
+        assert m.meta["dataset"]["fine_tuned_from"] == str(MODEL)
+    assert any("(chosen)" in line for line in out)
+
+
+def test_bad_configs_are_refused():
+    assert bench.parse_configs("4:2:2000,16:4:4000") == [(4.0, 2, 2000), (16.0, 4, 4000)]
+    for bad in ("4:2", "x:2:20", "0:2:20", "4:0:20", "4:2:1", "4:2:20:1", ""):
+        with pytest.raises(SVPlanningError):
+            bench.parse_configs(bad)
+
+
+def test_an_init_of_another_robot_is_refused(monkeypatch, capsys):
+    argv = ["embedding_finetune.py", "--robot", "panda", "--init", str(MODEL), "--quick"]
+    monkeypatch.setattr(sys, "argv", argv)
+    with pytest.raises(SystemExit):
+        bench.main()
+    assert "not 'panda'" in capsys.readouterr().err
