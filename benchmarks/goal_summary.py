@@ -15,8 +15,8 @@ Databases that differ in validator, range, network or time limit are refused, as
 script refuses to pool them. ``--rows exact`` gives the table of the sets measured with the
 exact collision check (:data:`EXACT_ROWS`). ``--plot`` draws the table as a PNG (a cell's
 colour: the checks ratio); ``--json`` prints every cell as one JSON object on the last line;
-``--metrics embedding`` prints only the rows of those metrics (so only their sets need to be
-there). It runs no planner, so it has no ``--quick``."""
+``--metrics embedding`` prints (and draws) only the rows of those metrics, so only their sets
+need to be there. It runs no planner, so it has no ``--quick``."""
 
 from __future__ import annotations
 
