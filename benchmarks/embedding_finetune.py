@@ -3,6 +3,7 @@
     python benchmarks/embedding_finetune.py --robot panda --init data/ckpt/q/panda-base
         [--configs 4:2:2000,8:2:2000,16:2:2000,8:4:4000,16:4:4000] [--rows 200000]
         [--test] [--data data] [--out DIR] [--quick] [--json]
+    python benchmarks/embedding_finetune.py --robot lshape --score CKPT[,CKPT...] [--json]
 
 Each config ``W:E:G`` fine-tunes ``--init`` (a first training run, ``sv-planning train
 --recipe embed``) as ``sv-planning train --recipe embed --init INIT --distil ROWS
@@ -15,7 +16,9 @@ groups stay out of the choice. ``--test`` adds, for the config with the best val
 recall on uniform groups (ties: the later config), its recall@10 on the held-out group sets
 of ``benchmarks/embedding_metric.py`` beside the pairwise ``fast`` network's, with the
 paired difference and its 95 % interval; ``--out`` writes every fine-tuned network as a
-checkpoint folder (``DIR/ROBOT-wW-eE-gG``).
+checkpoint folder (``DIR/ROBOT-wW-eE-gG``). ``--score`` scores embedding checkpoints
+trained otherwise (first runs of other recipes, say) on the same validation groups, with
+or without ``--init``.
 
 On the project's 2-core VM a config takes 1–4 minutes on one core. ``--quick`` fine-tunes
 on 2 000 rows and 20 groups for one epoch and scores 20 and 10 validation groups (a smoke
@@ -111,7 +114,13 @@ def torch_predict(net):
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--robot", default="panda")
-    p.add_argument("--init", required=True, help="the first run's embedding checkpoint")
+    p.add_argument("--init", default=None, help="the first run's embedding checkpoint")
+    p.add_argument(
+        "--score",
+        default=None,
+        metavar="CKPT,...",
+        help="also score these embedding checkpoints on the validation groups",
+    )
     p.add_argument("--configs", default="4:2:2000,8:2:2000,16:2:2000,8:4:4000,16:4:4000",
                    help="WEIGHT:EPOCHS:GROUPS,...")  # fmt: skip
     p.add_argument("--rows", type=int, default=200_000, help="distilled rows")
@@ -121,22 +130,28 @@ def main() -> None:
     p.add_argument("--quick", action="store_true")
     p.add_argument("--json", action="store_true")
     args = p.parse_args()
+    if args.init is None and args.score is None:
+        p.error("give --init (fine-tune it) or --score (score checkpoints), or both")
     try:
-        configs = parse_configs(args.configs)
-        init = embed.EmbedModel.load(args.init)
+        configs = parse_configs(args.configs) if args.init else []
+        init = embed.EmbedModel.load(args.init) if args.init else None
+        scored = [embed.EmbedModel.load(c) for c in (args.score or "").split(",") if c]
     except SVPlanningError as e:
         p.error(str(e))
-    if init.robot_name != args.robot:
-        p.error(f"{args.init} is an embedding of {init.robot_name!r}, not {args.robot!r}")
+    for m in ([init] if init else []) + scored:
+        if m.robot_name != args.robot:
+            p.error(f"{m.path} is an embedding of {m.robot_name!r}, not {args.robot!r}")
     torch.set_num_threads(1)
     rows, n_uniform, n_short = (2000, 20, 10) if args.quick else (args.rows, 1000, 500)
     groups = validation_groups(args.robot, n_uniform, n_short)
     fast = load_pretrained(args.robot, "fast")
-    report = {"robot": args.robot, "init": str(args.init), "rows": rows,
+    report = {"robot": args.robot, "init": args.init, "rows": rows,
               "validation_groups": {"uniform": n_uniform, "short": n_short},
-              "validation": {"fast": score(fast.predict, groups), "init": score(init.predict,
-                                                                                groups)},
+              "validation": {"fast": score(fast.predict, groups)},
+              "scored": {str(m.path): score(m.predict, groups) for m in scored},
               "configs": {}}  # fmt: skip
+    if init is not None:
+        report["validation"]["init"] = score(init.predict, groups)
     nets = {}
     robot = load_robot(args.robot)
     for w, e, g in configs:
@@ -153,10 +168,11 @@ def main() -> None:
         print(f"{name}: {report['configs'][name]} ({time.perf_counter() - start:.0f} s)",
               file=sys.stderr, flush=True)  # fmt: skip
     names = list(report["configs"])
-    best = max(reversed(names), key=lambda n: report["configs"][n]["uniform"])
-    report["chosen"] = best
-    if args.test:
-        report["test"] = test(args, nets[best], fast)
+    if names:
+        best = max(reversed(names), key=lambda n: report["configs"][n]["uniform"])
+        report["chosen"] = best
+        if args.test:
+            report["test"] = test(args, nets[best], fast)
     _print(report)
     if args.json:
         print(json.dumps(report))
@@ -185,15 +201,21 @@ def test(args, net, fast) -> dict:
 def _print(report: dict) -> None:
     v = report["validation"]
     vg = report["validation_groups"]
+    what = ""
+    if report["init"]:
+        what = f"fine-tuning {report['init']} on {report['rows']} distilled rows; "
     print(
-        f"\n{report['robot']}: fine-tuning {report['init']} on {report['rows']} distilled "
-        f"rows; validation: {vg['uniform']} uniform and {vg['short']} short groups of {GROUP}, "
-        "teacher-labeled"
+        f"\n{report['robot']}: {what}validation: {vg['uniform']} uniform and {vg['short']} "
+        f"short groups of {GROUP}, teacher-labeled"
     )
     print("| network | weight | epochs | groups | recall@10 uniform | recall@10 short | train s |")
     print("|---" * 7 + "|")
     print(f"| `fast` (pairwise) | | | | {v['fast']['uniform']:.4f} | {v['fast']['short']:.4f} | |")
-    print(f"| first run (init) | | | | {v['init']['uniform']:.4f} | {v['init']['short']:.4f} | |")
+    for name, r in report["scored"].items():
+        print(f"| {name} | | | | {r['uniform']:.4f} | {r['short']:.4f} | |")
+    if "init" in v:
+        print(f"| first run (init) | | | | {v['init']['uniform']:.4f} | {v['init']['short']:.4f} "
+              "| |")  # fmt: skip
     for name, r in report["configs"].items():
         mark = " (chosen)" if name == report["chosen"] else ""
         print(f"| {name}{mark} | {r['weight']:g} | {r['epochs']} | {r['groups']} "

@@ -55,3 +55,27 @@ def test_an_init_of_another_robot_is_refused(monkeypatch, capsys):
     with pytest.raises(SystemExit):
         bench.main()
     assert "not 'panda'" in capsys.readouterr().err
+
+
+def test_score_alone_scores_checkpoints_without_fine_tuning(monkeypatch, capsys):
+    argv = ["embedding_finetune.py", "--robot", "lshape", "--score", str(MODEL), "--quick",
+            "--json"]  # fmt: skip
+    monkeypatch.setattr(sys, "argv", argv)
+    bench.main()
+    out = capsys.readouterr().out.strip().splitlines()
+    report = json.loads(out[-1])
+    assert report["configs"] == {} and "chosen" not in report and "init" not in report["validation"]
+    r = report["scored"][str(MODEL)]
+    assert 0 < r["uniform"] <= 1 and 0 < r["short"] <= 1
+    # the same network scores the same as when it is the init of a fine-tuning run
+    from sv_planning.learn.embed import EmbedModel
+
+    groups = bench.validation_groups("lshape", 20, 10)
+    assert r == bench.score(EmbedModel.load(MODEL).predict, groups)
+
+
+def test_neither_init_nor_score_is_refused(monkeypatch, capsys):
+    monkeypatch.setattr(sys, "argv", ["embedding_finetune.py", "--robot", "lshape", "--quick"])
+    with pytest.raises(SystemExit):
+        bench.main()
+    assert "--init" in capsys.readouterr().err
