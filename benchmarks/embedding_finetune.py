@@ -115,12 +115,8 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--robot", default="panda")
     p.add_argument("--init", default=None, help="the first run's embedding checkpoint")
-    p.add_argument(
-        "--score",
-        default=None,
-        metavar="CKPT,...",
-        help="also score these embedding checkpoints on the validation groups",
-    )
+    p.add_argument("--score", default=None, metavar="CKPT,...",
+                   help="score these embedding checkpoints on the validation groups")  # fmt: skip
     p.add_argument("--configs", default="4:2:2000,8:2:2000,16:2:2000,8:4:4000,16:4:4000",
                    help="WEIGHT:EPOCHS:GROUPS,...")  # fmt: skip
     p.add_argument("--rows", type=int, default=200_000, help="distilled rows")
