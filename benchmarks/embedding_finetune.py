@@ -33,17 +33,19 @@ import sys
 import time
 from dataclasses import replace
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import torch
 
 sys.path.insert(0, str(Path(__file__).parent))
 import embedding_metric  # noqa: E402
+from embedding_metric import torch_predict  # noqa: E402
 
 import sv_planning.learn.embed as embed  # noqa: E402
 from sv_planning.errors import SVPlanningError  # noqa: E402
 from sv_planning.learn.checkpoint import load_pretrained  # noqa: E402
-from sv_planning.learn.metrics import neighbour_recall, paired_recall  # noqa: E402
+from sv_planning.learn.metrics import neighbour_recall  # noqa: E402
 from sv_planning.robots import load_robot  # noqa: E402
 
 #: the validation groups' seed (the labeler's sets use 1–15, the distilled rows [seed, 7|8])
@@ -97,18 +99,6 @@ def fine_tune(init: embed.EmbedModel, robot: str, weight: float, epochs: int, gr
     result, record = embed.fit_dataset(None, config, distil_rows=rows, robot=robot,
                                        progress=False, distil_groups=groups, init=net)  # fmt: skip
     return result, record, config
-
-
-def torch_predict(net):
-    """SV′ of the torch network, numpy in and out."""
-    net = net.eval()
-
-    def predict(q1, q2):
-        with torch.no_grad():
-            t = lambda a: torch.as_tensor(np.asarray(a), dtype=torch.float32)  # noqa: E731
-            return net(t(q1), t(q2)).double().numpy()
-
-    return predict
 
 
 def main() -> None:
@@ -181,17 +171,13 @@ def test(args, net, fast) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp) if args.quick else Path(args.data)
         data = embedding_metric._datasets(args.robot, root, args.quick)
-        predict = torch_predict(net)
-        out = {}
-        for name, ds in data.items():
-            g = int(ds.manifest["spec"].get("group_size", 1))
-            if g == 1:
-                continue
-            mine, theirs = predict(ds.q1, ds.q2), fast.predict(ds.q1, ds.q2)
-            out[name] = {"embed": neighbour_recall(ds.sv, mine, g),
-                         "fast": neighbour_recall(ds.sv, theirs, g),
-                         "embed - fast": paired_recall(ds.sv, mine, theirs, g)}  # fmt: skip
-    return out
+        groups = {n: ds for n, ds in data.items()
+                  if int(ds.manifest["spec"].get("group_size", 1)) > 1}  # fmt: skip
+        models = {"embed": SimpleNamespace(predict=torch_predict(net)),
+                  "fast": fast}  # fmt: skip
+        acc = embedding_metric.accuracy(args.robot, groups, models)
+    return {name: {"embed": r["embed"]["recall@10"], "fast": r["fast"]["recall@10"],
+                   "embed - fast": r["embed - fast"]} for name, r in acc.items()}  # fmt: skip
 
 
 def _print(report: dict) -> None:

@@ -332,12 +332,7 @@ def train_variant(
         embed.FREQUENCIES = original_frequencies
         embed.train_embed = original_train
     net = result.net.eval()
-
-    def predict(q1, q2):
-        with torch.no_grad():
-            t = lambda a: torch.as_tensor(np.asarray(a), dtype=torch.float32)  # noqa: E731
-            return net(t(q1), t(q2)).double().numpy()
-
+    predict = embedding_metric.torch_predict(net)
     hidden = config.hidden
     macs = net.body[0].in_features * hidden[0]
     macs += sum(a * b for a, b in zip(hidden, hidden[1:]))

@@ -80,9 +80,14 @@ def _datasets(robot: str, root: Path, quick: bool) -> dict:
     return out
 
 
-def accuracy(robot: str, data: dict) -> dict:
-    """Metrics of the embedding, the fast network and Euclidean distance on ``data``."""
-    models = {"embed": load_pretrained(robot, "embed"), "fast": load_pretrained(robot, "fast")}
+def accuracy(robot: str, data: dict, models: dict | None = None) -> dict:
+    """Metrics of the embedding, the fast network and Euclidean distance on ``data``.
+
+    ``models``: ``{"embed": ..., "fast": ...}``, anything with ``predict(q1, q2)``; by
+    default the pretrained ``embed`` and ``fast`` of ``robot``.
+    """
+    if models is None:
+        models = {"embed": load_pretrained(robot, "embed"), "fast": load_pretrained(robot, "fast")}
     out: dict = {}
     for name, ds in data.items():
         eu = euclidean(ds.q1, ds.q2)
@@ -102,6 +107,20 @@ def accuracy(robot: str, data: dict) -> dict:
             row["euclidean"] = {"spearman": regression_metrics(ds.sv, eu)["spearman"]}
         out[name] = row
     return out
+
+
+def torch_predict(net):
+    """SV′ of a torch embedding network (a training result's ``net``), numpy in and out."""
+    import torch
+
+    net = net.eval()
+
+    def predict(q1, q2):
+        with torch.no_grad():
+            t = lambda a: torch.as_tensor(np.asarray(a), dtype=torch.float32)  # noqa: E731
+            return net(t(q1), t(q2)).double().numpy()
+
+    return predict
 
 
 def prefilter_recall(robot: str, data: dict, widths) -> dict:
