@@ -127,6 +127,12 @@ def main() -> None:
     for m in ([init] if init else []) + scored:
         if m.robot_name != args.robot:
             p.error(f"{m.path} is an embedding of {m.robot_name!r}, not {args.robot!r}")
+    held_out = None
+    if args.test and not args.quick:  # read before any fine-tuning: a bad set fails at once
+        try:
+            held_out = embedding_metric._datasets(args.robot, Path(args.data), False)
+        except SVPlanningError as e:
+            p.error(str(e))
     torch.set_num_threads(1)
     rows, n_uniform, n_short = (2000, 20, 10) if args.quick else (args.rows, 1000, 500)
     groups = validation_groups(args.robot, n_uniform, n_short)
@@ -158,19 +164,23 @@ def main() -> None:
         best = max(reversed(names), key=lambda n: report["configs"][n]["uniform"])
         report["chosen"] = best
         if args.test:
-            report["test"] = test(args, nets[best], fast)
+            report["test"] = test(args, nets[best], fast, held_out)
     _print(report)
     if args.json:
         print(json.dumps(report))
 
 
-def test(args, net, fast) -> dict:
-    """The chosen network against ``fast`` on the held-out group sets."""
+def test(args, net, fast, data: dict | None = None) -> dict:
+    """The chosen network against ``fast`` on the held-out group sets.
+
+    ``data``: the sets as :func:`embedding_metric._datasets` loads them; None (``--quick``)
+    labels small ones here.
+    """
     import tempfile
 
     with tempfile.TemporaryDirectory() as tmp:
-        root = Path(tmp) if args.quick else Path(args.data)
-        data = embedding_metric._datasets(args.robot, root, args.quick)
+        if data is None:
+            data = embedding_metric._datasets(args.robot, Path(tmp), True)
         groups = {n: ds for n, ds in data.items()
                   if int(ds.manifest["spec"].get("group_size", 1)) > 1}  # fmt: skip
         models = {"embed": SimpleNamespace(predict=torch_predict(net)),

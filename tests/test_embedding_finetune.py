@@ -79,3 +79,17 @@ def test_neither_init_nor_score_is_refused(monkeypatch, capsys):
     with pytest.raises(SystemExit):
         bench.main()
     assert "--init" in capsys.readouterr().err
+
+
+def test_a_corrupt_held_out_set_is_refused_before_any_fine_tuning(monkeypatch, capsys, tmp_path):
+    folder = tmp_path / "lshape" / "recall-uniform"
+    folder.mkdir(parents=True)
+    (folder / "manifest.json").write_text("{not json")
+    monkeypatch.setattr(bench, "fine_tune", lambda *a, **kw: pytest.fail("fine-tuned first"))
+    argv = ["embedding_finetune.py", "--robot", "lshape", "--init", str(MODEL), "--test",
+            "--data", str(tmp_path), "--configs", "2:1:20"]  # fmt: skip
+    monkeypatch.setattr(sys, "argv", argv)
+    with pytest.raises(SystemExit):
+        bench.main()
+    assert "recall-uniform" in capsys.readouterr().err
+    assert (folder / "manifest.json").read_text() == "{not json"  # nothing written over it
