@@ -37,6 +37,13 @@ waves, amplitude pairs from the MLP turned by the angles ω_k · p. Its variants
 - ``waves-sum``: each wave's own distance summed, ‖Δe‖ + Σ_k ‖Δw_k‖ (a sum of norms, as a
   convex body's projected area sums its faces' terms), instead of one norm over e and the
   waves.
+- ``body-frame``: the translation also measured in each end's own frame: the metric's norm
+  over [Δe, L(q1) Δp / √2, L(q2) Δp / √2], with L(q) a 3 × 3 output of φ and Δp the
+  difference of the invariant coordinates (a free body's position), so the response to a
+  translation follows both end orientations at every length (no longer a metric between
+  per-state vectors; a stored state would hold p, L(q) and L(q) p, 15 more numbers).
+- ``body-frame-sum``: the same terms as a norm of their own, ‖Δe‖ + (‖L(q1) Δp‖ +
+  ‖L(q2) Δp‖) / 2.
 
 The metric-only form, ``metric``: SV′ = s (a1 + a2 + ‖e1 − e2‖), e ∈ ℝ³² (no u: a sum of
 per-state terms and a true metric), and its variants:
@@ -104,6 +111,8 @@ VARIANTS = (
     "quad8-nearest",
     "free-position",
     "uniform70",
+    "body-frame",
+    "body-frame-sum",
     "metric",
     "pow",
     "rational",
@@ -121,7 +130,8 @@ VARIANTS = (
 #: the variants of the shipped form (the rest have no squared-distance term)
 QUADRATIC = ("base", "quad8-e32", "quad16-e16", "quad8-pow", "quad8-rank", "conformal",
              "waves0", "waves32", "waves-low", "quad8-multiscale", "waves-sum",
-             "quad8-h512", "quad8-nearest", "free-position", "uniform70")  # fmt: skip
+             "quad8-h512", "quad8-nearest", "free-position", "uniform70", "body-frame",
+             "body-frame-sum")  # fmt: skip
 #: the multiscale variant's range of step scales, as shares of each coordinate's range
 MULTISCALE = (0.02, 0.5)
 #: the recipe's own draw of distilled motions
@@ -158,6 +168,9 @@ def variant_net(variant: str, robot):
                 self.log_c = nn.Parameter(torch.tensor(math.log(4.0)))
             if variant == "mixture":
                 self.w = nn.Parameter(torch.full((len(MIXTURE_SCALES) + 1,), -2.0))
+            if variant.startswith("body-frame"):  # L(q), 3 × 3, from the body's last layer
+                self.lhead = nn.Linear(arch.hidden[-1], 9)
+                self.body.register_forward_hook(lambda m, i, h: setattr(self, "_h", h))
             if variant == "conformal":
                 self.bhead = nn.Linear(arch.hidden[-1], 1)
                 nn.init.zeros_(self.bhead.weight)
@@ -181,6 +194,8 @@ def variant_net(variant: str, robot):
                 waves = norm(diff[:, d : d + 2 * k].reshape(-1, k, 2)).sum(-1)
                 quad = (diff[:, d + 2 * k :] ** 2).sum(-1)
                 return self.scale * (a1 + a2 + norm(diff[:, :d]) + waves + quad)
+            if variant.startswith("body-frame"):
+                return self._body_frame(q1, q2)
             if variant in QUADRATIC:
                 out = super().forward(q1, q2)
                 if variant == "quad8-pow":
@@ -201,6 +216,28 @@ def variant_net(variant: str, robot):
             if variant == "pow":
                 return self.scale * inner ** torch.exp(self.log_p)
             return self.scale * inner
+
+        def _body_frame(self, q1, q2):
+            """The shipped form with the translation Δp measured in each end's own frame:
+            L(q1) Δp and L(q2) Δp, L a 3 × 3 output of φ (3 + 9 more numbers per stored
+            state: p and L(q) p beside L(q))."""
+            inv = list(self.arch.invariant)
+            eu1, a1 = self.embed(q1)
+            l1 = self.lhead(self._h).reshape(-1, 3, 3)
+            eu2, a2 = self.embed(q2)
+            l2 = self.lhead(self._h).reshape(-1, 3, 3)
+            dp = (q1[:, inv] - q2[:, inv])[:, :, None]
+            t1 = ((l1 @ dp) ** 2).sum((1, 2))
+            t2 = ((l2 @ dp) ** 2).sum((1, 2))
+            diff, d = eu1 - eu2, self.arch.metric_dim
+            e2 = (diff[:, :d] ** 2).sum(-1)
+            quad = (diff[:, d:] ** 2).sum(-1)
+            if variant == "body-frame":  # inside the one norm: ‖[Δe, L1 Δp / √2, L2 Δp / √2]‖
+                metric = torch.sqrt(e2 + (t1 + t2) / 2 + embed.EPS**2)
+            else:  # a norm of its own: ‖Δe‖ + (‖L1 Δp‖ + ‖L2 Δp‖) / 2
+                root = lambda v: torch.sqrt(v + embed.EPS**2)  # noqa: E731
+                metric = root(e2) + (root(t1) + root(t2)) / 2
+            return self.scale * (a1 + a2 + metric + quad)
 
         def _parts(self, q):
             f, x = self.features(q)
