@@ -117,3 +117,41 @@ def test_evaluate_gives_the_signed_error_of_the_smallest_and_largest_tenth():
     assert out["uniform bias low"] == pytest.approx(0.1)
     assert out["uniform bias high"] == pytest.approx(-0.2)
     assert out["uniform"] == pytest.approx((50 * 0.1 + 51 * 0.2) / 101)
+
+
+@pytest.mark.parametrize("variant", ["body-frame", "body-frame-sum"])
+def test_body_frame_measures_the_translation_in_each_ends_frame(variant):
+    robot = load_robot("lshape")
+    net = _net(variant, robot).eval()
+    rng = np.random.default_rng(1)
+    q1, q2 = (torch.as_tensor(rng.uniform(robot.lower, robot.upper, (64, robot.dof)) / 2,
+                              dtype=torch.float32) for _ in range(2))  # fmt: skip
+    with torch.no_grad():
+        sv = net(q1, q2)
+        assert torch.allclose(sv, net(q2, q1), rtol=1e-5)  # symmetric in the pair
+        shift = torch.zeros(robot.dof)
+        shift[list(robot.shift_invariant)] = torch.tensor([0.3, -0.2, 0.1])
+        assert torch.allclose(sv, net(q1 + shift, q2 + shift), rtol=1e-4)  # shift invariant
+        # the same turn without the translation: the L terms vanish, the shipped form is left
+        turn = q2.clone()
+        turn[:, list(robot.shift_invariant)] = q1[:, list(robot.shift_invariant)]
+        plain = embed.EmbedNet.forward(net, q1, turn)
+        assert torch.allclose(net(q1, turn), plain, rtol=1e-4)
+        # a translation alone: L(q) Δp with L the 3 × 3 output of each end
+        move = q1.clone()
+        move[:, list(robot.shift_invariant)] = q2[:, list(robot.shift_invariant)]
+        eu1, a1 = net.embed(q1)
+        l1 = net.lhead(net._h).reshape(-1, 3, 3)
+        eu2, a2 = net.embed(move)
+        l2 = net.lhead(net._h).reshape(-1, 3, 3)
+        dp = (q1 - move)[:, list(robot.shift_invariant), None]
+        t = [torch.linalg.norm(m @ dp, dim=(1, 2)) for m in (l1, l2)]
+        diff = eu1 - eu2
+        e = torch.linalg.norm(diff[:, : net.arch.metric_dim], dim=1)
+        quad = (diff[:, net.arch.metric_dim :] ** 2).sum(1)
+        if variant == "body-frame":
+            metric = torch.sqrt(e**2 + (t[0] ** 2 + t[1] ** 2) / 2)
+        else:
+            metric = e + (t[0] + t[1]) / 2
+        assert torch.allclose(net(q1, move), net.scale * (a1 + a2 + metric + quad), rtol=1e-3)
+        assert not torch.allclose(net(q1, move), embed.EmbedNet.forward(net, q1, move))
