@@ -44,6 +44,8 @@ waves, amplitude pairs from the MLP turned by the angles ω_k · p. Its variants
   per-state vectors; a stored state would hold p, L(q) and L(q) p, 15 more numbers).
 - ``body-frame-sum``: the same terms as a norm of their own, ‖Δe‖ + (‖L(q1) Δp‖ +
   ‖L(q2) Δp‖) / 2.
+- ``body-frame-quad``: ``body-frame`` and the squared-distance part measured the same way,
+  ‖Δu‖² + (‖N(q1) Δp‖² + ‖N(q2) Δp‖²) / 2, N(q) a second 3 × 3 output.
 
 The metric-only form, ``metric``: SV′ = s (a1 + a2 + ‖e1 − e2‖), e ∈ ℝ³² (no u: a sum of
 per-state terms and a true metric), and its variants:
@@ -113,6 +115,7 @@ VARIANTS = (
     "uniform70",
     "body-frame",
     "body-frame-sum",
+    "body-frame-quad",
     "metric",
     "pow",
     "rational",
@@ -131,7 +134,7 @@ VARIANTS = (
 QUADRATIC = ("base", "quad8-e32", "quad16-e16", "quad8-pow", "quad8-rank", "conformal",
              "waves0", "waves32", "waves-low", "quad8-multiscale", "waves-sum",
              "quad8-h512", "quad8-nearest", "free-position", "uniform70", "body-frame",
-             "body-frame-sum")  # fmt: skip
+             "body-frame-sum", "body-frame-quad")  # fmt: skip
 #: the multiscale variant's range of step scales, as shares of each coordinate's range
 MULTISCALE = (0.02, 0.5)
 #: the recipe's own draw of distilled motions
@@ -169,7 +172,7 @@ def variant_net(variant: str, robot):
             if variant == "mixture":
                 self.w = nn.Parameter(torch.full((len(MIXTURE_SCALES) + 1,), -2.0))
             if variant.startswith("body-frame"):  # L(q), 3 × 3, from the body's last layer
-                self.lhead = nn.Linear(arch.hidden[-1], 9)
+                self.lhead = nn.Linear(arch.hidden[-1], 18 if variant.endswith("quad") else 9)
                 self.body.register_forward_hook(lambda m, i, h: setattr(self, "_h", h))
             if variant == "conformal":
                 self.bhead = nn.Linear(arch.hidden[-1], 1)
@@ -223,16 +226,18 @@ def variant_net(variant: str, robot):
             state: p and L(q) p beside L(q))."""
             inv = list(self.arch.invariant)
             eu1, a1 = self.embed(q1)
-            l1 = self.lhead(self._h).reshape(-1, 3, 3)
+            m1 = self.lhead(self._h).reshape(-1, self.lhead.out_features // 3, 3)
             eu2, a2 = self.embed(q2)
-            l2 = self.lhead(self._h).reshape(-1, 3, 3)
+            m2 = self.lhead(self._h).reshape(-1, self.lhead.out_features // 3, 3)
             dp = (q1[:, inv] - q2[:, inv])[:, :, None]
-            t1 = ((l1 @ dp) ** 2).sum((1, 2))
-            t2 = ((l2 @ dp) ** 2).sum((1, 2))
+            t1, t2 = ((m1 @ dp)[..., 0] ** 2, (m2 @ dp)[..., 0] ** 2)  # (L Δp, N Δp)²
             diff, d = eu1 - eu2, self.arch.metric_dim
             e2 = (diff[:, :d] ** 2).sum(-1)
             quad = (diff[:, d:] ** 2).sum(-1)
-            if variant == "body-frame":  # inside the one norm: ‖[Δe, L1 Δp / √2, L2 Δp / √2]‖
+            if variant == "body-frame-quad":  # N(q) Δp joins the squared-distance part
+                quad = quad + (t1[:, 3:].sum(-1) + t2[:, 3:].sum(-1)) / 2
+            t1, t2 = t1[:, :3].sum(-1), t2[:, :3].sum(-1)
+            if variant != "body-frame-sum":  # inside the one norm: ‖[Δe, L1 Δp / √2, L2 Δp / √2]‖
                 metric = torch.sqrt(e2 + (t1 + t2) / 2 + embed.EPS**2)
             else:  # a norm of its own: ‖Δe‖ + (‖L1 Δp‖ + ‖L2 Δp‖) / 2
                 root = lambda v: torch.sqrt(v + embed.EPS**2)  # noqa: E731

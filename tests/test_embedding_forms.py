@@ -119,7 +119,7 @@ def test_evaluate_gives_the_signed_error_of_the_smallest_and_largest_tenth():
     assert out["uniform"] == pytest.approx((50 * 0.1 + 51 * 0.2) / 101)
 
 
-@pytest.mark.parametrize("variant", ["body-frame", "body-frame-sum"])
+@pytest.mark.parametrize("variant", ["body-frame", "body-frame-sum", "body-frame-quad"])
 def test_body_frame_measures_the_translation_in_each_ends_frame(variant):
     robot = load_robot("lshape")
     net = _net(variant, robot).eval()
@@ -141,15 +141,19 @@ def test_body_frame_measures_the_translation_in_each_ends_frame(variant):
         move = q1.clone()
         move[:, list(robot.shift_invariant)] = q2[:, list(robot.shift_invariant)]
         eu1, a1 = net.embed(q1)
-        l1 = net.lhead(net._h).reshape(-1, 3, 3)
+        rows = net.lhead.out_features // 3  # L(q), and N(q) below it for body-frame-quad
+        m1 = net.lhead(net._h).reshape(-1, rows, 3)
         eu2, a2 = net.embed(move)
-        l2 = net.lhead(net._h).reshape(-1, 3, 3)
+        m2 = net.lhead(net._h).reshape(-1, rows, 3)
         dp = (q1 - move)[:, list(robot.shift_invariant), None]
-        t = [torch.linalg.norm(m @ dp, dim=(1, 2)) for m in (l1, l2)]
+        t = [torch.linalg.norm(m[:, :3] @ dp, dim=(1, 2)) for m in (m1, m2)]
         diff = eu1 - eu2
         e = torch.linalg.norm(diff[:, : net.arch.metric_dim], dim=1)
         quad = (diff[:, net.arch.metric_dim :] ** 2).sum(1)
-        if variant == "body-frame":
+        assert (rows == 6) == (variant == "body-frame-quad")
+        if rows == 6:
+            quad = quad + sum(((m[:, 3:] @ dp) ** 2).sum((1, 2)) for m in (m1, m2)) / 2
+        if variant != "body-frame-sum":
             metric = torch.sqrt(e**2 + (t[0] ** 2 + t[1] ** 2) / 2)
         else:
             metric = e + (t[0] + t[1]) / 2
