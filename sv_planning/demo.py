@@ -7,7 +7,7 @@ few minutes:
    pretrained network's prediction;
 2. Lazy PRM (heaviest edge first), RRT and RRT-Connect (backing off from a collision) with
    SV′ and with Euclidean distance on the same samples, in the configuration the benchmarks
-   favour (prefiltered SV′ from the ``fast1`` networks, the workspace motion validator at
+   favour (the pretrained swept-volume embeddings, the workspace motion validator at
    0.07 m; ``--paper``: exact SV′ from the paper-size networks, OMPL's validator), on the
    shipped Panda table problem and generated bookshelf (Panda, iiwa) and window (L-shape)
    problems: the README's "What SV′ buys" table on a few problems, and a PNG of time to
@@ -58,7 +58,7 @@ def planning_comparison(
     seeds: int,
     budget: float,
     quiet: bool,
-    metric: str = "prefilter",
+    metric: str = "embedding",
     model: str = "fast1",
     workspace_resolution: float | None = 0.07,
 ) -> list[dict]:
@@ -66,13 +66,15 @@ def planning_comparison(
 
     Problems: the shipped Panda table problem (``seeds`` runs), and ``seeds`` generated
     problems each of the Panda's and the iiwa's ``bookshelf`` and the L-shape's ``window``.
-    ``metric`` (``"prefilter"`` or ``"sv"``), ``model`` (a pretrained variant) and
+    ``metric`` (``"embedding"``, ``"prefilter"`` or ``"sv"``), ``model`` (a pretrained
+    variant: the network of ``"prefilter"`` and ``"sv"``, and of every path's SV′) and
     ``workspace_resolution`` (None: OMPL's validator) are the SV′ side's configuration;
     run ``rep`` of a problem draws the same samples with either metric.
     """
     from ompl import util as ou
 
     from .planning import (
+        EmbeddingDistance,
         EuclideanDistance,
         PrefilterDistance,
         SVDistance,
@@ -87,6 +89,11 @@ def planning_comparison(
     ou.setLogLevel(ou.LOG_NONE)
     robots = {name: load_robot(name) for name in ("panda", "iiwa14", "lshape")}
     models = {name: load_pretrained(robot, model) for name, robot in robots.items()}
+    embeddings = (
+        {name: load_pretrained(robot, "embed") for name, robot in robots.items()}
+        if metric == "embedding"
+        else {}
+    )
     panda = robots["panda"]
     problems = [
         ("panda", "table", 0, read_scene(DATA / "panda_table_scene.yaml"),
@@ -114,6 +121,8 @@ def planning_comparison(
                         dist = EuclideanDistance(robot.dof)
                     elif metric_name == "sv":
                         dist = SVDistance(net, robot)
+                    elif metric_name == "embedding":
+                        dist = EmbeddingDistance(embeddings[name], robot)
                     else:
                         dist = PrefilterDistance(net, robot=robot, seed=rep)
                     ss = make_setup(robot, scene, start=start, goal=goal,

@@ -101,7 +101,7 @@ def test_demo_runs_both_parts(capsys, tmp_path):
     assert all(rows[("panda", p, m)]["runs"] == 2 for _, p, m in rows)
     assert all(rows[("lshape", p, m)]["runs"] == 1 for _, p, m in rows)
     assert result["configuration"] == {
-        "metric": "prefilter", "model": "fast1", "workspace_resolution": 0.07
+        "metric": "embedding", "model": "fast1", "workspace_resolution": 0.07
     }  # fmt: skip
     # the paired table agrees with the per-metric rows it is made of
     for r in result["paired"]:

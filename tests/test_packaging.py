@@ -211,5 +211,5 @@ def test_an_installed_wheel_plans_from_the_shell_in_the_default_configuration(in
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-3000:]
     result = json.loads(proc.stdout.strip().splitlines()[-1])
-    assert result["model"] == "fast1" and result["metric"] == "prefilter"
-    assert result["planner"] == "RRTConnectBackoff[prefilter]"
+    assert result["model"] == "fast1" and result["metric"] == "embedding"
+    assert result["planner"] == "RRTConnectBackoff[embedding]"

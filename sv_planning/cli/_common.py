@@ -96,9 +96,13 @@ def load(args) -> object:
 
 
 #: What ``plan``, ``benchmark`` and ``demo`` run unless told otherwise: the configuration
-#: docs/results.md favours, SV′ prefiltered from the one-order network ``fast1``, motions
-#: checked at states no point of the robot moves more than 7 cm between.
-RECOMMENDED = {"metric": "prefilter", "model": "fast1", "workspace_resolution": 0.07}
+#: docs/results.md favours, the pretrained swept-volume embedding (``models/ROBOT/embed``;
+#: ``fast1``, the one-order pairwise network, reports a path's SV′), motions checked at
+#: states no point of the robot moves more than 7 cm between.
+RECOMMENDED = {"metric": "embedding", "model": "fast1", "workspace_resolution": 0.07}
+#: The metric in place of the embedding for a robot that ships none (a URDF of the user's)
+#: or when ``--model`` names the network: SV′ of that network, prefiltered.
+WITHOUT_EMBEDDING = "prefilter"
 #: ``--paper``: the paper's metric, exact SV′ from the paper-size network, with OMPL's own
 #: motion validator (states a fixed C-space step apart).
 PAPER = {"metric": "sv", "model": "default", "workspace_resolution": None}
@@ -114,7 +118,8 @@ def add_motion_args(p: argparse.ArgumentParser, tree_planners: str) -> None:
         "--paper",
         action="store_true",
         help="the paper's configuration: exact SV′ (--metric sv) from the paper-size network "
-        "(--model default), OMPL's motion validator (default: prefiltered SV′ from fast1, "
+        "(--model default), OMPL's motion validator (default: the pretrained embedding, "
+        "prefiltered SV′ from --model for a robot without one or when --model is given, "
         "motions checked every 0.07 m; explicit options override either)",
     )
     p.add_argument(
@@ -159,6 +164,8 @@ def resolve_configuration(args) -> None:
     Sets ``args.workspace_resolution`` (None: OMPL's validator), ``args.model``, and
     ``args.metric`` or ``args.metrics`` (the configuration's metric beside Euclidean
     distance) where the parser has them; ``args.model_given`` says whether ``--model`` was.
+    The recommended metric is the embedding where the robot ships one and ``--model`` is not
+    given, else :data:`WITHOUT_EMBEDDING`.
     """
     from ..errors import PlanningError
 
@@ -172,7 +179,17 @@ def resolve_configuration(args) -> None:
     args.model_given = args.model is not None
     if args.model is None:
         args.model = base["model"]
+    metric = base["metric"]
+    if metric == "embedding" and (args.model_given or not ships_embedding(args.robot)):
+        metric = WITHOUT_EMBEDDING
     if getattr(args, "metric", "") is None:
-        args.metric = base["metric"]
+        args.metric = metric
     if getattr(args, "metrics", "") is None:
-        args.metrics = f"{base['metric']},euclidean"
+        args.metrics = f"{metric},euclidean"
+
+
+def ships_embedding(robot: str) -> bool:
+    """Whether ``--robot`` names a built-in robot with a pretrained embedding in ``models/``."""
+    from ..learn.checkpoint import MODELS_DIR
+
+    return robot in available_robots() and (MODELS_DIR / robot / "embed").is_dir()

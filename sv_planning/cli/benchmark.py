@@ -36,6 +36,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "--metrics",
         default=None,
         help="of sv, prefilter, euclidean, embedding, prefilter-embedding (default: "
+        "embedding,euclidean for a robot that ships an embedding and no --model, else "
         "prefilter,euclidean; sv,euclidean with --paper)",
     )
     p.add_argument("--time", type=float, default=5.0, help="seconds per run")
@@ -136,6 +137,7 @@ def run(args) -> int:
             else "at C-space steps; "
         )
         + f"tree planners' range {tree_range(args.range)[0]}; SV′ network {args.model}; "
+        + ("embedding: pretrained; " if "embedding" in args.metrics.split(",") else "")
         + (
             f"{run.workers} Dask worker(s) (each experiment's host is in the database), client "
             if args.scheduler or (args.workers or 1) > 1

@@ -22,8 +22,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "--paper",
         action="store_true",
         help="plan with the paper's configuration: exact SV′ from the paper-size networks, "
-        "OMPL's motion validator (default: prefiltered SV′ from fast1, motions checked every "
-        "0.07 m)",
+        "OMPL's motion validator (default: the pretrained swept-volume embedding, motions "
+        "checked every 0.07 m)",
     )
     add_output_args(p, "no progress bars")
     p.set_defaults(func=run)
@@ -56,9 +56,12 @@ def run(args) -> int:
         if config["workspace_resolution"]
         else "OMPL's motion validator"
     )
-    metric = "SV′ prefiltered" if config["metric"] == "prefilter" else "exact SV′"
+    metric = {
+        "embedding": "the SV′ embedding (models/ROBOT/embed)",
+        "prefilter": f"SV′ prefiltered from the {config['model']} networks",
+    }.get(config["metric"], f"exact SV′ from the {config['model']} networks")
     print(
-        f"\n2. planning, {args.time} s per run: {metric} from the {config['model']} networks "
+        f"\n2. planning, {args.time} s per run: {metric} "
         f"against Euclidean distance on the same samples, {validator} (Panda: the shipped "
         f"table problem x {args.seeds} and {args.seeds} generated bookshelf; iiwa: "
         f"{args.seeds} bookshelf; L-shape: {args.seeds} window)"

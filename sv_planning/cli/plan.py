@@ -41,10 +41,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "--metric",
         choices=["sv", "euclidean", "prefilter", "embedding", "prefilter-embedding"],
         default=None,
-        help="the distance (default: prefilter, SV′ on the candidates a weighted Euclidean "
-        "distance keeps; sv with --paper); embedding: the pretrained swept-volume embedding "
-        "(models/ROBOT/embed); prefilter-embedding: the network ranks the embedding's nearest "
-        "candidates",
+        help="the distance (default: embedding, the pretrained swept-volume embedding "
+        "models/ROBOT/embed, for a robot that ships one and no --model; else prefilter, SV′ "
+        "of --model on the candidates a weighted Euclidean distance keeps; sv with --paper); "
+        "prefilter-embedding: the network ranks the embedding's nearest candidates",
     )
     p.add_argument(
         "--width",
@@ -55,7 +55,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument(
         "--model",
         help="checkpoint folder, or a pretrained variant (default, fast, fast1) of a built-in "
-        "robot (default: fast1; default with --paper)",
+        "robot: the SV′ network of sv and prefilter, and of the path's reported SV′ (default: "
+        "fast1; default with --paper)",
     )
     add_allow_changed_robot(p)
     add_motion_args(p, "RRT and RRT-Connect")
@@ -166,6 +167,8 @@ def run(args) -> int:
         f"motions checked {result['motion_validator']}"
     )
     network = f", network {result['model']}" if result["model"] else ""
+    if args.metric == "embedding":  # the network only weighs the path
+        network = f" ({robot.name}/embed){network.replace('network', 'path SV′ from')}"
     print(f"metric       {args.metric}{network}")
     print(f"status       {result['status']} in {elapsed:.3f} s")
     if solved:

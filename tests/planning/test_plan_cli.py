@@ -153,9 +153,12 @@ def test_plan_defaults_to_the_configuration_the_benchmarks_favour(capsys):
     args = ["plan", "--robot", "lshape", "--scene", "window", "--time", "5", "--quiet", "--json"]
     assert main(args) == 0
     result = _last_json(capsys)
-    assert result["planner"] == "RRTConnectBackoff[prefilter]"
-    assert result["metric"] == "prefilter" and result["motion_validator"] == "workspace 0.07 m"
+    assert result["planner"] == "RRTConnectBackoff[embedding]"
+    assert result["metric"] == "embedding" and result["motion_validator"] == "workspace 0.07 m"
     assert result["model"] == "fast1"
+    assert main(args + ["--model", "fast"]) == 0  # a network named: SV′ of it, prefiltered
+    result = _last_json(capsys)
+    assert result["planner"] == "RRTConnectBackoff[prefilter]" and result["model"] == "fast"
     assert main(args + ["--paper"]) == 0
     result = _last_json(capsys)
     assert result["planner"] == "RRTConnectBackoff[sv]"
@@ -176,3 +179,20 @@ def test_plan_with_the_embedding(metric, capsys, by_count):
     assert rc == 0
     result = _last_json(capsys)
     assert result["solved"] and result["metric"] == metric and result["metric_calls"] > 0
+
+
+def test_a_robot_without_a_shipped_embedding_defaults_to_the_prefiltered_network(tmp_path):
+    from argparse import Namespace
+
+    from sv_planning.cli._common import RECOMMENDED, resolve_configuration, ships_embedding
+
+    assert RECOMMENDED["metric"] == "embedding"
+    assert all(ships_embedding(name) for name in ("lshape", "iiwa14", "panda"))
+    urdf = tmp_path / "arm.urdf"  # never read: the choice goes by the robot's name
+    for robot, given, expected in (("panda", None, "embedding"), (str(urdf), None, "prefilter"),
+                                   ("panda", "fast", "prefilter")):  # fmt: skip
+        args = Namespace(robot=robot, model=given, paper=False, ompl_validator=False,
+                         workspace_resolution=None, metric=None, metrics=None)  # fmt: skip
+        resolve_configuration(args)
+        assert (args.metric, args.metrics) == (expected, f"{expected},euclidean")
+        assert args.model == (given or "fast1") and args.workspace_resolution == 0.07
