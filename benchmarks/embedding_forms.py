@@ -399,6 +399,9 @@ def main() -> None:
         p.error(f"unknown variants {unknown}; known: {', '.join(VARIANTS)}")
     if "fk" in variants and args.robot == "lshape":
         p.error("the fk variant is for the arms (the L-shape's configuration is its pose)")
+    body_frame = any(v.startswith("body-frame") for v in variants)
+    if body_frame and len(load_robot(args.robot).shift_invariant) != 3:
+        p.error("the body-frame variants are for a free body (a position to measure)")
     torch.set_num_threads(1)
     rows, epochs = (5000, 1) if args.quick else (args.rows, args.epochs)
     with embedding_metric.tempfile.TemporaryDirectory() as tmp:

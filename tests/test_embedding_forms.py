@@ -159,3 +159,11 @@ def test_body_frame_measures_the_translation_in_each_ends_frame(variant):
             metric = e + (t[0] + t[1]) / 2
         assert torch.allclose(net(q1, move), net.scale * (a1 + a2 + metric + quad), rtol=1e-3)
         assert not torch.allclose(net(q1, move), embed.EmbedNet.forward(net, q1, move))
+
+
+def test_body_frame_is_refused_for_a_robot_without_a_position(monkeypatch, capsys):
+    argv = ["embedding_forms.py", "--robot", "panda", "--quick", "--variants", "body-frame"]
+    monkeypatch.setattr(sys, "argv", argv)
+    with pytest.raises(SystemExit) as exc:
+        forms.main()
+    assert exc.value.code == 2 and "for a free body" in capsys.readouterr().err
