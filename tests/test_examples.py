@@ -65,13 +65,19 @@ def test_every_example_is_tested():
     assert {p.name for p in EXAMPLES.glob("*.py")} == tested
 
 
-@pytest.mark.parametrize("planner", ["rrtconnectbackoff", "lazyprmheaviest"])
-def test_iiwa14_example_plans_with_the_prefilter_and_euclidean_distance(planner):
-    out = run("plan_iiwa14_shelf.py", "--time", "0.5", "--planner", planner)
+@pytest.mark.parametrize(
+    "planner, metric",
+    [("rrtconnectbackoff", None), ("lazyprmheaviest", None), ("rrtconnectbackoff", "prefilter")],
+)
+def test_iiwa14_example_plans_with_the_embedding_or_prefilter_and_euclidean_distance(
+    planner, metric
+):
+    extra = ["--metric", metric] if metric else []
+    out = run("plan_iiwa14_shelf.py", "--time", "0.5", "--planner", planner, *extra)
     lines = printed(out)
     names = {"rrtconnectbackoff": "RRTConnectBackoff", "lazyprmheaviest": "LazyPRMheaviest"}
     assert [line.split()[0] for line in lines] == [
-        f"{names[planner]}[prefilter]",
+        f"{names[planner]}[{metric or 'embedding'}]",
         f"{names[planner]}[euclidean]",
     ]
     for line in lines:
