@@ -103,36 +103,61 @@ def tree_range(spec: str | float | None, si=None) -> tuple[str, float | None]:
 
 
 def load_model(robot, model: str, allow_changed_robot: bool = False):
-    """The SV′ network ``model`` names: a checkpoint folder, else a pretrained variant.
+    """The network ``model`` names: a checkpoint folder, else a pretrained variant.
 
-    ``allow_changed_robot`` accepts a checkpoint whose robot's files hashed otherwise
-    (see :meth:`~sv_planning.learn.SVModel.load`).
+    A folder may hold a pairwise SV′ network (:class:`~sv_planning.learn.SVModel`) or an
+    embedding (:class:`~sv_planning.learn.embed.EmbedModel`, from ``train --recipe embed``:
+    the metric of ``embedding``). ``allow_changed_robot`` accepts a checkpoint whose
+    robot's files hashed otherwise (see :meth:`~sv_planning.learn.SVModel.load`).
 
     Raises:
         CheckpointError: no such variant, or a checkpoint for another robot.
     """
     path = Path(model)
     if path.is_dir():
-        from .learn.checkpoint import SVModel
+        from .learn.checkpoint import load_checkpoint
 
-        return SVModel.load(path, robot, allow_changed_robot=allow_changed_robot)
+        return load_checkpoint(path, robot, allow_changed_robot=allow_changed_robot)
     return load_pretrained(robot, model, allow_changed_robot=allow_changed_robot)
+
+
+def is_embedding_checkpoint(model: str) -> bool:
+    """Whether ``model`` is a folder holding an embedding checkpoint (not a pairwise one)."""
+    from .learn import embed
+
+    try:
+        meta = json.loads((Path(model) / embed.META).read_text())
+    except (OSError, ValueError):
+        return False
+    return isinstance(meta, dict) and meta.get("format") == embed.FORMAT
 
 
 def make_metric(name: str, robot, model=None, seed: int = 0, width: int | None = None):
     """The metric ``plan --metric`` and ``benchmark --metrics`` name, for ``robot``.
 
     ``sv``: SV′ of the pairwise ``model``; ``euclidean``; ``prefilter``: ``model`` ranking
-    the candidates of a fitted weighted Euclidean distance; ``embedding``: SV′ of the
-    pretrained embedding ``models/ROBOT/embed`` (φ cached per node); ``prefilter-embedding``:
-    ``model`` ranking the candidates of the embedding.
+    the candidates of a fitted weighted Euclidean distance; ``embedding``: SV′ of
+    ``model`` when it is an embedding, else of the pretrained ``models/ROBOT/embed`` (φ
+    cached per node); ``prefilter-embedding``: ``model`` ranking the candidates of the
+    pretrained embedding.
 
     Raises:
-        PlanningError: an unknown name.
+        PlanningError: an unknown name, a pairwise metric with an embedding for ``model``,
+            or ``embedding`` for a robot that ships no embedding and no embedding given.
     """
     from .errors import PlanningError
+    from .learn.checkpoint import CheckpointError
+    from .learn.embed import EmbedModel
     from .planning import EmbeddingDistance, EuclideanDistance, PrefilterDistance, SVDistance
     from .planning.prefilter import EMBED_WIDTH, WIDTH
+
+    embedded = isinstance(model, EmbedModel)
+    if embedded and name in ("sv", "prefilter", "prefilter-embedding"):
+        where = model.path or "the model"
+        raise PlanningError(
+            f"the {name} metric needs a pairwise SV′ network, and {where} is a swept-volume "
+            "embedding: use the embedding metric with it, or give a pairwise network"
+        )
 
     if name == "euclidean":
         return EuclideanDistance(robot.dof)
@@ -141,7 +166,14 @@ def make_metric(name: str, robot, model=None, seed: int = 0, width: int | None =
     if name == "prefilter":
         return PrefilterDistance(model, width=width or WIDTH, robot=robot, seed=seed)
     if name in ("embedding", "prefilter-embedding"):
-        embedding = load_pretrained(robot, "embed")
+        try:
+            embedding = model if embedded else load_pretrained(robot, "embed")
+        except CheckpointError as exc:
+            raise PlanningError(
+                f"{exc}; for a robot of your own, train an embedding (sv-planning train "
+                "--recipe embed ... --out DIR) and give its folder as the model (--model DIR), "
+                "or choose another metric"
+            ) from exc
         if name == "embedding":
             return EmbeddingDistance(embedding, robot)
         return PrefilterDistance(

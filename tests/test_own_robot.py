@@ -1,7 +1,8 @@
 """A robot the project does not ship, the UR5 of example-robot-data, through the whole CLI.
 
 label -> train -> evaluate -> plan --model -> benchmark, at sizes that keep the walk short
-(a coarse grid, a few hundred pairs, a tiny network), then the refusals: a checkpoint for
+(a coarse grid, a few hundred pairs, a tiny network), the same with an embedding trained on
+the labels (the default metric once it is the model), then the refusals: a checkpoint for
 the UR5 is refused for another 6-DOF robot, and for the UR5 once one of its meshes changed
 (unless --allow-changed-robot).
 """
@@ -54,6 +55,8 @@ def walk(tmp_path_factory):
     ok("label", *common, "--pairs", 100, "--seed", 1, "--out", root / "test")
     ok("train", "--data", root / "train", "--out", root / "model", "--hidden", "32,32",
        "--epochs", 3, "--device", "cpu", "--quiet")  # fmt: skip
+    ok("train", "--recipe", "embed", "--data", root / "train", "--out", root / "embed",
+       "--hidden", "32,32", "--epochs", 3, "--device", "cpu", "--quiet")  # fmt: skip
     evaluated = ok("evaluate", "--model", root / "model", "--data", f"held-out={root / 'test'}",
                    "--json")  # fmt: skip
     return {"root": root, "evaluate": evaluated}
@@ -101,6 +104,30 @@ def test_a_one_run_benchmark_writes_runs(walk):
     with sqlite3.connect(out_dir / "ur5.db") as db:
         assert db.execute("SELECT COUNT(*) FROM runs").fetchone()[0] == 1
     assert (out_dir / "ur5_time.png").is_file()
+
+
+def test_an_embedding_of_the_ur5_is_the_metric_once_it_is_the_model(walk):
+    embedding = walk["root"] / "embed"
+    out = ok("plan", *ROBOT, "--scene", "table", "--model", embedding, "--time", 2, "--quiet",
+             "--json")  # fmt: skip
+    result = json.loads(out.strip().splitlines()[-1])
+    assert result["metric"] == "embedding" and result["planner"].endswith("[embedding]")
+    assert result["metric_calls"] > 0
+    if result["solved"]:  # the path weighed by the embedding itself
+        assert result["path_sv"] is not None and result["path_sv"] > 0
+    out_dir = walk["root"] / "bench-embed"
+    ok("benchmark", *ROBOT, "--scenes", "table", "--planners", "prm", "--runs", 1,
+       "--time", 0.5, "--model", embedding, "--no-reference", "--out", out_dir, "--quiet")  # fmt: skip
+    with sqlite3.connect(out_dir / "ur5.db") as db:
+        names = {n for (n,) in db.execute("SELECT name FROM plannerConfigs")}
+    assert {n.removeprefix("geometric_") for n in names} == {"PRM[embedding]", "PRM[euclidean]"}
+    # a pairwise metric with the embedding, or the embedding with none: said, nothing planned
+    status, _, err = run("plan", *ROBOT, "--scene", "table", "--model", embedding,
+                         "--metric", "prefilter", "--quiet")  # fmt: skip
+    assert status == 2 and "is a swept-volume embedding" in err
+    status, _, err = run("plan", *ROBOT, "--scene", "table", "--metric", "embedding", "--quiet")
+    assert status == 2 and "no pretrained 'embed' model for 'ur5'" in err
+    assert "train an embedding" in err and "--model DIR" in err
 
 
 def test_a_ur5_checkpoint_is_refused_for_another_six_dof_robot(walk):

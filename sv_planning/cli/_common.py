@@ -101,7 +101,7 @@ def load(args) -> object:
 #: states no point of the robot moves more than 7 cm between.
 RECOMMENDED = {"metric": "embedding", "model": "fast1", "workspace_resolution": 0.07}
 #: The metric in place of the embedding for a robot that ships none (a URDF of the user's)
-#: or when ``--model`` names the network: SV′ of that network, prefiltered.
+#: or when ``--model`` names a pairwise network: SV′ of that network, prefiltered.
 WITHOUT_EMBEDDING = "prefilter"
 #: ``--paper``: the paper's metric, exact SV′ from the paper-size network, with OMPL's own
 #: motion validator (states a fixed C-space step apart).
@@ -118,8 +118,9 @@ def add_motion_args(p: argparse.ArgumentParser, tree_planners: str) -> None:
         "--paper",
         action="store_true",
         help="the paper's configuration: exact SV′ (--metric sv) from the paper-size network "
-        "(--model default), OMPL's motion validator (default: the pretrained embedding, "
-        "prefiltered SV′ from --model for a robot without one or when --model is given, "
+        "(--model default), OMPL's motion validator (default: the embedding, pretrained or "
+        "--model's; prefiltered SV′ of --model, fast1 unless given, for a robot without one "
+        "or a pairwise --model; "
         "motions checked every 0.07 m; explicit options override either)",
     )
     p.add_argument(
@@ -164,8 +165,8 @@ def resolve_configuration(args) -> None:
     Sets ``args.workspace_resolution`` (None: OMPL's validator), ``args.model``, and
     ``args.metric`` or ``args.metrics`` (the configuration's metric beside Euclidean
     distance) where the parser has them; ``args.model_given`` says whether ``--model`` was.
-    The recommended metric is the embedding where the robot ships one and ``--model`` is not
-    given, else :data:`WITHOUT_EMBEDDING`.
+    The recommended metric is the embedding where ``--model`` names an embedding checkpoint,
+    or is not given and the robot ships an embedding; else :data:`WITHOUT_EMBEDDING`.
     """
     from ..errors import PlanningError
 
@@ -180,7 +181,12 @@ def resolve_configuration(args) -> None:
     if args.model is None:
         args.model = base["model"]
     metric = base["metric"]
-    if metric == "embedding" and (args.model_given or not ships_embedding(args.robot)):
+    if metric == "embedding" and args.model_given:  # the model named decides
+        from ..benchmarking import is_embedding_checkpoint
+
+        if not is_embedding_checkpoint(args.model):
+            metric = WITHOUT_EMBEDDING
+    elif metric == "embedding" and not ships_embedding(args.robot):
         metric = WITHOUT_EMBEDDING
     if getattr(args, "metric", "") is None:
         args.metric = metric

@@ -36,8 +36,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "--metrics",
         default=None,
         help="of sv, prefilter, euclidean, embedding, prefilter-embedding (default: "
-        "embedding,euclidean for a robot that ships an embedding and no --model, else "
-        "prefilter,euclidean; sv,euclidean with --paper)",
+        "embedding,euclidean with an embedding: --model's, or the robot's pretrained one when "
+        "no --model; else prefilter,euclidean; sv,euclidean with --paper)",
     )
     p.add_argument("--time", type=float, default=5.0, help="seconds per run")
     p.add_argument("--runs", type=int, default=10, help="runs per planner and problem")
@@ -53,7 +53,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "--model",
         default=None,
         help="the SV′ network: a pretrained variant (fast, fast1, default) or a checkpoint "
-        "folder (default: fast1; default with --paper)",
+        "folder, a pairwise network or an embedding (train --recipe embed: the embedding "
+        "metric's) (default: fast1; default with --paper)",
     )
     add_allow_changed_robot(p)
     add_motion_args(p, "RRT and RRT-Connect (ours and OMPL's)")
@@ -91,7 +92,15 @@ def run(args) -> int:
     """Run ``sv-planning benchmark`` with the parsed ``args``; returns the exit status."""
     import platform
 
-    from ..benchmarking import machine, plot, plot_success, run_benchmark, summary, tree_range
+    from ..benchmarking import (
+        is_embedding_checkpoint,
+        machine,
+        plot,
+        plot_success,
+        run_benchmark,
+        summary,
+        tree_range,
+    )
     from ._common import resolve_configuration
 
     resolve_configuration(args)
@@ -137,7 +146,11 @@ def run(args) -> int:
             else "at C-space steps; "
         )
         + f"tree planners' range {tree_range(args.range)[0]}; SV′ network {args.model}; "
-        + ("embedding: pretrained; " if "embedding" in args.metrics.split(",") else "")
+        + (
+            "embedding: pretrained; "
+            if "embedding" in args.metrics.split(",") and not is_embedding_checkpoint(args.model)
+            else ""
+        )
         + (
             f"{run.workers} Dask worker(s) (each experiment's host is in the database), client "
             if args.scheduler or (args.workers or 1) > 1

@@ -41,9 +41,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "--metric",
         choices=["sv", "euclidean", "prefilter", "embedding", "prefilter-embedding"],
         default=None,
-        help="the distance (default: embedding, the pretrained swept-volume embedding "
-        "models/ROBOT/embed, for a robot that ships one and no --model; else prefilter, SV′ "
-        "of --model on the candidates a weighted Euclidean distance keeps; sv with --paper); "
+        help="the distance (default: embedding, the swept-volume embedding: --model's when it "
+        "names an embedding checkpoint, else the pretrained models/ROBOT/embed; prefilter, SV′ "
+        "of a pairwise --model on the candidates a weighted Euclidean distance keeps, for a "
+        "robot without an embedding or a pairwise --model; sv with --paper); "
         "prefilter-embedding: the network ranks the embedding's nearest candidates",
     )
     p.add_argument(
@@ -54,9 +55,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--time", type=float, default=5.0, help="time limit in seconds (5)")
     p.add_argument(
         "--model",
-        help="checkpoint folder, or a pretrained variant (default, fast, fast1) of a built-in "
-        "robot: the SV′ network of sv and prefilter, and of the path's reported SV′ (default: "
-        "fast1; default with --paper)",
+        help="checkpoint folder (a pairwise network, or an embedding from train --recipe "
+        "embed), or a pretrained variant (default, fast, fast1) of a built-in robot: the "
+        "network of sv and prefilter, or the embedding, and of the path's reported SV′ "
+        "(default: fast1; default with --paper)",
     )
     add_allow_changed_robot(p)
     add_motion_args(p, "RRT and RRT-Connect")
@@ -107,7 +109,13 @@ def run(args) -> int:
         if args.request:
             start, goal = read_request(args.request, robot)
 
-    from ..benchmarking import TREE_PLANNERS, load_model, tree_range, validator_name
+    from ..benchmarking import (
+        TREE_PLANNERS,
+        is_embedding_checkpoint,
+        load_model,
+        tree_range,
+        validator_name,
+    )
 
     tree_range(args.range)  # a bad range fails before the planning starts
     if args.range is not None and args.planner not in TREE_PLANNERS:
@@ -167,7 +175,7 @@ def run(args) -> int:
         f"motions checked {result['motion_validator']}"
     )
     network = f", network {result['model']}" if result["model"] else ""
-    if args.metric == "embedding":  # the network only weighs the path
+    if args.metric == "embedding" and not is_embedding_checkpoint(args.model):
         network = f" ({robot.name}/embed){network.replace('network', 'path SV′ from')}"
     print(f"metric       {args.metric}{network}")
     print(f"status       {result['status']} in {elapsed:.3f} s")

@@ -327,6 +327,7 @@ def _run_embed(args) -> int:
             tqdm.write(" ".join(f"{k} {v:.5g}" if isinstance(v, float) else f"{k} {v}"
                                 for k, v in record.items()))  # fmt: skip
 
+    robot = _robot_of(args, ds)[0] if ds is not None else load(args)
     result, record = fit_dataset(
         ds,
         config,
@@ -334,7 +335,7 @@ def _run_embed(args) -> int:
         distil_local_fraction=args.distil_local,
         teacher=args.teacher,
         rows=args.rows,
-        robot=args.robot,
+        robot=robot,
         ranking=ranking,
         device=args.device,
         progress=not quiet,
@@ -342,7 +343,6 @@ def _run_embed(args) -> int:
         distil_groups=args.distil_groups,
         init=init,
     )
-    robot = _robot_of(args, ds)[0] if ds is not None else load(args)
     label = None
     if ds is not None:
         spec = ds.manifest["spec"]

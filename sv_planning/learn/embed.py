@@ -823,7 +823,7 @@ def fit_dataset(
     distil_local_fraction: float = 0.5,
     teacher: str = "default",
     rows: int | None = None,
-    robot: str | None = None,
+    robot: str | Robot | None = None,
     ranking=None,
     device: str | None = None,
     progress: bool = True,
@@ -842,7 +842,9 @@ def fit_dataset(
         distil_local_fraction: their share of short motions (±10 % of each range).
         teacher: the pretrained variant that labels them (``load_pretrained(robot, teacher)``).
         rows: use only the first ``rows`` rows of ``ds``.
-        robot: the built-in robot's name, when ``ds`` is None.
+        robot: the built-in robot's name, when ``ds`` is None; or the dataset's robot, loaded
+            (as ``train`` loads it: a URDF's SRDF and package folders as given), to read its
+            joint kinds from (default: rebuilt from the dataset's manifest).
         ranking: a :class:`~sv_planning.learn.train.RankingSet` for the ranking term.
         device: the torch device.
         progress: progress bars.
@@ -861,7 +863,10 @@ def fit_dataset(
 
     if ds is None and (robot is None or not distil_rows):
         raise SVPlanningError("without a dataset, give the robot and distil_rows > 0")
-    described = load_robot(ds.manifest["robot"]["ref"] if ds is not None else robot)
+    if isinstance(robot, Robot):
+        described = robot
+    else:
+        described = load_robot(ds.robot_spec.without_hash() if ds is not None else robot)
     record: dict = {}
     extra = None
     if distil_rows:

@@ -185,12 +185,15 @@ def test_a_robot_without_a_shipped_embedding_defaults_to_the_prefiltered_network
     from argparse import Namespace
 
     from sv_planning.cli._common import RECOMMENDED, resolve_configuration, ships_embedding
+    from sv_planning.learn.checkpoint import MODELS_DIR
 
     assert RECOMMENDED["metric"] == "embedding"
     assert all(ships_embedding(name) for name in ("lshape", "iiwa14", "panda"))
     urdf = tmp_path / "arm.urdf"  # never read: the choice goes by the robot's name
+    embedding = str(MODELS_DIR / "panda" / "embed")  # an embedding checkpoint as the model
     for robot, given, expected in (("panda", None, "embedding"), (str(urdf), None, "prefilter"),
-                                   ("panda", "fast", "prefilter")):  # fmt: skip
+                                   ("panda", "fast", "prefilter"),
+                                   (str(urdf), embedding, "embedding")):  # fmt: skip
         args = Namespace(robot=robot, model=given, paper=False, ompl_validator=False,
                          workspace_resolution=None, metric=None, metrics=None)  # fmt: skip
         resolve_configuration(args)
