@@ -125,6 +125,9 @@ def test_an_embedding_of_the_ur5_is_the_metric_once_it_is_the_model(walk):
     status, _, err = run("plan", *ROBOT, "--scene", "table", "--model", embedding,
                          "--metric", "prefilter", "--quiet")  # fmt: skip
     assert status == 2 and "is a swept-volume embedding" in err
+    status, out, err = run("plan", *ROBOT, "--scene", "table", "--model", embedding,
+                           "--compare", "sv", "--quiet")  # fmt: skip
+    assert status == 2 and "is a swept-volume embedding" in err and "status" not in out
     status, _, err = run("plan", *ROBOT, "--scene", "table", "--metric", "embedding", "--quiet")
     assert status == 2 and "no pretrained 'embed' model for 'ur5'" in err
     assert "train an embedding" in err and "--model DIR" in err

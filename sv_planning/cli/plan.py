@@ -137,6 +137,9 @@ def run(args) -> int:
         require_meshcat()  # no meshcat: say so before the planning
 
     metric = make_metric(args.metric, robot, model, seed=args.seed, width=args.width)
+    other = None  # made before the planning: a metric that cannot be made fails first
+    if args.compare:
+        other = make_metric(args.compare, robot, model, seed=args.seed, width=args.width)
     planner, ss, status, elapsed = _solve(robot, scene, start, goal, metric, args)
     waypoints = ss.solution()
     solved = bool(ss.haveSolutionPath())
@@ -188,8 +191,7 @@ def run(args) -> int:
         f"({c['metric_seconds'] * 1e3:.1f} ms), {c['graph_states']} states"
     )
     paths = {_LABELS.get(args.metric, args.metric): waypoints} if solved else {}
-    if args.compare:
-        other = make_metric(args.compare, robot, model, seed=args.seed, width=args.width)
+    if other is not None:
         planner2, ss2, status2, elapsed2 = _solve(robot, scene, start, goal, other, args)
         path2 = ss2.solution()
         solved2 = bool(ss2.haveSolutionPath())
