@@ -56,7 +56,8 @@ def walk(tmp_path_factory):
     ok("train", "--data", root / "train", "--out", root / "model", "--hidden", "32,32",
        "--epochs", 3, "--device", "cpu", "--quiet")  # fmt: skip
     ok("train", "--recipe", "embed", "--data", root / "train", "--out", root / "embed",
-       "--hidden", "32,32", "--epochs", 3, "--device", "cpu", "--quiet")  # fmt: skip
+       "--distil", 500, "--teacher", root / "model", "--hidden", "32,32", "--epochs", 3,
+       "--device", "cpu", "--quiet")  # fmt: skip
     evaluated = ok("evaluate", "--model", root / "model", "--data", f"held-out={root / 'test'}",
                    "--json")  # fmt: skip
     return {"root": root, "evaluate": evaluated}
@@ -108,6 +109,9 @@ def test_a_one_run_benchmark_writes_runs(walk):
 
 def test_an_embedding_of_the_ur5_is_the_metric_once_it_is_the_model(walk):
     embedding = walk["root"] / "embed"
+    meta = json.loads((embedding / "checkpoint.json").read_text())
+    distilled = meta["dataset"]["distilled"]  # extra motions labeled by the UR5's own network
+    assert distilled["rows"] == 500 and distilled["teacher"] == str(walk["root"] / "model")
     out = ok("plan", *ROBOT, "--scene", "table", "--model", embedding, "--time", 2, "--quiet",
              "--json")  # fmt: skip
     result = json.loads(out.strip().splitlines()[-1])
@@ -243,3 +247,13 @@ def test_meshes_without_their_package_folder_are_refused_with_a_hint():
     status, _, err = run("sweep", "--robot", "lshape", "--srdf", SRDF, "--q1", *[0] * 6,
                          "--q2", *[0] * 6)  # fmt: skip
     assert status == 2 and "built-in robot" in err
+
+
+def test_a_teacher_for_another_robot_is_refused_before_any_training(walk, tmp_path):
+    from sv_planning.learn.checkpoint import MODELS_DIR
+
+    out = tmp_path / "embed"
+    status, _, err = run("train", "--recipe", "embed", "--data", walk["root"] / "train",
+                         "--out", out, "--distil", 100, "--teacher", MODELS_DIR / "lshape" / "fast",
+                         "--quiet")  # fmt: skip
+    assert status == 2 and "made for 'lshape'" in err and not out.exists()

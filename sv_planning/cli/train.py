@@ -48,7 +48,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument(
         "--teacher",
         default="default",
-        help="embed: the pretrained variant that labels the distilled rows (default)",
+        help="embed: the pairwise network that labels the distilled rows: a pretrained variant "
+        "(default) or a checkpoint folder of a network trained for the robot",
     )
     p.add_argument("--dim", type=int, help="embed: length of the metric's vector e (24)")
     p.add_argument(

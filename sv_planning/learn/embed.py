@@ -840,7 +840,9 @@ def fit_dataset(
         distil_rows: extra motions labeled by the pretrained pairwise network ``teacher``
             of the robot (0: none), drawn with ``config.seed``.
         distil_local_fraction: their share of short motions (±10 % of each range).
-        teacher: the pretrained variant that labels them (``load_pretrained(robot, teacher)``).
+        teacher: the pairwise network that labels them: a pretrained variant of the robot
+            (``load_pretrained(robot, teacher)``), or a checkpoint folder (a network trained
+            for the robot, e.g. for a URDF of the user's).
         rows: use only the first ``rows`` rows of ``ds``.
         robot: the built-in robot's name, when ``ds`` is None; or the dataset's robot, loaded
             (as ``train`` loads it: a URDF's SRDF and package folders as given), to read its
@@ -869,13 +871,20 @@ def fit_dataset(
         described = load_robot(ds.robot_spec.without_hash() if ds is not None else robot)
     record: dict = {}
     extra = None
+    folder = Path(str(teacher)).is_dir()
+    teacher_name = str(teacher) if folder else f"models/{described.name}/{teacher}"
+    model = None
+    if distil_rows or (ranking is None and distil_groups and config.rank_weight > 0):
+        from .checkpoint import SVModel
+
+        # a folder: a network trained for this robot (refused for another one)
+        model = SVModel.load(teacher, described) if folder else load_pretrained(described, teacher)
     if distil_rows:
-        model = load_pretrained(described, teacher)
         rng = np.random.default_rng([config.seed, 7])
         extra = distil(model, int(distil_rows), rng, local_fraction=distil_local_fraction)
         record["distilled"] = {
             "rows": int(distil_rows),
-            "teacher": f"models/{described.name}/{teacher}",
+            "teacher": teacher_name,
             "local_fraction": distil_local_fraction,
             "local_scale": 0.1,
             "seed": [config.seed, 7],
@@ -889,14 +898,13 @@ def fit_dataset(
     if ranking is None and distil_groups and config.rank_weight > 0:
         from .train import RankingSet
 
-        model = load_pretrained(described, teacher)
         rng = np.random.default_rng([config.seed, 8])
         half = int(distil_groups) // 2
         parts = [distil(model, 100 * k, rng, local_fraction=f, group_size=100)
                  for k, f in ((half, 0.0), (int(distil_groups) - half, 1.0)) if k]  # fmt: skip
         ranking = RankingSet(*(np.concatenate(p) for p in zip(*parts)), size=100)
         record["ranking_distilled"] = {"groups": int(distil_groups), "group_size": 100,
-                                       "teacher": f"models/{described.name}/{teacher}"}  # fmt: skip
+                                       "teacher": teacher_name}  # fmt: skip
     if ranking is not None:
         record["ranking"] = {"rows": len(ranking.sv), "group_size": ranking.size}
     if init is not None:
