@@ -86,7 +86,13 @@ def test_demo_runs_both_parts(capsys, tmp_path):
         )
         == 0
     )
-    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    out = capsys.readouterr().out
+    result = json.loads(out.strip().splitlines()[-1])
+    # the default metric, named in the header and on the SV′ side's rows of the detail table
+    assert "planning, 1.0 s per run: the SV′ embedding" in out
+    rows_of = [line.split() for line in out.splitlines() if line.startswith("lshape  rrt ")]
+    detail = [words[2] for words in rows_of if not words[2].isdigit()]  # not the paired table's
+    assert sorted(detail) == ["embedding", "euclidean"]
     assert {r["robot"] for r in result["labels"]} == {"lshape", "iiwa14", "panda"}
     assert all(r["sv_mean"] > 0 for r in result["labels"])
     rows = {(r["robot"], r["planner"], r["metric"]): r for r in result["planning"]}

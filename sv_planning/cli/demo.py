@@ -88,8 +88,9 @@ def run(args) -> int:
     fmt = lambda v, f: format(v, f) if v is not None else "-"  # noqa: E731
     for r in table:
         fail = 100 * r["local_failure_share"] if r["local_failure_share"] is not None else None
+        name = config["metric"] if r["metric"] == "sv" else r["metric"]  # the SV′ side's metric
         print(
-            f"{r['robot']:7} {r['planner']:18} {r['metric']:10} {r['solved']:3d}/{r['runs']:<3d} "
+            f"{r['robot']:7} {r['planner']:18} {name:10} {r['solved']:3d}/{r['runs']:<3d} "
             f"{fmt(r['median_time'], '9.3f')} {fmt(r['median_checks'], '7.0f')} "
             f"{fmt(fail, '7.1f')} {fmt(r['median_path_length'], '7.2f')} "
             f"{fmt(r['median_path_sv'], '9.3f')}"
