@@ -222,8 +222,8 @@ def variant_net(variant: str, robot):
 
         def _body_frame(self, q1, q2):
             """The shipped form with the translation Δp measured in each end's own frame:
-            L(q1) Δp and L(q2) Δp, L a 3 × 3 output of φ (3 + 9 more numbers per stored
-            state: p and L(q) p beside L(q))."""
+            L(q1) Δp and L(q2) Δp, L a 3 × 3 output of φ (a stored state would hold 15 more
+            numbers: p, L(q) and L(q) p)."""
             inv = list(self.arch.invariant)
             eu1, a1 = self.embed(q1)
             m1 = self.lhead(self._h).reshape(-1, self.lhead.out_features // 3, 3)

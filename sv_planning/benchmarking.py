@@ -121,17 +121,6 @@ def load_model(robot, model: str, allow_changed_robot: bool = False):
     return load_pretrained(robot, model, allow_changed_robot=allow_changed_robot)
 
 
-def is_embedding_checkpoint(model: str) -> bool:
-    """Whether ``model`` is a folder holding an embedding checkpoint (not a pairwise one)."""
-    from .learn import embed
-
-    try:
-        meta = json.loads((Path(model) / embed.META).read_text())
-    except (OSError, ValueError):
-        return False
-    return isinstance(meta, dict) and meta.get("format") == embed.FORMAT
-
-
 def make_metric(name: str, robot, model=None, seed: int = 0, width: int | None = None):
     """The metric ``plan --metric`` and ``benchmark --metrics`` name, for ``robot``.
 

@@ -182,7 +182,7 @@ def resolve_configuration(args) -> None:
         args.model = base["model"]
     metric = base["metric"]
     if metric == "embedding" and args.model_given:  # the model named decides
-        from ..benchmarking import is_embedding_checkpoint
+        from ..learn.checkpoint import is_embedding_checkpoint
 
         if not is_embedding_checkpoint(args.model):
             metric = WITHOUT_EMBEDDING

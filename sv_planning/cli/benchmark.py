@@ -92,15 +92,8 @@ def run(args) -> int:
     """Run ``sv-planning benchmark`` with the parsed ``args``; returns the exit status."""
     import platform
 
-    from ..benchmarking import (
-        is_embedding_checkpoint,
-        machine,
-        plot,
-        plot_success,
-        run_benchmark,
-        summary,
-        tree_range,
-    )
+    from ..benchmarking import machine, plot, plot_success, run_benchmark, summary, tree_range
+    from ..learn.checkpoint import is_embedding_checkpoint
     from ._common import resolve_configuration
 
     resolve_configuration(args)

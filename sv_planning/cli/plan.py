@@ -109,13 +109,7 @@ def run(args) -> int:
         if args.request:
             start, goal = read_request(args.request, robot)
 
-    from ..benchmarking import (
-        TREE_PLANNERS,
-        is_embedding_checkpoint,
-        load_model,
-        tree_range,
-        validator_name,
-    )
+    from ..benchmarking import TREE_PLANNERS, load_model, tree_range, validator_name
 
     tree_range(args.range)  # a bad range fails before the planning starts
     if args.range is not None and args.planner not in TREE_PLANNERS:
@@ -178,7 +172,9 @@ def run(args) -> int:
         f"motions checked {result['motion_validator']}"
     )
     network = f", network {result['model']}" if result["model"] else ""
-    if args.metric == "embedding" and not is_embedding_checkpoint(args.model):
+    from ..learn.embed import EmbedModel
+
+    if args.metric == "embedding" and not isinstance(model, EmbedModel):
         network = f" ({robot.name}/embed){network.replace('network', 'path SV′ from')}"
     print(f"metric       {args.metric}{network}")
     print(f"status       {result['status']} in {elapsed:.3f} s")

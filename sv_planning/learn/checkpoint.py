@@ -374,11 +374,16 @@ def load_checkpoint(
     """A pairwise :class:`SVModel` or an embedding, whichever the folder holds."""
     from . import embed
 
-    path = Path(path)
-    try:
-        fmt = json.loads((path / META).read_text()).get("format")
-    except (OSError, ValueError, AttributeError):
-        fmt = None  # let SVModel.load say what is wrong
-    if fmt == embed.FORMAT:
+    if is_embedding_checkpoint(path):
         return embed.EmbedModel.load(path, robot, allow_changed_robot=allow_changed_robot)
-    return SVModel.load(path, robot, allow_changed_robot=allow_changed_robot)
+    return SVModel.load(path, robot, allow_changed_robot=allow_changed_robot)  # or says why not
+
+
+def is_embedding_checkpoint(path: str | os.PathLike) -> bool:
+    """Whether the folder ``path`` holds an embedding checkpoint (by its metadata's format)."""
+    from . import embed
+
+    try:
+        return json.loads((Path(path) / META).read_text()).get("format") == embed.FORMAT
+    except (OSError, ValueError, AttributeError):
+        return False
