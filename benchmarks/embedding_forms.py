@@ -9,7 +9,12 @@ schedule; :func:`sv_planning.learn.embed.fit_dataset`) with one thing changed, t
 evaluated on the held-out sets of ``benchmarks/embedding_metric.py`` (MRE on uniform and
 short motions, recall@10 on the uniform and short groups, and the signed relative error of
 the smallest and the largest tenth of the uniform labels), beside the pretrained ``fast``
-pairwise network on the same rows. The variants:
+pairwise network on the same rows. For a free body (the L-shape) each network is also
+scored on pure translations (:class:`Translations`: 6 directions × 60 orientations at 0.25,
+1 and 2 m, labeled by the labeler with each run): the R² over orientations of log SV′
+against log SV, how much of the way the body's orientation sets a translation's sweep the
+network follows; the shipped ``models/lshape/embed`` is scored beside ``fast``. The
+variants:
 
 The shipped form, ``base``: SV′ = s (a1 + a2 + ‖e1 − e2‖ + ‖u1 − u2‖²), e ∈ ℝ²⁴, u ∈ ℝ⁸;
 for a robot with shift-invariant coordinates (the L-shape's position p) e also holds 16
@@ -46,6 +51,19 @@ waves, amplitude pairs from the MLP turned by the angles ω_k · p. Its variants
   ‖L(q2) Δp‖) / 2.
 - ``body-frame-quad``: ``body-frame`` and the squared-distance part measured the same way,
   ‖Δu‖² + (‖N(q1) Δp‖² + ‖N(q2) Δp‖²) / 2, N(q) a second 3 × 3 output.
+- ``waves-long``: 8 more waves, long ones (|ω| from 0.3 rad/m, directions spread over the
+  sphere), each amplitude pair divided by |ω_k|: for R1 = R2 a wave's difference is then
+  2 |h_k(R)| |sin(ω_k · Δp / 2)| / |ω_k| ≈ |h_k(R)| |ω̂_k · Δp| over the whole workspace (|ω| Δp
+  ≤ 1.6 rad), a response to translation that follows the orientation at every length, in
+  one norm with e: still a metric between per-state vectors (the division folds into the
+  head's weights, so a shipped network would be the shipped form with 24 waves).
+- ``waves-long16``: 16 long waves.
+- ``quad-blocks2``, ``quad-blocks4``: the squared-distance part as the square of a sum of
+  norms, (Σ_j ‖Δu_j‖)² over u split into 2 blocks of 4 or 4 of 2 (instead of ‖Δu‖², the
+  sum of the blocks' squares): its cross terms 2 ‖Δu_i‖ ‖Δu_j‖ let a motion sweep more than
+  the sum of what its parts sweep apart (a body that turns while it translates sweeps a
+  tube as wide as its turning), which neither ‖·‖ (less than the sum) nor ‖·‖² (the sum)
+  can; it is still at least ‖Δu‖², so the kd-tree's bound holds.
 
 The metric-only form, ``metric``: SV′ = s (a1 + a2 + ‖e1 − e2‖), e ∈ ℝ³² (no u: a sum of
 per-state terms and a true metric), and its variants:
@@ -116,6 +134,10 @@ VARIANTS = (
     "body-frame",
     "body-frame-sum",
     "body-frame-quad",
+    "waves-long",
+    "waves-long16",
+    "quad-blocks2",
+    "quad-blocks4",
     "metric",
     "pow",
     "rational",
@@ -134,7 +156,10 @@ VARIANTS = (
 QUADRATIC = ("base", "quad8-e32", "quad16-e16", "quad8-pow", "quad8-rank", "conformal",
              "waves0", "waves32", "waves-low", "quad8-multiscale", "waves-sum",
              "quad8-h512", "quad8-nearest", "free-position", "uniform70", "body-frame",
-             "body-frame-sum", "body-frame-quad")  # fmt: skip
+             "body-frame-sum", "body-frame-quad", "waves-long", "waves-long16",
+             "quad-blocks2", "quad-blocks4")  # fmt: skip
+#: waves-long: the long waves' starting frequency, rad/m
+LONG_FREQUENCY = 0.3
 #: the multiscale variant's range of step scales, as shares of each coordinate's range
 MULTISCALE = (0.02, 0.5)
 #: the recipe's own draw of distilled motions
@@ -174,6 +199,14 @@ def variant_net(variant: str, robot):
             if variant.startswith("body-frame"):  # L(q), 3 × 3, from the body's last layer
                 self.lhead = nn.Linear(arch.hidden[-1], 18 if variant.endswith("quad") else 9)
                 self.body.register_forward_hook(lambda m, i, h: setattr(self, "_h", h))
+            if variant.startswith("waves-long"):  # amplitudes of the long waves, ω of them
+                k = 16 if variant.endswith("16") else 8
+                self.lwhead = nn.Linear(arch.hidden[-1], 2 * k)
+                self.body.register_forward_hook(lambda m, i, h: setattr(self, "_h", h))
+                g = torch.Generator().manual_seed(1)
+                direction = torch.randn(k, len(arch.invariant), generator=g)
+                direction /= direction.norm(dim=1, keepdim=True)
+                self.lomega = nn.Parameter(LONG_FREQUENCY * direction)
             if variant == "conformal":
                 self.bhead = nn.Linear(arch.hidden[-1], 1)
                 nn.init.zeros_(self.bhead.weight)
@@ -199,6 +232,19 @@ def variant_net(variant: str, robot):
                 return self.scale * (a1 + a2 + norm(diff[:, :d]) + waves + quad)
             if variant.startswith("body-frame"):
                 return self._body_frame(q1, q2)
+            if variant.startswith("waves-long"):
+                (eu1, a1), (eu2, a2) = self._long(q1), self._long(q2)
+                diff = eu1 - eu2
+                d = self.arch.metric_dim + 2 * len(self.lomega)
+                metric = torch.sqrt((diff[:, :d] ** 2).sum(-1) + embed.EPS**2)
+                return self.scale * (a1 + a2 + metric + (diff[:, d:] ** 2).sum(-1))
+            if variant.startswith("quad-blocks"):  # (Σ_j ‖Δu_j‖)²
+                (eu1, a1), (eu2, a2) = self.embed(q1), self.embed(q2)
+                diff, d = eu1 - eu2, self.arch.metric_dim
+                metric = torch.sqrt((diff[:, :d] ** 2).sum(-1) + embed.EPS**2)
+                blocks = diff[:, d:].reshape(len(q1), int(variant[-1]), -1)
+                quad = torch.sqrt((blocks**2).sum(-1) + embed.EPS**2).sum(-1) ** 2
+                return self.scale * (a1 + a2 + metric + quad)
             if variant in QUADRATIC:
                 out = super().forward(q1, q2)
                 if variant == "quad8-pow":
@@ -243,6 +289,19 @@ def variant_net(variant: str, robot):
                 root = lambda v: torch.sqrt(v + embed.EPS**2)  # noqa: E731
                 metric = root(e2) + (root(t1) + root(t2)) / 2
             return self.scale * (a1 + a2 + metric + quad)
+
+        def _long(self, q):
+            """[e, waves, long waves, u] and a: the long waves' amplitudes divided by |ω|."""
+            eu, a = self.embed(q)
+            amp = self.lwhead(self._h).reshape(len(q), -1, 2)
+            amp = amp / self.lomega.norm(dim=1)[None, :, None]
+            phase = q[:, list(self.arch.invariant)] @ self.lomega.T
+            c, s = torch.cos(phase), torch.sin(phase)
+            wave = torch.stack(
+                [amp[..., 0] * c - amp[..., 1] * s, amp[..., 0] * s + amp[..., 1] * c], -1
+            )
+            d = self.arch.metric_dim
+            return torch.cat([eu[:, :d], wave.reshape(len(q), -1), eu[:, d:]], 1), a
 
         def _parts(self, q):
             f, x = self.features(q)
@@ -323,9 +382,60 @@ def config_for(variant: str, epochs: int) -> embed.EmbedConfig:
     return embed.EmbedConfig(**metric)
 
 
-def evaluate(predict, data: dict) -> dict:
-    """MRE on the motion sets and recall@10 on the group sets of ``data``."""
-    out = {}
+#: the translation probe: lengths (m), directions and orientations per length
+TRANSLATION_LENGTHS = (0.25, 1.0, 2.0)
+TRANSLATION_GRID = (6, 60)
+
+
+class Translations:
+    """Pure translations of a free body, each orientation along each direction and length.
+
+    Their labels vary with the orientation (the body's extent across the direction of
+    motion); ``response`` measures how much of that variation, in log SV, a model follows:
+    R² over the orientations within each (direction, length), pooled per length.
+    """
+
+    def __init__(self, robot_name: str, seed: int = 0):
+        from sv_planning import SweptVolumeLabeler
+
+        robot = load_robot(robot_name)
+        inv = list(robot.shift_invariant)
+        rest = [i for i in range(robot.dof) if i not in inv]
+        rng = np.random.default_rng(seed)
+        n_dir, n_or = TRANSLATION_GRID
+        dirs = rng.normal(size=(n_dir, len(inv)))
+        dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+        pose = rng.uniform(robot.lower[rest], robot.upper[rest], (n_or, len(rest)))
+        self.sets = {}
+        for length in TRANSLATION_LENGTHS:
+            q1 = np.zeros((n_dir, n_or, robot.dof))
+            q1[..., rest] = pose[None]
+            q2 = q1.copy()
+            q1[..., inv] = -length / 2 * dirs[:, None]
+            q2[..., inv] = length / 2 * dirs[:, None]
+            q1, q2 = q1.reshape(-1, robot.dof), q2.reshape(-1, robot.dof)
+            self.sets[length] = (q1, q2, SweptVolumeLabeler(robot).volumes(q1, q2))
+
+    def response(self, predict) -> dict:
+        """R² of log SV′ against log SV over orientations, per length, and the labels' spread."""
+        out = {}
+        for length, (q1, q2, sv) in self.sets.items():
+            shape = TRANSLATION_GRID
+            y = np.log(sv).reshape(shape)
+            p = np.log(np.maximum(predict(q1, q2), 1e-12)).reshape(shape)
+            y, p = y - y.mean(1, keepdims=True), p - p.mean(1, keepdims=True)
+            out[f"translation {length} m R2"] = float(1 - ((y - p) ** 2).sum() / (y**2).sum())
+            out[f"translation {length} m spread"] = float(y.std())
+            out[f"translation {length} m spread model"] = float(p.std())
+        return out
+
+
+def evaluate(predict, data: dict, translations: Translations | None = None) -> dict:
+    """MRE on the motion sets and recall@10 on the group sets of ``data``.
+
+    With ``translations``, also its :meth:`Translations.response`.
+    """
+    out = translations.response(predict) if translations is not None else {}
     for name, ds in data.items():
         pred = predict(ds.q1, ds.q2)
         group = int(ds.manifest["spec"].get("group_size", 1))
@@ -342,11 +452,18 @@ def evaluate(predict, data: dict) -> dict:
 
 
 def train_variant(
-    variant: str, robot_name: str, rows: int, epochs: int, data: dict, groups: int = 2000
+    variant: str,
+    robot_name: str,
+    rows: int,
+    epochs: int,
+    data: dict,
+    groups: int = 2000,
+    translations: Translations | None = None,
 ) -> dict:
     """Train ``variant`` on ``rows`` distilled motions and evaluate it on ``data``.
 
-    ``groups``: the ranking set's groups of 100 for the ``rank`` variant.
+    ``groups``: the ranking set's groups of 100 for the ``rank`` variant; ``translations``:
+    the free body's translation probe, if any.
     """
     robot = load_robot(robot_name)
     original, original_distil = embed.EmbedNet, embed.distil
@@ -379,8 +496,11 @@ def train_variant(
     macs = net.body[0].in_features * hidden[0]
     macs += sum(a * b for a, b in zip(hidden, hidden[1:]))
     macs += hidden[-1] * net.head.out_features
+    for extra in ("lhead", "lwhead", "bhead"):
+        if hasattr(net, extra):
+            macs += hidden[-1] * getattr(net, extra).out_features
     return {"seconds": round(result.seconds, 1), "phi_macs": macs, **net.learned(),
-            **evaluate(predict, data)}  # fmt: skip
+            **evaluate(predict, data, translations)}  # fmt: skip
 
 
 def main() -> None:
@@ -399,9 +519,10 @@ def main() -> None:
         p.error(f"unknown variants {unknown}; known: {', '.join(VARIANTS)}")
     if "fk" in variants and args.robot == "lshape":
         p.error("the fk variant is for the arms (the L-shape's configuration is its pose)")
-    body_frame = any(v.startswith("body-frame") for v in variants)
-    if body_frame and len(load_robot(args.robot).shift_invariant) != 3:
-        p.error("the body-frame variants are for a free body (a position to measure)")
+    free_body = len(load_robot(args.robot).shift_invariant) == 3
+    needs_body = [v for v in variants if v.startswith(("body-frame", "waves-long"))]
+    if needs_body and not free_body:
+        p.error(f"{', '.join(needs_body)}: for a free body (a position to measure)")
     torch.set_num_threads(1)
     rows, epochs = (5000, 1) if args.quick else (args.rows, args.epochs)
     with embedding_metric.tempfile.TemporaryDirectory() as tmp:
@@ -410,13 +531,20 @@ def main() -> None:
         if not data:
             p.error(f"no held-out sets under {root / args.robot}")
         fast = load_pretrained(args.robot, "fast")
+        translations = Translations(args.robot) if free_body else None
         report = {"robot": args.robot, "rows": rows, "epochs": epochs,
                   "held_out": {k: len(v) for k, v in data.items()},
-                  "fast": evaluate(fast.predict, data), "variants": {}}  # fmt: skip
+                  "fast": evaluate(fast.predict, data, translations),
+                  "variants": {}}  # fmt: skip
+        if translations is not None:
+            shipped = load_pretrained(args.robot, "embed")
+            report["shipped"] = evaluate(shipped.predict, data, translations)
         for v in variants:
             start = time.perf_counter()
             groups = 20 if args.quick else 2000
-            report["variants"][v] = train_variant(v, args.robot, rows, epochs, data, groups)
+            report["variants"][v] = train_variant(
+                v, args.robot, rows, epochs, data, groups, translations
+            )
             print(f"{v}: {report['variants'][v]} ({time.perf_counter() - start:.0f} s)",
                   file=sys.stderr, flush=True)  # fmt: skip
     _print(report)
@@ -432,21 +560,33 @@ def _print(report: dict) -> None:
              "recall-short-large": "recall@10 short (large)"}  # fmt: skip
     fmt = lambda n, v: f"{100 * v:.2f} %" if not n.startswith("recall") else f"{v:.3f}"  # noqa: E731
     print(f"\n{report['robot']}: {report['rows']} distilled motions, {report['epochs']} epochs")
-    bias = [f"{n} bias {end}" for n in names if f"{n} bias low" in report["fast"]
+    fast = report["fast"]
+    bias = [f"{n} bias {end}" for n in names if f"{n} bias low" in fast
             for end in ("low", "high")]  # fmt: skip
+    probe = [k for k in fast if k.startswith("translation") and k.endswith("R2")]
     ends = {"low": "smallest", "high": "largest"}
     heads = [label[n] for n in names]
     heads += [f"{b.split()[0]} error, {ends[b.split()[-1]]} tenth" for b in bias]
+    heads += [f"R² translations {k.split()[1]} m" for k in probe]
     print("| variant | " + " | ".join(heads) + " | φ multiply-adds | train s |")
     print("|---" * (len(heads) + 3) + "|")
     signed = lambda v: f"{100 * v:+.1f} %"  # noqa: E731
-    fast = report["fast"]
-    row = [fmt(n, fast[n]) for n in names] + [signed(fast[b]) for b in bias]
-    print("| `fast` (pairwise) | " + " | ".join(row) + " | | |")
+
+    def cells(r):
+        out = [fmt(n, r[n]) for n in names] + [signed(r[b]) for b in bias]
+        return " | ".join(out + [f"{r[k]:.2f}" for k in probe])
+
+    print(f"| `fast` (pairwise) | {cells(fast)} | | |")
+    if "shipped" in report:
+        print(f"| shipped (`models/{report['robot']}/embed`) | {cells(report['shipped'])} | | |")
     for v, r in report["variants"].items():
-        cells = " | ".join([fmt(n, r[n]) for n in names] + [signed(r[b]) for b in bias])
         macs = f"{r['phi_macs']:,}".replace(",", " ")
-        print(f"| {v} | {cells} | {macs} | {r['seconds']:.0f} |")
+        print(f"| {v} | {cells(r)} | {macs} | {r['seconds']:.0f} |")
+    if probe:
+        spread = " / ".join(f"{fast[k.replace('R2', 'spread')]:.3f}" for k in probe)
+        lengths = " / ".join(k.split()[1] for k in probe)
+        print(f"\n(translations: the labels' spread of log SV over orientations, {lengths} m: "
+              f"{spread})")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -48,7 +48,10 @@ def test_quick_run_trains_every_variant_and_restores_the_recipe(monkeypatch, cap
     assert v["dim64"]["phi_macs"] - v["metric"]["phi_macs"] == 256 * 32
     assert v["waves0"]["phi_macs"] == v["metric"]["phi_macs"]  # e and u: 32 outputs as e alone
     assert v["base"]["phi_macs"] - v["waves0"]["phi_macs"] == 256 * 32  # the L-shape's waves
-    assert sum(line.startswith("| ") for line in out) == 2 + len(variants)  # header, fast
+    # header, fast and, for a free body, the shipped network on the translation probe too
+    assert sum(line.startswith("| ") for line in out) == 3 + len(variants)
+    for r in [report["fast"], report["shipped"], *report["variants"].values()]:
+        assert all(-1 < r[f"translation {n} m R2"] <= 1 for n in forms.TRANSLATION_LENGTHS)
 
 
 def test_the_saturating_forms_keep_the_triangle_inequality():
@@ -167,3 +170,90 @@ def test_body_frame_is_refused_for_a_robot_without_a_position(monkeypatch, capsy
     with pytest.raises(SystemExit) as exc:
         forms.main()
     assert exc.value.code == 2 and "for a free body" in capsys.readouterr().err
+
+
+def test_the_translation_probe_scores_how_a_model_follows_the_orientation(monkeypatch):
+    monkeypatch.setattr(forms, "TRANSLATION_GRID", (2, 12))
+    probe = forms.Translations("lshape")
+    robot = load_robot("lshape")
+    inv = list(robot.shift_invariant)
+    for length, (q1, q2, _) in probe.sets.items():
+        assert np.allclose(np.linalg.norm(q2[:, inv] - q1[:, inv], axis=1), length)
+        assert np.allclose(q1[:, 3:], q2[:, 3:])  # a translation alone
+        assert np.allclose(q1[:, inv] + q2[:, inv], 0)  # centred in the workspace
+    labels = {id(s[0]): s[2] for s in probe.sets.values()}
+    exact = probe.response(lambda q1, q2: labels[id(q1)])
+    # the label times a per-direction factor follows the orientations as well
+    scaled = probe.response(lambda q1, q2: labels[id(q1)] * (1 + (q1[:, 0] > 0)))
+    blind = probe.response(lambda q1, q2: np.linalg.norm(q1 - q2, axis=1))  # length alone
+    for n in forms.TRANSLATION_LENGTHS:
+        assert exact[f"translation {n} m R2"] == pytest.approx(1.0)
+        assert scaled[f"translation {n} m R2"] == pytest.approx(1.0)
+        assert exact[f"translation {n} m spread"] > 0.02  # the orientation matters
+        assert blind[f"translation {n} m R2"] == pytest.approx(0.0, abs=1e-9)
+        assert blind[f"translation {n} m spread model"] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_long_waves_join_the_metric_and_answer_a_translation_at_every_length():
+    robot = load_robot("lshape")
+    net = _net("waves-long", robot).eval()
+    inv = list(robot.shift_invariant)
+    rng = np.random.default_rng(2)
+    q = [torch.as_tensor(rng.uniform(robot.lower, robot.upper, (64, robot.dof)) / 2,
+                         dtype=torch.float32) for _ in range(3)]  # fmt: skip
+    with torch.no_grad():
+        sv = net(q[0], q[1])
+        assert torch.allclose(sv, net(q[1], q[0]), rtol=1e-5)
+        shift = torch.zeros(robot.dof)
+        shift[inv] = torch.tensor([0.3, -0.2, 0.1])
+        assert torch.allclose(sv, net(q[0] + shift, q[1] + shift), rtol=1e-4)
+        # its metric part is one norm over [e, waves, long waves]: the triangle inequality
+        (eu, a) = zip(*(net._long(x) for x in q))
+        d = net.arch.metric_dim + 2 * len(net.lomega)
+        assert eu[0].shape[1] == d + net.arch.quad
+        m = lambda i, j: torch.linalg.norm(eu[i][:, :d] - eu[j][:, :d], dim=1)  # noqa: E731
+        assert torch.all(m(0, 2) <= m(0, 1) + m(1, 2) + 1e-5)
+        quad = ((eu[0][:, d:] - eu[1][:, d:]) ** 2).sum(1)
+        assert torch.allclose(sv, net.scale * (a[0] + a[1] + m(0, 1) + quad), rtol=1e-4)
+        # one orientation: a long wave's difference is 2 |h| |sin(ω·Δp / 2)| / |ω|, nearly
+        # |h| |ω̂·Δp| at 2 m
+        move = q[0].clone()
+        move[:, inv] = q[0][:, inv] + torch.tensor([2.0, 0.0, 0.0])
+        lw = slice(net.arch.metric_dim, d)
+        diff = (net._long(q[0])[0][:, lw] - net._long(move)[0][:, lw]).reshape(64, -1, 2)
+        net.embed(q[0])
+        h = net.lwhead(net._h).reshape(64, -1, 2).norm(dim=2)
+        w = net.lomega
+        expect = 2 * h * torch.sin(w[:, 0] * 2.0 / 2).abs() / w.norm(dim=1)
+        assert torch.allclose(diff.norm(dim=2), expect, rtol=1e-4, atol=1e-6)
+        ratio = expect / (h * (w[:, 0] / w.norm(dim=1) * 2.0).abs())
+        assert torch.all(ratio > 0.9)  # |ω| · 2 m ≤ 0.6 rad: still nearly linear
+
+
+@pytest.mark.parametrize("blocks", [2, 4])
+def test_quad_blocks_square_a_sum_of_norms(blocks):
+    robot = load_robot("lshape")
+    net = _net(f"quad-blocks{blocks}", robot).eval()
+    rng = np.random.default_rng(3)
+    q1, q2 = (torch.as_tensor(rng.uniform(robot.lower, robot.upper, (64, robot.dof)),
+                              dtype=torch.float32) for _ in range(2))  # fmt: skip
+    with torch.no_grad():
+        (eu1, a1), (eu2, a2) = net.embed(q1), net.embed(q2)
+        d = net.arch.metric_dim
+        diff = eu1 - eu2
+        u = diff[:, d:].reshape(64, blocks, -1)
+        quad = torch.linalg.norm(u, dim=2).sum(1) ** 2
+        metric = torch.linalg.norm(diff[:, :d], dim=1)
+        sv = net(q1, q2)
+        assert torch.allclose(sv, net.scale * (a1 + a2 + metric + quad), rtol=1e-4)
+        # at least the shipped form's ‖Δu‖², so the kd-tree's lower bound still holds
+        assert torch.all(sv >= embed.EmbedNet.forward(net, q1, q2) * (1 - 1e-5))
+        assert torch.allclose(sv, net(q2, q1), rtol=1e-5)
+
+
+def test_long_waves_are_refused_for_a_robot_without_a_position(monkeypatch, capsys):
+    argv = ["embedding_forms.py", "--robot", "iiwa14", "--quick", "--variants", "waves-long"]
+    monkeypatch.setattr(sys, "argv", argv)
+    with pytest.raises(SystemExit) as exc:
+        forms.main()
+    assert exc.value.code == 2 and "waves-long: for a free body" in capsys.readouterr().err
