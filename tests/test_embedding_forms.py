@@ -164,12 +164,15 @@ def test_body_frame_measures_the_translation_in_each_ends_frame(variant):
         assert not torch.allclose(net(q1, move), embed.EmbedNet.forward(net, q1, move))
 
 
-def test_body_frame_is_refused_for_a_robot_without_a_position(monkeypatch, capsys):
-    argv = ["embedding_forms.py", "--robot", "panda", "--quick", "--variants", "body-frame"]
+@pytest.mark.parametrize(("robot", "variant"), [("panda", "body-frame"), ("iiwa14", "waves-long")])
+def test_a_free_bodys_variants_are_refused_for_a_robot_without_a_position(
+    robot, variant, monkeypatch, capsys
+):
+    argv = ["embedding_forms.py", "--robot", robot, "--quick", "--variants", variant]
     monkeypatch.setattr(sys, "argv", argv)
     with pytest.raises(SystemExit) as exc:
         forms.main()
-    assert exc.value.code == 2 and "for a free body" in capsys.readouterr().err
+    assert exc.value.code == 2 and f"{variant}: for a free body" in capsys.readouterr().err
 
 
 def test_the_translation_probe_scores_how_a_model_follows_the_orientation(monkeypatch):
@@ -249,11 +252,3 @@ def test_quad_blocks_square_a_sum_of_norms(blocks):
         # at least the shipped form's ‖Δu‖², so the kd-tree's lower bound still holds
         assert torch.all(sv >= embed.EmbedNet.forward(net, q1, q2) * (1 - 1e-5))
         assert torch.allclose(sv, net(q2, q1), rtol=1e-5)
-
-
-def test_long_waves_are_refused_for_a_robot_without_a_position(monkeypatch, capsys):
-    argv = ["embedding_forms.py", "--robot", "iiwa14", "--quick", "--variants", "waves-long"]
-    monkeypatch.setattr(sys, "argv", argv)
-    with pytest.raises(SystemExit) as exc:
-        forms.main()
-    assert exc.value.code == 2 and "waves-long: for a free body" in capsys.readouterr().err
