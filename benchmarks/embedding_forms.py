@@ -51,6 +51,9 @@ waves, amplitude pairs from the MLP turned by the angles ω_k · p. Its variants
   ‖L(q2) Δp‖) / 2.
 - ``body-frame-quad``: ``body-frame`` and the squared-distance part measured the same way,
   ‖Δu‖² + (‖N(q1) Δp‖² + ‖N(q2) Δp‖²) / 2, N(q) a second 3 × 3 output.
+- ``body-frame-l1``: the translation's width as a zonotope's, the way a convex polytope's
+  shadow sums its faces: ‖Δe‖ + (Σ_j |l_j(q1) · Δp| + Σ_j |l_j(q2) · Δp|) / 2 over 6 rows
+  l_j(q) of a 6 × 3 output of φ.
 - ``waves-long``: 8 more waves, long ones (|ω| from 0.3 rad/m, directions spread over the
   sphere), each amplitude pair divided by |ω_k|: for R1 = R2 a wave's difference is then
   2 |h_k(R)| |sin(ω_k · Δp / 2)| / |ω_k| ≈ |h_k(R)| |ω̂_k · Δp| over the whole workspace (|ω| Δp
@@ -134,6 +137,7 @@ VARIANTS = (
     "body-frame",
     "body-frame-sum",
     "body-frame-quad",
+    "body-frame-l1",
     "waves-long",
     "waves-long16",
     "quad-blocks2",
@@ -156,7 +160,7 @@ VARIANTS = (
 QUADRATIC = ("base", "quad8-e32", "quad16-e16", "quad8-pow", "quad8-rank", "conformal",
              "waves0", "waves32", "waves-low", "quad8-multiscale", "waves-sum",
              "quad8-h512", "quad8-nearest", "free-position", "uniform70", "body-frame",
-             "body-frame-sum", "body-frame-quad", "waves-long", "waves-long16",
+             "body-frame-sum", "body-frame-quad", "body-frame-l1", "waves-long", "waves-long16",
              "quad-blocks2", "quad-blocks4")  # fmt: skip
 #: waves-long: the long waves' starting frequency, rad/m
 LONG_FREQUENCY = 0.3
@@ -197,7 +201,8 @@ def variant_net(variant: str, robot):
             if variant == "mixture":
                 self.w = nn.Parameter(torch.full((len(MIXTURE_SCALES) + 1,), -2.0))
             if variant.startswith("body-frame"):  # L(q), 3 × 3, from the body's last layer
-                self.lhead = nn.Linear(arch.hidden[-1], 18 if variant.endswith("quad") else 9)
+                rows = {"body-frame-quad": 18, "body-frame-l1": 18}.get(variant, 9)
+                self.lhead = nn.Linear(arch.hidden[-1], rows)
                 self.body.register_forward_hook(lambda m, i, h: setattr(self, "_h", h))
             if variant.startswith("waves-long"):  # amplitudes of the long waves, ω of them
                 k = 16 if variant.endswith("16") else 8
@@ -276,6 +281,12 @@ def variant_net(variant: str, robot):
             eu2, a2 = self.embed(q2)
             m2 = self.lhead(self._h).reshape(-1, self.lhead.out_features // 3, 3)
             dp = (q1[:, inv] - q2[:, inv])[:, :, None]
+            if variant == "body-frame-l1":  # a zonotope's width: Σ_j |l_j(q) · Δp| at each end
+                diff, d = eu1 - eu2, self.arch.metric_dim
+                metric = torch.sqrt((diff[:, :d] ** 2).sum(-1) + embed.EPS**2)
+                width = ((m1 @ dp).abs().sum((1, 2)) + (m2 @ dp).abs().sum((1, 2))) / 2
+                quad = (diff[:, d:] ** 2).sum(-1)
+                return self.scale * (a1 + a2 + metric + width + quad)
             t1, t2 = ((m1 @ dp)[..., 0] ** 2, (m2 @ dp)[..., 0] ** 2)  # (L Δp, N Δp)²
             diff, d = eu1 - eu2, self.arch.metric_dim
             e2 = (diff[:, :d] ** 2).sum(-1)

@@ -122,7 +122,9 @@ def test_evaluate_gives_the_signed_error_of_the_smallest_and_largest_tenth():
     assert out["uniform"] == pytest.approx((50 * 0.1 + 51 * 0.2) / 101)
 
 
-@pytest.mark.parametrize("variant", ["body-frame", "body-frame-sum", "body-frame-quad"])
+@pytest.mark.parametrize(
+    "variant", ["body-frame", "body-frame-sum", "body-frame-quad", "body-frame-l1"]
+)
 def test_body_frame_measures_the_translation_in_each_ends_frame(variant):
     robot = load_robot("lshape")
     net = _net(variant, robot).eval()
@@ -153,10 +155,12 @@ def test_body_frame_measures_the_translation_in_each_ends_frame(variant):
         diff = eu1 - eu2
         e = torch.linalg.norm(diff[:, : net.arch.metric_dim], dim=1)
         quad = (diff[:, net.arch.metric_dim :] ** 2).sum(1)
-        assert (rows == 6) == (variant == "body-frame-quad")
-        if rows == 6:
+        assert (rows == 6) == (variant in ("body-frame-quad", "body-frame-l1"))
+        if variant == "body-frame-quad":
             quad = quad + sum(((m[:, 3:] @ dp) ** 2).sum((1, 2)) for m in (m1, m2)) / 2
-        if variant != "body-frame-sum":
+        if variant == "body-frame-l1":  # Σ_j |l_j(q) · Δp| over the 6 rows, at each end
+            metric = e + sum((m @ dp).abs().sum((1, 2)) for m in (m1, m2)) / 2
+        elif variant != "body-frame-sum":
             metric = torch.sqrt(e**2 + (t[0] ** 2 + t[1] ** 2) / 2)
         else:
             metric = e + (t[0] + t[1]) / 2
