@@ -13,8 +13,9 @@ pairwise network on the same rows. For a free body (the L-shape) each network is
 scored on pure translations (:class:`Translations`: 6 directions × 60 orientations at 0.25,
 1 and 2 m, labeled by the labeler with each run): the R² over orientations of log SV′
 against log SV, how much of the way the body's orientation sets a translation's sweep the
-network follows; the shipped ``models/lshape/embed`` is scored beside ``fast``. The
-variants:
+network follows; and on 2 000 turns between uniform orientations, in place and while
+translating 1 m (R² of log SV′ over them); the shipped ``models/lshape/embed`` is scored
+beside ``fast``. The variants:
 
 The shipped form, ``base``: SV′ = s (a1 + a2 + ‖e1 − e2‖ + ‖u1 − u2‖²), e ∈ ℝ²⁴, u ∈ ℝ⁸;
 for a robot with shift-invariant coordinates (the L-shape's position p) e also holds 16
@@ -61,6 +62,13 @@ waves, amplitude pairs from the MLP turned by the angles ω_k · p. Its variants
   one norm with e: still a metric between per-state vectors (the division folds into the
   head's weights, so a shipped network would be the shipped form with 24 waves).
 - ``waves-long16``: 16 long waves.
+- ``waves-quad``: the 16 waves in the squared-distance part instead of the metric's, with
+  frequencies from 0.3 rad/m: ‖Δu‖² + Σ_k |h_k(R1) − h_k(R2) e^{iω_k·Δp}|², for one
+  orientation 2 Σ_k |h_k(R)|² (1 − cos ω_k · Δp), which over frequencies of every scale can
+  grow like |Δp| with a slope the orientation sets; a squared distance obeys no triangle
+  inequality, so the bound a metric's response to translation is held to does not apply.
+- ``waves-both``: the shipped 16 waves in the metric and 16 more in the squared part
+  (frequencies from 0.3 rad/m, amplitudes divided by √|ω|).
 - ``quad-blocks2``, ``quad-blocks4``: the squared-distance part as the square of a sum of
   norms, (Σ_j ‖Δu_j‖)² over u split into 2 blocks of 4 or 4 of 2 (instead of ‖Δu‖², the
   sum of the blocks' squares): its cross terms 2 ‖Δu_i‖ ‖Δu_j‖ let a motion sweep more than
@@ -140,6 +148,8 @@ VARIANTS = (
     "body-frame-l1",
     "waves-long",
     "waves-long16",
+    "waves-quad",
+    "waves-both",
     "quad-blocks2",
     "quad-blocks4",
     "metric",
@@ -161,7 +171,9 @@ QUADRATIC = ("base", "quad8-e32", "quad16-e16", "quad8-pow", "quad8-rank", "conf
              "waves0", "waves32", "waves-low", "quad8-multiscale", "waves-sum",
              "quad8-h512", "quad8-nearest", "free-position", "uniform70", "body-frame",
              "body-frame-sum", "body-frame-quad", "body-frame-l1", "waves-long", "waves-long16",
-             "quad-blocks2", "quad-blocks4")  # fmt: skip
+             "waves-quad", "waves-both", "quad-blocks2", "quad-blocks4")  # fmt: skip
+#: the variants for a free body (they measure its position), by their names' starts
+FREE_BODY = ("body-frame", "waves-long", "waves-quad", "waves-both")
 #: waves-long: the long waves' starting frequency, rad/m
 LONG_FREQUENCY = 0.3
 #: the multiscale variant's range of step scales, as shares of each coordinate's range
@@ -204,14 +216,18 @@ def variant_net(variant: str, robot):
                 rows = {"body-frame-quad": 18, "body-frame-l1": 18}.get(variant, 9)
                 self.lhead = nn.Linear(arch.hidden[-1], rows)
                 self.body.register_forward_hook(lambda m, i, h: setattr(self, "_h", h))
-            if variant.startswith("waves-long"):  # amplitudes of the long waves, ω of them
-                k = 16 if variant.endswith("16") else 8
+            if variant.startswith("waves-long") or variant == "waves-both":
+                k = 8 if variant == "waves-long" else 16  # amplitudes of the extra waves, ω
                 self.lwhead = nn.Linear(arch.hidden[-1], 2 * k)
                 self.body.register_forward_hook(lambda m, i, h: setattr(self, "_h", h))
                 g = torch.Generator().manual_seed(1)
                 direction = torch.randn(k, len(arch.invariant), generator=g)
                 direction /= direction.norm(dim=1, keepdim=True)
-                self.lomega = nn.Parameter(LONG_FREQUENCY * direction)
+                if variant == "waves-both":  # log-spaced from LONG_FREQUENCY to 30 rad/m
+                    scale = torch.exp(torch.linspace(math.log(LONG_FREQUENCY), math.log(30), k))
+                    self.lomega = nn.Parameter(direction * scale[:, None])
+                else:
+                    self.lomega = nn.Parameter(LONG_FREQUENCY * direction)
             if variant == "conformal":
                 self.bhead = nn.Linear(arch.hidden[-1], 1)
                 nn.init.zeros_(self.bhead.weight)
@@ -237,10 +253,17 @@ def variant_net(variant: str, robot):
                 return self.scale * (a1 + a2 + norm(diff[:, :d]) + waves + quad)
             if variant.startswith("body-frame"):
                 return self._body_frame(q1, q2)
-            if variant.startswith("waves-long"):
+            if variant == "waves-quad":  # [e | waves, u]: the waves in the squared part
+                (eu1, a1), (eu2, a2) = self.embed(q1), self.embed(q2)
+                diff, d = eu1 - eu2, self.arch.dim
+                metric = torch.sqrt((diff[:, :d] ** 2).sum(-1) + embed.EPS**2)
+                return self.scale * (a1 + a2 + metric + (diff[:, d:] ** 2).sum(-1))
+            if variant.startswith("waves-long") or variant == "waves-both":
                 (eu1, a1), (eu2, a2) = self._long(q1), self._long(q2)
                 diff = eu1 - eu2
-                d = self.arch.metric_dim + 2 * len(self.lomega)
+                d = self.arch.metric_dim  # waves-both: the extra waves join u
+                if variant != "waves-both":
+                    d += 2 * len(self.lomega)
                 metric = torch.sqrt((diff[:, :d] ** 2).sum(-1) + embed.EPS**2)
                 return self.scale * (a1 + a2 + metric + (diff[:, d:] ** 2).sum(-1))
             if variant.startswith("quad-blocks"):  # (Σ_j ‖Δu_j‖)²
@@ -302,10 +325,12 @@ def variant_net(variant: str, robot):
             return self.scale * (a1 + a2 + metric + quad)
 
         def _long(self, q):
-            """[e, waves, long waves, u] and a: the long waves' amplitudes divided by |ω|."""
+            """[e, waves, extra waves, u] and a: the extra waves' amplitudes divided by |ω|
+            (waves-both: by √|ω|)."""
             eu, a = self.embed(q)
             amp = self.lwhead(self._h).reshape(len(q), -1, 2)
-            amp = amp / self.lomega.norm(dim=1)[None, :, None]
+            size = self.lomega.norm(dim=1)[None, :, None]
+            amp = amp / (size.sqrt() if variant == "waves-both" else size)
             phase = q[:, list(self.arch.invariant)] @ self.lomega.T
             c, s = torch.cos(phase), torch.sin(phase)
             wave = torch.stack(
@@ -398,15 +423,23 @@ TRANSLATION_LENGTHS = (0.25, 1.0, 2.0)
 TRANSLATION_GRID = (6, 60)
 
 
-class Translations:
-    """Pure translations of a free body, each orientation along each direction and length.
+#: the turning probe: translation lengths (m) of motions that also turn, and their number
+TURN_LENGTHS = (0.0, 1.0)
+TURN_PAIRS = 2000
 
-    Their labels vary with the orientation (the body's extent across the direction of
-    motion); ``response`` measures how much of that variation, in log SV, a model follows:
-    R² over the orientations within each (direction, length), pooled per length.
+
+class Translations:
+    """Pure translations of a free body, each orientation along each direction and length;
+    and motions that turn between two uniform orientations while they translate.
+
+    The translations' labels vary with the orientation (the body's extent across the
+    direction of motion); ``response`` measures how much of that variation, in log SV, a
+    model follows: R² over the orientations within each (direction, length), pooled per
+    length. For the turning motions (in place, and with a translation of each of
+    :data:`TURN_LENGTHS` in a uniform direction), the R² of log SV′ over all of them.
     """
 
-    def __init__(self, robot_name: str, seed: int = 0):
+    def __init__(self, robot_name: str, seed: int = 0, turn_pairs: int = TURN_PAIRS):
         from sv_planning import SweptVolumeLabeler
 
         robot = load_robot(robot_name)
@@ -426,6 +459,17 @@ class Translations:
             q2[..., inv] = length / 2 * dirs[:, None]
             q1, q2 = q1.reshape(-1, robot.dof), q2.reshape(-1, robot.dof)
             self.sets[length] = (q1, q2, SweptVolumeLabeler(robot).volumes(q1, q2))
+        self.turns = {}
+        for length in TURN_LENGTHS:
+            q1, q2 = np.zeros((2, turn_pairs, robot.dof))
+            way = rng.normal(size=(turn_pairs, len(inv)))
+            way *= length / 2 / np.linalg.norm(way, axis=1, keepdims=True)
+            q1[:, inv], q2[:, inv] = -way, way
+            for q in (q1, q2):
+                q[:, rest] = rng.uniform(
+                    robot.lower[rest], robot.upper[rest], (turn_pairs, len(rest))
+                )
+            self.turns[length] = (q1, q2, SweptVolumeLabeler(robot).volumes(q1, q2))
 
     def response(self, predict) -> dict:
         """R² of log SV′ against log SV over orientations, per length, and the labels' spread."""
@@ -438,6 +482,11 @@ class Translations:
             out[f"translation {length} m R2"] = float(1 - ((y - p) ** 2).sum() / (y**2).sum())
             out[f"translation {length} m spread"] = float(y.std())
             out[f"translation {length} m spread model"] = float(p.std())
+        for length, (q1, q2, sv) in self.turns.items():
+            y, p = np.log(sv), np.log(np.maximum(predict(q1, q2), 1e-12))
+            out[f"turn {length} m R2"] = float(
+                1 - ((y - p) ** 2).sum() / ((y - y.mean()) ** 2).sum()
+            )
         return out
 
 
@@ -489,6 +538,8 @@ def train_variant(
         embed.distil = _nearest_distil
     if variant == "waves-low":
         embed.FREQUENCIES = (0.1, original_frequencies[1])
+    if variant == "waves-quad":
+        embed.FREQUENCIES = (LONG_FREQUENCY, original_frequencies[1])
     try:
         config = config_for(variant, epochs)
         result, _ = embed.fit_dataset(
@@ -531,7 +582,7 @@ def main() -> None:
     if "fk" in variants and args.robot == "lshape":
         p.error("the fk variant is for the arms (the L-shape's configuration is its pose)")
     free_body = len(load_robot(args.robot).shift_invariant) == 3
-    needs_body = [v for v in variants if v.startswith(("body-frame", "waves-long"))]
+    needs_body = [v for v in variants if v.startswith(FREE_BODY)]
     if needs_body and not free_body:
         p.error(f"{', '.join(needs_body)}: for a free body (a position to measure)")
     torch.set_num_threads(1)
@@ -542,7 +593,8 @@ def main() -> None:
         if not data:
             p.error(f"no held-out sets under {root / args.robot}")
         fast = load_pretrained(args.robot, "fast")
-        translations = Translations(args.robot) if free_body else None
+        pairs = 200 if args.quick else TURN_PAIRS
+        translations = Translations(args.robot, turn_pairs=pairs) if free_body else None
         report = {"robot": args.robot, "rows": rows, "epochs": epochs,
                   "held_out": {k: len(v) for k, v in data.items()},
                   "fast": evaluate(fast.predict, data, translations),
@@ -574,11 +626,11 @@ def _print(report: dict) -> None:
     fast = report["fast"]
     bias = [f"{n} bias {end}" for n in names if f"{n} bias low" in fast
             for end in ("low", "high")]  # fmt: skip
-    probe = [k for k in fast if k.startswith("translation") and k.endswith("R2")]
+    probe = [k for k in fast if k.startswith(("translation", "turn")) and k.endswith("R2")]
     ends = {"low": "smallest", "high": "largest"}
     heads = [label[n] for n in names]
     heads += [f"{b.split()[0]} error, {ends[b.split()[-1]]} tenth" for b in bias]
-    heads += [f"R² translations {k.split()[1]} m" for k in probe]
+    heads += [f"R² {k.split()[0]}s {k.split()[1]} m" for k in probe]
     print("| variant | " + " | ".join(heads) + " | φ multiply-adds | train s |")
     print("|---" * (len(heads) + 3) + "|")
     signed = lambda v: f"{100 * v:+.1f} %"  # noqa: E731
@@ -593,9 +645,10 @@ def _print(report: dict) -> None:
     for v, r in report["variants"].items():
         macs = f"{r['phi_macs']:,}".replace(",", " ")
         print(f"| {v} | {cells(r)} | {macs} | {r['seconds']:.0f} |")
-    if probe:
-        spread = " / ".join(f"{fast[k.replace('R2', 'spread')]:.3f}" for k in probe)
-        lengths = " / ".join(k.split()[1] for k in probe)
+    shifts = [k for k in probe if k.startswith("translation")]
+    if shifts:
+        spread = " / ".join(f"{fast[k.replace('R2', 'spread')]:.3f}" for k in shifts)
+        lengths = " / ".join(k.split()[1] for k in shifts)
         print(f"\n(translations: the labels' spread of log SV over orientations, {lengths} m: "
               f"{spread})")  # fmt: skip
 

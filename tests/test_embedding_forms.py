@@ -52,6 +52,7 @@ def test_quick_run_trains_every_variant_and_restores_the_recipe(monkeypatch, cap
     assert sum(line.startswith("| ") for line in out) == 3 + len(variants)
     for r in [report["fast"], report["shipped"], *report["variants"].values()]:
         assert all(-1 < r[f"translation {n} m R2"] <= 1 for n in forms.TRANSLATION_LENGTHS)
+        assert all(r[f"turn {n} m R2"] <= 1 for n in forms.TURN_LENGTHS)
 
 
 def test_the_saturating_forms_keep_the_triangle_inequality():
@@ -181,14 +182,18 @@ def test_a_free_bodys_variants_are_refused_for_a_robot_without_a_position(
 
 def test_the_translation_probe_scores_how_a_model_follows_the_orientation(monkeypatch):
     monkeypatch.setattr(forms, "TRANSLATION_GRID", (2, 12))
-    probe = forms.Translations("lshape")
+    probe = forms.Translations("lshape", turn_pairs=30)
     robot = load_robot("lshape")
     inv = list(robot.shift_invariant)
     for length, (q1, q2, _) in probe.sets.items():
         assert np.allclose(np.linalg.norm(q2[:, inv] - q1[:, inv], axis=1), length)
         assert np.allclose(q1[:, 3:], q2[:, 3:])  # a translation alone
         assert np.allclose(q1[:, inv] + q2[:, inv], 0)  # centred in the workspace
-    labels = {id(s[0]): s[2] for s in probe.sets.values()}
+    for length, (q1, q2, _) in probe.turns.items():  # turns between uniform orientations
+        assert len(q1) == 30 and np.allclose(q1[:, inv] + q2[:, inv], 0)
+        assert np.allclose(np.linalg.norm(q2[:, inv] - q1[:, inv], axis=1), length)
+        assert np.all(np.abs(q1[:, 3:] - q2[:, 3:]).max(axis=1) > 0.1)
+    labels = {id(s[0]): s[2] for s in [*probe.sets.values(), *probe.turns.values()]}
     exact = probe.response(lambda q1, q2: labels[id(q1)])
     # the label times a per-direction factor follows the orientations as well
     scaled = probe.response(lambda q1, q2: labels[id(q1)] * (1 + (q1[:, 0] > 0)))
@@ -199,6 +204,9 @@ def test_the_translation_probe_scores_how_a_model_follows_the_orientation(monkey
         assert exact[f"translation {n} m spread"] > 0.02  # the orientation matters
         assert blind[f"translation {n} m R2"] == pytest.approx(0.0, abs=1e-9)
         assert blind[f"translation {n} m spread model"] == pytest.approx(0.0, abs=1e-9)
+    for n in forms.TURN_LENGTHS:
+        assert exact[f"turn {n} m R2"] == pytest.approx(1.0)
+        assert blind[f"turn {n} m R2"] < 0.9
 
 
 def test_long_waves_join_the_metric_and_answer_a_translation_at_every_length():
