@@ -55,6 +55,17 @@ waves, amplitude pairs from the MLP turned by the angles ω_k · p. Its variants
 - ``body-frame-l1``: the translation's width as a zonotope's, the way a convex polytope's
   shadow sums its faces: ‖Δe‖ + (Σ_j |l_j(q1) · Δp| + Σ_j |l_j(q2) · Δp|) / 2 over 6 rows
   l_j(q) of a 6 × 3 output of φ.
+- ``turn-coupling``: how a turn lies to the translation, (G(q1) − G(q2)) Δp with G(q) an
+  8 × 3 output of φ, inside the metric's norm: 8 bilinear forms of the ends' differences,
+  nonnegative and beside the shipped terms, so the kd-tree's bound holds; a stored state
+  would hold G(q), G(q) p and p, 35 more numbers. For an arm Δp is the difference of every
+  normalised coordinate and G(q) 8 × M: how one joint's motion lies to the others'.
+- ``turn-coupling4``: ``turn-coupling`` with G(q) of 4 rows.
+- ``turn-coupling-all``, ``turn-coupling-all-bf``: for a free body, Δp the difference of
+  every normalised coordinate (its angles too, as for an arm), alone and beside
+  ``body-frame``'s terms.
+- ``turn-coupling-bf``: ``body-frame`` with ``turn-coupling`` beside it.
+- ``turn-coupling-bf16``: the same with G(q) 16 × 3.
 - ``waves-long``: 8 more waves, long ones (|ω| from 0.3 rad/m, directions spread over the
   sphere), each amplitude pair divided by |ω_k|: for R1 = R2 a wave's difference is then
   2 |h_k(R)| |sin(ω_k · Δp / 2)| / |ω_k| ≈ |h_k(R)| |ω̂_k · Δp| over the whole workspace (|ω| Δp
@@ -146,6 +157,12 @@ VARIANTS = (
     "body-frame-sum",
     "body-frame-quad",
     "body-frame-l1",
+    "turn-coupling",
+    "turn-coupling4",
+    "turn-coupling-all",
+    "turn-coupling-all-bf",
+    "turn-coupling-bf",
+    "turn-coupling-bf16",
     "waves-long",
     "waves-long16",
     "waves-quad",
@@ -166,14 +183,12 @@ VARIANTS = (
     "multiscale",
     "rank",
 )
-#: the variants of the shipped form (the rest have no squared-distance term)
-QUADRATIC = ("base", "quad8-e32", "quad16-e16", "quad8-pow", "quad8-rank", "conformal",
-             "waves0", "waves32", "waves-low", "quad8-multiscale", "waves-sum",
-             "quad8-h512", "quad8-nearest", "free-position", "uniform70", "body-frame",
-             "body-frame-sum", "body-frame-quad", "body-frame-l1", "waves-long", "waves-long16",
-             "waves-quad", "waves-both", "quad-blocks2", "quad-blocks4")  # fmt: skip
+#: the variants of the shipped form (the rest, from ``metric`` on, have no squared-distance
+#: term)
+QUADRATIC = VARIANTS[: VARIANTS.index("metric")]
 #: the variants for a free body (they measure its position), by their names' starts
-FREE_BODY = ("body-frame", "waves-long", "waves-quad", "waves-both")
+FREE_BODY = ("body-frame", "turn-coupling-bf", "turn-coupling-all", "waves-long",
+             "waves-quad", "waves-both")  # fmt: skip
 #: waves-long: the long waves' starting frequency, rad/m
 LONG_FREQUENCY = 0.3
 #: the multiscale variant's range of step scales, as shares of each coordinate's range
@@ -212,7 +227,14 @@ def variant_net(variant: str, robot):
                 self.log_c = nn.Parameter(torch.tensor(math.log(4.0)))
             if variant == "mixture":
                 self.w = nn.Parameter(torch.full((len(MIXTURE_SCALES) + 1,), -2.0))
-            if variant.startswith("body-frame"):  # L(q), 3 × 3, from the body's last layer
+            if variant.startswith("turn-coupling"):  # G(q), 8 × 3
+                # Δp: a free body's position; for an arm, every normalised coordinate
+                every = not arch.invariant or variant.startswith("turn-coupling-all")
+                self._coupled = list(range(arch.dof)) if every else list(arch.invariant)
+                rows = {"turn-coupling4": 4, "turn-coupling-bf16": 16}.get(variant, 8)
+                self.ghead = nn.Linear(arch.hidden[-1], rows * len(self._coupled))
+                self.body.register_forward_hook(lambda m, i, h: setattr(self, "_h", h))
+            if variant.startswith("body-frame") or variant.endswith(("-bf", "-bf16")):
                 rows = {"body-frame-quad": 18, "body-frame-l1": 18}.get(variant, 9)
                 self.lhead = nn.Linear(arch.hidden[-1], rows)
                 self.body.register_forward_hook(lambda m, i, h: setattr(self, "_h", h))
@@ -251,7 +273,7 @@ def variant_net(variant: str, robot):
                 waves = norm(diff[:, d : d + 2 * k].reshape(-1, k, 2)).sum(-1)
                 quad = (diff[:, d + 2 * k :] ** 2).sum(-1)
                 return self.scale * (a1 + a2 + norm(diff[:, :d]) + waves + quad)
-            if variant.startswith("body-frame"):
+            if variant.startswith(("body-frame", "turn-coupling")):
                 return self._body_frame(q1, q2)
             if variant == "waves-quad":  # [e | waves, u]: the waves in the squared part
                 (eu1, a1), (eu2, a2) = self.embed(q1), self.embed(q2)
@@ -299,11 +321,29 @@ def variant_net(variant: str, robot):
             L(q1) Δp and L(q2) Δp, L a 3 × 3 output of φ (a stored state would hold 15 more
             numbers: p, L(q) and L(q) p)."""
             inv = list(self.arch.invariant)
-            eu1, a1 = self.embed(q1)
-            m1 = self.lhead(self._h).reshape(-1, self.lhead.out_features // 3, 3)
-            eu2, a2 = self.embed(q2)
-            m2 = self.lhead(self._h).reshape(-1, self.lhead.out_features // 3, 3)
             dp = (q1[:, inv] - q2[:, inv])[:, :, None]
+            if hasattr(self, "ghead") and len(self._coupled) != len(inv):
+                # the turn coupling over every normalised coordinate (an arm's, or -all)
+                dx = ((q1 - q2) / self.half_range)[:, :, None]
+            else:
+                dx = dp
+            lhead = getattr(self, "lhead", None)
+            ends = []
+            for q in (q1, q2):
+                eu, a = self.embed(q)
+                m = lhead(self._h).reshape(len(q), -1, 3) if lhead is not None else None
+                g = None
+                if hasattr(self, "ghead"):
+                    g = self.ghead(self._h).reshape(len(q), -1, len(self._coupled))
+                ends.append((eu, a, m, g))
+            (eu1, a1, m1, g1), (eu2, a2, m2, g2) = ends
+            if variant.startswith("turn-coupling"):  # ‖[Δe, (G1 − G2) Δp, (L1, L2 Δp / √2)]‖
+                diff, d = eu1 - eu2, self.arch.metric_dim
+                sq = (diff[:, :d] ** 2).sum(-1) + (((g1 - g2) @ dx) ** 2).sum((1, 2))
+                if m1 is not None:
+                    sq = sq + (((m1 @ dp) ** 2).sum((1, 2)) + ((m2 @ dp) ** 2).sum((1, 2))) / 2
+                metric = torch.sqrt(sq + embed.EPS**2)
+                return self.scale * (a1 + a2 + metric + (diff[:, d:] ** 2).sum(-1))
             if variant == "body-frame-l1":  # a zonotope's width: Σ_j |l_j(q) · Δp| at each end
                 diff, d = eu1 - eu2, self.arch.metric_dim
                 metric = torch.sqrt((diff[:, :d] ** 2).sum(-1) + embed.EPS**2)
@@ -558,7 +598,7 @@ def train_variant(
     macs = net.body[0].in_features * hidden[0]
     macs += sum(a * b for a, b in zip(hidden, hidden[1:]))
     macs += hidden[-1] * net.head.out_features
-    for extra in ("lhead", "lwhead", "bhead"):
+    for extra in ("lhead", "lwhead", "bhead", "ghead"):
         if hasattr(net, extra):
             macs += hidden[-1] * getattr(net, extra).out_features
     return {"seconds": round(result.seconds, 1), "phi_macs": macs, **net.learned(),

@@ -29,7 +29,8 @@ def _net(variant, robot):
 
 def test_quick_run_trains_every_variant_and_restores_the_recipe(monkeypatch, capsys):
     variants = ["base", "waves0", "waves-low", "quad8-nearest", "quad8-pow", "metric", "pow",
-                "rational", "mixture", "l1", "dim64", "uniform80", "multiscale", "rank"]  # fmt: skip
+                "rational", "mixture", "l1", "dim64", "uniform80", "multiscale", "rank",
+                "turn-coupling-all-bf", "waves-both"]  # fmt: skip
     argv = ["embedding_forms.py", "--robot", "lshape", "--quick", "--variants",
             ",".join(variants), "--json"]  # fmt: skip
     monkeypatch.setattr(sys, "argv", argv)
@@ -264,3 +265,46 @@ def test_quad_blocks_square_a_sum_of_norms(blocks):
         # at least the shipped form's ‖Δu‖², so the kd-tree's lower bound still holds
         assert torch.all(sv >= embed.EmbedNet.forward(net, q1, q2) * (1 - 1e-5))
         assert torch.allclose(sv, net(q2, q1), rtol=1e-5)
+
+
+@pytest.mark.parametrize(
+    ("robot_name", "variant"),
+    [("lshape", "turn-coupling"), ("lshape", "turn-coupling-bf"), ("lshape", "turn-coupling-all"),
+     ("lshape", "turn-coupling-all-bf"), ("panda", "turn-coupling"), ("panda", "turn-coupling4")],
+)  # fmt: skip
+def test_turn_coupling_measures_how_the_turn_lies_to_the_motion(robot_name, variant):
+    robot = load_robot(robot_name)
+    net = _net(variant, robot).eval()
+    inv = list(robot.shift_invariant)
+    every = not inv or "-all" in variant  # Δx: every normalised coordinate, or the position
+    rows = 4 if variant.endswith("4") else 8
+    assert net._coupled == (list(range(robot.dof)) if every else inv)
+    rng = np.random.default_rng(4)
+    q1, q2 = (torch.as_tensor(rng.uniform(robot.lower, robot.upper, (64, robot.dof)) / 2,
+                              dtype=torch.float32) for _ in range(2))  # fmt: skip
+    n = len(net._coupled)
+    with torch.no_grad():
+        sv = net(q1, q2)
+        assert torch.allclose(sv, net(q2, q1), rtol=1e-5)
+        if inv:  # exactly shift invariant still
+            shift = torch.zeros(robot.dof)
+            shift[inv] = torch.tensor([0.3, -0.2, 0.1])
+            assert torch.allclose(sv, net(q1 + shift, q2 + shift), rtol=1e-4)
+        (eu1, a1), g1 = net.embed(q1), net.ghead(net._h).reshape(64, rows, n)
+        l1 = net.lhead(net._h).reshape(64, 3, 3) if hasattr(net, "lhead") else None
+        (eu2, a2), g2 = net.embed(q2), net.ghead(net._h).reshape(64, rows, n)
+        l2 = net.lhead(net._h).reshape(64, 3, 3) if hasattr(net, "lhead") else None
+        assert (l1 is not None) == variant.endswith("-bf")
+        dx = ((q1 - q2) / net.half_range)[:, :, None] if every else (q1 - q2)[:, inv, None]
+        diff, d = eu1 - eu2, net.arch.metric_dim
+        sq = (diff[:, :d] ** 2).sum(1) + (((g1 - g2) @ dx) ** 2).sum((1, 2))
+        if l1 is not None:  # and body-frame's L(q) Δp at each end
+            dp = (q1 - q2)[:, inv, None]
+            sq = sq + sum(((m @ dp) ** 2).sum((1, 2)) for m in (l1, l2)) / 2
+        quad = (diff[:, d:] ** 2).sum(1)
+        assert torch.allclose(sv, net.scale * (a1 + a2 + torch.sqrt(sq) + quad), rtol=1e-4)
+        assert torch.all(sv >= embed.EmbedNet.forward(net, q1, q2) * (1 - 1e-5))
+        if inv and not every and l1 is None:  # a translation at one orientation: silent
+            move = q1.clone()
+            move[:, inv] = q2[:, inv]
+            assert torch.allclose(net(q1, move), embed.EmbedNet.forward(net, q1, move), rtol=1e-4)
