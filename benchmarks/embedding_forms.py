@@ -133,7 +133,11 @@ import embedding_metric  # noqa: E402
 
 import sv_planning.learn.embed as embed  # noqa: E402
 from sv_planning.learn.checkpoint import load_pretrained  # noqa: E402
-from sv_planning.learn.metrics import neighbour_recall, regression_metrics  # noqa: E402
+from sv_planning.learn.metrics import (  # noqa: E402
+    neighbour_recall,
+    paired_recall,
+    regression_metrics,
+)
 from sv_planning.robots import load_robot  # noqa: E402
 from sv_planning.robots.kinematics import ChainKinematics  # noqa: E402
 
@@ -530,10 +534,15 @@ class Translations:
         return out
 
 
-def evaluate(predict, data: dict, translations: Translations | None = None) -> dict:
+def evaluate(
+    predict, data: dict, translations: Translations | None = None, baseline: dict | None = None
+) -> dict:
     """MRE on the motion sets and recall@10 on the group sets of ``data``.
 
-    With ``translations``, also its :meth:`Translations.response`.
+    With ``translations``, also its :meth:`Translations.response`; with ``baseline`` (the
+    ``fast`` network's predictions on each group set), ``"NAME vs fast"``: the paired
+    difference of the two recalls and its 95 % interval
+    (:func:`~sv_planning.learn.metrics.paired_recall`).
     """
     out = translations.response(predict) if translations is not None else {}
     for name, ds in data.items():
@@ -541,6 +550,9 @@ def evaluate(predict, data: dict, translations: Translations | None = None) -> d
         group = int(ds.manifest["spec"].get("group_size", 1))
         if group > 1:
             out[name] = neighbour_recall(ds.sv, pred, group)
+            if baseline is not None:
+                paired = paired_recall(ds.sv, pred, baseline[name], group)
+                out[f"{name} vs fast"] = [paired[k] for k in ("difference", "low", "high")]
         else:
             out[name] = regression_metrics(ds.sv, pred)["mre"]
             # the signed relative error of the smallest and the largest tenth of the labels
@@ -559,6 +571,7 @@ def train_variant(
     data: dict,
     groups: int = 2000,
     translations: Translations | None = None,
+    baseline: dict | None = None,
 ) -> dict:
     """Train ``variant`` on ``rows`` distilled motions and evaluate it on ``data``.
 
@@ -602,7 +615,7 @@ def train_variant(
         if hasattr(net, extra):
             macs += hidden[-1] * getattr(net, extra).out_features
     return {"seconds": round(result.seconds, 1), "phi_macs": macs, **net.learned(),
-            **evaluate(predict, data, translations)}  # fmt: skip
+            **evaluate(predict, data, translations, baseline)}  # fmt: skip
 
 
 def main() -> None:
@@ -633,6 +646,8 @@ def main() -> None:
         if not data:
             p.error(f"no held-out sets under {root / args.robot}")
         fast = load_pretrained(args.robot, "fast")
+        baseline = {n: fast.predict(ds.q1, ds.q2) for n, ds in data.items()
+                    if int(ds.manifest["spec"].get("group_size", 1)) > 1}  # fmt: skip
         pairs = 200 if args.quick else TURN_PAIRS
         translations = Translations(args.robot, turn_pairs=pairs) if free_body else None
         report = {"robot": args.robot, "rows": rows, "epochs": epochs,
@@ -641,12 +656,12 @@ def main() -> None:
                   "variants": {}}  # fmt: skip
         if translations is not None:
             shipped = load_pretrained(args.robot, "embed")
-            report["shipped"] = evaluate(shipped.predict, data, translations)
+            report["shipped"] = evaluate(shipped.predict, data, translations, baseline)
         for v in variants:
             start = time.perf_counter()
             groups = 20 if args.quick else 2000
             report["variants"][v] = train_variant(
-                v, args.robot, rows, epochs, data, groups, translations
+                v, args.robot, rows, epochs, data, groups, translations, baseline
             )
             print(f"{v}: {report['variants'][v]} ({time.perf_counter() - start:.0f} s)",
                   file=sys.stderr, flush=True)  # fmt: skip
@@ -685,6 +700,14 @@ def _print(report: dict) -> None:
     for v, r in report["variants"].items():
         macs = f"{r['phi_macs']:,}".replace(",", " ")
         print(f"| {v} | {cells(r)} | {macs} | {r['seconds']:.0f} |")
+    rows = [("shipped", report["shipped"])] if "shipped" in report else []
+    rows += list(report["variants"].items())
+    paired = [k for k in (rows[0][1] if rows else {}) if k.endswith(" vs fast")]
+    if paired:
+        print("\nrecall@10 minus `fast`'s, 95 % interval: " + ", ".join(paired))
+        for v, r in rows:
+            cells = [f"{d:+.3f} [{lo:+.3f}, {hi:+.3f}]" for d, lo, hi in (r[k] for k in paired)]
+            print(f"| {v} | " + " | ".join(cells) + " |")
     shifts = [k for k in probe if k.startswith("translation")]
     if shifts:
         spread = " / ".join(f"{fast[k.replace('R2', 'spread')]:.3f}" for k in shifts)

@@ -308,3 +308,18 @@ def test_turn_coupling_measures_how_the_turn_lies_to_the_motion(robot_name, vari
             move = q1.clone()
             move[:, inv] = q2[:, inv]
             assert torch.allclose(net(q1, move), embed.EmbedNet.forward(net, q1, move), rtol=1e-4)
+
+
+def test_evaluate_pairs_each_group_sets_recall_with_fasts():
+    class Groups:
+        manifest = {"spec": {"group_size": 20}}
+        sv = np.random.default_rng(5).uniform(1, 2, 200)
+        q1 = q2 = np.zeros((200, 2))
+
+    perfect = {"recall-uniform": Groups.sv}  # fast's predictions: the labels themselves
+    same = forms.evaluate(lambda q1, q2: Groups.sv, {"recall-uniform": Groups()}, None, perfect)
+    assert same["recall-uniform"] == 1.0 and same["recall-uniform vs fast"] == [0.0, 0.0, 0.0]
+    worse = forms.evaluate(lambda q1, q2: -Groups.sv, {"recall-uniform": Groups()}, None, perfect)
+    difference, low, high = worse["recall-uniform vs fast"]
+    assert difference == pytest.approx(worse["recall-uniform"] - 1.0)
+    assert low <= difference <= high <= 0
