@@ -63,7 +63,7 @@ waves, amplitude pairs from the MLP turned by the angles ω_k · p. Its variants
 - ``turn-coupling4``: ``turn-coupling`` with G(q) of 4 rows.
 - ``turn-coupling-all``, ``turn-coupling-all-bf``: for a free body, Δp the difference of
   every normalised coordinate (its angles too, as for an arm), alone and beside
-  ``body-frame``'s terms.
+  ``body-frame``'s terms; ``turn-coupling-all4``: the first with G(q) of 4 rows.
 - ``turn-coupling-bf``: ``body-frame`` with ``turn-coupling`` beside it.
 - ``turn-coupling-bf16``: the same with G(q) 16 × 3.
 - ``waves-long``: 8 more waves, long ones (|ω| from 0.3 rad/m, directions spread over the
@@ -164,6 +164,7 @@ VARIANTS = (
     "turn-coupling",
     "turn-coupling4",
     "turn-coupling-all",
+    "turn-coupling-all4",
     "turn-coupling-all-bf",
     "turn-coupling-bf",
     "turn-coupling-bf16",
@@ -235,7 +236,8 @@ def variant_net(variant: str, robot):
                 # Δp: a free body's position; for an arm, every normalised coordinate
                 every = not arch.invariant or variant.startswith("turn-coupling-all")
                 self._coupled = list(range(arch.dof)) if every else list(arch.invariant)
-                rows = {"turn-coupling4": 4, "turn-coupling-bf16": 16}.get(variant, 8)
+                rows = {"turn-coupling4": 4, "turn-coupling-all4": 4, "turn-coupling-bf16": 16}
+                rows = rows.get(variant, 8)
                 self.ghead = nn.Linear(arch.hidden[-1], rows * len(self._coupled))
                 self.body.register_forward_hook(lambda m, i, h: setattr(self, "_h", h))
             if variant.startswith("body-frame") or variant.endswith(("-bf", "-bf16")):

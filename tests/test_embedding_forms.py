@@ -49,8 +49,12 @@ def test_quick_run_trains_every_variant_and_restores_the_recipe(monkeypatch, cap
     assert v["dim64"]["phi_macs"] - v["metric"]["phi_macs"] == 256 * 32
     assert v["waves0"]["phi_macs"] == v["metric"]["phi_macs"]  # e and u: 32 outputs as e alone
     assert v["base"]["phi_macs"] - v["waves0"]["phi_macs"] == 256 * 32  # the L-shape's waves
-    # header, fast and, for a free body, the shipped network on the translation probe too
-    assert sum(line.startswith("| ") for line in out) == 3 + len(variants)
+    # header, fast and, for a free body, the shipped network on the translation probe too;
+    # then the recall differences to fast, the shipped network's and each variant's
+    assert sum(line.startswith("| ") for line in out) == 3 + len(variants) + 1 + len(variants)
+    for r in [report["shipped"], *report["variants"].values()]:
+        difference, low, high = r["recall-uniform vs fast"]
+        assert low <= difference <= high
     for r in [report["fast"], report["shipped"], *report["variants"].values()]:
         assert all(-1 < r[f"translation {n} m R2"] <= 1 for n in forms.TRANSLATION_LENGTHS)
         assert all(r[f"turn {n} m R2"] <= 1 for n in forms.TURN_LENGTHS)
@@ -270,7 +274,8 @@ def test_quad_blocks_square_a_sum_of_norms(blocks):
 @pytest.mark.parametrize(
     ("robot_name", "variant"),
     [("lshape", "turn-coupling"), ("lshape", "turn-coupling-bf"), ("lshape", "turn-coupling-all"),
-     ("lshape", "turn-coupling-all-bf"), ("panda", "turn-coupling"), ("panda", "turn-coupling4")],
+     ("lshape", "turn-coupling-all-bf"), ("lshape", "turn-coupling-all4"),
+     ("panda", "turn-coupling"), ("panda", "turn-coupling4")],
 )  # fmt: skip
 def test_turn_coupling_measures_how_the_turn_lies_to_the_motion(robot_name, variant):
     robot = load_robot(robot_name)
