@@ -323,9 +323,10 @@ def variant_net(variant: str, robot):
             return self.scale * inner
 
         def _body_frame(self, q1, q2):
-            """The shipped form with the translation Δp measured in each end's own frame:
-            L(q1) Δp and L(q2) Δp, L a 3 × 3 output of φ (a stored state would hold 15 more
-            numbers: p, L(q) and L(q) p)."""
+            """The shipped form with terms of both ends and the motion: the translation Δp
+            measured in each end's own frame, L(q1) Δp and L(q2) Δp, L a 3 × 3 output of φ
+            (a stored state would hold 15 more numbers: p, L(q) and L(q) p); and, for the
+            turn-coupling variants, (G(q1) − G(q2)) Δx."""
             inv = list(self.arch.invariant)
             dp = (q1[:, inv] - q2[:, inv])[:, :, None]
             if hasattr(self, "ghead") and len(self._coupled) != len(inv):
@@ -343,23 +344,18 @@ def variant_net(variant: str, robot):
                     g = self.ghead(self._h).reshape(len(q), -1, len(self._coupled))
                 ends.append((eu, a, m, g))
             (eu1, a1, m1, g1), (eu2, a2, m2, g2) = ends
-            if variant.startswith("turn-coupling"):  # ‖[Δe, (G1 − G2) Δp, (L1, L2 Δp / √2)]‖
-                diff, d = eu1 - eu2, self.arch.metric_dim
-                sq = (diff[:, :d] ** 2).sum(-1) + (((g1 - g2) @ dx) ** 2).sum((1, 2))
+            diff, d = eu1 - eu2, self.arch.metric_dim
+            e2, quad = (diff[:, :d] ** 2).sum(-1), (diff[:, d:] ** 2).sum(-1)
+            if variant.startswith("turn-coupling"):  # ‖[Δe, (G1 − G2) Δx, (L1, L2 Δp / √2)]‖
+                sq = e2 + (((g1 - g2) @ dx) ** 2).sum((1, 2))
                 if m1 is not None:
                     sq = sq + (((m1 @ dp) ** 2).sum((1, 2)) + ((m2 @ dp) ** 2).sum((1, 2))) / 2
-                metric = torch.sqrt(sq + embed.EPS**2)
-                return self.scale * (a1 + a2 + metric + (diff[:, d:] ** 2).sum(-1))
+                return self.scale * (a1 + a2 + torch.sqrt(sq + embed.EPS**2) + quad)
             if variant == "body-frame-l1":  # a zonotope's width: Σ_j |l_j(q) · Δp| at each end
-                diff, d = eu1 - eu2, self.arch.metric_dim
-                metric = torch.sqrt((diff[:, :d] ** 2).sum(-1) + embed.EPS**2)
+                metric = torch.sqrt(e2 + embed.EPS**2)
                 width = ((m1 @ dp).abs().sum((1, 2)) + (m2 @ dp).abs().sum((1, 2))) / 2
-                quad = (diff[:, d:] ** 2).sum(-1)
                 return self.scale * (a1 + a2 + metric + width + quad)
             t1, t2 = ((m1 @ dp)[..., 0] ** 2, (m2 @ dp)[..., 0] ** 2)  # (L Δp, N Δp)²
-            diff, d = eu1 - eu2, self.arch.metric_dim
-            e2 = (diff[:, :d] ** 2).sum(-1)
-            quad = (diff[:, d:] ** 2).sum(-1)
             if variant == "body-frame-quad":  # N(q) Δp joins the squared-distance part
                 quad = quad + (t1[:, 3:].sum(-1) + t2[:, 3:].sum(-1)) / 2
             t1, t2 = t1[:, :3].sum(-1), t2[:, :3].sum(-1)
@@ -489,6 +485,7 @@ class Translations:
         from sv_planning import SweptVolumeLabeler
 
         robot = load_robot(robot_name)
+        labeler = SweptVolumeLabeler(robot)
         inv = list(robot.shift_invariant)
         rest = [i for i in range(robot.dof) if i not in inv]
         rng = np.random.default_rng(seed)
@@ -504,7 +501,7 @@ class Translations:
             q1[..., inv] = -length / 2 * dirs[:, None]
             q2[..., inv] = length / 2 * dirs[:, None]
             q1, q2 = q1.reshape(-1, robot.dof), q2.reshape(-1, robot.dof)
-            self.sets[length] = (q1, q2, SweptVolumeLabeler(robot).volumes(q1, q2))
+            self.sets[length] = (q1, q2, labeler.volumes(q1, q2))
         self.turns = {}
         for length in TURN_LENGTHS:
             q1, q2 = np.zeros((2, turn_pairs, robot.dof))
@@ -515,7 +512,7 @@ class Translations:
                 q[:, rest] = rng.uniform(
                     robot.lower[rest], robot.upper[rest], (turn_pairs, len(rest))
                 )
-            self.turns[length] = (q1, q2, SweptVolumeLabeler(robot).volumes(q1, q2))
+            self.turns[length] = (q1, q2, labeler.volumes(q1, q2))
 
     def response(self, predict) -> dict:
         """R² of log SV′ against log SV over orientations, per length, and the labels' spread."""

@@ -73,11 +73,8 @@ def planning_comparison(
     """
     from ompl import util as ou
 
+    from .benchmarking import make_metric
     from .planning import (
-        EmbeddingDistance,
-        EuclideanDistance,
-        PrefilterDistance,
-        SVDistance,
         generate_problem,
         make_setup,
         path_sv,
@@ -117,14 +114,8 @@ def planning_comparison(
             for metric_name in (metric, "euclidean"):
                 for rep in range(reps[k]):
                     ou.RNG.setSeed(1000 + rep)
-                    if metric_name == "euclidean":
-                        dist = EuclideanDistance(robot.dof)
-                    elif metric_name == "sv":
-                        dist = SVDistance(net, robot)
-                    elif metric_name == "embedding":
-                        dist = EmbeddingDistance(embeddings[name], robot)
-                    else:
-                        dist = PrefilterDistance(net, robot=robot, seed=rep)
+                    model = embeddings[name] if metric_name == "embedding" else net
+                    dist = make_metric(metric_name, robot, model, seed=rep)
                     ss = make_setup(robot, scene, start=start, goal=goal,
                                     workspace_resolution=workspace_resolution)  # fmt: skip
                     algo = register_metric(ss, dist, planner, seed=rep)
