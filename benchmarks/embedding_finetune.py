@@ -92,7 +92,8 @@ def fine_tune(init: embed.EmbedModel, robot: str, weight: float, epochs: int, gr
     """``(result, dataset record, config)`` of ``sv-planning train --init``'s fine-tuning."""
     arch = init.net.arch
     config = replace(embed.EMBED, hidden=arch.hidden, dim=arch.dim, quad=arch.quad,
-                     fourier=arch.fourier, rank_weight=weight, epochs=epochs, lr=5e-4,
+                     fourier=arch.fourier, coupling=arch.coupling, frame=arch.frame,
+                     rank_weight=weight, epochs=epochs, lr=5e-4,
                      seed=1)  # fmt: skip
     net = init.net
     net.origin = str(init.path)

@@ -17,7 +17,9 @@ network follows; and on 2 000 turns between uniform orientations, in place and w
 translating 1 m (R² of log SV′ over them); the shipped ``models/lshape/embed`` is scored
 beside ``fast``. The variants:
 
-The shipped form, ``base``: SV′ = s (a1 + a2 + ‖e1 − e2‖ + ‖u1 − u2‖²), e ∈ ℝ²⁴, u ∈ ℝ⁸;
+The uncoupled form, ``base`` (the recipe with ``coupling`` and ``frame`` 0; the shipped
+embeddings add the coupling terms that the ``turn-coupling`` variants found):
+SV′ = s (a1 + a2 + ‖e1 − e2‖ + ‖u1 − u2‖²), e ∈ ℝ²⁴, u ∈ ℝ⁸;
 for a robot with shift-invariant coordinates (the L-shape's position p) e also holds 16
 waves, amplitude pairs from the MLP turned by the angles ω_k · p. Its variants:
 
@@ -57,7 +59,7 @@ waves, amplitude pairs from the MLP turned by the angles ω_k · p. Its variants
   l_j(q) of a 6 × 3 output of φ.
 - ``turn-coupling``: how a turn lies to the translation, (G(q1) − G(q2)) Δp with G(q) an
   8 × 3 output of φ, inside the metric's norm: 8 bilinear forms of the ends' differences,
-  nonnegative and beside the shipped terms, so the kd-tree's bound holds; a stored state
+  nonnegative and beside the uncoupled terms, so the kd-tree's bound holds; a stored state
   would hold G(q), G(q) p and p, 35 more numbers. For an arm Δp is the difference of every
   normalised coordinate and G(q) 8 × M: how one joint's motion lies to the others'.
 - ``turn-coupling4``: ``turn-coupling`` with G(q) of 4 rows.
@@ -71,14 +73,14 @@ waves, amplitude pairs from the MLP turned by the angles ω_k · p. Its variants
   2 |h_k(R)| |sin(ω_k · Δp / 2)| / |ω_k| ≈ |h_k(R)| |ω̂_k · Δp| over the whole workspace (|ω| Δp
   ≤ 1.6 rad), a response to translation that follows the orientation at every length, in
   one norm with e: still a metric between per-state vectors (the division folds into the
-  head's weights, so a shipped network would be the shipped form with 24 waves).
+  head's weights, so such a network would be the uncoupled form with 24 waves).
 - ``waves-long16``: 16 long waves.
 - ``waves-quad``: the 16 waves in the squared-distance part instead of the metric's, with
   frequencies from 0.3 rad/m: ‖Δu‖² + Σ_k |h_k(R1) − h_k(R2) e^{iω_k·Δp}|², for one
   orientation 2 Σ_k |h_k(R)|² (1 − cos ω_k · Δp), which over frequencies of every scale can
   grow like |Δp| with a slope the orientation sets; a squared distance obeys no triangle
   inequality, so the bound a metric's response to translation is held to does not apply.
-- ``waves-both``: the shipped 16 waves in the metric and 16 more in the squared part
+- ``waves-both``: the recipe's 16 waves in the metric and 16 more in the squared part
   (frequencies from 0.3 rad/m, amplitudes divided by √|ω|).
 - ``quad-blocks2``, ``quad-blocks4``: the squared-distance part as the square of a sum of
   norms, (Σ_j ‖Δu_j‖)² over u split into 2 blocks of 4 or 4 of 2 (instead of ‖Δu‖², the
@@ -188,7 +190,7 @@ VARIANTS = (
     "multiscale",
     "rank",
 )
-#: the variants of the shipped form (the rest, from ``metric`` on, have no squared-distance
+#: the variants of the uncoupled form (the rest, from ``metric`` on, have no squared-distance
 #: term)
 QUADRATIC = VARIANTS[: VARIANTS.index("metric")]
 #: the variants for a free body (they measure its position), by their names' starts
@@ -323,7 +325,7 @@ def variant_net(variant: str, robot):
             return self.scale * inner
 
         def _body_frame(self, q1, q2):
-            """The shipped form with terms of both ends and the motion: the translation Δp
+            """The uncoupled form with terms of both ends and the motion: the translation Δp
             measured in each end's own frame, L(q1) Δp and L(q2) Δp, L a 3 × 3 output of φ
             (a stored state would hold 15 more numbers: p, L(q) and L(q) p); and, for the
             turn-coupling variants, (G(q1) − G(q2)) Δx."""
@@ -438,7 +440,8 @@ def _nearest_distil(teacher, n, rng, local_fraction=0.3, local_scale=0.1, group_
 
 
 def config_for(variant: str, epochs: int) -> embed.EmbedConfig:
-    """The shipped recipe with the variant's form, size or epochs."""
+    """The recipe without its coupling terms (coupling and frame 0: the form the variants
+    change) with the variant's form, size or epochs."""
     if variant in QUADRATIC:
         sizes = {"quad8-e32": (32, 8), "quad16-e16": (16, 16)}.get(variant, (24, 8))
         rank = 1.0 if variant == "quad8-rank" else 0.0
@@ -446,9 +449,9 @@ def config_for(variant: str, epochs: int) -> embed.EmbedConfig:
         hidden = (512, 512, 512) if variant == "quad8-h512" else embed.EMBED.hidden
         return embed.EmbedConfig(
             epochs=epochs, dim=sizes[0], quad=sizes[1], fourier=waves, rank_weight=rank,
-            hidden=hidden,
+            hidden=hidden, coupling=0, frame=0,
         )  # fmt: skip
-    metric = {"epochs": epochs, "dim": 32, "quad": 0, "fourier": 0}
+    metric = {"epochs": epochs, "dim": 32, "quad": 0, "fourier": 0, "coupling": 0, "frame": 0}
     if variant == "dim64":
         metric["dim"] = 64
     if variant == "hidden512":

@@ -1,7 +1,7 @@
 """The swept-volume embedding against the pairwise network and Euclidean distance.
 
     python benchmarks/embedding_metric.py [--robots lshape,iiwa14,panda] [--data data]
-        [--sizes 1000,10000,100000] [--widths 10,15,20,30,40] [--quick] [--json]
+        [--sizes 1000,10000,100000] [--widths 10,15,20,30,40] [--embed CKPT] [--quick] [--json]
 
 Per robot, on the held-out sets under ``--data``/ROBOT/ (test-uniform, test-short,
 recall-uniform, recall-short, recall-uniform-large, recall-short-large, as
@@ -30,7 +30,8 @@ Last, the prefilter: PrefilterDistance(fast, embedding=embed) at each width of
 ``--widths`` on the held-out recall groups (the embedding picks ``width`` candidates, the
 pairwise network ranks them), beside the pairwise network's own recall over all 200.
 
-``--quick`` labels small sets in a temporary folder (a smoke run) and times fewer calls.
+``--embed`` scores an embedding checkpoint of the (one) robot in ``--robots`` in place of
+``models/ROBOT/embed``. ``--quick`` labels small sets in a temporary folder (a smoke run) and times fewer calls.
 """
 
 from __future__ import annotations
@@ -80,6 +81,20 @@ def _datasets(robot: str, root: Path, quick: bool) -> dict:
     return out
 
 
+#: an embedding checkpoint to score in place of models/ROBOT/embed (``--embed``)
+EMBED_PATH: str | None = None
+
+
+def _embed(robot: str):
+    """``--embed``'s checkpoint, made for ``robot``, or the pretrained embedding."""
+    if EMBED_PATH is None:
+        return load_pretrained(robot, "embed")
+    from sv_planning import load_robot
+    from sv_planning.learn.embed import EmbedModel
+
+    return EmbedModel.load(EMBED_PATH, load_robot(robot))
+
+
 def accuracy(robot: str, data: dict, models: dict | None = None) -> dict:
     """Metrics of the embedding, the fast network and Euclidean distance on ``data``.
 
@@ -87,7 +102,7 @@ def accuracy(robot: str, data: dict, models: dict | None = None) -> dict:
     default the pretrained ``embed`` and ``fast`` of ``robot``.
     """
     if models is None:
-        models = {"embed": load_pretrained(robot, "embed"), "fast": load_pretrained(robot, "fast")}
+        models = {"embed": _embed(robot), "fast": load_pretrained(robot, "fast")}
     out: dict = {}
     for name, ds in data.items():
         eu = euclidean(ds.q1, ds.q2)
@@ -126,7 +141,7 @@ def torch_predict(net):
 def prefilter_recall(robot: str, data: dict, widths) -> dict:
     """Recall@10 of the embedding-prefiltered pairwise network at each width."""
     fast = load_pretrained(robot, "fast")
-    emb = EmbeddingDistance(load_pretrained(robot, "embed"))
+    emb = EmbeddingDistance(_embed(robot))
     out = {}
     for name in GROUP_SETS:
         if name not in data:
@@ -197,7 +212,7 @@ def _cost_at(model, n: int, calls: int, rng: np.random.Generator) -> dict:
 
 def query_cost(robot: str, sizes, quick: bool, seed: int = 0) -> dict:
     """Median µs of a nearest-neighbour query over n cached states (see the docstring)."""
-    model = load_pretrained(robot, "embed")
+    model = _embed(robot)
     rng = np.random.default_rng(seed)
     out: dict = {}
     with blas_threads(1):
@@ -218,9 +233,15 @@ def main() -> None:
     p.add_argument("--data", default="data", help="folder of the held-out sets")
     p.add_argument("--sizes", default="1000,10000,100000")
     p.add_argument("--widths", default="10,15,20,30,40")
+    p.add_argument("--embed", help="an embedding checkpoint to score (one robot)")
     p.add_argument("--quick", action="store_true")
     p.add_argument("--json", action="store_true")
     args = p.parse_args()
+    global EMBED_PATH
+    if args.embed:
+        if "," in args.robots:
+            p.error("--embed scores one robot's checkpoint: give one robot in --robots")
+        EMBED_PATH = args.embed
     tmp = tempfile.TemporaryDirectory() if args.quick else None
     root = Path(tmp.name) if tmp else Path(args.data)
     sizes = [int(s) for s in args.sizes.split(",")]

@@ -110,7 +110,7 @@ def run(robot_name: str, n: int, queries: int, k: int, scene_name: str | None,
             got, _ = index.nearest(q, k, method="kdtree")
             kd_t.append(time.perf_counter() - t)
             e, aq = model._phi(q[None])
-            kks.append(int(index._search(e, aq.astype(np.float64), k, 1)[2][0]))
+            kks.append(int(index._search(e, aq.astype(np.float64), q[None], k, 1)[2][0]))
             agree += set(got.tolist()) == set(brute.tolist())
     row.update({
         "brute_query_us": float(np.median(brute_t) * 1e6),

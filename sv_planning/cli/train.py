@@ -62,6 +62,17 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "robots without shift-invariant coordinates have none)",
     )
     p.add_argument(
+        "--coupling",
+        type=int,
+        help="embed: rows of G(q), whose (G(q1) - G(q2)) dx joins the metric (8; 0: none)",
+    )
+    p.add_argument(
+        "--frame",
+        type=int,
+        help="embed: rows of H(q), the translation seen from each end, for a free-flying "
+        "body (3; 0: none; robots without shift-invariant coordinates have none)",
+    )
+    p.add_argument(
         "--distil-groups",
         type=int,
         default=0,
@@ -118,10 +129,11 @@ def run(args) -> int:
     if not args.data:
         raise SVPlanningError(f"--recipe {args.recipe} needs --data (a labeled dataset)")
     embed_only = args.distil or args.dim or args.init or args.distil_groups or args.lr
-    if embed_only or args.quad is not None or args.fourier is not None:
+    shapes = (args.quad, args.fourier, args.coupling, args.frame)
+    if embed_only or any(v is not None for v in shapes):
         raise SVPlanningError(
-            "--distil, --distil-groups, --dim, --quad, --fourier, --init and --lr belong to "
-            "--recipe embed"
+            "--distil, --distil-groups, --dim, --quad, --fourier, --coupling, --frame, --init "
+            "and --lr belong to --recipe embed"
         )
     ds = load_dataset(args.data)
     config = RECIPES[args.recipe]
@@ -297,6 +309,12 @@ def _run_embed(args) -> int:
         if args.fourier < 0:
             raise SVPlanningError(f"--fourier must be >= 0, got {args.fourier}")
         changes["fourier"] = args.fourier
+    for name in ("coupling", "frame"):
+        value = getattr(args, name)
+        if value is not None:
+            if value < 0:
+                raise SVPlanningError(f"--{name} must be >= 0, got {value}")
+            changes[name] = value
     if args.lr:
         changes["lr"] = args.lr
     init = None
@@ -311,6 +329,8 @@ def _run_embed(args) -> int:
         changes.setdefault("dim", arch.dim)
         changes.setdefault("quad", arch.quad)
         changes.setdefault("fourier", arch.fourier)
+        changes.setdefault("coupling", arch.coupling)
+        changes.setdefault("frame", arch.frame)
     if args.rank_weight:
         changes["rank_weight"] = args.rank_weight
     ranking = None

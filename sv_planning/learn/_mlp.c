@@ -105,6 +105,19 @@ typedef float wt;
                         *(vfu *)(g + (r0 + r) * widest + j + VW * v) = x;                          \
                     }                                                                              \
             }                                                                                      \
+            for (; j + VW <= on; j += VW) { /* the rest, one vector at a time */                 \
+                vf acc[GROUP];                                                                     \
+                for (int r = 0; r < GROUP; ++r) acc[r] = load_f32(B + j);                          \
+                for (int32_t k = 0; k < nnz; ++k) {                                                \
+                    const vf wv = LOAD(W + (size_t)nz[k] * on + j);                                \
+                    for (int r = 0; r < GROUP; ++r) acc[r] += hr[r][nz[k]] * wv;                   \
+                }                                                                                  \
+                for (int r = 0; r < GROUP && r0 + r < rows; ++r) {                                 \
+                    vf x = acc[r];                                                                 \
+                    if (relu) x = (vf)((x > (vf){0}) & (vi)x);                                     \
+                    *(vfu *)(g + (r0 + r) * widest + j) = x;                                       \
+                }                                                                                  \
+            }                                                                                      \
             for (; j < on; ++j)                                                                    \
                 for (int r = 0; r < GROUP && r0 + r < rows; ++r) {                                 \
                     float s = B[j];                                                                \
@@ -286,9 +299,64 @@ static inline float dot_lanes(const float *a, const float *b, Py_ssize_t n) {
     return s;
 }
 
+/* The coupling terms of SV' from the query to `total` cached rows, into extra (a multiple
+   of eight floats). The rows' fields (EmbedModel.coupled: [q (M), G (C x M), G q (C),
+   H (F x P), H p (F)], wc floats) lie eight rows to a block, field by field, so each field
+   of eight rows is one vector: extra = |(G_q - G_k)(q_q - q_k)|^2 + |H_q (p_q - p_k)|^2 +
+   |H_k (p_q - p_k)|^2 with (G_q - G_k)(q_q - q_k) = G_q q_q + G_k q_k - G_q q_k - G_k q_q
+   (gqq = G_q q_q, hqq = H_q p_q; p the coordinates at fi). */
+typedef float v8 __attribute__((vector_size(32)));
+typedef float v8u __attribute__((vector_size(32), aligned(4)));
+
+static void coupled_pass(const float *blocks, Py_ssize_t total, Py_ssize_t M, Py_ssize_t C,
+                         Py_ssize_t Fr, const int32_t *fi, Py_ssize_t P, const float *q,
+                         const float *Gq, const float *gqq, const float *Hq, const float *hqq,
+                         float *extra) {
+    const Py_ssize_t wc = M + C * (M + 1) + Fr * (P + 1), count = (total + 7) / 8;
+    for (Py_ssize_t b = 0; b < count; ++b) {
+        const v8u *X = (const v8u *)(blocks + (size_t)b * wc * 8);
+        const v8u *G = X + M, *g = G + C * M, *H = g + C, *h = H + Fr * P;
+        v8 acc = {0};
+        Py_ssize_t m = 0;
+        /* four rows of G at a time: four independent chains of multiply-adds */
+        for (; m + 4 <= C; m += 4) {
+            v8 c0 = g[m] + gqq[m], c1 = g[m + 1] + gqq[m + 1];
+            v8 c2 = g[m + 2] + gqq[m + 2], c3 = g[m + 3] + gqq[m + 3];
+            const float *a0 = Gq + m * M, *a1 = a0 + M, *a2 = a1 + M, *a3 = a2 + M;
+            const v8u *b0 = G + m * M, *b1 = b0 + M, *b2 = b1 + M, *b3 = b2 + M;
+            for (Py_ssize_t j = 0; j < M; ++j) {
+                const v8 x = X[j], qj = q[j] - (v8){0};
+                c0 -= a0[j] * x;
+                c1 -= a1[j] * x;
+                c2 -= a2[j] * x;
+                c3 -= a3[j] * x;
+                c0 -= qj * b0[j];
+                c1 -= qj * b1[j];
+                c2 -= qj * b2[j];
+                c3 -= qj * b3[j];
+            }
+            acc += c0 * c0 + c1 * c1 + c2 * c2 + c3 * c3;
+        }
+        for (; m < C; ++m) {
+            v8 c = g[m] + gqq[m];
+            for (Py_ssize_t j = 0; j < M; ++j) c -= Gq[m * M + j] * X[j] + q[j] * G[m * M + j];
+            acc += c * c;
+        }
+        for (Py_ssize_t f = 0; f < Fr; ++f) {
+            v8 fq = hqq[f] - (v8){0}, fk = -h[f];
+            for (Py_ssize_t p = 0; p < P; ++p) {
+                fq -= Hq[f * P + p] * X[fi[p]];
+                fk += H[f * P + p] * q[fi[p]];
+            }
+            acc += fq * fq + fk * fk;
+        }
+        *(v8u *)(extra + b * 8) = acc;
+    }
+}
+
 static void query_pass(const float *F, const float *A, Py_ssize_t total, Py_ssize_t D,
                        Py_ssize_t R, const float *v, float c2, const float *vu, float c2u,
-                       float aq, double *res, Py_ssize_t *best) {
+                       float aq, const float *extra, double *res, Py_ssize_t *best) {
     const Py_ssize_t stride = R ? D + R + 4 : D + 2;
     Py_ssize_t i = 0;
     /* with best: the index of the least row (the first of equals), tracked per lane */
@@ -306,6 +374,7 @@ static void query_pass(const float *F, const float *A, Py_ssize_t total, Py_ssiz
             const float *base = F + (size_t)i * stride;
             __m256 d2 = _mm256_add_ps(_mm256_add_ps(column8(base, stride, D), vc2),
                                       dots8(base, stride, D, v));
+            if (extra) d2 = _mm256_add_ps(d2, _mm256_loadu_ps(extra + i));
             d2 = _mm256_sqrt_ps(_mm256_max_ps(d2, zero));
             d2 = _mm256_add_ps(d2, _mm256_loadu_ps(A + i));
             if (R) {
@@ -338,7 +407,7 @@ static void query_pass(const float *F, const float *A, Py_ssize_t total, Py_ssiz
 #endif
     for (; i < total; ++i) {
         const float *row = F + (size_t)i * stride;
-        const float d2 = row[D] + c2 + dot_lanes(row, v, D);
+        const float d2 = row[D] + c2 + dot_lanes(row, v, D) + (extra ? extra[i] : 0.0f);
         float sv = sqrtf(d2 > 0.0f ? d2 : 0.0f) + A[i];
         if (R) {
             const float u2 = row[D + 2 + R] + c2u + dot_lanes(row + D + 2, vu, R);
@@ -355,7 +424,7 @@ static void query_pass(const float *F, const float *A, Py_ssize_t total, Py_ssiz
                 coordinates), query float64 (M,), new float64 (n - 1, M), F float32
                 (cap, stride), A float32 (cap,), start, origin float32 (D + R,),
                 out float64 (start + n - 1,), omega float32 (W, P), inv int32 (P,), w0,
-                nearest)
+                nearest, C, Fr, frame coordinates int32 (P',), blocks float32)
    A planner's whole query through the embedding in one call: phi = (E, a) of the n rows
    (the query state, then the nodes added since the last query), those nodes appended to
    the cache at rows start.. (F in query_pass's layout, A: a; origin is set from the first
@@ -363,35 +432,49 @@ static void query_pass(const float *F, const float *A, Py_ssize_t total, Py_ssiz
    arithmetic of EmbeddingCache.query. E = head(h)[:D + R] + q skip,
    a = s softplus(head(h)[D + R]); R is the width of E less D. With W waves, E's pairs at
    w0 + 2j, w0 + 2j + 1 are turned by the angle omega_j . q[inv] (EmbedModel._turn).
+   With coupling terms (C rows of G, Fr of H), E ends in G (C x M) and H (Fr x P'), the
+   nodes' fields go to blocks (coupled_pass's layout, eight rows to a block) and their
+   terms join the metric's square (coupled_pass).
    Returns None, or with nearest the index of the least SV' in out (the first of equals). */
 static PyObject *py_embed_query(PyObject *self, PyObject *args) {
     Py_buffer dims, w1, wh, b, trig, skip, query_b, new_b, F_b, A_b, origin_b, out_b, om_b, inv_b;
+    Py_buffer fi_b, bl_b;
     double s;
-    Py_ssize_t start, Dm, w0, best = -1;
+    Py_ssize_t start, Dm, w0, C, Fr, best = -1;
     int nearest;
-    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*dny*y*w*w*nw*w*y*y*np", &dims, &w1, &wh, &b, &trig,
-                          &skip, &s, &Dm, &query_b, &new_b, &F_b, &A_b, &start, &origin_b, &out_b,
-                          &om_b, &inv_b, &w0, &nearest))
+    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*dny*y*w*w*nw*w*y*y*npnny*w*", &dims, &w1, &wh, &b,
+                          &trig, &skip, &s, &Dm, &query_b, &new_b, &F_b, &A_b, &start, &origin_b,
+                          &out_b, &om_b, &inv_b, &w0, &nearest, &C, &Fr, &fi_b, &bl_b))
         return NULL;
     PyObject *result = NULL;
     const int32_t *d = dims.buf;
     Py_ssize_t layers = dims.len / (Py_ssize_t)sizeof(int32_t) - 1, widest;
     if (!check_sizes(d, layers, &w1, &wh, &b, "embed_query", &widest, 0)) goto done;
-    const Py_ssize_t K = trig.len / (Py_ssize_t)sizeof(int32_t), on = d[layers], D = on - 1;
-    const Py_ssize_t M = d[0] - 2 * K, R = D - Dm, stride = R ? D + 4 : D + 2;
+    const Py_ssize_t K = trig.len / (Py_ssize_t)sizeof(int32_t), on = d[layers];
+    const Py_ssize_t M = d[0] - 2 * K, Pf = fi_b.len / (Py_ssize_t)sizeof(int32_t);
+    /* E: D numbers of e and u, then Wc of G and H */
+    const Py_ssize_t Wc = C * M + Fr * Pf, Dall = on - 1, D = Dall - Wc;
+    const Py_ssize_t R = D - Dm, stride = R ? D + 4 : D + 2;
+    const Py_ssize_t wc = Wc ? M + C * (M + 1) + Fr * (Pf + 1) : 0;
     const Py_ssize_t n = 1 + new_b.len / (Py_ssize_t)(sizeof(double) * (M > 0 ? M : 1));
     const Py_ssize_t cap = A_b.len / (Py_ssize_t)sizeof(float), total = start + n - 1;
     const Py_ssize_t P = inv_b.len / (Py_ssize_t)sizeof(int32_t);
     const Py_ssize_t W = P ? om_b.len / (Py_ssize_t)(sizeof(float) * P) : 0;
-    int bad_inv = 0;
+    int bad_inv = C < 0 || Fr < 0 || (Fr > 0) != (Pf > 0);
     for (Py_ssize_t p = 0; p < P; ++p) {
         const int32_t j = ((const int32_t *)inv_b.buf)[p];
         bad_inv |= j < 0 || j >= M;
     }
+    for (Py_ssize_t p = 0; p < Pf; ++p) {
+        const int32_t j = ((const int32_t *)fi_b.buf)[p];
+        bad_inv |= j < 0 || j >= M;
+    }
+    const Py_ssize_t nblocks = (cap + 7) / 8;
+    bad_inv |= bl_b.len != (Wc ? nblocks * 8 * wc * (Py_ssize_t)sizeof(float) : 0);
     if (bad_inv || om_b.len != W * P * (Py_ssize_t)sizeof(float) || w0 < 0 || w0 + 2 * W > Dm ||
         M < 1 || Dm < 1 || R < 0 || query_b.len != M * (Py_ssize_t)sizeof(double) ||
         new_b.len != (n - 1) * M * (Py_ssize_t)sizeof(double) ||
-        skip.len != M * D * (Py_ssize_t)sizeof(float) ||
+        skip.len != M * Dall * (Py_ssize_t)sizeof(float) ||
         F_b.len != cap * stride * (Py_ssize_t)sizeof(float) ||
         origin_b.len != D * (Py_ssize_t)sizeof(float) || start < 0 || total > cap ||
         out_b.len != total * (Py_ssize_t)sizeof(double)) {
@@ -400,13 +483,16 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
     }
     float *buf = scratch(widest, n);
     if (!buf) goto done;
+    /* the coupling terms per cached row, whole blocks of eight */
+    float *extra = Wc ? malloc(sizeof(float) * (size_t)(8 * ((total + 7) / 8) + 8)) : NULL;
+    if (Wc && !extra) { free(buf); PyErr_NoMemory(); goto done; }
     float *o = NULL;
     Py_BEGIN_ALLOW_THREADS
     const double *qq = query_b.buf, *qn = new_b.buf;
     const int32_t *ti = trig.buf;
     const float *S = skip.buf, *om = om_b.buf;
-    const int32_t *iv = inv_b.buf;
-    float *F = F_b.buf, *A = A_b.buf, *origin = origin_b.buf;
+    const int32_t *iv = inv_b.buf, *fi = fi_b.buf;
+    float *F = F_b.buf, *A = A_b.buf, *origin = origin_b.buf, *blocks = bl_b.buf;
     double *res = out_b.buf;
     float *h = buf, *g = buf + (size_t)widest * n, *zero = g + (size_t)widest * n;
     for (Py_ssize_t r = 0; r < n; ++r) {
@@ -421,15 +507,15 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
     }
     o = run_layers(d, layers, widest, w1.buf, wh.buf, b.buf, h, g, zero, n);
     if (o) {
-        float e[D > 0 ? D : 1], aq = 0.0f;
+        float e[Dall > 0 ? Dall : 1], aq = 0.0f;
         for (Py_ssize_t r = 0; r < n; ++r) {
             const float *y = o + r * widest;
             const double *q = r ? qn + (r - 1) * M : qq;
-            float *row = r ? F + (size_t)(start + r - 1) * stride : NULL, full[D > 0 ? D : 1];
+            float *row = r ? F + (size_t)(start + r - 1) * stride : NULL, full[Dall > 0 ? Dall : 1];
             float *vec = r ? full : e;
-            for (Py_ssize_t j = 0; j < D; ++j) {
+            for (Py_ssize_t j = 0; j < Dall; ++j) {
                 float v = y[j];
-                for (Py_ssize_t i = 0; i < M; ++i) v += (float)q[i] * S[i * D + j];
+                for (Py_ssize_t i = 0; i < M; ++i) v += (float)q[i] * S[i * Dall + j];
                 vec[j] = v;
             }
             for (Py_ssize_t k = 0; k < W; ++k) { /* the waves */
@@ -441,9 +527,28 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
                 pair[0] = x * c - yv * sn;
                 pair[1] = x * sn + yv * c;
             }
-            const double z = (double)y[D];
+            const double z = (double)y[Dall];
             const float a = (float)(s * (z > 0 ? z + log1p(exp(-z)) : log1p(exp(z))));
             if (r == 0) { aq = a; continue; }
+            if (Wc) { /* the node's fields into its block: [q, G, G q, H, H p] */
+                const Py_ssize_t at = start + r - 1;
+                float *cell = blocks + (size_t)(at / 8) * wc * 8 + at % 8;
+                const float *Gv = full + D, *Hv = full + D + C * M;
+                Py_ssize_t col = 0;
+                for (Py_ssize_t j = 0; j < M; ++j) cell[8 * col++] = (float)q[j];
+                for (Py_ssize_t j = 0; j < C * M; ++j) cell[8 * col++] = Gv[j];
+                for (Py_ssize_t m = 0; m < C; ++m) {
+                    float t = 0.0f;
+                    for (Py_ssize_t j = 0; j < M; ++j) t += Gv[m * M + j] * (float)q[j];
+                    cell[8 * col++] = t;
+                }
+                for (Py_ssize_t j = 0; j < Fr * Pf; ++j) cell[8 * col++] = Hv[j];
+                for (Py_ssize_t f = 0; f < Fr; ++f) {
+                    float t = 0.0f;
+                    for (Py_ssize_t p = 0; p < Pf; ++p) t += Hv[f * Pf + p] * (float)q[fi[p]];
+                    cell[8 * col++] = t;
+                }
+            }
             if (start == 0 && r == 1) memcpy(origin, full, (size_t)D * sizeof(float));
             /* [e - o, |e - o|^2, 1] and, with R, [u - o, |u - o|^2, 1] */
             float n2 = 0.0f, u2 = 0.0f;
@@ -467,10 +572,25 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
             if (j < Dm) c2 += e[j] * e[j]; else c2u += e[j] * e[j];
             e[j] *= -2.0f;
         }
-        query_pass(F, A, total, Dm, R, e, c2, e + Dm, c2u, aq, res, nearest ? &best : NULL);
+        if (Wc) { /* the query's G q and H p, then the coupling terms of every row */
+            float qf[M], gqq[C > 0 ? C : 1], hqq[Fr > 0 ? Fr : 1];
+            const float *Gq = e + D, *Hq = e + D + C * M;
+            for (Py_ssize_t j = 0; j < M; ++j) qf[j] = (float)qq[j];
+            for (Py_ssize_t m = 0; m < C; ++m) {
+                gqq[m] = 0.0f;
+                for (Py_ssize_t j = 0; j < M; ++j) gqq[m] += Gq[m * M + j] * qf[j];
+            }
+            for (Py_ssize_t f = 0; f < Fr; ++f) {
+                hqq[f] = 0.0f;
+                for (Py_ssize_t p = 0; p < Pf; ++p) hqq[f] += Hq[f * Pf + p] * qf[fi[p]];
+            }
+            coupled_pass(blocks, total, M, C, Fr, fi, Pf, qf, Gq, gqq, Hq, hqq, extra);
+        }
+        query_pass(F, A, total, Dm, R, e, c2, e + Dm, c2u, aq, extra, res, nearest ? &best : NULL);
     }
     Py_END_ALLOW_THREADS
     free(buf);
+    free(extra);
     if (!o) { PyErr_NoMemory(); goto done; }
     result = nearest ? PyLong_FromSsize_t(best) : Py_NewRef(Py_None);
 done:
@@ -479,6 +599,7 @@ done:
     PyBuffer_Release(&new_b);
     PyBuffer_Release(&F_b); PyBuffer_Release(&A_b); PyBuffer_Release(&origin_b);
     PyBuffer_Release(&out_b); PyBuffer_Release(&om_b); PyBuffer_Release(&inv_b);
+    PyBuffer_Release(&fi_b); PyBuffer_Release(&bl_b);
     return result;
 }
 

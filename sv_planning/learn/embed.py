@@ -2,16 +2,28 @@
 
 The pairwise :class:`~sv_planning.learn.model.SVNet` runs once per pair, so a nearest-neighbour
 query over n stored states costs n network passes. The embedding network maps one
-configuration to φ(q) = (e(q) ∈ ℝ^d, u(q) ∈ ℝ^r, a(q) ≥ 0) and predicts
+configuration to φ(q) = (e(q) ∈ ℝ^d, u(q) ∈ ℝ^r, a(q) ≥ 0, G(q) ∈ ℝ^{C×M}, H(q) ∈ ℝ^{F×P})
+and predicts
 
-    SV′(q1, q2) = s · (a(q1) + a(q2) + ‖e(q1) − e(q2)‖ + ‖u(q1) − u(q2)‖²),
+    SV′(q1, q2) = s · (a1 + a2 + √(‖e1 − e2‖² + ‖(G1 − G2) Δx‖² + (‖H1 Δp‖² + ‖H2 Δp‖²) / 2)
+                       + ‖u1 − u2‖²),
 
-with ``s`` a fixed scale (the median training label, m³). Every term is either per state or
-a function of the difference of two stored vectors, so a planner evaluates φ once when it
-adds a state, and a query is one φ evaluation plus a pass over the stored vectors that costs
-what a Euclidean one does (what :class:`~sv_planning.planning.EmbeddingDistance` does). The
-form is symmetric in the pair by construction, and SV′(q, q) = 2 s a(q), the volume of a
-motion that does not move (about the robot's own volume).
+with ``s`` a fixed scale (the median training label, m³), Δx the difference of the
+normalised coordinates and Δp that of the shift-invariant ones (a free body's position).
+Every term is per state, a function of the difference of two stored vectors, or a product
+of stored per-state matrices with the motion Δx, so a planner evaluates φ once when it adds
+a state, and a query is one φ evaluation plus a pass over the stored rows
+(what :class:`~sv_planning.planning.EmbeddingDistance` does). The form is symmetric in the
+pair by construction, and SV′(q, q) = 2 s a(q), the volume of a motion that does not move
+(about the robot's own volume).
+
+The coupling terms (``coupling`` C rows of G, ``frame`` F rows of H; 0: none) carry what a
+distance between per-state vectors cannot: how a turn of the body changes what a
+translation sweeps. (G1 − G2) Δx is M bilinear forms of the two ends' difference, 0 for a
+motion that does not move; H(q) Δp is the translation seen from each end's own frame. They
+only add to the metric's square, so SV′ is never below its uncoupled terms and the
+kd-tree's bound (:class:`~sv_planning.planning.EmbeddingIndex`) holds; the form is then no
+metric (docs/learning.md, "A coupling term").
 
 ‖e1 − e2‖ is a true metric; the squared distance ‖u1 − u2‖² (``quad``, r = 0 leaves it out)
 is not one: it grows faster than the sum of its parts along a line, as swept volumes do.
@@ -101,6 +113,11 @@ class EmbedArchitecture:
         fourier: K, the waves that join e: for each frequency ω_k (learned, in radians per
             unit of the invariant coordinates p), an amplitude pair from the MLP turned by the
             angle ω_k · p (0: none; needs ``invariant``).
+        coupling: C, the rows of G(q), a C × M matrix from the MLP: (G(q1) − G(q2)) Δx joins
+            the metric's norm, Δx the difference of the normalised coordinates (0: none).
+        frame: F, the rows of H(q), an F × P matrix from the MLP (P the invariant
+            coordinates): H(q1) Δp and H(q2) Δp, the translation Δp seen from each end, join
+            the metric's norm (0: none; needs ``invariant``).
     """
 
     dof: int
@@ -110,22 +127,29 @@ class EmbedArchitecture:
     invariant: tuple[int, ...] = ()
     quad: int = 0
     fourier: int = 0
+    coupling: int = 0
+    frame: int = 0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
         object.__setattr__(self, "periodic", tuple(int(i) for i in self.periodic))
         object.__setattr__(self, "invariant", tuple(int(i) for i in self.invariant))
         bad = self.dof < 1 or self.dim < 1 or not self.hidden or any(h < 1 for h in self.hidden)
-        counts = (self.quad, self.fourier)
+        counts = (self.quad, self.fourier, self.coupling, self.frame)
         if bad or any(isinstance(v, bool) or not isinstance(v, int) or v < 0 for v in counts):
             raise SVPlanningError(
                 f"bad embedding architecture: dof={self.dof}, hidden={self.hidden}, "
-                f"dim={self.dim}, quad={self.quad!r}, fourier={self.fourier!r}; expected "
-                "positive sizes, at least one hidden layer and integers quad, fourier >= 0"
+                f"dim={self.dim}, quad={self.quad!r}, fourier={self.fourier!r}, "
+                f"coupling={self.coupling!r}, frame={self.frame!r}; expected positive sizes, at "
+                "least one hidden layer and integers quad, fourier, coupling, frame >= 0"
             )
         if self.fourier and not self.invariant:
             raise SVPlanningError(
                 f"fourier={self.fourier} needs shift-invariant coordinates (the waves' phases)"
+            )
+        if self.frame and not self.invariant:
+            raise SVPlanningError(
+                f"frame={self.frame} needs shift-invariant coordinates (the translation it sees)"
             )
         if any(not 0 <= i < self.dof for i in self.periodic + self.invariant):
             raise SVPlanningError(
@@ -151,6 +175,11 @@ class EmbedArchitecture:
     def metric_dim(self) -> int:
         """Length of the vector whose distance is SV′'s metric part: e and the waves."""
         return self.dim + 2 * self.fourier
+
+    @property
+    def coupled_width(self) -> int:
+        """Numbers of G(q) and H(q): C × M + F × P."""
+        return self.coupling * self.dof + self.frame * len(self.invariant)
 
     def to_dict(self) -> dict:
         """JSON-ready form."""
@@ -195,6 +224,10 @@ class EmbedNet(nn.Module):
         self.skip = nn.Linear(arch.dof, arch.dim + arch.quad, bias=False)
         if arch.fourier:
             self.omega = nn.Parameter(initial_frequencies(arch.fourier, len(arch.invariant)))
+        if arch.coupling:  # G(q), C × M
+            self.ghead = nn.Linear(width, arch.coupling * arch.dof)
+        if arch.frame:  # H(q), F × P
+            self.fhead = nn.Linear(width, arch.frame * len(arch.invariant))
 
     def features(self, q: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """The MLP's input and the normalised configuration, for raw configurations (n, M)."""
@@ -207,8 +240,17 @@ class EmbedNet(nn.Module):
 
     def embed(self, q: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """``(eu, a)``: [e, u] (n, d + 2K + r) and a (n,) for configurations (n, M)."""
+        eu, a, _, _ = self.parts(q)
+        return eu, a
+
+    def parts(self, q: torch.Tensor):
+        """``(eu, a, G, H)`` for configurations (n, M): G (n, C, M) and H (n, F, P) or None."""
         f, x = self.features(q)
-        out = self.head(self.body(f))
+        h = self.body(f)
+        out = self.head(h)
+        n = len(q)
+        G = self.ghead(h).reshape(n, self.arch.coupling, -1) if self.arch.coupling else None
+        H = self.fhead(h).reshape(n, self.arch.frame, -1) if self.arch.frame else None
         d, r, k = self.arch.dim, self.arch.quad, self.arch.fourier
         eu = torch.cat([out[:, :d], out[:, d + 1 : d + 1 + r]], 1) if r else out[:, :d]
         eu = eu + self.skip(x)
@@ -220,15 +262,23 @@ class EmbedNet(nn.Module):
                 [amp[..., 0] * c - amp[..., 1] * s, amp[..., 0] * s + amp[..., 1] * c], -1
             )
             eu = torch.cat([eu[:, :d], wave.reshape(-1, 2 * k), eu[:, d:]], 1)
-        return eu, nn.functional.softplus(out[:, d])
+        return eu, nn.functional.softplus(out[:, d]), G, H
 
     def forward(self, q1: torch.Tensor, q2: torch.Tensor) -> torch.Tensor:
         """SV′(q1, q2) in m³, (batch,)."""
-        eu1, a1 = self.embed(q1)
-        eu2, a2 = self.embed(q2)
+        eu1, a1, G1, H1 = self.parts(q1)
+        eu2, a2, G2, H2 = self.parts(q2)
         diff = eu1 - eu2
         d = self.arch.metric_dim
-        inner = a1 + a2 + torch.sqrt((diff[:, :d] ** 2).sum(-1) + EPS**2)
+        sq = (diff[:, :d] ** 2).sum(-1)
+        if G1 is not None:  # ‖(G1 − G2) Δx‖², Δx normalised
+            dx = ((q1 - q2) / self.half_range)[:, :, None]
+            sq = sq + (((G1 - G2) @ dx) ** 2).sum((1, 2))
+        if H1 is not None:  # (‖H1 Δp‖² + ‖H2 Δp‖²) / 2, Δp the raw invariant coordinates
+            inv = list(self.arch.invariant)
+            dp = (q1[:, inv] - q2[:, inv])[:, :, None]
+            sq = sq + (((H1 @ dp) ** 2).sum((1, 2)) + ((H2 @ dp) ** 2).sum((1, 2))) / 2
+        inner = a1 + a2 + torch.sqrt(sq + EPS**2)
         if self.arch.quad:
             inner = inner + (diff[:, d:] ** 2).sum(-1)
         return self.scale * inner
@@ -263,9 +313,13 @@ class EmbedModel:
         dim: the length of the metric's part of a served row: d, plus 2K with K waves
             (:attr:`EmbedArchitecture.fourier`).
         quad: r, the length of u(q) (0: SV′ has no squared-distance term).
-        scale: s, m³. The rows ``E`` of :meth:`embed` are [s e, √s u] and its ``a`` is s a,
-            so SV′ = a1 + a2 + ‖E1 − E2‖ over the first d columns + ‖E1 − E2‖² over the
-            last r, in m³.
+        coupling: C, the rows of G(q) (:attr:`EmbedArchitecture.coupling`; 0: none).
+        frame: F, the rows of H(q) (:attr:`EmbedArchitecture.frame`; 0: none).
+        coupled: the layout of G and H in a served row (:class:`Coupled`).
+        scale: s, m³. The rows ``E`` of :meth:`embed` are [s e, √s u, G′, H′] and its ``a``
+            is s a; with G′ = s G / half-range (per coordinate, so it acts on raw Δq) and
+            H′ = s H / √2, SV′ in m³ is a1 + a2 + √(‖Δe‖² + ‖(G′1 − G′2) Δq‖² + ‖H′1 Δp‖² +
+            ‖H′2 Δp‖²) + ‖Δu‖², e the first d columns (see :meth:`sv_rows`).
     """
 
     kind = KIND
@@ -281,6 +335,8 @@ class EmbedModel:
         self.upper = np.asarray(r["upper"], dtype=np.float64)
         self.dim = net.arch.metric_dim
         self.quad = net.arch.quad
+        self.coupling = net.arch.coupling
+        self.frame = net.arch.frame
         self.scale = net.scale
         self._build(net)
 
@@ -305,11 +361,25 @@ class EmbedModel:
         order = list(range(d)) + list(range(d + 1 + rq, d + 1 + rq + k))
         order += list(range(d + 1, d + 1 + rq)) + [d]
         head_w, head_b = w(net.head)[:, order], b(net.head)[order]
+        # G and H join the head's outputs before a: [s G / r (per column), s H / √2] so that
+        # (G1 − G2) Δq and H Δp on raw coordinates give the served terms (see _sv)
+        c_rows, f_rows, m = arch.coupling, arch.frame, arch.dof
+        if c_rows:
+            g_fold = np.tile(s / r, c_rows)
+            head_w = np.concatenate([head_w[:, :-1], w(net.ghead) * g_fold, head_w[:, -1:]], 1)
+            head_b = np.concatenate([head_b[:-1], b(net.ghead) * g_fold, head_b[-1:]])
+        if f_rows:
+            f_fold = s / math.sqrt(2.0)
+            head_w = np.concatenate([head_w[:, :-1], w(net.fhead) * f_fold, head_w[:, -1:]], 1)
+            head_b = np.concatenate([head_b[:-1], b(net.fhead) * f_fold, head_b[-1:]])
         skip = net.skip.weight.detach().double().numpy().T  # (M, d + r)
-        skip = np.concatenate([skip[:, :d], np.zeros((arch.dof, k)), skip[:, d:]], 1)
+        skip = np.concatenate(
+            [skip[:, :d], np.zeros((m, k)), skip[:, d:], np.zeros((m, arch.coupled_width))], 1
+        )
         # E = [s e, s waves, √s u], e and u = head(h) + skip x with x = (q - c) / r: the
         # skip's constant joins the head's bias, its linear part is applied to q beside the MLP
         fold = np.concatenate([np.full(d + k, s), np.full(rq, math.sqrt(s))])
+        fold = np.concatenate([fold, np.ones(arch.coupled_width)])  # G, H: folded above
         self._skip = np.ascontiguousarray(fold * skip / r[:, None], dtype=np.float32)
         head_b = head_b.copy()
         head_b[:-1] -= (c / r) @ skip
@@ -342,12 +412,17 @@ class EmbedModel:
         self._inv = np.asarray(arch.invariant if k else (), dtype=np.intp)
         self._inv32 = self._inv.astype(np.int32)
         self._wave0 = d
+        # the coupling terms' layout (empty without them)
+        self.coupled = Coupled(c_rows, f_rows, m, tuple(arch.invariant) if f_rows else ())
+        self._frame32 = np.asarray(self.coupled.frame_coordinates, dtype=np.int32)
 
     def __repr__(self) -> str:
         arch = self.net.arch
         hidden = "x".join(map(str, arch.hidden))
         quad = f", quad={self.quad}" if self.quad else ""
         waves = f", fourier={arch.fourier}" if arch.fourier else ""
+        waves += f", coupling={arch.coupling}" if arch.coupling else ""
+        waves += f", frame={arch.frame}" if arch.frame else ""
         name = f"{self.robot_name!r}, dof={self.dof}"
         return f"EmbedModel({name}, hidden={hidden}, dim={arch.dim}{quad}{waves})"
 
@@ -396,28 +471,35 @@ class EmbedModel:
         pairs[:, 0::2] = x * c - y * s
         pairs[:, 1::2] = x * s + y * c
 
-    def _query_cache(self, q, new, F, A, start: int, origin, out, nearest: bool = False):
+    def _query_cache(self, q, new, F, A, start: int, origin, out, nearest: bool = False,
+                     blocks=None):  # fmt: skip
         """φ of the query state ``q`` (M,) and of ``new`` nodes (m, M), float64, one query: in C.
 
         The nodes are appended to a cache at rows ``start..``: ``F`` (cap, stride) float32
         holds ``[E - origin, ‖E - origin‖², 1]`` (with a quadratic part, that for e and then
         for u: :class:`~sv_planning.planning.embedding.EmbeddingCache`), ``A`` (cap,) the
-        a terms, ``origin`` (d + r,) is set from the first node when ``start`` is 0; ``out``
-        (start + m,) float64
+        a terms, ``origin`` (d + r,) is set from the first node when ``start`` is 0;
+        ``blocks`` (cap / 8, width, 8) float32 the coupling terms' rows, eight to a block
+        (:meth:`Coupled.fields`; None without them); ``out`` (start + m,) float64
         receives SV′ from the query to every cached row (see ``_mlp.c``'s ``embed_query``
         and :class:`~sv_planning.planning.embedding.EmbeddingCache`). Returns None, or with
         ``nearest`` the index of the least of them (the first of equals).
         """
+        if blocks is None:
+            blocks = _NO_BLOCKS
         return _mlp.embed_query(
             self._dims, self._first_w, self._half_w, self._flat_b, self._trig32, self._skip,
             self._scale, self.dim, q, new, F, A, start, origin, out,
             self._omega, self._inv32, self._wave0, nearest,
+            self.coupling, self.frame, self._frame32, blocks,
         )  # fmt: skip
 
     def embed(self, Q) -> tuple[np.ndarray, np.ndarray]:
-        """φ of configurations (n, M) or (M,): ``E`` (n, d + r) float32 and ``a`` (n,) float32.
+        """φ of configurations (n, M) or (M,): ``E`` (n, d + r + W) float32, ``a`` (n,) float32.
 
-        SV′(q1, q2) = a1 + a2 + ‖ΔE[:d]‖ + ‖ΔE[d:]‖² in m³, ΔE = E1 − E2 (see :func:`sv_of`).
+        Without coupling terms (W = 0), SV′(q1, q2) = a1 + a2 + ‖ΔE[:d]‖ + ‖ΔE[d:]‖² in m³,
+        ΔE = E1 − E2 (:func:`sv_of`); with them, :meth:`sv_rows` gives SV′ from the rows and
+        their configurations.
 
         Raises:
             SVPlanningError: wrong shapes or non-finite values.
@@ -433,7 +515,35 @@ class EmbedModel:
             raise SVPlanningError(f"q1 has {len(a)} rows and q2 {len(b)}; expected equal or 1")
         E1, a1 = self._phi(a)
         E2, a2 = self._phi(b)
-        return sv_of(E1.astype(np.float64) - E2, a1.astype(np.float64) + a2, self.dim)
+        return self.sv_rows(E1, a1, a, E2, a2, b)
+
+    def sv_rows(self, E1, a1, Q1, E2, a2, Q2) -> np.ndarray:
+        """SV′ (n,) in m³, float64, from served rows and the configurations they are of.
+
+        ``(E, a)`` of :meth:`embed` and ``Q`` at each end; one end may be a single row.
+        a1 + a2 + √(‖Δe‖² + ‖(G′1 − G′2) Δq‖² + ‖H′1 Δp‖² + ‖H′2 Δp‖²) + ‖Δu‖²: with
+        neither G nor H, :func:`sv_of` of the rows' difference.
+        """
+        E1, E2 = np.asarray(E1, np.float64), np.asarray(E2, np.float64)
+        a = np.asarray(a1, np.float64) + a2
+        if not (self.coupling or self.frame):
+            return sv_of(E1 - E2, a, self.dim)
+        d, w = self.dim, self.dim + self.quad
+        diff = E1[:, :w] - E2[:, :w]
+        sq = np.einsum("ij,ij->i", diff[:, :d], diff[:, :d])
+        dq = np.asarray(Q1, np.float64) - np.asarray(Q2, np.float64)
+        (G1, H1), (G2, H2) = self.coupled.split(E1[:, w:]), self.coupled.split(E2[:, w:])
+        if self.coupling:
+            c = ((G1 - G2) @ dq[:, :, None])[..., 0]
+            sq = sq + np.einsum("ij,ij->i", c, c)
+        if self.frame:
+            dp = dq[:, list(self.coupled.frame_coordinates), None]
+            f1, f2 = (H1 @ dp)[..., 0], (H2 @ dp)[..., 0]
+            sq = sq + np.einsum("ij,ij->i", f1, f1) + np.einsum("ij,ij->i", f2, f2)
+        out = a + np.sqrt(sq)
+        if self.quad:
+            out += np.einsum("ij,ij->i", diff[:, d:], diff[:, d:])
+        return out
 
     def predict_torch(self, q1: torch.Tensor, q2: torch.Tensor) -> torch.Tensor:
         """SV′ with torch, on whatever device the network was moved to."""
@@ -495,6 +605,57 @@ def initial_frequencies(k: int, p: int) -> torch.Tensor:
     direction /= direction.norm(dim=1, keepdim=True)
     lo, hi = FREQUENCIES
     return direction * torch.exp(torch.linspace(math.log(lo), math.log(hi), k))[:, None]
+
+
+#: ``embed_query``'s coupling rows for a model without coupling terms.
+_NO_BLOCKS = np.zeros(0, dtype=np.float32)
+
+
+@dataclass(frozen=True)
+class Coupled:
+    """Where G(q) and H(q) sit in a served row, and the fields a cache keeps for them.
+
+    A served row of :meth:`EmbedModel.embed` ends in ``rows × dof`` numbers of G′ (row by
+    row) and ``frame × P`` of H′, P the ``frame_coordinates``. A cache stores, per state,
+    :meth:`fields`: [q (dof), G′ (rows · dof), G′ q (rows), H′ (frame · P), H′ p (frame)], from
+    which (G′_q − G′_k)(q_q − q_k) = G′_q q_q + G′_k q_k − G′_q q_k − G′_k q_q, and the same
+    for H′, cost 2 (rows · dof + frame · P) multiply-adds per stored row.
+    """
+
+    rows: int
+    frame: int
+    dof: int
+    frame_coordinates: tuple[int, ...]
+
+    def __bool__(self) -> bool:
+        return bool(self.rows or self.frame)
+
+    @property
+    def width(self) -> int:
+        """Numbers of G′ and H′ in a served row."""
+        return self.rows * self.dof + self.frame * len(self.frame_coordinates)
+
+    @property
+    def field_width(self) -> int:
+        """Numbers per state of :meth:`fields`."""
+        p = len(self.frame_coordinates)
+        return self.dof + self.rows * (self.dof + 1) + self.frame * (p + 1)
+
+    def split(self, tail: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """G′ (n, rows, dof) and H′ (n, frame, P) from the last :attr:`width` columns."""
+        n, g = len(tail), self.rows * self.dof
+        G = tail[:, :g].reshape(n, self.rows, self.dof)
+        H = tail[:, g : g + self.frame * len(self.frame_coordinates)]
+        return G, H.reshape(n, self.frame, len(self.frame_coordinates))
+
+    def fields(self, tail: np.ndarray, Q: np.ndarray) -> np.ndarray:
+        """The cached fields (n, :attr:`field_width`) of rows with G′ and H′ ``tail``."""
+        G, H = self.split(tail)
+        Q = np.asarray(Q, dtype=tail.dtype)
+        gq = (G @ Q[:, :, None])[..., 0]
+        hp = (H @ Q[:, list(self.frame_coordinates), None])[..., 0]
+        n = len(Q)
+        return np.concatenate([Q, G.reshape(n, -1), gq, H.reshape(n, -1), hp], 1)
 
 
 def sv_of(diff: np.ndarray, a: np.ndarray, dim: int) -> np.ndarray:
@@ -566,6 +727,11 @@ class EmbedConfig:
         quad: r, the length of u(q), whose squared distance joins SV′ (0: none).
         fourier: K, waves whose phases follow the shift-invariant coordinates (a free-flying
             body's position), for robots that have such coordinates; ignored for others.
+        coupling: C, the rows of G(q), whose (G(q1) − G(q2)) Δx joins the metric's norm
+            (:attr:`EmbedArchitecture.coupling`; 0: none).
+        frame: F, the rows of H(q), the translation seen from each end
+            (:attr:`EmbedArchitecture.frame`), for robots with shift-invariant coordinates;
+            ignored for others.
         lr: peak learning rate (AdamW, cosine schedule with a 2 % warm-up).
         weight_decay: AdamW's decoupled weight decay.
         batch_size: pairs per step.
@@ -583,6 +749,8 @@ class EmbedConfig:
     dim: int = 24
     quad: int = 8
     fourier: int = 16
+    coupling: int = 8
+    frame: int = 3
     lr: float = 2e-3
     weight_decay: float = 1e-5
     batch_size: int = 1024
@@ -700,6 +868,8 @@ def train_embed(
         invariant=invariant,
         quad=config.quad,
         fourier=config.fourier if invariant else 0,
+        coupling=config.coupling,
+        frame=config.frame if invariant else 0,
     )
     if init is not None:
         if init.arch != arch:

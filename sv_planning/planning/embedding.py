@@ -51,13 +51,17 @@ class EmbeddingCache:
         dim: d, the length of e.
         capacity: rows to allocate at first.
         quad: r, the length of u (0: none).
+        coupled: the model's coupling terms (:class:`~sv_planning.learn.embed.Coupled`;
+            None or empty: none). Their fields (:meth:`Coupled.fields`) are kept eight rows
+            to a block, field by field (:attr:`blocks`, (capacity / 8, width, 8)), which
+            the C pass reads as vectors of eight rows.
 
     Attributes:
         n: rows cached.
         generation: the NodeArray generation they belong to (its ``clear()`` bumps it).
     """
 
-    def __init__(self, dim: int, capacity: int = 1024, quad: int = 0):
+    def __init__(self, dim: int, capacity: int = 1024, quad: int = 0, coupled=None):
         # rows [e - o, ‖e - o‖², 1] (then [u - o, ‖u - o‖², 1] with a quadratic part): the
         # product with [-2 (e_q - o), 1, ‖e_q - o‖²] gives ‖e - o‖² - 2 (e - o)·(e_q - o) +
         # ‖e_q - o‖² = ‖e - e_q‖², the one with its u column that for u
@@ -75,6 +79,10 @@ class EmbeddingCache:
         self.n = 0
         self.generation: int | None = None
         self._scratch = np.empty(0)  # append_and_nearest's distances
+        self.coupled = coupled if coupled else None
+        self.blocks: np.ndarray | None = None
+        if self.coupled:
+            self.blocks = np.zeros((-(-len(self._F) // 8), coupled.field_width, 8), np.float32)
 
     def __len__(self) -> int:
         return self.n
@@ -93,14 +101,19 @@ class EmbeddingCache:
                 new = np.empty((cap,) + old.shape[1:], dtype=old.dtype)
                 new[: self.n] = old[: self.n]
                 setattr(self, name, new)
+            if self.blocks is not None:
+                old = self.blocks
+                self.blocks = np.zeros((-(-cap // 8),) + old.shape[1:], np.float32)
+                self.blocks[: len(old)] = old
 
-    def append(self, E: np.ndarray, a: np.ndarray) -> None:
-        """Add rows (m, d + r) and (m,)."""
+    def append(self, E: np.ndarray, a: np.ndarray, Q: np.ndarray | None = None) -> None:
+        """Add rows (m, d + r + W) and (m,); ``Q`` (m, M), their states, with coupling terms."""
         m = len(E)
         if not m:
             return
+        w = self.dim + self.quad
         if self.origin is None:
-            self.origin = E[0].copy()
+            self.origin = E[0, :w].copy()
         need = self.n + m
         self._reserve(need)
         rows = self._F[self.n : need]
@@ -110,11 +123,45 @@ class EmbeddingCache:
         rows[:, d + 1] = 1.0
         if self.quad:
             u = rows[:, self._u]
-            np.subtract(E[:, d:], self.origin[d:], out=u)
+            np.subtract(E[:, d:w], self.origin[d:], out=u)
             rows[:, -2] = np.einsum("ij,ij->i", u, u)
             rows[:, -1] = 1.0
+        if self.coupled:
+            if Q is None:
+                raise MetricError("a cache with coupling terms needs the rows' states")
+            at = np.arange(self.n, need)
+            self.blocks[at // 8, :, at % 8] = self.coupled.fields(E[:, w:], Q)
         self._a[self.n : need] = a
         self.n = need
+
+    def fields(self, index=None) -> np.ndarray:
+        """The coupling fields of the cached rows (all, or ``index``), (n, width) float32."""
+        if index is None:
+            index = np.arange(self.n)
+        return self.blocks[index // 8, :, index % 8]
+
+    def _coupled_terms(self, E: np.ndarray, q: np.ndarray, index=None) -> np.ndarray:
+        """‖(G′_q − G′_k) Δq‖² + ‖H′_q Δp‖² + ‖H′_k Δp‖² to the cached rows, float32."""
+        cp = self.coupled
+        G, H = cp.split(E[None, self.dim + self.quad :].astype(np.float32))
+        G, H = G[0], H[0]
+        q = np.asarray(q, dtype=np.float32)
+        f = self.fields(index)
+        M, C, Fr, fc = cp.dof, cp.rows, cp.frame, list(cp.frame_coordinates)
+        X = f[:, :M]
+        out = np.zeros(len(f), dtype=np.float32)
+        if C:
+            Gk = f[:, M : M + C * M].reshape(-1, C, M)
+            c = (G @ q + f[:, M + C * M : M + C * (M + 1)]) - X @ G.T - Gk @ q
+            out += np.einsum("ij,ij->i", c, c)
+        if Fr:
+            o = M + C * (M + 1)
+            P = len(fc)
+            Hk = f[:, o : o + Fr * P].reshape(-1, Fr, P)
+            fq = H @ q[fc] - X[:, fc] @ H.T
+            fk = Hk @ q[fc] - f[:, o + Fr * P :]
+            out += np.einsum("ij,ij->i", fq, fq) + np.einsum("ij,ij->i", fk, fk)
+        return out
 
     @property
     def vectors(self) -> np.ndarray:
@@ -149,12 +196,16 @@ class EmbeddingCache:
             out = self._scratch[: self.n + m]
         else:
             out = np.empty(self.n + m)
-        best = model._query_cache(q, new, self._F, self._a, self.n, self.origin, out, nearest)
+        best = model._query_cache(q, new, self._F, self._a, self.n, self.origin, out, nearest,
+                                  self.blocks)  # fmt: skip
         self.n += m
         return best if nearest else out
 
-    def query(self, e: np.ndarray, a: float, index=None) -> np.ndarray:
-        """SV′ from a state with embedding ``(e, a)`` to the cached rows (all, or ``index``)."""
+    def query(self, e: np.ndarray, a: float, index=None, q=None) -> np.ndarray:
+        """SV′ from a state with embedding ``(e, a)`` to the cached rows (all, or ``index``).
+
+        ``q``: the state itself, which the coupling terms need.
+        """
         F, A = self._F[: self.n], self._a[: self.n]
         if index is not None:
             F, A = F[index], A[index]
@@ -163,10 +214,14 @@ class EmbeddingCache:
         V[d + 1, 0] = c @ c
         c *= -2.0
         if self.quad:
-            cu = np.subtract(e[d:], self.origin[d:], out=V[self._u, 1])
+            cu = np.subtract(e[d : d + self.quad], self.origin[d:], out=V[self._u, 1])
             V[-1, 1] = cu @ cu
             cu *= -2.0
         d2 = F @ V
+        if self.coupled:
+            if q is None:
+                raise MetricError("a cache with coupling terms needs the query's state")
+            d2[:, 0] += self._coupled_terms(e, q, index)
         np.maximum(d2, 0.0, out=d2)
         out = np.sqrt(d2[:, 0])
         if self.quad:
@@ -211,7 +266,9 @@ class EmbeddingDistance(Metric):
         """The cache of ``nodes`` (created empty on first use; stale ones are reset)."""
         cache = self._caches.get(nodes)
         if cache is None:
-            cache = EmbeddingCache(self.model.dim, len(nodes._q), self.model.quad)
+            cache = EmbeddingCache(
+                self.model.dim, len(nodes._q), self.model.quad, self.model.coupled
+            )
             cache.generation = nodes.generation
             self._caches[nodes] = cache
         elif cache.generation != nodes.generation or cache.n > nodes.n:
@@ -239,10 +296,10 @@ class EmbeddingDistance(Metric):
         new = nodes.states[cache.n : nodes.n]
         rows = np.concatenate([a[None], new]) if len(new) else a[None]
         E, A = self._phi(rows)
-        cache.append(E[1:], A[1:])
+        cache.append(E[1:], A[1:], rows[1:])
         if index is not None:
             index = np.asarray(index, dtype=np.intp)
-        out = cache.query(E[0], A[0], index)
+        out = cache.query(E[0], A[0], index, a)
         self.seconds += time.perf_counter() - start
         self.calls += 1
         return out
@@ -278,9 +335,9 @@ class EmbeddingDistance(Metric):
 
     def _distances(self, q, Q):
         E, A = self._phi(np.concatenate([q[None], Q]))
-        cache = EmbeddingCache(self.model.dim, len(Q), self.model.quad)
-        cache.append(E[1:], A[1:])
-        return cache.query(E[0], A[0])
+        cache = EmbeddingCache(self.model.dim, len(Q), self.model.quad, self.model.coupled)
+        cache.append(E[1:], A[1:], Q)
+        return cache.query(E[0], A[0], q=q)
 
     def _pairwise(self, A, B):
         return self.model.predict(A, B)
@@ -359,28 +416,30 @@ class EmbeddingIndex:
         d = self.model.dim
         parts = [E[:, :d]]
         if self.model.quad and self._lam:
-            parts.append(self._lam * E[:, d:])
+            parts.append(self._lam * E[:, d : d + self.model.quad])
         parts.append(np.zeros((len(E), 1)) if rise is None else np.asarray(rise)[:, None])
         return np.concatenate(parts, 1)
 
-    def _search(self, E: np.ndarray, a_q: np.ndarray, k: int, workers: int):
-        """The k nearest of each row of E (m, d): indices and SV′ (m, k), k′ used (m,)."""
+    def _search(self, E: np.ndarray, a_q: np.ndarray, Q: np.ndarray, k: int, workers: int):
+        """The k nearest of each row of E (m, d) (φ of states Q): indices, SV′ (m, k), k′ (m,)."""
         n, m = len(self), len(E)
         idx_out = np.empty((m, k), dtype=np.intp)
         sv_out = np.empty((m, k))
         used = np.empty(m, dtype=np.intp)
         todo = np.arange(m)
         kk = min(4 * k, n)
-        from ..learn.embed import sv_of
-
-        quad, dim, lam = self.model.quad, self.model.dim, self._lam
+        model, lam = self.model, self._lam
+        quad = model.quad
         P = self._tree_points(E)
         while len(todo):
             d, idx = self.tree.query(P[todo], k=kk, workers=workers)
             d, idx = d.reshape(len(todo), kk), idx.reshape(len(todo), kk)
-            # SV′ from the vectors; the tree's D bounds what a state left out can score
-            diff = self.vectors[idx].astype(np.float64) - E[todo][:, None]
-            part = sv_of(diff.reshape(-1, dim + quad), 0.0, dim).reshape(d.shape)
+            # SV′ from the vectors; the tree's D bounds what a state left out can score (the
+            # coupling terms only add to the metric's square)
+            flat = idx.ravel()
+            near = np.repeat(todo, kk)
+            part = model.sv_rows(self.vectors[flat], 0.0, self.states[flat],
+                                 E[near], 0.0, Q[near]).reshape(d.shape)  # fmt: skip
             far = d[:, -1]
             bound = np.minimum(far, far**2 / lam**2) if quad and lam else far
             score = self.a[idx] + part
@@ -428,27 +487,26 @@ class EmbeddingIndex:
         k = self._check_k(k)
         E, a = self.model._phi(Q)
         if method == "brute" or (method == "auto" and len(self) < BRUTE_BELOW):
-            idx, sv = self._brute(E, a.astype(np.float64), k)
+            idx, sv = self._brute(E, a.astype(np.float64), Q, k)
         else:
-            idx, sv, _ = self._search(E, a.astype(np.float64), k, workers)
+            idx, sv, _ = self._search(E, a.astype(np.float64), Q, k, workers)
         return (idx[0], sv[0]) if one else (idx, sv)
 
-    def _brute(self, E: np.ndarray, a_q: np.ndarray, k: int):
-        """The k nearest of each row of E by a pass over every stored state."""
-        from ..learn.embed import sv_of
-
+    def _brute(self, E: np.ndarray, a_q: np.ndarray, Q: np.ndarray, k: int):
+        """The k nearest of each row of E (φ of states Q) by a pass over every stored state."""
+        model = self.model
         if self._cache is None:
-            self._cache = EmbeddingCache(self.model.dim, len(self), self.model.quad)
-            self._cache.append(self.vectors, self.a.astype(np.float32))
-        n, dim = len(self), self.model.dim
+            self._cache = EmbeddingCache(model.dim, len(self), model.quad, model.coupled)
+            self._cache.append(self.vectors, self.a.astype(np.float32), self.states)
+        n = len(self)
         wide = min(n, k + BRUTE_MARGIN)
         idx_out = np.empty((len(E), k), dtype=np.intp)
         sv_out = np.empty((len(E), k))
         for i in range(len(E)):
-            rough = self._cache.query(E[i], 0.0)  # float32 arithmetic: keep a margin
+            rough = self._cache.query(E[i], 0.0, q=Q[i])  # float32 arithmetic: keep a margin
             cand = np.argpartition(rough, wide - 1)[:wide] if wide < n else np.arange(n)
-            diff = self.vectors[cand].astype(np.float64) - E[i]
-            score = sv_of(diff, self.a[cand], dim)
+            score = model.sv_rows(self.vectors[cand], self.a[cand], self.states[cand],
+                                  E[i : i + 1], 0.0, Q[i : i + 1])  # fmt: skip
             best = np.argsort(score, kind="stable")[:k]
             idx_out[i], sv_out[i] = cand[best], score[best] + a_q[i]
         return idx_out, sv_out
@@ -466,7 +524,9 @@ class EmbeddingIndex:
         sv_out = np.empty((n, k))
         for lo in range(0, n, batch):
             hi = min(n, lo + batch)
-            idx, sv, _ = self._search(self.vectors[lo:hi], self.a[lo:hi], k + 1, workers)
+            idx, sv, _ = self._search(
+                self.vectors[lo:hi], self.a[lo:hi], self.states[lo:hi], k + 1, workers
+            )
             # drop each state itself (its own SV′, 2 a, is its smallest unless tied)
             own = idx == np.arange(lo, hi)[:, None]
             keep = ~own

@@ -22,7 +22,7 @@ from sv_planning.learn import (
     train_embed,
 )
 from sv_planning.learn.dataset import sample_pairs
-from sv_planning.learn.embed import fit_dataset
+from sv_planning.learn.embed import fit_dataset, sv_of
 from sv_planning.learn.train import RankingSet
 
 
@@ -36,11 +36,12 @@ def _meta(robot):
     }
 
 
-def _model(robot, seed=0, dim=6, quad=0, fourier=0):
+def _model(robot, seed=0, dim=6, quad=0, fourier=0, coupling=0, frame=0):
     torch.manual_seed(seed)
     arch = EmbedArchitecture(
-        robot.dof, (16, 16), dim, robot.revolute_coordinates, robot.shift_invariant, quad, fourier
-    )
+        robot.dof, (16, 16), dim, robot.revolute_coordinates, robot.shift_invariant, quad, fourier,
+        coupling, frame,
+    )  # fmt: skip
     return EmbedModel(EmbedNet(arch, robot.lower, robot.upper, 0.05), {"robot": _meta(robot)})
 
 
@@ -147,6 +148,41 @@ def test_waves_join_the_metric_and_follow_the_position(lshape, rng):
         EmbedArchitecture(7, (8,), 4, fourier=2)
 
 
+@pytest.mark.parametrize("name, coupling, frame", [("panda", 3, 0), ("lshape", 2, 3)])
+def test_coupling_terms_join_the_metric(name, coupling, frame, request, rng, tmp_path):
+    """SV′ with G (and H for a free body) is the torch network's, symmetric, 2a for no motion,
+    never below the uncoupled terms (which the kd-tree bounds), shift invariant for a free
+    body, and survives a checkpoint."""
+    robot = request.getfixturevalue(name)
+    m = _model(robot, quad=3, fourier=2 if frame else 0, coupling=coupling, frame=frame)
+    assert f"coupling={coupling}" in repr(m) and m.coupled.rows == coupling
+    q1, q2 = robot.sample_uniform(300, rng), robot.sample_uniform(300, rng)
+    got = m.predict(q1, q2)
+    t = m.predict_torch(
+        torch.as_tensor(q1, dtype=torch.float32), torch.as_tensor(q2, dtype=torch.float32)
+    )
+    assert got == pytest.approx(t.numpy(), rel=1e-4)
+    assert got == pytest.approx(m.predict(q2, q1), rel=1e-6)
+    E1, a1 = m.embed(q1)
+    E2, a2 = m.embed(q2)
+    width = m.dim + 3
+    assert E1.shape == (300, width + coupling * robot.dof + frame * 3)
+    plain = sv_of(E1[:, :width].astype(float) - E2[:, :width], a1.astype(float) + a2, m.dim)
+    assert (got >= plain * (1 - 1e-6)).all() and (got > plain * (1 + 1e-4)).mean() > 0.5
+    assert m.predict(q1[:5], q1[:5]) == pytest.approx(2 * a1[:5], rel=1e-5)
+    if frame:
+        shift = np.zeros(6)
+        shift[:3] = [0.3, -0.2, 0.1]
+        assert m.predict(q1 + shift, q2 + shift) == pytest.approx(got, rel=1e-4)
+    path = save_embed_checkpoint(tmp_path / "c", m.net, _meta(robot), {})
+    back = EmbedModel.load(path, robot)
+    assert back.net.arch == m.net.arch and back.predict(q1, q2) == pytest.approx(got, rel=1e-7)
+    with pytest.raises(SVPlanningError, match="coupling"):
+        EmbedArchitecture(7, (8,), 4, coupling=-1)
+    with pytest.raises(SVPlanningError, match="shift-invariant"):
+        EmbedArchitecture(7, (8,), 4, frame=2)
+
+
 def test_predict_checks_shapes(lshape):
     m = _model(lshape)
     with pytest.raises(SVPlanningError, match="shape"):
@@ -194,10 +230,11 @@ def test_quadratic_checkpoint_round_trip_and_one_without_the_field(tmp_path, lsh
     # a checkpoint written before the field existed is the metric-only form
     plain = save_embed_checkpoint(tmp_path / "p", _model(lshape).net, _meta(lshape), {})
     meta = json.loads((plain / "checkpoint.json").read_text())
-    del meta["architecture"]["quad"], meta["architecture"]["fourier"]
+    for field in ("quad", "fourier", "coupling", "frame"):
+        del meta["architecture"][field]
     (plain / "checkpoint.json").write_text(json.dumps(meta))
     old = EmbedModel.load(plain)
-    assert old.quad == 0 and old.net.arch.fourier == 0
+    assert old.quad == 0 and old.net.arch.fourier == 0 and not old.coupled
     for bad in (-1, 1.5, True):
         with pytest.raises(SVPlanningError, match="quad"):
             EmbedArchitecture(6, (8,), 4, quad=bad)

@@ -211,6 +211,19 @@ def test_train_embed_then_evaluate(data, tmp_path, capsys):
     assert "--fourier must be >= 0" in capsys.readouterr().err
     assert main(["train", "--data", str(data / "train"), "--out", str(ck), "--fourier", "4"]) == 2
     assert "--fourier" in capsys.readouterr().err
+    # the coupling terms: G of 8 rows and, for a free body, H of 3 by default
+    assert (lshape["coupling"], lshape["frame"]) == (8, 3)
+    assert (meta["architecture"]["coupling"], meta["architecture"]["frame"]) == (8, 3)
+    plain = tmp_path / "plain"
+    rc = main([*args[:4], str(plain), *args[5:], *robot, "--coupling", "2", "--frame", "0"])
+    assert rc == 0
+    arch = json.loads((plain / "checkpoint.json").read_text())["architecture"]
+    assert (arch["coupling"], arch["frame"]) == (2, 0) and EmbedModel.load(plain).coupling == 2
+    for flag in ("--coupling", "--frame"):
+        assert main([*args, *robot, flag, "-1"]) == 2
+        assert f"{flag} must be >= 0" in capsys.readouterr().err
+        assert main(["train", "--data", str(data / "train"), "--out", str(ck), flag, "2"]) == 2
+        assert flag in capsys.readouterr().err
 
 
 def test_train_embed_fine_tunes_with_the_ranking_term(tmp_path, capsys):

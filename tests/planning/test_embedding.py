@@ -18,26 +18,31 @@ from sv_planning.planning import (
 )
 
 
-def toy_embedding(dof=2, seed=0, name="toy", dim=4, quad=0, fourier=0):
-    """A random embedding; with ``fourier`` waves, coordinate 0 is shift invariant."""
+def toy_embedding(dof=2, seed=0, name="toy", dim=4, quad=0, fourier=0, coupling=0, frame=0):
+    """A random embedding; with ``fourier`` waves or a ``frame``, coordinate 0 is shift
+    invariant."""
     torch.manual_seed(seed)
     lower, upper = [-1.0] * dof, [1.0] * dof
     arch = EmbedArchitecture(
-        dof, (16, 16), dim, quad=quad, fourier=fourier, invariant=(0,) if fourier else ()
-    )
+        dof, (16, 16), dim, quad=quad, fourier=fourier, coupling=coupling, frame=frame,
+        invariant=(0,) if fourier or frame else (),
+    )  # fmt: skip
     net = EmbedNet(arch, lower, upper, 0.1)
     meta = {"robot": {"name": name, "dof": dof, "lower": lower, "upper": upper}}
     return EmbedModel(net, meta)
 
 
-# (d, r, K): the metric alone; both parts in whole AVX2 blocks of eight; parts that are not;
-# waves in the metric (d + 2K = 8 and 5)
-SIZES = [(4, 0, 0), (8, 8, 0), (5, 3, 0), (4, 8, 2), (3, 3, 1)]
+# (d, r, K, C, F): the metric alone; both parts in whole AVX2 blocks of eight; parts that
+# are not; waves in the metric (d + 2K = 8 and 5); coupling terms: G alone (C = 2; C = 5, a
+# block of four rows and one more), G and the frame H, H alone
+SIZES = [(4, 0, 0, 0, 0), (8, 8, 0, 0, 0), (5, 3, 0, 0, 0), (4, 8, 2, 0, 0), (3, 3, 1, 0, 0),
+         (4, 3, 0, 2, 0), (8, 8, 0, 5, 0), (3, 3, 1, 4, 2), (4, 0, 0, 0, 3)]  # fmt: skip
 
 
-@pytest.mark.parametrize("dim,quad,fourier", SIZES)
-def test_cached_query_equals_the_uncached_one_and_the_model(dim, quad, fourier):
-    metric = EmbeddingDistance(toy_embedding(dim=dim, quad=quad, fourier=fourier))
+@pytest.mark.parametrize("dim,quad,fourier,coupling,frame", SIZES)
+def test_cached_query_equals_the_uncached_one_and_the_model(dim, quad, fourier, coupling, frame):
+    model = toy_embedding(dim=dim, quad=quad, fourier=fourier, coupling=coupling, frame=frame)
+    metric = EmbeddingDistance(model)
     rng = np.random.default_rng(0)
     tree = Tree(2, capacity=4)  # grows past its capacity below
     for _ in range(37):
@@ -51,14 +56,18 @@ def test_cached_query_equals_the_uncached_one_and_the_model(dim, quad, fourier):
     assert metric.node_distances(q, tree, idx) == pytest.approx(cached[idx], rel=1e-6)
 
 
-@pytest.mark.parametrize("dim,quad,fourier", SIZES)
-def test_one_call_query_is_the_numpy_pass_for_every_layout(dim, quad, fourier, monkeypatch):
+@pytest.mark.parametrize("dim,quad,fourier,coupling,frame", SIZES)
+def test_one_call_query_is_the_numpy_pass_for_every_layout(
+    dim, quad, fourier, coupling, frame, monkeypatch
+):
     """The C call (φ of the query and the new nodes, the append, the pass) against φ through
-    numpy and EmbeddingCache.query, for the metric alone and with the quadratic part, in
-    the vector lanes and past them (37 rows: four blocks of eight and five more)."""
+    numpy and EmbeddingCache.query, for the metric alone, with the quadratic part and with
+    the coupling terms, in the vector lanes and past them (37 rows: four blocks of eight
+    and five more)."""
     from sv_planning.planning import embedding
 
-    model = toy_embedding(dof=3, dim=dim, quad=quad, fourier=fourier, seed=2)
+    model = toy_embedding(dof=3, dim=dim, quad=quad, fourier=fourier, seed=2,
+                          coupling=coupling, frame=frame)  # fmt: skip
     fast, slow, near = EmbeddingDistance(model), EmbeddingDistance(model), EmbeddingDistance(model)
     rng = np.random.default_rng(3)
     tree = Tree(3, capacity=4)
@@ -209,15 +218,19 @@ def _brute_nearest(model, q, states, k):
 
 
 @pytest.mark.parametrize(
-    "quad,u_weight,fourier", [(0, 0.5, 0), (3, 0.5, 0), (3, 0.0, 0), (3, 4.0, 0), (3, 0.5, 2)]
-)
-def test_index_nearest_is_the_brute_force_k_nearest(quad, u_weight, fourier):
+    "quad,u_weight,fourier,coupling",
+    [(0, 0.5, 0, 0), (3, 0.5, 0, 0), (3, 0.0, 0, 0), (3, 4.0, 0, 0), (3, 0.5, 2, 0),
+     (3, 0.5, 2, 4)],
+)  # fmt: skip
+def test_index_nearest_is_the_brute_force_k_nearest(quad, u_weight, fourier, coupling):
     """The kd-tree's answer, with its widening k′, is the exact k nearest under SV′: the same
     sets as sorting every stored state's predicted SV′. The toy model's a terms vary enough
-    that a k′ of 4k is too few for some queries, so the widening is exercised too."""
+    that a k′ of 4k is too few for some queries, so the widening is exercised too. The
+    coupling terms only add to SV′, so the tree's bound holds with them."""
     from sv_planning.planning import EmbeddingIndex
 
-    model = toy_embedding(dof=3, seed=5, quad=quad, fourier=fourier)
+    model = toy_embedding(dof=3, seed=5, quad=quad, fourier=fourier, coupling=coupling,
+                          frame=2 if coupling else 0)  # fmt: skip
     rng = np.random.default_rng(5)
     states = rng.uniform(-1, 1, (600, 3))
     index = EmbeddingIndex(model, states, u_weight)
@@ -231,7 +244,7 @@ def test_index_nearest_is_the_brute_force_k_nearest(quad, u_weight, fourier):
     for method in ("kdtree", "brute"):  # "auto" took the pass: 600 states
         m_idx, m_sv = index.nearest(queries, k=7, method=method)
         assert m_idx.tolist() == idx.tolist() and m_sv == pytest.approx(sv, rel=1e-7)
-    _, _, used = index._search(*model._phi(queries), 7, 1)
+    _, _, used = index._search(*model._phi(queries), queries, 7, 1)
     assert used.max() > 28  # some queries needed k′ doubled
     if not quad:
         assert used.min() == 28
