@@ -31,7 +31,8 @@ Last, the prefilter: PrefilterDistance(fast, embedding=embed) at each width of
 pairwise network ranks them), beside the pairwise network's own recall over all 200.
 
 ``--embed`` scores an embedding checkpoint of the (one) robot in ``--robots`` in place of
-``models/ROBOT/embed``. ``--quick`` labels small sets in a temporary folder (a smoke run) and times fewer calls.
+``models/ROBOT/embed``. ``--quick`` labels small sets in a temporary folder (a smoke run)
+and times fewer calls.
 """
 
 from __future__ import annotations

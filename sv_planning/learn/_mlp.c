@@ -318,10 +318,12 @@ static void coupled_pass(const float *blocks, Py_ssize_t total, Py_ssize_t M, Py
         const v8u *G = X + M, *g = G + C * M, *H = g + C, *h = H + Fr * P;
         v8 acc = {0};
         Py_ssize_t m = 0;
-        /* four rows of G at a time: four independent chains of multiply-adds */
+        /* four rows of G at a time, G_q q_k and G_k q_q apart: eight independent chains of
+           multiply-adds, so their latency does not bound the loop */
         for (; m + 4 <= C; m += 4) {
             v8 c0 = g[m] + gqq[m], c1 = g[m + 1] + gqq[m + 1];
             v8 c2 = g[m + 2] + gqq[m + 2], c3 = g[m + 3] + gqq[m + 3];
+            v8 d0 = {0}, d1 = {0}, d2 = {0}, d3 = {0};
             const float *a0 = Gq + m * M, *a1 = a0 + M, *a2 = a1 + M, *a3 = a2 + M;
             const v8u *b0 = G + m * M, *b1 = b0 + M, *b2 = b1 + M, *b3 = b2 + M;
             for (Py_ssize_t j = 0; j < M; ++j) {
@@ -330,11 +332,15 @@ static void coupled_pass(const float *blocks, Py_ssize_t total, Py_ssize_t M, Py
                 c1 -= a1[j] * x;
                 c2 -= a2[j] * x;
                 c3 -= a3[j] * x;
-                c0 -= qj * b0[j];
-                c1 -= qj * b1[j];
-                c2 -= qj * b2[j];
-                c3 -= qj * b3[j];
+                d0 += qj * b0[j];
+                d1 += qj * b1[j];
+                d2 += qj * b2[j];
+                d3 += qj * b3[j];
             }
+            c0 -= d0;
+            c1 -= d1;
+            c2 -= d2;
+            c3 -= d3;
             acc += c0 * c0 + c1 * c1 + c2 * c2 + c3 * c3;
         }
         for (; m < C; ++m) {
@@ -424,7 +430,7 @@ static void query_pass(const float *F, const float *A, Py_ssize_t total, Py_ssiz
                 coordinates), query float64 (M,), new float64 (n - 1, M), F float32
                 (cap, stride), A float32 (cap,), start, origin float32 (D + R,),
                 out float64 (start + n - 1,), omega float32 (W, P), inv int32 (P,), w0,
-                nearest, C, Fr, frame coordinates int32 (P',), blocks float32)
+                nearest, C, Fr, frame coordinates int32 (P',), blocks float32, pad)
    A planner's whole query through the embedding in one call: phi = (E, a) of the n rows
    (the query state, then the nodes added since the last query), those nodes appended to
    the cache at rows start.. (F in query_pass's layout, A: a; origin is set from the first
@@ -432,7 +438,8 @@ static void query_pass(const float *F, const float *A, Py_ssize_t total, Py_ssiz
    arithmetic of EmbeddingCache.query. E = head(h)[:D + R] + q skip,
    a = s softplus(head(h)[D + R]); R is the width of E less D. With W waves, E's pairs at
    w0 + 2j, w0 + 2j + 1 are turned by the angle omega_j . q[inv] (EmbedModel._turn).
-   With coupling terms (C rows of G, Fr of H), E ends in G (C x M) and H (Fr x P'), the
+   With coupling terms (C rows of G, Fr of H), E ends in G (C x M), H (Fr x P') and pad
+   zeros, the
    nodes' fields go to blocks (coupled_pass's layout, eight rows to a block) and their
    terms join the metric's square (coupled_pass).
    Returns None, or with nearest the index of the least SV' in out (the first of equals). */
@@ -440,11 +447,11 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
     Py_buffer dims, w1, wh, b, trig, skip, query_b, new_b, F_b, A_b, origin_b, out_b, om_b, inv_b;
     Py_buffer fi_b, bl_b;
     double s;
-    Py_ssize_t start, Dm, w0, C, Fr, best = -1;
+    Py_ssize_t start, Dm, w0, C, Fr, pad, best = -1;
     int nearest;
-    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*dny*y*w*w*nw*w*y*y*npnny*w*", &dims, &w1, &wh, &b,
+    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*dny*y*w*w*nw*w*y*y*npnny*w*n", &dims, &w1, &wh, &b,
                           &trig, &skip, &s, &Dm, &query_b, &new_b, &F_b, &A_b, &start, &origin_b,
-                          &out_b, &om_b, &inv_b, &w0, &nearest, &C, &Fr, &fi_b, &bl_b))
+                          &out_b, &om_b, &inv_b, &w0, &nearest, &C, &Fr, &fi_b, &bl_b, &pad))
         return NULL;
     PyObject *result = NULL;
     const int32_t *d = dims.buf;
@@ -452,15 +459,15 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
     if (!check_sizes(d, layers, &w1, &wh, &b, "embed_query", &widest, 0)) goto done;
     const Py_ssize_t K = trig.len / (Py_ssize_t)sizeof(int32_t), on = d[layers];
     const Py_ssize_t M = d[0] - 2 * K, Pf = fi_b.len / (Py_ssize_t)sizeof(int32_t);
-    /* E: D numbers of e and u, then Wc of G and H */
-    const Py_ssize_t Wc = C * M + Fr * Pf, Dall = on - 1, D = Dall - Wc;
+    /* E: D numbers of e and u, then Wc of G and H, then pad zeros */
+    const Py_ssize_t Wc = C * M + Fr * Pf, Dall = on - 1, D = Dall - Wc - pad;
     const Py_ssize_t R = D - Dm, stride = R ? D + 4 : D + 2;
     const Py_ssize_t wc = Wc ? M + C * (M + 1) + Fr * (Pf + 1) : 0;
     const Py_ssize_t n = 1 + new_b.len / (Py_ssize_t)(sizeof(double) * (M > 0 ? M : 1));
     const Py_ssize_t cap = A_b.len / (Py_ssize_t)sizeof(float), total = start + n - 1;
     const Py_ssize_t P = inv_b.len / (Py_ssize_t)sizeof(int32_t);
     const Py_ssize_t W = P ? om_b.len / (Py_ssize_t)(sizeof(float) * P) : 0;
-    int bad_inv = C < 0 || Fr < 0 || (Fr > 0) != (Pf > 0);
+    int bad_inv = C < 0 || Fr < 0 || pad < 0 || (Fr > 0) != (Pf > 0);
     for (Py_ssize_t p = 0; p < P; ++p) {
         const int32_t j = ((const int32_t *)inv_b.buf)[p];
         bad_inv |= j < 0 || j >= M;

@@ -372,14 +372,21 @@ class EmbedModel:
             f_fold = s / math.sqrt(2.0)
             head_w = np.concatenate([head_w[:, :-1], w(net.fhead) * f_fold, head_w[:, -1:]], 1)
             head_b = np.concatenate([head_b[:-1], b(net.fhead) * f_fold, head_b[-1:]])
+        # with them, zero outputs before a pad the head to a multiple of 16: whole vectors
+        # in the C loop, no column left to a scalar tail
+        pad = -head_w.shape[1] % 16 if c_rows or f_rows else 0
+        if pad:
+            head_w = np.concatenate(
+                [head_w[:, :-1], np.zeros((len(head_w), pad)), head_w[:, -1:]], 1
+            )
+            head_b = np.concatenate([head_b[:-1], np.zeros(pad), head_b[-1:]])
         skip = net.skip.weight.detach().double().numpy().T  # (M, d + r)
-        skip = np.concatenate(
-            [skip[:, :d], np.zeros((m, k)), skip[:, d:], np.zeros((m, arch.coupled_width))], 1
-        )
+        tail = np.zeros((m, arch.coupled_width + pad))
+        skip = np.concatenate([skip[:, :d], np.zeros((m, k)), skip[:, d:], tail], 1)
         # E = [s e, s waves, √s u], e and u = head(h) + skip x with x = (q - c) / r: the
         # skip's constant joins the head's bias, its linear part is applied to q beside the MLP
         fold = np.concatenate([np.full(d + k, s), np.full(rq, math.sqrt(s))])
-        fold = np.concatenate([fold, np.ones(arch.coupled_width)])  # G, H: folded above
+        fold = np.concatenate([fold, np.ones(arch.coupled_width + pad)])  # G, H: folded above
         self._skip = np.ascontiguousarray(fold * skip / r[:, None], dtype=np.float32)
         head_b = head_b.copy()
         head_b[:-1] -= (c / r) @ skip
@@ -413,7 +420,7 @@ class EmbedModel:
         self._inv32 = self._inv.astype(np.int32)
         self._wave0 = d
         # the coupling terms' layout (empty without them)
-        self.coupled = Coupled(c_rows, f_rows, m, tuple(arch.invariant) if f_rows else ())
+        self.coupled = Coupled(c_rows, f_rows, m, tuple(arch.invariant) if f_rows else (), pad)
         self._frame32 = np.asarray(self.coupled.frame_coordinates, dtype=np.int32)
 
     def __repr__(self) -> str:
@@ -491,7 +498,7 @@ class EmbedModel:
             self._dims, self._first_w, self._half_w, self._flat_b, self._trig32, self._skip,
             self._scale, self.dim, q, new, F, A, start, origin, out,
             self._omega, self._inv32, self._wave0, nearest,
-            self.coupling, self.frame, self._frame32, blocks,
+            self.coupling, self.frame, self._frame32, blocks, self.coupled.pad,
         )  # fmt: skip
 
     def embed(self, Q) -> tuple[np.ndarray, np.ndarray]:
@@ -616,7 +623,8 @@ class Coupled:
     """Where G(q) and H(q) sit in a served row, and the fields a cache keeps for them.
 
     A served row of :meth:`EmbedModel.embed` ends in ``rows × dof`` numbers of G′ (row by
-    row) and ``frame × P`` of H′, P the ``frame_coordinates``. A cache stores, per state,
+    row), ``frame × P`` of H′ (P the ``frame_coordinates``) and ``pad`` zeros (which make
+    the network's outputs whole vectors for the C loop). A cache stores, per state,
     :meth:`fields`: [q (dof), G′ (rows · dof), G′ q (rows), H′ (frame · P), H′ p (frame)], from
     which (G′_q − G′_k)(q_q − q_k) = G′_q q_q + G′_k q_k − G′_q q_k − G′_k q_q, and the same
     for H′, cost 2 (rows · dof + frame · P) multiply-adds per stored row.
@@ -626,14 +634,15 @@ class Coupled:
     frame: int
     dof: int
     frame_coordinates: tuple[int, ...]
+    pad: int = 0
 
     def __bool__(self) -> bool:
         return bool(self.rows or self.frame)
 
     @property
     def width(self) -> int:
-        """Numbers of G′ and H′ in a served row."""
-        return self.rows * self.dof + self.frame * len(self.frame_coordinates)
+        """Numbers of G′, H′ and the padding in a served row."""
+        return self.rows * self.dof + self.frame * len(self.frame_coordinates) + self.pad
 
     @property
     def field_width(self) -> int:

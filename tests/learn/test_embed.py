@@ -166,7 +166,10 @@ def test_coupling_terms_join_the_metric(name, coupling, frame, request, rng, tmp
     E1, a1 = m.embed(q1)
     E2, a2 = m.embed(q2)
     width = m.dim + 3
-    assert E1.shape == (300, width + coupling * robot.dof + frame * 3)
+    # G, H and the zeros that make the network's outputs whole vectors for the C loop
+    cp = m.coupled
+    assert cp.width - cp.pad == coupling * robot.dof + frame * 3 and m._dims[-1] % 16 == 0
+    assert E1.shape == (300, width + cp.width) and not E1[:, width + cp.width - cp.pad :].any()
     plain = sv_of(E1[:, :width].astype(float) - E2[:, :width], a1.astype(float) + a2, m.dim)
     assert (got >= plain * (1 - 1e-6)).all() and (got > plain * (1 + 1e-4)).mean() > 0.5
     assert m.predict(q1[:5], q1[:5]) == pytest.approx(2 * a1[:5], rel=1e-5)
