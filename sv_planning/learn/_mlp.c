@@ -300,59 +300,55 @@ static inline float dot_lanes(const float *a, const float *b, Py_ssize_t n) {
 }
 
 /* The coupling terms of SV' from the query to `total` cached rows, into extra (a multiple
-   of eight floats). The rows' fields (EmbedModel.coupled: [q (M), G (C x M), G q (C),
-   H (F x P), H p (F)], wc floats) lie eight rows to a block, field by field, so each field
-   of eight rows is one vector: extra = |(G_q - G_k)(q_q - q_k)|^2 + |H_q (p_q - p_k)|^2 +
-   |H_k (p_q - p_k)|^2 with (G_q - G_k)(q_q - q_k) = G_q q_q + G_k q_k - G_q q_k - G_k q_q
-   (gqq = G_q q_q, hqq = H_q p_q; p the coordinates at fi). */
+   of eight floats): |(G_q - G_k) dq|^2 + |H_q dp|^2 + |H_k dp|^2 with dq = q_q - q_k and
+   dp its coordinates at fi. The rows lie eight to a block, field by field, so each field
+   of eight rows is one vector: the states in X (M vectors of floats per block), G and H
+   in GH (C x M + Fr x P vectors of weight-type numbers per block: float16 where the CPU
+   converts them, as the network's weights). */
 typedef float v8 __attribute__((vector_size(32)));
 typedef float v8u __attribute__((vector_size(32), aligned(4)));
 
-static void coupled_pass(const float *blocks, Py_ssize_t total, Py_ssize_t M, Py_ssize_t C,
-                         Py_ssize_t Fr, const int32_t *fi, Py_ssize_t P, const float *q,
-                         const float *Gq, const float *gqq, const float *Hq, const float *hqq,
-                         float *extra) {
-    const Py_ssize_t wc = M + C * (M + 1) + Fr * (P + 1), count = (total + 7) / 8;
+#if defined(__AVX512F__) || (defined(__AVX2__) && defined(__F16C__))
+#define load8_w(p) ((v8)_mm256_cvtph_ps(_mm_loadu_si128((const __m128i *)(p))))
+#else
+#define load8_w(p) ((v8)(*(const v8u *)(p)))
+#endif
+
+static void coupled_pass(const float *X8, const wt *GH8, Py_ssize_t total, Py_ssize_t M,
+                         Py_ssize_t C, Py_ssize_t Fr, const int32_t *fi, Py_ssize_t P,
+                         const float *q, const float *Gq, const float *Hq, float *extra) {
+    const Py_ssize_t wg = C * M + Fr * P, count = (total + 7) / 8;
+    v8 dq[M > 0 ? M : 1];
     for (Py_ssize_t b = 0; b < count; ++b) {
-        const v8u *X = (const v8u *)(blocks + (size_t)b * wc * 8);
-        const v8u *G = X + M, *g = G + C * M, *H = g + C, *h = H + Fr * P;
+        const v8u *X = (const v8u *)(X8 + (size_t)b * M * 8);
+        const wt *G = GH8 + (size_t)b * wg * 8, *H = G + C * M * 8;
+        for (Py_ssize_t j = 0; j < M; ++j) dq[j] = q[j] - X[j];
         v8 acc = {0};
         Py_ssize_t m = 0;
-        /* four rows of G at a time, G_q q_k and G_k q_q apart: eight independent chains of
-           multiply-adds, so their latency does not bound the loop */
-        for (; m + 4 <= C; m += 4) {
-            v8 c0 = g[m] + gqq[m], c1 = g[m + 1] + gqq[m + 1];
-            v8 c2 = g[m + 2] + gqq[m + 2], c3 = g[m + 3] + gqq[m + 3];
-            v8 d0 = {0}, d1 = {0}, d2 = {0}, d3 = {0};
+        for (; m + 4 <= C; m += 4) { /* four rows of G at a time: four chains */
+            v8 c0 = {0}, c1 = {0}, c2 = {0}, c3 = {0};
             const float *a0 = Gq + m * M, *a1 = a0 + M, *a2 = a1 + M, *a3 = a2 + M;
-            const v8u *b0 = G + m * M, *b1 = b0 + M, *b2 = b1 + M, *b3 = b2 + M;
+            const wt *g0 = G + m * M * 8, *g1 = g0 + M * 8, *g2 = g1 + M * 8, *g3 = g2 + M * 8;
             for (Py_ssize_t j = 0; j < M; ++j) {
-                const v8 x = X[j], qj = q[j] - (v8){0};
-                c0 -= a0[j] * x;
-                c1 -= a1[j] * x;
-                c2 -= a2[j] * x;
-                c3 -= a3[j] * x;
-                d0 += qj * b0[j];
-                d1 += qj * b1[j];
-                d2 += qj * b2[j];
-                d3 += qj * b3[j];
+                const v8 d = dq[j];
+                c0 += (a0[j] - load8_w(g0 + 8 * j)) * d;
+                c1 += (a1[j] - load8_w(g1 + 8 * j)) * d;
+                c2 += (a2[j] - load8_w(g2 + 8 * j)) * d;
+                c3 += (a3[j] - load8_w(g3 + 8 * j)) * d;
             }
-            c0 -= d0;
-            c1 -= d1;
-            c2 -= d2;
-            c3 -= d3;
             acc += c0 * c0 + c1 * c1 + c2 * c2 + c3 * c3;
         }
         for (; m < C; ++m) {
-            v8 c = g[m] + gqq[m];
-            for (Py_ssize_t j = 0; j < M; ++j) c -= Gq[m * M + j] * X[j] + q[j] * G[m * M + j];
+            v8 c = {0};
+            for (Py_ssize_t j = 0; j < M; ++j) c += (Gq[m * M + j] - load8_w(G + (m * M + j) * 8)) * dq[j];
             acc += c * c;
         }
         for (Py_ssize_t f = 0; f < Fr; ++f) {
-            v8 fq = hqq[f] - (v8){0}, fk = -h[f];
+            v8 fq = {0}, fk = {0};
             for (Py_ssize_t p = 0; p < P; ++p) {
-                fq -= Hq[f * P + p] * X[fi[p]];
-                fk += H[f * P + p] * q[fi[p]];
+                const v8 d = dq[fi[p]];
+                fq += Hq[f * P + p] * d;
+                fk += load8_w(H + (f * P + p) * 8) * d;
             }
             acc += fq * fq + fk * fk;
         }
@@ -430,7 +426,8 @@ static void query_pass(const float *F, const float *A, Py_ssize_t total, Py_ssiz
                 coordinates), query float64 (M,), new float64 (n - 1, M), F float32
                 (cap, stride), A float32 (cap,), start, origin float32 (D + R,),
                 out float64 (start + n - 1,), omega float32 (W, P), inv int32 (P,), w0,
-                nearest, C, Fr, frame coordinates int32 (P',), blocks float32, pad)
+                nearest, C, Fr, frame coordinates int32 (P',), states' blocks float32,
+                G and H's blocks (weight type), pad)
    A planner's whole query through the embedding in one call: phi = (E, a) of the n rows
    (the query state, then the nodes added since the last query), those nodes appended to
    the cache at rows start.. (F in query_pass's layout, A: a; origin is set from the first
@@ -439,19 +436,20 @@ static void query_pass(const float *F, const float *A, Py_ssize_t total, Py_ssiz
    a = s softplus(head(h)[D + R]); R is the width of E less D. With W waves, E's pairs at
    w0 + 2j, w0 + 2j + 1 are turned by the angle omega_j . q[inv] (EmbedModel._turn).
    With coupling terms (C rows of G, Fr of H), E ends in G (C x M), H (Fr x P') and pad
-   zeros, the
+   zeros (G and H rounded to the weights' type), the
    nodes' fields go to blocks (coupled_pass's layout, eight rows to a block) and their
    terms join the metric's square (coupled_pass).
    Returns None, or with nearest the index of the least SV' in out (the first of equals). */
 static PyObject *py_embed_query(PyObject *self, PyObject *args) {
     Py_buffer dims, w1, wh, b, trig, skip, query_b, new_b, F_b, A_b, origin_b, out_b, om_b, inv_b;
-    Py_buffer fi_b, bl_b;
+    Py_buffer fi_b, bx_b, bg_b;
     double s;
     Py_ssize_t start, Dm, w0, C, Fr, pad, best = -1;
     int nearest;
-    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*dny*y*w*w*nw*w*y*y*npnny*w*n", &dims, &w1, &wh, &b,
-                          &trig, &skip, &s, &Dm, &query_b, &new_b, &F_b, &A_b, &start, &origin_b,
-                          &out_b, &om_b, &inv_b, &w0, &nearest, &C, &Fr, &fi_b, &bl_b, &pad))
+    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*dny*y*w*w*nw*w*y*y*npnny*w*w*n", &dims, &w1, &wh,
+                          &b, &trig, &skip, &s, &Dm, &query_b, &new_b, &F_b, &A_b, &start,
+                          &origin_b, &out_b, &om_b, &inv_b, &w0, &nearest, &C, &Fr, &fi_b, &bx_b,
+                          &bg_b, &pad))
         return NULL;
     PyObject *result = NULL;
     const int32_t *d = dims.buf;
@@ -462,7 +460,7 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
     /* E: D numbers of e and u, then Wc of G and H, then pad zeros */
     const Py_ssize_t Wc = C * M + Fr * Pf, Dall = on - 1, D = Dall - Wc - pad;
     const Py_ssize_t R = D - Dm, stride = R ? D + 4 : D + 2;
-    const Py_ssize_t wc = Wc ? M + C * (M + 1) + Fr * (Pf + 1) : 0;
+
     const Py_ssize_t n = 1 + new_b.len / (Py_ssize_t)(sizeof(double) * (M > 0 ? M : 1));
     const Py_ssize_t cap = A_b.len / (Py_ssize_t)sizeof(float), total = start + n - 1;
     const Py_ssize_t P = inv_b.len / (Py_ssize_t)sizeof(int32_t);
@@ -477,7 +475,8 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
         bad_inv |= j < 0 || j >= M;
     }
     const Py_ssize_t nblocks = (cap + 7) / 8;
-    bad_inv |= bl_b.len != (Wc ? nblocks * 8 * wc * (Py_ssize_t)sizeof(float) : 0);
+    bad_inv |= bx_b.len != (Wc ? nblocks * 8 * M * (Py_ssize_t)sizeof(float) : 0);
+    bad_inv |= bg_b.len != nblocks * 8 * Wc * (Py_ssize_t)sizeof(wt);
     if (bad_inv || om_b.len != W * P * (Py_ssize_t)sizeof(float) || w0 < 0 || w0 + 2 * W > Dm ||
         M < 1 || Dm < 1 || R < 0 || query_b.len != M * (Py_ssize_t)sizeof(double) ||
         new_b.len != (n - 1) * M * (Py_ssize_t)sizeof(double) ||
@@ -499,7 +498,8 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
     const int32_t *ti = trig.buf;
     const float *S = skip.buf, *om = om_b.buf;
     const int32_t *iv = inv_b.buf, *fi = fi_b.buf;
-    float *F = F_b.buf, *A = A_b.buf, *origin = origin_b.buf, *blocks = bl_b.buf;
+    float *F = F_b.buf, *A = A_b.buf, *origin = origin_b.buf, *bx = bx_b.buf;
+    wt *bg = bg_b.buf;
     double *res = out_b.buf;
     float *h = buf, *g = buf + (size_t)widest * n, *zero = g + (size_t)widest * n;
     for (Py_ssize_t r = 0; r < n; ++r) {
@@ -525,6 +525,9 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
                 for (Py_ssize_t i = 0; i < M; ++i) v += (float)q[i] * S[i * Dall + j];
                 vec[j] = v;
             }
+            /* G and H in the weights' precision (float16 where the C loop reads it), as
+               EmbedModel._phi rounds them */
+            for (Py_ssize_t j = D; j < D + Wc; ++j) vec[j] = (float)(wt)vec[j];
             for (Py_ssize_t k = 0; k < W; ++k) { /* the waves */
                 float phase = 0.0f;
                 for (Py_ssize_t p = 0; p < P; ++p) phase += (float)q[iv[p]] * om[k * P + p];
@@ -537,24 +540,12 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
             const double z = (double)y[Dall];
             const float a = (float)(s * (z > 0 ? z + log1p(exp(-z)) : log1p(exp(z))));
             if (r == 0) { aq = a; continue; }
-            if (Wc) { /* the node's fields into its block: [q, G, G q, H, H p] */
+            if (Wc) { /* the node's state and its G and H into its block */
                 const Py_ssize_t at = start + r - 1;
-                float *cell = blocks + (size_t)(at / 8) * wc * 8 + at % 8;
-                const float *Gv = full + D, *Hv = full + D + C * M;
-                Py_ssize_t col = 0;
-                for (Py_ssize_t j = 0; j < M; ++j) cell[8 * col++] = (float)q[j];
-                for (Py_ssize_t j = 0; j < C * M; ++j) cell[8 * col++] = Gv[j];
-                for (Py_ssize_t m = 0; m < C; ++m) {
-                    float t = 0.0f;
-                    for (Py_ssize_t j = 0; j < M; ++j) t += Gv[m * M + j] * (float)q[j];
-                    cell[8 * col++] = t;
-                }
-                for (Py_ssize_t j = 0; j < Fr * Pf; ++j) cell[8 * col++] = Hv[j];
-                for (Py_ssize_t f = 0; f < Fr; ++f) {
-                    float t = 0.0f;
-                    for (Py_ssize_t p = 0; p < Pf; ++p) t += Hv[f * Pf + p] * (float)q[fi[p]];
-                    cell[8 * col++] = t;
-                }
+                float *cx = bx + (size_t)(at / 8) * M * 8 + at % 8;
+                wt *cg = bg + (size_t)(at / 8) * Wc * 8 + at % 8;
+                for (Py_ssize_t j = 0; j < M; ++j) cx[8 * j] = (float)q[j];
+                for (Py_ssize_t j = 0; j < Wc; ++j) cg[8 * j] = (wt)full[D + j];
             }
             if (start == 0 && r == 1) memcpy(origin, full, (size_t)D * sizeof(float));
             /* [e - o, |e - o|^2, 1] and, with R, [u - o, |u - o|^2, 1] */
@@ -579,19 +570,10 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
             if (j < Dm) c2 += e[j] * e[j]; else c2u += e[j] * e[j];
             e[j] *= -2.0f;
         }
-        if (Wc) { /* the query's G q and H p, then the coupling terms of every row */
-            float qf[M], gqq[C > 0 ? C : 1], hqq[Fr > 0 ? Fr : 1];
-            const float *Gq = e + D, *Hq = e + D + C * M;
+        if (Wc) { /* the coupling terms of every row */
+            float qf[M];
             for (Py_ssize_t j = 0; j < M; ++j) qf[j] = (float)qq[j];
-            for (Py_ssize_t m = 0; m < C; ++m) {
-                gqq[m] = 0.0f;
-                for (Py_ssize_t j = 0; j < M; ++j) gqq[m] += Gq[m * M + j] * qf[j];
-            }
-            for (Py_ssize_t f = 0; f < Fr; ++f) {
-                hqq[f] = 0.0f;
-                for (Py_ssize_t p = 0; p < Pf; ++p) hqq[f] += Hq[f * Pf + p] * qf[fi[p]];
-            }
-            coupled_pass(blocks, total, M, C, Fr, fi, Pf, qf, Gq, gqq, Hq, hqq, extra);
+            coupled_pass(bx, bg, total, M, C, Fr, fi, Pf, qf, e + D, e + D + C * M, extra);
         }
         query_pass(F, A, total, Dm, R, e, c2, e + Dm, c2u, aq, extra, res, nearest ? &best : NULL);
     }
@@ -606,7 +588,7 @@ done:
     PyBuffer_Release(&new_b);
     PyBuffer_Release(&F_b); PyBuffer_Release(&A_b); PyBuffer_Release(&origin_b);
     PyBuffer_Release(&out_b); PyBuffer_Release(&om_b); PyBuffer_Release(&inv_b);
-    PyBuffer_Release(&fi_b); PyBuffer_Release(&bl_b);
+    PyBuffer_Release(&fi_b); PyBuffer_Release(&bx_b); PyBuffer_Release(&bg_b);
     return result;
 }
 

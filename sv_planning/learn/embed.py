@@ -422,6 +422,7 @@ class EmbedModel:
         # the coupling terms' layout (empty without them)
         self.coupled = Coupled(c_rows, f_rows, m, tuple(arch.invariant) if f_rows else (), pad)
         self._frame32 = np.asarray(self.coupled.frame_coordinates, dtype=np.int32)
+        self._gh_dtype = dtype  # G′ and H′: the later weights' type
 
     def __repr__(self) -> str:
         arch = self.net.arch
@@ -460,6 +461,10 @@ class EmbedModel:
                 out[lo : lo + ROWS] = h
         E = out[:, :-1]
         E += Qf @ self._skip
+        if self.coupled:  # G′ and H′ in the precision the C loop keeps them in
+            w = self.dim + self.quad
+            gh = E[:, w : w + self.coupled.matrices]
+            gh[:] = gh.astype(self._gh_dtype)
         if len(self._omega):
             self._turn(E, Qf)
         if n <= 4:  # softplus of a few numbers: plain floats cost less than ufunc calls
@@ -486,19 +491,19 @@ class EmbedModel:
         holds ``[E - origin, ‖E - origin‖², 1]`` (with a quadratic part, that for e and then
         for u: :class:`~sv_planning.planning.embedding.EmbeddingCache`), ``A`` (cap,) the
         a terms, ``origin`` (d + r,) is set from the first node when ``start`` is 0;
-        ``blocks`` (cap / 8, width, 8) float32 the coupling terms' rows, eight to a block
-        (:meth:`Coupled.fields`; None without them); ``out`` (start + m,) float64
+        ``blocks`` the coupling terms' rows, eight to a block: the states (cap / 8, M, 8)
+        float32 and G′, H′ (cap / 8, :attr:`Coupled.matrices`, 8) in the weights' type
+        (None without them); ``out`` (start + m,) float64
         receives SV′ from the query to every cached row (see ``_mlp.c``'s ``embed_query``
         and :class:`~sv_planning.planning.embedding.EmbeddingCache`). Returns None, or with
         ``nearest`` the index of the least of them (the first of equals).
         """
-        if blocks is None:
-            blocks = _NO_BLOCKS
+        states, matrices = (_NO_BLOCKS, _NO_BLOCKS) if blocks is None else blocks
         return _mlp.embed_query(
             self._dims, self._first_w, self._half_w, self._flat_b, self._trig32, self._skip,
             self._scale, self.dim, q, new, F, A, start, origin, out,
             self._omega, self._inv32, self._wave0, nearest,
-            self.coupling, self.frame, self._frame32, blocks, self.coupled.pad,
+            self.coupling, self.frame, self._frame32, states, matrices, self.coupled.pad,
         )  # fmt: skip
 
     def embed(self, Q) -> tuple[np.ndarray, np.ndarray]:
@@ -620,14 +625,15 @@ _NO_BLOCKS = np.zeros(0, dtype=np.float32)
 
 @dataclass(frozen=True)
 class Coupled:
-    """Where G(q) and H(q) sit in a served row, and the fields a cache keeps for them.
+    """Where G(q) and H(q) sit in a served row, and how a cache keeps them.
 
     A served row of :meth:`EmbedModel.embed` ends in ``rows × dof`` numbers of G′ (row by
     row), ``frame × P`` of H′ (P the ``frame_coordinates``) and ``pad`` zeros (which make
-    the network's outputs whole vectors for the C loop). A cache stores, per state,
-    :meth:`fields`: [q (dof), G′ (rows · dof), G′ q (rows), H′ (frame · P), H′ p (frame)], from
-    which (G′_q − G′_k)(q_q − q_k) = G′_q q_q + G′_k q_k − G′_q q_k − G′_k q_q, and the same
-    for H′, cost 2 (rows · dof + frame · P) multiply-adds per stored row.
+    the network's outputs whole vectors for the C loop). G′ and H′ are rounded to the
+    precision of the network's later weights (float16 where the C loop reads float16,
+    ``_mlp.weight_bytes``), so a cache can hold them in that type: per state its
+    configuration q (float32) and its G′ and H′, from which (G′_q − G′_k)(q_q − q_k) and
+    H′ (p_q − p_k) cost rows · dof + frame · P multiply-adds per stored row.
     """
 
     rows: int
@@ -640,15 +646,14 @@ class Coupled:
         return bool(self.rows or self.frame)
 
     @property
-    def width(self) -> int:
-        """Numbers of G′, H′ and the padding in a served row."""
-        return self.rows * self.dof + self.frame * len(self.frame_coordinates) + self.pad
+    def matrices(self) -> int:
+        """Numbers of G′ and H′ in a served row."""
+        return self.rows * self.dof + self.frame * len(self.frame_coordinates)
 
     @property
-    def field_width(self) -> int:
-        """Numbers per state of :meth:`fields`."""
-        p = len(self.frame_coordinates)
-        return self.dof + self.rows * (self.dof + 1) + self.frame * (p + 1)
+    def width(self) -> int:
+        """Numbers of G′, H′ and the padding in a served row."""
+        return self.matrices + self.pad
 
     def split(self, tail: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """G′ (n, rows, dof) and H′ (n, frame, P) from the last :attr:`width` columns."""
@@ -657,14 +662,23 @@ class Coupled:
         H = tail[:, g : g + self.frame * len(self.frame_coordinates)]
         return G, H.reshape(n, self.frame, len(self.frame_coordinates))
 
-    def fields(self, tail: np.ndarray, Q: np.ndarray) -> np.ndarray:
-        """The cached fields (n, :attr:`field_width`) of rows with G′ and H′ ``tail``."""
-        G, H = self.split(tail)
-        Q = np.asarray(Q, dtype=tail.dtype)
-        gq = (G @ Q[:, :, None])[..., 0]
-        hp = (H @ Q[:, list(self.frame_coordinates), None])[..., 0]
-        n = len(Q)
-        return np.concatenate([Q, G.reshape(n, -1), gq, H.reshape(n, -1), hp], 1)
+    def terms(self, tail_q, q, G, H, X) -> np.ndarray:
+        """The coupling terms ‖(G′_q − G′_k) Δq‖² + ‖H′_q Δp‖² + ‖H′_k Δp‖² (n,), float32.
+
+        From a query's tail (:attr:`width`,) and state q (dof,) to states X (n, dof) with
+        G′ (n, rows, dof) and H′ (n, frame, P).
+        """
+        Gq, Hq = self.split(np.asarray(tail_q, np.float32)[None])
+        dq = np.asarray(q, np.float32) - X
+        out = np.zeros(len(X), dtype=np.float32)
+        if self.rows:
+            c = ((Gq - G) @ dq[:, :, None])[..., 0]
+            out += np.einsum("ij,ij->i", c, c)
+        if self.frame:
+            dp = dq[:, list(self.frame_coordinates), None]
+            fq, fk = (Hq @ dp)[..., 0], (H @ dp)[..., 0]
+            out += np.einsum("ij,ij->i", fq, fq) + np.einsum("ij,ij->i", fk, fk)
+        return out
 
 
 def sv_of(diff: np.ndarray, a: np.ndarray, dim: int) -> np.ndarray:

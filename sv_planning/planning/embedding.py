@@ -52,9 +52,10 @@ class EmbeddingCache:
         capacity: rows to allocate at first.
         quad: r, the length of u (0: none).
         coupled: the model's coupling terms (:class:`~sv_planning.learn.embed.Coupled`;
-            None or empty: none). Their fields (:meth:`Coupled.fields`) are kept eight rows
-            to a block, field by field (:attr:`blocks`, (capacity / 8, width, 8)), which
-            the C pass reads as vectors of eight rows.
+            None or empty: none). Each row's state and its G′ and H′ are kept eight rows
+            to a block, number by number (:attr:`blocks`: (capacity / 8, M, 8) float32
+            and (capacity / 8, G′ and H′, 8) in the model's weight type), which the C pass
+            reads as vectors of eight rows.
 
     Attributes:
         n: rows cached.
@@ -80,9 +81,12 @@ class EmbeddingCache:
         self.generation: int | None = None
         self._scratch = np.empty(0)  # append_and_nearest's distances
         self.coupled = coupled if coupled else None
-        self.blocks: np.ndarray | None = None
+        self.blocks: tuple[np.ndarray, np.ndarray] | None = None
         if self.coupled:
-            self.blocks = np.zeros((-(-len(self._F) // 8), coupled.field_width, 8), np.float32)
+            from ..learn.embed import _mlp
+
+            self._gh_dtype = np.float16 if _mlp.weight_bytes == 2 else np.float32
+            self.blocks = self._blank(len(self._F))
 
     def __len__(self) -> int:
         return self.n
@@ -102,9 +106,15 @@ class EmbeddingCache:
                 new[: self.n] = old[: self.n]
                 setattr(self, name, new)
             if self.blocks is not None:
-                old = self.blocks
-                self.blocks = np.zeros((-(-cap // 8),) + old.shape[1:], np.float32)
-                self.blocks[: len(old)] = old
+                new = self._blank(cap)
+                for old, grown in zip(self.blocks, new):
+                    grown[: len(old)] = old
+                self.blocks = new
+
+    def _blank(self, cap: int) -> tuple[np.ndarray, np.ndarray]:
+        count, cp = -(-cap // 8), self.coupled
+        return (np.zeros((count, cp.dof, 8), np.float32),
+                np.zeros((count, cp.matrices, 8), self._gh_dtype))  # fmt: skip
 
     def append(self, E: np.ndarray, a: np.ndarray, Q: np.ndarray | None = None) -> None:
         """Add rows (m, d + r + W) and (m,); ``Q`` (m, M), their states, with coupling terms."""
@@ -130,38 +140,19 @@ class EmbeddingCache:
             if Q is None:
                 raise MetricError("a cache with coupling terms needs the rows' states")
             at = np.arange(self.n, need)
-            self.blocks[at // 8, :, at % 8] = self.coupled.fields(E[:, w:], Q)
+            X, GH = self.blocks
+            X[at // 8, :, at % 8] = Q
+            GH[at // 8, :, at % 8] = E[:, w : w + self.coupled.matrices]
         self._a[self.n : need] = a
         self.n = need
 
-    def fields(self, index=None) -> np.ndarray:
-        """The coupling fields of the cached rows (all, or ``index``), (n, width) float32."""
+    def _coupled_terms(self, E: np.ndarray, q: np.ndarray, index=None) -> np.ndarray:
+        """The coupling terms from the query (its row ``E``, state ``q``) to the cached rows."""
         if index is None:
             index = np.arange(self.n)
-        return self.blocks[index // 8, :, index % 8]
-
-    def _coupled_terms(self, E: np.ndarray, q: np.ndarray, index=None) -> np.ndarray:
-        """‖(G′_q − G′_k) Δq‖² + ‖H′_q Δp‖² + ‖H′_k Δp‖² to the cached rows, float32."""
-        cp = self.coupled
-        G, H = cp.split(E[None, self.dim + self.quad :].astype(np.float32))
-        G, H = G[0], H[0]
-        q = np.asarray(q, dtype=np.float32)
-        f = self.fields(index)
-        M, C, Fr, fc = cp.dof, cp.rows, cp.frame, list(cp.frame_coordinates)
-        X = f[:, :M]
-        out = np.zeros(len(f), dtype=np.float32)
-        if C:
-            Gk = f[:, M : M + C * M].reshape(-1, C, M)
-            c = (G @ q + f[:, M + C * M : M + C * (M + 1)]) - X @ G.T - Gk @ q
-            out += np.einsum("ij,ij->i", c, c)
-        if Fr:
-            o = M + C * (M + 1)
-            P = len(fc)
-            Hk = f[:, o : o + Fr * P].reshape(-1, Fr, P)
-            fq = H @ q[fc] - X[:, fc] @ H.T
-            fk = Hk @ q[fc] - f[:, o + Fr * P :]
-            out += np.einsum("ij,ij->i", fq, fq) + np.einsum("ij,ij->i", fk, fk)
-        return out
+        X, GH = (b[index // 8, :, index % 8] for b in self.blocks)
+        G, H = self.coupled.split(GH.astype(np.float32))
+        return self.coupled.terms(E[self.dim + self.quad :], q, G, H, X)
 
     @property
     def vectors(self) -> np.ndarray:
