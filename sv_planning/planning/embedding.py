@@ -37,9 +37,9 @@ from .metric import Metric
 C_ROWS = 16
 
 #: ``EmbeddingIndex.nearest(method="auto")`` passes over every state below this many
-#: stored states and asks the kd-tree from there on: the measured crossover of the two
-#: lies between 10⁵ and 10⁶ states (benchmarks/embedding_roadmap.py).
-BRUTE_BELOW = 300_000
+#: stored states and asks the kd-tree from there on: with the shipped embeddings the two
+#: cost the same at about 10⁵ states (benchmarks/embedding_roadmap.py; docs/learning.md).
+BRUTE_BELOW = 100_000
 #: Candidates beyond k that the brute-force pass re-scores in float64.
 BRUTE_MARGIN = 16
 
@@ -493,8 +493,10 @@ class EmbeddingIndex:
         wide = min(n, k + BRUTE_MARGIN)
         idx_out = np.empty((len(E), k), dtype=np.intp)
         sv_out = np.empty((len(E), k))
+        none = np.empty((0, model.dof))
         for i in range(len(E)):
-            rough = self._cache.query(E[i], 0.0, q=Q[i])  # float32 arithmetic: keep a margin
+            # the planners' C pass (φ of the query again, in C): float32, so keep a margin
+            rough = self._cache.append_and_query(model, np.ascontiguousarray(Q[i]), none)
             cand = np.argpartition(rough, wide - 1)[:wide] if wide < n else np.arange(n)
             score = model.sv_rows(self.vectors[cand], self.a[cand], self.states[cand],
                                   E[i : i + 1], 0.0, Q[i : i + 1])  # fmt: skip
