@@ -385,9 +385,10 @@ static void query_pass(const float *F, const float *A, Py_ssize_t total, Py_ssiz
                                                 dots8(ub, stride, R, vu));
                 d2 = _mm256_add_ps(d2, _mm256_max_ps(u2, zero));
             }
-            _mm256_storeu_pd(res + i, _mm256_add_pd(_mm256_cvtps_pd(_mm256_castps256_ps128(d2)), vaq));
-            _mm256_storeu_pd(res + i + 4, _mm256_add_pd(_mm256_cvtps_pd(_mm256_extractf128_ps(d2, 1)), vaq));
-            if (best) {
+            if (!best) { /* with best, no distances are handed back: no stores */
+                _mm256_storeu_pd(res + i, _mm256_add_pd(_mm256_cvtps_pd(_mm256_castps256_ps128(d2)), vaq));
+                _mm256_storeu_pd(res + i + 4, _mm256_add_pd(_mm256_cvtps_pd(_mm256_extractf128_ps(d2, 1)), vaq));
+            } else {
                 const __m256 lt = _mm256_cmp_ps(d2, lmin, _CMP_LT_OQ);
                 lmin = _mm256_blendv_ps(lmin, d2, lt);
                 lidx = _mm256_blendv_epi8(lidx, cur, _mm256_castps_si256(lt));
