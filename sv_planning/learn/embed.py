@@ -362,7 +362,7 @@ class EmbedModel:
         order += list(range(d + 1, d + 1 + rq)) + [d]
         head_w, head_b = w(net.head)[:, order], b(net.head)[order]
         # G and H join the head's outputs before a: [s G / r (per column), s H / √2] so that
-        # (G1 − G2) Δq and H Δp on raw coordinates give the served terms (see _sv)
+        # (G1 − G2) Δq and H Δp on raw coordinates give the served terms (see sv_rows)
         c_rows, f_rows, m = arch.coupling, arch.frame, arch.dof
         if c_rows:
             g_fold = np.tile(s / r, c_rows)
@@ -544,15 +544,8 @@ class EmbedModel:
         diff = E1[:, :w] - E2[:, :w]
         sq = np.einsum("ij,ij->i", diff[:, :d], diff[:, :d])
         dq = np.asarray(Q1, np.float64) - np.asarray(Q2, np.float64)
-        (G1, H1), (G2, H2) = self.coupled.split(E1[:, w:]), self.coupled.split(E2[:, w:])
-        if self.coupling:
-            c = ((G1 - G2) @ dq[:, :, None])[..., 0]
-            sq = sq + np.einsum("ij,ij->i", c, c)
-        if self.frame:
-            dp = dq[:, list(self.coupled.frame_coordinates), None]
-            f1, f2 = (H1 @ dp)[..., 0], (H2 @ dp)[..., 0]
-            sq = sq + np.einsum("ij,ij->i", f1, f1) + np.einsum("ij,ij->i", f2, f2)
-        out = a + np.sqrt(sq)
+        ends = self.coupled.split(E1[:, w:]) + self.coupled.split(E2[:, w:])
+        out = a + np.sqrt(sq + self.coupled.terms(*ends, dq))
         if self.quad:
             out += np.einsum("ij,ij->i", diff[:, d:], diff[:, d:])
         return out
@@ -662,22 +655,20 @@ class Coupled:
         H = tail[:, g : g + self.frame * len(self.frame_coordinates)]
         return G, H.reshape(n, self.frame, len(self.frame_coordinates))
 
-    def terms(self, tail_q, q, G, H, X) -> np.ndarray:
-        """The coupling terms ‖(G′_q − G′_k) Δq‖² + ‖H′_q Δp‖² + ‖H′_k Δp‖² (n,), float32.
+    def terms(self, G1, H1, G2, H2, dq: np.ndarray) -> np.ndarray:
+        """The coupling terms ‖(G′1 − G′2) Δq‖² + ‖H′1 Δp‖² + ‖H′2 Δp‖² (n,), in dq's type.
 
-        From a query's tail (:attr:`width`,) and state q (dof,) to states X (n, dof) with
-        G′ (n, rows, dof) and H′ (n, frame, P).
+        G′ (n or 1, rows, dof) and H′ (n or 1, frame, P) of each end (:meth:`split`), dq
+        (n, dof) the ends' difference; Δp its ``frame_coordinates``.
         """
-        Gq, Hq = self.split(np.asarray(tail_q, np.float32)[None])
-        dq = np.asarray(q, np.float32) - X
-        out = np.zeros(len(X), dtype=np.float32)
+        out = np.zeros(len(dq), dtype=dq.dtype)
         if self.rows:
-            c = ((Gq - G) @ dq[:, :, None])[..., 0]
+            c = ((G1 - G2) @ dq[:, :, None])[..., 0]
             out += np.einsum("ij,ij->i", c, c)
         if self.frame:
             dp = dq[:, list(self.frame_coordinates), None]
-            fq, fk = (Hq @ dp)[..., 0], (H @ dp)[..., 0]
-            out += np.einsum("ij,ij->i", fq, fq) + np.einsum("ij,ij->i", fk, fk)
+            f1, f2 = (H1 @ dp)[..., 0], (H2 @ dp)[..., 0]
+            out += np.einsum("ij,ij->i", f1, f1) + np.einsum("ij,ij->i", f2, f2)
         return out
 
 

@@ -150,9 +150,10 @@ class EmbeddingCache:
         """The coupling terms from the query (its row ``E``, state ``q``) to the cached rows."""
         if index is None:
             index = np.arange(self.n)
+        cp = self.coupled
         X, GH = (b[index // 8, :, index % 8] for b in self.blocks)
-        G, H = self.coupled.split(GH.astype(np.float32))
-        return self.coupled.terms(E[self.dim + self.quad :], q, G, H, X)
+        Gq, Hq = cp.split(np.asarray(E[self.dim + self.quad :], np.float32)[None])
+        return cp.terms(Gq, Hq, *cp.split(GH.astype(np.float32)), np.asarray(q, np.float32) - X)
 
     @property
     def vectors(self) -> np.ndarray:
