@@ -416,19 +416,23 @@ static void query_pass(const float *F, const float *A, Py_ssize_t total, Py_ssiz
             const float u2 = row[D + 2 + R] + c2u + dot_lanes(row + D + 2, vu, R);
             sv += u2 > 0.0f ? u2 : 0.0f;
         }
-        res[i] = (double)sv + (double)aq;
-        if (sv < least) { least = sv; at = i; }
+        if (best) {
+            if (sv < least) { least = sv; at = i; }
+        } else {
+            res[i] = (double)sv + (double)aq;
+        }
     }
     if (best) *best = at < 0 && total > 0 ? 0 : at;
 }
 
 /* embed_query(dims, first-layer weights, other weights, biases, trig (int32 indices),
                 skip float32 (M, D + R), s (the a term's scale), D (the metric's
-                coordinates), query float64 (M,), new float64 (n - 1, M), F float32
-                (cap, stride), A float32 (cap,), start, origin float32 (D + R,),
-                out float64 (start + n - 1,), omega float32 (W, P), inv int32 (P,), w0,
-                nearest, C, Fr, frame coordinates int32 (P',), states' blocks float32,
-                G and H's blocks (weight type), pad)
+                coordinates), omega float32 (W, P), inv int32 (P,), w0, C, Fr, frame
+                coordinates int32 (P',), pad,                         -- the model's, then
+                query float64 (M,), new float64 (n - 1, M), F float32 (cap, stride),
+                A float32 (cap,), start, origin float32 (D + R,), out float64
+                (start + n - 1,; empty with nearest), nearest, states' blocks float32,
+                G and H's blocks (weight type))                       -- the call's
    A planner's whole query through the embedding in one call: phi = (E, a) of the n rows
    (the query state, then the nodes added since the last query), those nodes appended to
    the cache at rows start.. (F in query_pass's layout, A: a; origin is set from the first
@@ -447,10 +451,10 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
     double s;
     Py_ssize_t start, Dm, w0, C, Fr, pad, best = -1;
     int nearest;
-    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*dny*y*w*w*nw*w*y*y*npnny*w*w*n", &dims, &w1, &wh,
-                          &b, &trig, &skip, &s, &Dm, &query_b, &new_b, &F_b, &A_b, &start,
-                          &origin_b, &out_b, &om_b, &inv_b, &w0, &nearest, &C, &Fr, &fi_b, &bx_b,
-                          &bg_b, &pad))
+    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*dny*y*nnny*ny*y*w*w*nw*w*pw*w*", &dims, &w1, &wh,
+                          &b, &trig, &skip, &s, &Dm, &om_b, &inv_b, &w0, &C, &Fr, &fi_b, &pad,
+                          &query_b, &new_b, &F_b, &A_b, &start, &origin_b, &out_b, &nearest,
+                          &bx_b, &bg_b))
         return NULL;
     PyObject *result = NULL;
     const int32_t *d = dims.buf;
@@ -481,10 +485,10 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
     if (bad_inv || om_b.len != W * P * (Py_ssize_t)sizeof(float) || w0 < 0 || w0 + 2 * W > Dm ||
         M < 1 || Dm < 1 || R < 0 || query_b.len != M * (Py_ssize_t)sizeof(double) ||
         new_b.len != (n - 1) * M * (Py_ssize_t)sizeof(double) ||
-        skip.len != M * Dall * (Py_ssize_t)sizeof(float) ||
+        skip.len != M * D * (Py_ssize_t)sizeof(float) ||
         F_b.len != cap * stride * (Py_ssize_t)sizeof(float) ||
         origin_b.len != D * (Py_ssize_t)sizeof(float) || start < 0 || total > cap ||
-        out_b.len != total * (Py_ssize_t)sizeof(double)) {
+        out_b.len != (nearest ? 0 : total) * (Py_ssize_t)sizeof(double)) {
         PyErr_SetString(PyExc_ValueError, "embed_query: buffers do not match the layer sizes");
         goto done;
     }
@@ -520,12 +524,12 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
             const float *y = o + r * widest;
             const double *q = r ? qn + (r - 1) * M : qq;
             float *row = r ? F + (size_t)(start + r - 1) * stride : NULL, full[Dall > 0 ? Dall : 1];
-            float *vec = r ? full : e;
-            for (Py_ssize_t j = 0; j < Dall; ++j) {
-                float v = y[j];
-                for (Py_ssize_t i = 0; i < M; ++i) v += (float)q[i] * S[i * Dall + j];
-                vec[j] = v;
-            }
+            float *vec = r ? full : e, qf[M];
+            for (Py_ssize_t i = 0; i < M; ++i) qf[i] = (float)q[i];
+            /* E = head + q skip (the skip reaches e and u only), summed over q in order */
+            memcpy(vec, y, (size_t)Dall * sizeof(float));
+            for (Py_ssize_t i = 0; i < M; ++i)
+                for (Py_ssize_t j = 0; j < D; ++j) vec[j] += qf[i] * S[i * D + j];
             /* G and H in the weights' precision (float16 where the C loop reads it), as
                EmbedModel._phi rounds them */
             for (Py_ssize_t j = D; j < D + Wc; ++j) vec[j] = (float)(wt)vec[j];

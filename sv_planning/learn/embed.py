@@ -384,10 +384,12 @@ class EmbedModel:
         tail = np.zeros((m, arch.coupled_width + pad))
         skip = np.concatenate([skip[:, :d], np.zeros((m, k)), skip[:, d:], tail], 1)
         # E = [s e, s waves, √s u], e and u = head(h) + skip x with x = (q - c) / r: the
-        # skip's constant joins the head's bias, its linear part is applied to q beside the MLP
+        # skip's constant joins the head's bias, its linear part is applied to q beside the
+        # MLP (to e and u only: G, H and the pad have none, so _skip leaves them out)
         fold = np.concatenate([np.full(d + k, s), np.full(rq, math.sqrt(s))])
         fold = np.concatenate([fold, np.ones(arch.coupled_width + pad)])  # G, H: folded above
-        self._skip = np.ascontiguousarray(fold * skip / r[:, None], dtype=np.float32)
+        served = (fold * skip / r[:, None])[:, : d + k + rq]
+        self._skip = np.ascontiguousarray(served, dtype=np.float32)
         head_b = head_b.copy()
         head_b[:-1] -= (c / r) @ skip
         head_w = head_w.copy()  # the scales folded into the E columns (a: softplus first)
@@ -423,6 +425,13 @@ class EmbedModel:
         self.coupled = Coupled(c_rows, f_rows, m, tuple(arch.invariant) if f_rows else (), pad)
         self._frame32 = np.asarray(self.coupled.frame_coordinates, dtype=np.int32)
         self._gh_dtype = dtype  # G′ and H′: the later weights' type
+        # embed_query's arguments that are the model's, in its order (built once: a
+        # planner's query is a few microseconds of which attribute lookups would be one)
+        self._query_model = (
+            self._dims, self._first_w, self._half_w, self._flat_b, self._trig32, self._skip,
+            self._scale, self.dim, self._omega, self._inv32, self._wave0, self.coupling,
+            self.frame, self._frame32, self.coupled.pad,
+        )  # fmt: skip
 
     def __repr__(self) -> str:
         arch = self.net.arch
@@ -460,7 +469,7 @@ class EmbedModel:
                         np.maximum(h, 0.0, out=h)
                 out[lo : lo + ROWS] = h
         E = out[:, :-1]
-        E += Qf @ self._skip
+        E[:, : self.dim + self.quad] += Qf @ self._skip
         if self.coupled:  # G′ and H′ in the precision the C loop keeps them in
             w = self.dim + self.quad
             gh = E[:, w : w + self.coupled.matrices]
@@ -493,18 +502,16 @@ class EmbedModel:
         a terms, ``origin`` (d + r,) is set from the first node when ``start`` is 0;
         ``blocks`` the coupling terms' rows, eight to a block: the states (cap / 8, M, 8)
         float32 and G′, H′ (cap / 8, :attr:`Coupled.matrices`, 8) in the weights' type
-        (None without them); ``out`` (start + m,) float64
-        receives SV′ from the query to every cached row (see ``_mlp.c``'s ``embed_query``
-        and :class:`~sv_planning.planning.embedding.EmbeddingCache`). Returns None, or with
-        ``nearest`` the index of the least of them (the first of equals).
+        (None without them); ``out`` (start + m,) float64 receives SV′ from the query to
+        every cached row (see ``_mlp.c``'s ``embed_query`` and
+        :class:`~sv_planning.planning.embedding.EmbeddingCache`). Returns None, or with
+        ``nearest`` the index of the least of them (the first of equals; ``out`` is then
+        empty: no distances are stored).
         """
-        states, matrices = (_NO_BLOCKS, _NO_BLOCKS) if blocks is None else blocks
+        states, matrices = _NO_BLOCKS if blocks is None else blocks
         return _mlp.embed_query(
-            self._dims, self._first_w, self._half_w, self._flat_b, self._trig32, self._skip,
-            self._scale, self.dim, q, new, F, A, start, origin, out,
-            self._omega, self._inv32, self._wave0, nearest,
-            self.coupling, self.frame, self._frame32, states, matrices, self.coupled.pad,
-        )  # fmt: skip
+            *self._query_model, q, new, F, A, start, origin, out, nearest, states, matrices
+        )
 
     def embed(self, Q) -> tuple[np.ndarray, np.ndarray]:
         """φ of configurations (n, M) or (M,): ``E`` (n, d + r + W) float32, ``a`` (n,) float32.
@@ -613,7 +620,7 @@ def initial_frequencies(k: int, p: int) -> torch.Tensor:
 
 
 #: ``embed_query``'s coupling rows for a model without coupling terms.
-_NO_BLOCKS = np.zeros(0, dtype=np.float32)
+_NO_BLOCKS = (np.zeros(0, dtype=np.float32),) * 2
 
 
 @dataclass(frozen=True)

@@ -44,6 +44,14 @@ BRUTE_BELOW = 100_000
 BRUTE_MARGIN = 16
 
 
+#: ``append_and_query``'s array of distances where it hands back only the nearest
+_NO_DISTANCES = np.empty(0)
+
+
+def _dead():  # a weak reference that was never alive
+    return None
+
+
 class EmbeddingCache:
     """φ of the first ``n`` rows of one NodeArray: vectors, their squared norms, a terms.
 
@@ -79,7 +87,6 @@ class EmbeddingCache:
         self.origin: np.ndarray | None = None
         self.n = 0
         self.generation: int | None = None
-        self._scratch = np.empty(0)  # append_and_nearest's distances
         self.coupled = coupled if coupled else None
         self.blocks: tuple[np.ndarray, np.ndarray] | None = None
         if self.coupled:
@@ -175,19 +182,14 @@ class EmbeddingCache:
         (an EmbedModel): what keeps a planner's query near a Euclidean one's cost. ``q`` and
         ``new`` are float64 and C-contiguous (``new`` may be a view of a NodeArray's rows).
         Returns SV′ to every cached row, or with ``nearest`` the index of the least (the
-        first of equals; the pass then writes to scratch and no array is handed back).
+        first of equals; the pass then stores no distances).
         """
         m = len(new)
         if self.n + m > len(self._F):
             self._reserve(self.n + m)
         if self.origin is None:  # set from the first node
             self.origin = np.zeros(self.dim + self.quad, dtype=np.float32)
-        if nearest:
-            if len(self._scratch) < self.n + m:
-                self._scratch = np.empty(len(self._F))
-            out = self._scratch[: self.n + m]
-        else:
-            out = np.empty(self.n + m)
+        out = _NO_DISTANCES if nearest else np.empty(self.n + m)
         best = model._query_cache(q, new, self._F, self._a, self.n, self.origin, out, nearest,
                                   self.blocks)  # fmt: skip
         self.n += m
@@ -249,6 +251,7 @@ class EmbeddingDistance(Metric):
             model.check_robot(robot)
         self.model = model
         self._caches: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+        self._last = (_dead, _dead)  # weak references to the last array asked and its cache
         self.phi_rows = 0  # states φ was evaluated for (queries and nodes), for reports
 
     def __repr__(self) -> str:
@@ -256,14 +259,17 @@ class EmbeddingDistance(Metric):
 
     def cache(self, nodes) -> EmbeddingCache:
         """The cache of ``nodes`` (created empty on first use; stale ones are reset)."""
-        cache = self._caches.get(nodes)
-        if cache is None:
-            cache = EmbeddingCache(
-                self.model.dim, len(nodes._q), self.model.quad, self.model.coupled
-            )
-            cache.generation = nodes.generation
-            self._caches[nodes] = cache
-        elif cache.generation != nodes.generation or cache.n > nodes.n:
+        last, cache = self._last
+        if last() is not nodes or (cache := cache()) is None:  # a tree planner asks one array
+            cache = self._caches.get(nodes)
+            if cache is None:
+                cache = EmbeddingCache(
+                    self.model.dim, len(nodes._q), self.model.quad, self.model.coupled
+                )
+                cache.generation = nodes.generation
+                self._caches[nodes] = cache
+            self._last = (weakref.ref(nodes), weakref.ref(cache))
+        if cache.generation != nodes.generation or cache.n > nodes.n:
             cache.reset(nodes.generation)
         return cache
 
@@ -316,9 +322,9 @@ class EmbeddingDistance(Metric):
         """
         start = time.perf_counter()
         cache = self.cache(nodes)
-        new = nodes.states[cache.n : nodes.n]
-        if len(new) >= C_ROWS or not a.flags.c_contiguous:
+        if nodes.n - cache.n >= C_ROWS or not a.flags.c_contiguous:
             return None
+        new = nodes._q[cache.n : nodes.n]  # the rows added since (states[cache.n:])
         self.phi_rows += 1 + len(new)
         out = cache.append_and_query(self.model, a, new, nearest)
         self.seconds += time.perf_counter() - start

@@ -21,6 +21,8 @@ from ompl import base as ob
 from ..errors import MetricError
 from ..robots import Robot
 
+_FLOAT64 = np.dtype(np.float64)
+
 
 class Metric(abc.ABC):
     """A distance between configurations, batched one-against-many.
@@ -137,6 +139,8 @@ class Metric(abc.ABC):
             )
 
     def _config(self, q, what: str) -> np.ndarray:
+        if type(q) is np.ndarray and q.dtype is _FLOAT64 and q.shape == (self.dof,):
+            return q  # what a planner hands over: checked in a few hundred nanoseconds
         if isinstance(q, ob.State):
             if not isinstance(q, ob.RealVectorStateType):
                 raise MetricError(
