@@ -1,5 +1,8 @@
 """EmbeddingDistance: cached φ per planner node, and every planner with it."""
 
+import gc
+import weakref
+
 import numpy as np
 import pytest
 import torch
@@ -114,6 +117,30 @@ def test_cache_grows_with_the_nodes_and_resets_on_clear():
     d = metric.node_distances(np.zeros(2), tree)
     assert d == pytest.approx(metric.distances(np.zeros(2), tree.states), rel=1e-6)
     assert metric.cache(tree).generation == tree.generation
+
+
+def test_each_node_array_keeps_its_own_cache_and_drops_it_with_the_array():
+    # RRT-Connect asks two trees in turn: the metric's shortcut to the last array asked
+    # must never hand one tree's cache to the other, nor keep a dropped tree's cache alive
+    metric = EmbeddingDistance(toy_embedding())
+    rng = np.random.default_rng(2)
+    a, b = Tree(2), Tree(2)
+    for _ in range(4):
+        a.add(rng.uniform(-1, 1, 2))
+    for _ in range(7):
+        b.add(rng.uniform(-1, 1, 2))
+    q = np.array([0.1, -0.2])
+    for tree in (a, b, a, b, b, a):
+        assert metric.node_distances(q, tree) == pytest.approx(
+            metric.distances(q, tree.states), rel=1e-6
+        )
+        assert metric.nearest_node(q, tree) == int(np.argmin(metric.distances(q, tree.states)))
+    assert len(metric.cache(a)) == 4 and len(metric.cache(b)) == 7
+    gone = weakref.ref(metric.cache(b))
+    del b, tree
+    gc.collect()
+    assert gone() is None  # the cache went with its array
+    assert len(metric.cache(a)) == 4
 
 
 def test_needs_an_embedding_model_for_the_robot(lshape):
