@@ -253,37 +253,34 @@ done:
 }
 
 /* SV' from the query to `total` cached rows F with per-row terms A. A row is
-   [E - o, |E - o|^2, 1] (D + 2 floats), and with R > 0 quadratic coordinates
-   [e - o, |e - o|^2, 1, u - o, |u - o|^2, 1] (D + R + 4 floats: e the first D of E, u the
-   other R). The result is aq + A_i + sqrt(max(|e_i - o|^2 + c2 + (e_i - o) . v, 0))
-   + max(|u_i - o|^2 + c2u + (u_i - o) . vu, 0), with v = -2 (e_q - o), c2 = |e_q - o|^2 and
-   vu, c2u the same for u (the last term only when R > 0). The dot products run in VW lanes
-   per row; with AVX2 eight rows at a time, their lane sums reduced together (three rounds
-   of pairwise adds) and the square root, the a terms and the conversion to double done on
+   [E - o, |E - o|^2, 1] (D + 2 numbers), and with R > 0 quadratic coordinates
+   [e - o, |e - o|^2, 1, u - o, |u - o|^2, 1] (D + R + 4: e the first D of E, u the other
+   R); F keeps the rows eight to a block, number by number (block b holds rows 8b..8b+7:
+   `stride` vectors of eight floats, number j of row 8b + l at F[(b stride + j) 8 + l]),
+   so that each number of eight rows is one vector. The result is aq + A_i +
+   sqrt(max(|e_i - o|^2 + c2 + (e_i - o) . v, 0)) + max(|u_i - o|^2 + c2u + (u_i - o) . vu,
+   0), with v = -2 (e_q - o), c2 = |e_q - o|^2 and vu, c2u the same for u (the last term
+   only when R > 0). Each dot product is summed as VW lanes of partial sums reduced by
+   pairwise adds, in the same order whether a row goes alone or in a block: with AVX2 eight
+   rows at a time, each lane of partial sums one vector across the eight rows (no
+   horizontal adds), and the square root, the a terms and the conversion to double done on
    all eight at once. */
 #if defined(__AVX2__) && defined(__FMA__)
-/* Lane r: the dot product of v (len floats, a multiple of 8) with row r of eight rows
-   `stride` floats apart, from `base`. */
-static inline __m256 dots8(const float *base, Py_ssize_t stride, Py_ssize_t len, const float *v) {
-    __m256 acc[8];
-    for (int r = 0; r < 8; ++r) {
-        const float *row = base + r * stride;
-        __m256 s = _mm256_mul_ps(_mm256_loadu_ps(row), _mm256_loadu_ps(v));
-        for (Py_ssize_t j = 8; j < len; j += 8)
-            s = _mm256_fmadd_ps(_mm256_loadu_ps(row + j), _mm256_loadu_ps(v + j), s);
-        acc[r] = s;
+/* Lane r: the dot product of v (len floats, a multiple of 8) with row r of the block whose
+   first number's vector is at `base` (numbers 8 floats apart): the eight partial sums
+   p_l = sum over j = l mod 8 (in order, one fused multiply-add each), then
+   ((p0 + p1) + (p2 + p3)) + ((p4 + p5) + (p6 + p7)). */
+static inline __m256 dots8(const float *base, Py_ssize_t len, const float *v) {
+    __m256 p[8];
+    for (int l = 0; l < 8; ++l) {
+        __m256 s = _mm256_mul_ps(_mm256_loadu_ps(base + 8 * l), _mm256_broadcast_ss(v + l));
+        for (Py_ssize_t j = 8 + l; j < len; j += 8)
+            s = _mm256_fmadd_ps(_mm256_loadu_ps(base + 8 * j), _mm256_broadcast_ss(v + j), s);
+        p[l] = s;
     }
-    const __m256 h01 = _mm256_hadd_ps(acc[0], acc[1]), h23 = _mm256_hadd_ps(acc[2], acc[3]);
-    const __m256 h45 = _mm256_hadd_ps(acc[4], acc[5]), h67 = _mm256_hadd_ps(acc[6], acc[7]);
-    const __m256 q0 = _mm256_hadd_ps(h01, h23), q1 = _mm256_hadd_ps(h45, h67);
-    return _mm256_add_ps(_mm256_permute2f128_ps(q0, q1, 0x20), _mm256_permute2f128_ps(q0, q1, 0x31));
-}
-
-/* The column `col` of eight rows `stride` floats apart, in lanes. */
-static inline __m256 column8(const float *base, Py_ssize_t stride, Py_ssize_t col) {
-    float c[8];
-    for (int r = 0; r < 8; ++r) c[r] = base[r * stride + col];
-    return _mm256_loadu_ps(c);
+    const __m256 p01 = _mm256_add_ps(p[0], p[1]), p23 = _mm256_add_ps(p[2], p[3]);
+    const __m256 p45 = _mm256_add_ps(p[4], p[5]), p67 = _mm256_add_ps(p[6], p[7]);
+    return _mm256_add_ps(_mm256_add_ps(p01, p23), _mm256_add_ps(p45, p67));
 }
 #endif
 
@@ -374,15 +371,15 @@ static void query_pass(const float *F, const float *A, Py_ssize_t total, Py_ssiz
         const __m256d vaq = _mm256_set1_pd((double)aq);
         for (; i + 8 <= total; i += 8) {
             const float *base = F + (size_t)i * stride;
-            __m256 d2 = _mm256_add_ps(_mm256_add_ps(column8(base, stride, D), vc2),
-                                      dots8(base, stride, D, v));
+            __m256 d2 = _mm256_add_ps(_mm256_add_ps(_mm256_loadu_ps(base + 8 * D), vc2),
+                                      dots8(base, D, v));
             if (extra) d2 = _mm256_add_ps(d2, _mm256_loadu_ps(extra + i));
             d2 = _mm256_sqrt_ps(_mm256_max_ps(d2, zero));
             d2 = _mm256_add_ps(d2, _mm256_loadu_ps(A + i));
             if (R) {
-                const float *ub = base + D + 2;
-                const __m256 u2 = _mm256_add_ps(_mm256_add_ps(column8(ub, stride, R), vc2u),
-                                                dots8(ub, stride, R, vu));
+                const float *ub = base + 8 * (D + 2);
+                const __m256 u2 = _mm256_add_ps(_mm256_add_ps(_mm256_loadu_ps(ub + 8 * R), vc2u),
+                                                dots8(ub, R, vu));
                 d2 = _mm256_add_ps(d2, _mm256_max_ps(u2, zero));
             }
             if (!best) { /* with best, no distances are handed back: no stores */
@@ -408,8 +405,10 @@ static void query_pass(const float *F, const float *A, Py_ssize_t total, Py_ssiz
         }
     }
 #endif
-    for (; i < total; ++i) {
-        const float *row = F + (size_t)i * stride;
+    float row[stride > 0 ? stride : 1];
+    for (; i < total; ++i) { /* one row at a time: gathered from its block */
+        const float *blk = F + (size_t)(i / 8) * stride * 8 + i % 8;
+        for (Py_ssize_t j = 0; j < stride; ++j) row[j] = blk[8 * j];
         const float d2 = row[D] + c2 + dot_lanes(row, v, D) + (extra ? extra[i] : 0.0f);
         float sv = sqrtf(d2 > 0.0f ? d2 : 0.0f) + A[i];
         if (R) {
@@ -429,7 +428,7 @@ static void query_pass(const float *F, const float *A, Py_ssize_t total, Py_ssiz
                 skip float32 (M, D + R), s (the a term's scale), D (the metric's
                 coordinates), omega float32 (W, P), inv int32 (P,), w0, C, Fr, frame
                 coordinates int32 (P',), pad,                         -- the model's, then
-                query float64 (M,), new float64 (n - 1, M), F float32 (cap, stride),
+                query float64 (M,), new float64 (n - 1, M), F float32 (cap / 8, stride, 8),
                 A float32 (cap,), start, origin float32 (D + R,), out float64
                 (start + n - 1,; empty with nearest), nearest, states' blocks float32,
                 G and H's blocks (weight type))                       -- the call's
@@ -486,7 +485,7 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
         M < 1 || Dm < 1 || R < 0 || query_b.len != M * (Py_ssize_t)sizeof(double) ||
         new_b.len != (n - 1) * M * (Py_ssize_t)sizeof(double) ||
         skip.len != M * D * (Py_ssize_t)sizeof(float) ||
-        F_b.len != cap * stride * (Py_ssize_t)sizeof(float) ||
+        F_b.len != nblocks * 8 * stride * (Py_ssize_t)sizeof(float) ||
         origin_b.len != D * (Py_ssize_t)sizeof(float) || start < 0 || total > cap ||
         out_b.len != (nearest ? 0 : total) * (Py_ssize_t)sizeof(double)) {
         PyErr_SetString(PyExc_ValueError, "embed_query: buffers do not match the layer sizes");
@@ -523,7 +522,7 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
         for (Py_ssize_t r = 0; r < n; ++r) {
             const float *y = o + r * widest;
             const double *q = r ? qn + (r - 1) * M : qq;
-            float *row = r ? F + (size_t)(start + r - 1) * stride : NULL, full[Dall > 0 ? Dall : 1];
+            float full[Dall > 0 ? Dall : 1];
             float *vec = r ? full : e, qf[M];
             for (Py_ssize_t i = 0; i < M; ++i) qf[i] = (float)q[i];
             /* E = head + q skip (the skip reaches e and u only), summed over q in order */
@@ -553,21 +552,28 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
                 for (Py_ssize_t j = 0; j < Wc; ++j) cg[8 * j] = (wt)full[D + j];
             }
             if (start == 0 && r == 1) memcpy(origin, full, (size_t)D * sizeof(float));
-            /* [e - o, |e - o|^2, 1] and, with R, [u - o, |u - o|^2, 1] */
-            float n2 = 0.0f, u2 = 0.0f;
-            for (Py_ssize_t j = 0; j < Dm; ++j) { row[j] = full[j] - origin[j]; n2 += row[j] * row[j]; }
-            row[Dm] = n2;
-            row[Dm + 1] = 1.0f;
-            if (R) {
-                float *ur = row + Dm + 2;
-                for (Py_ssize_t j = 0; j < R; ++j) {
-                    ur[j] = full[Dm + j] - origin[Dm + j];
-                    u2 += ur[j] * ur[j];
-                }
-                ur[R] = u2;
-                ur[R + 1] = 1.0f;
+            /* [e - o, |e - o|^2, 1] and, with R, [u - o, |u - o|^2, 1], into the row's
+               place in its block (number j eight floats after number j - 1) */
+            const Py_ssize_t at = start + r - 1;
+            float *row = F + (size_t)(at / 8) * stride * 8 + at % 8, n2 = 0.0f, u2 = 0.0f;
+            for (Py_ssize_t j = 0; j < Dm; ++j) {
+                const float x = full[j] - origin[j];
+                row[8 * j] = x;
+                n2 += x * x;
             }
-            A[start + r - 1] = a;
+            row[8 * Dm] = n2;
+            row[8 * (Dm + 1)] = 1.0f;
+            if (R) {
+                float *ur = row + 8 * (Dm + 2);
+                for (Py_ssize_t j = 0; j < R; ++j) {
+                    const float x = full[Dm + j] - origin[Dm + j];
+                    ur[8 * j] = x;
+                    u2 += x * x;
+                }
+                ur[8 * R] = u2;
+                ur[8 * (R + 1)] = 1.0f;
+            }
+            A[at] = a;
         }
         float c2 = 0.0f, c2u = 0.0f;
         for (Py_ssize_t j = 0; j < D; ++j) {

@@ -496,9 +496,10 @@ class EmbedModel:
                      blocks=None):  # fmt: skip
         """φ of the query state ``q`` (M,) and of ``new`` nodes (m, M), float64, one query: in C.
 
-        The nodes are appended to a cache at rows ``start..``: ``F`` (cap, stride) float32
-        holds ``[E - origin, ‖E - origin‖², 1]`` (with a quadratic part, that for e and then
-        for u: :class:`~sv_planning.planning.embedding.EmbeddingCache`), ``A`` (cap,) the
+        The nodes are appended to a cache at rows ``start..``: ``F`` (cap / 8, stride, 8)
+        float32 holds ``[E - origin, ‖E - origin‖², 1]`` (with a quadratic part, that for e
+        and then for u), eight rows to a block, number by number
+        (:class:`~sv_planning.planning.embedding.EmbeddingCache`), ``A`` (cap,) the
         a terms, ``origin`` (d + r,) is set from the first node when ``start`` is 0;
         ``blocks`` the coupling terms' rows, eight to a block: the states (cap / 8, M, 8)
         float32 and G′, H′ (cap / 8, :attr:`Coupled.matrices`, 8) in the weights' type

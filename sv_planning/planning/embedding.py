@@ -44,6 +44,11 @@ BRUTE_BELOW = 100_000
 BRUTE_MARGIN = 16
 
 
+def _eights(rows: int) -> int:
+    """``rows`` (at least one) rounded up to a multiple of eight: whole blocks of rows."""
+    return 8 * -(-max(1, rows) // 8)
+
+
 #: ``append_and_query``'s array of distances where it hands back only the nearest
 _NO_DISTANCES = np.empty(0)
 
@@ -57,16 +62,21 @@ class EmbeddingCache:
 
     Args:
         dim: d, the length of e.
-        capacity: rows to allocate at first.
+        capacity: rows to allocate at first (rounded up to a multiple of eight).
         quad: r, the length of u (0: none).
         coupled: the model's coupling terms (:class:`~sv_planning.learn.embed.Coupled`;
-            None or empty: none). Each row's state and its G′ and H′ are kept eight rows
-            to a block, number by number (:attr:`blocks`: (capacity / 8, M, 8) float32
-            and (capacity / 8, G′ and H′, 8) in the model's weight type), which the C pass
-            reads as vectors of eight rows.
+            None or empty: none).
+
+    Every per-row number is kept eight rows to a block, number by number, which the C
+    pass reads as vectors of eight rows: the rows ``[e − o, ‖e − o‖², 1]`` (then
+    ``[u − o, ‖u − o‖², 1]`` with a quadratic part) in (capacity / 8, width, 8) float32,
+    and with coupling terms each row's state and its G′ and H′ (:attr:`blocks`:
+    (capacity / 8, M, 8) float32 and (capacity / 8, G′ and H′, 8) in the model's weight
+    type).
 
     Attributes:
         n: rows cached.
+        capacity: rows the storage holds.
         generation: the NodeArray generation they belong to (its ``clear()`` bumps it).
     """
 
@@ -74,10 +84,11 @@ class EmbeddingCache:
         # rows [e - o, ‖e - o‖², 1] (then [u - o, ‖u - o‖², 1] with a quadratic part): the
         # product with [-2 (e_q - o), 1, ‖e_q - o‖²] gives ‖e - o‖² - 2 (e - o)·(e_q - o) +
         # ‖e_q - o‖² = ‖e - e_q‖², the one with its u column that for u
-        width = dim + 2 + (quad + 2 if quad else 0)
-        self._F = np.empty((max(1, capacity), width), dtype=np.float32)
-        self._a = np.empty(max(1, capacity), dtype=np.float32)
-        self._V = np.zeros((width, 2 if quad else 1), dtype=np.float32)
+        self.width = dim + 2 + (quad + 2 if quad else 0)
+        self.capacity = _eights(capacity)
+        self._F = np.empty((self.capacity // 8, self.width, 8), dtype=np.float32)
+        self._a = np.empty(self.capacity, dtype=np.float32)
+        self._V = np.zeros((self.width, 2 if quad else 1), dtype=np.float32)
         self._V[dim, 0] = 1.0
         if quad:
             self._V[-2, 1] = 1.0
@@ -93,7 +104,7 @@ class EmbeddingCache:
             from ..learn.embed import _mlp
 
             self._gh_dtype = np.float16 if _mlp.weight_bytes == 2 else np.float32
-            self.blocks = self._blank(len(self._F))
+            self.blocks = self._blank(self.capacity)
 
     def __len__(self) -> int:
         return self.n
@@ -105,13 +116,13 @@ class EmbeddingCache:
         self.generation = generation
 
     def _reserve(self, need: int) -> None:
-        if need > len(self._F):
-            cap = max(need, 2 * len(self._F))
-            for name in ("_F", "_a"):
-                old = getattr(self, name)
-                new = np.empty((cap,) + old.shape[1:], dtype=old.dtype)
-                new[: self.n] = old[: self.n]
-                setattr(self, name, new)
+        if need > self.capacity:
+            cap = _eights(max(need, 2 * self.capacity))
+            F = np.empty((cap // 8,) + self._F.shape[1:], dtype=np.float32)
+            F[: len(self._F)] = self._F
+            a = np.empty(cap, dtype=np.float32)
+            a[: self.n] = self._a[: self.n]
+            self._F, self._a, self.capacity = F, a, cap
             if self.blocks is not None:
                 new = self._blank(cap)
                 for old, grown in zip(self.blocks, new):
@@ -119,9 +130,16 @@ class EmbeddingCache:
                 self.blocks = new
 
     def _blank(self, cap: int) -> tuple[np.ndarray, np.ndarray]:
-        count, cp = -(-cap // 8), self.coupled
+        count, cp = cap // 8, self.coupled
         return (np.zeros((count, cp.dof, 8), np.float32),
                 np.zeros((count, cp.matrices, 8), self._gh_dtype))  # fmt: skip
+
+    def rows(self, index=None) -> np.ndarray:
+        """The cached rows (all, or ``index``) one by one, (n, width) float32 (a copy)."""
+        if index is None:
+            blocks = -(-self.n // 8)
+            return self._F[:blocks].transpose(0, 2, 1).reshape(-1, self.width)[: self.n]
+        return self._F[index // 8, :, index % 8]
 
     def append(self, E: np.ndarray, a: np.ndarray, Q: np.ndarray | None = None) -> None:
         """Add rows (m, d + r + W) and (m,); ``Q`` (m, M), their states, with coupling terms."""
@@ -133,7 +151,7 @@ class EmbeddingCache:
             self.origin = E[0, :w].copy()
         need = self.n + m
         self._reserve(need)
-        rows = self._F[self.n : need]
+        rows = np.empty((m, self.width), dtype=np.float32)
         d = self.dim
         np.subtract(E[:, :d], self.origin[:d], out=rows[:, :d])
         rows[:, d] = np.einsum("ij,ij->i", rows[:, :d], rows[:, :d])
@@ -143,10 +161,11 @@ class EmbeddingCache:
             np.subtract(E[:, d:w], self.origin[d:], out=u)
             rows[:, -2] = np.einsum("ij,ij->i", u, u)
             rows[:, -1] = 1.0
+        at = np.arange(self.n, need)
+        self._F[at // 8, :, at % 8] = rows
         if self.coupled:
             if Q is None:
                 raise MetricError("a cache with coupling terms needs the rows' states")
-            at = np.arange(self.n, need)
             X, GH = self.blocks
             X[at // 8, :, at % 8] = Q
             GH[at // 8, :, at % 8] = E[:, w : w + self.coupled.matrices]
@@ -164,8 +183,8 @@ class EmbeddingCache:
 
     @property
     def vectors(self) -> np.ndarray:
-        """E − origin of the cached rows (n, d + r), float32 (a copy when r > 0)."""
-        F = self._F[: self.n]
+        """E − origin of the cached rows (n, d + r), float32 (a copy)."""
+        F = self.rows()
         if not self.quad:
             return F[:, : self.dim]
         return np.concatenate([F[:, : self.dim], F[:, self._u]], 1)
@@ -185,7 +204,7 @@ class EmbeddingCache:
         first of equals; the pass then stores no distances).
         """
         m = len(new)
-        if self.n + m > len(self._F):
+        if self.n + m > self.capacity:
             self._reserve(self.n + m)
         if self.origin is None:  # set from the first node
             self.origin = np.zeros(self.dim + self.quad, dtype=np.float32)
@@ -200,9 +219,9 @@ class EmbeddingCache:
 
         ``q``: the state itself, which the coupling terms need.
         """
-        F, A = self._F[: self.n], self._a[: self.n]
+        F, A = self.rows(index), self._a[: self.n]
         if index is not None:
-            F, A = F[index], A[index]
+            A = A[index]
         V, d = self._V, self.dim
         c = np.subtract(e[:d], self.origin[:d], out=V[:d, 0])
         V[d + 1, 0] = c @ c
