@@ -15,6 +15,7 @@ from sv_planning.planning import (
     EmbeddingDistance,
     PrefilterDistance,
     Tree,
+    embedding,
     make_planner,
     register_metric,
     solution_path,
@@ -67,8 +68,6 @@ def test_one_call_query_is_the_numpy_pass_for_every_layout(
     numpy and EmbeddingCache.query, for the metric alone, with the quadratic part and with
     the coupling terms, in the vector lanes and past them (37 rows: four blocks of eight
     and five more)."""
-    from sv_planning.planning import embedding
-
     model = toy_embedding(dof=3, dim=dim, quad=quad, fourier=fourier, seed=2,
                           coupling=coupling, frame=frame)  # fmt: skip
     fast, slow, near = EmbeddingDistance(model), EmbeddingDistance(model), EmbeddingDistance(model)
@@ -94,6 +93,39 @@ def test_one_call_query_is_the_numpy_pass_for_every_layout(
     assert near.nearest_node(q, tree) == int(np.argmin(slow.node_distances(q, tree)))
     with pytest.raises(MetricError, match="at least one node"):
         near.nearest_node(q, Tree(3))
+
+
+@pytest.mark.parametrize("quad", [0, 3])
+def test_cache_rows_survive_blocks_and_growth(quad):
+    # rows live eight to a block, number by number: appends of uneven sizes that cross
+    # blocks and outgrow the storage must give back every row as it was added
+    model = toy_embedding(dim=5, quad=quad, coupling=2)
+    rng = np.random.default_rng(3)
+    Q = rng.uniform(-1, 1, (45, 2))
+    E, a = model.embed(Q)
+    cache = embedding.EmbeddingCache(model.dim, 3, model.quad, model.coupled)
+    assert cache.capacity == 8 and cache._F.shape == (1, cache.width, 8)
+    for lo, hi in [(0, 3), (3, 12), (12, 13), (13, 45)]:
+        cache.append(E[lo:hi], a[lo:hi], Q[lo:hi])
+    assert len(cache) == 45 and cache.capacity % 8 == 0 and cache.capacity >= 45
+    w = model.dim + model.quad
+    np.testing.assert_array_equal(cache.vectors, E[:, :w] - E[0, :w])
+    rows = cache.rows()
+    assert rows.shape == (45, cache.width)
+    np.testing.assert_array_equal(cache.rows(np.array([44, 0, 8, 7])), rows[[44, 0, 8, 7]])
+    np.testing.assert_array_equal(cache.a, a)
+    d = model.dim
+    e = rows[:, :d]
+    np.testing.assert_allclose(rows[:, d], np.einsum("ij,ij->i", e, e), rtol=1e-6)
+    assert (rows[:, d + 1] == 1.0).all()
+    X, GH = cache.blocks
+    at = np.arange(45)
+    np.testing.assert_array_equal(X[at // 8, :, at % 8], Q.astype(np.float32))
+    np.testing.assert_array_equal(GH[at // 8, :, at % 8], E[:, w : w + model.coupled.matrices])
+    q = np.array([0.3, -0.1])
+    Eq, aq = model.embed(q)
+    exact = model.sv_rows(Eq, aq, q[None], E, a, Q)
+    np.testing.assert_allclose(cache.query(Eq[0], aq[0], q=q), exact, rtol=1e-4, atol=1e-7)
 
 
 def test_cache_grows_with_the_nodes_and_resets_on_clear():
@@ -204,7 +236,6 @@ def test_the_one_call_query_agrees_with_the_numpy_path(robot_name, monkeypatch):
     """A planner's query in one C call (φ of the query and the new nodes, the append, the
     pass) gives what φ through numpy and EmbeddingCache.query give, query by query."""
     from sv_planning import load_robot
-    from sv_planning.planning import embedding
 
     robot = load_robot(robot_name)
     model = load_pretrained(robot, "embed")
