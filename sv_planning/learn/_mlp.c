@@ -260,11 +260,11 @@ done:
    so that each number of eight rows is one vector. The result is aq + A_i +
    sqrt(max(|e_i - o|^2 + c2 + (e_i - o) . v, 0)) + max(|u_i - o|^2 + c2u + (u_i - o) . vu,
    0), with v = -2 (e_q - o), c2 = |e_q - o|^2 and vu, c2u the same for u (the last term
-   only when R > 0). Each dot product is summed as VW lanes of partial sums reduced by
-   pairwise adds, in the same order whether a row goes alone or in a block: with AVX2 eight
-   rows at a time, each lane of partial sums one vector across the eight rows (no
-   horizontal adds), and the square root, the a terms and the conversion to double done on
-   all eight at once. */
+   only when R > 0). With AVX2 the rows go eight at a time: each of a dot product's eight
+   partial sums is one vector across the eight rows (dots8; no horizontal adds), and the
+   square root, the a terms and the conversion to double are done on all eight at once;
+   rows past the last whole block (and every row of other builds) go one at a time, their
+   dot products in VW lanes (dot_lanes). */
 #if defined(__AVX2__) && defined(__FMA__)
 /* Lane r: the dot product of v (len floats, a multiple of 8) with row r of the block whose
    first number's vector is at `base` (numbers 8 floats apart): the eight partial sums
