@@ -544,8 +544,8 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
             const double z = (double)y[Dall];
             const float a = (float)(s * (z > 0 ? z + log1p(exp(-z)) : log1p(exp(z))));
             if (r == 0) { aq = a; continue; }
+            const Py_ssize_t at = start + r - 1; /* the node's row in the cache */
             if (Wc) { /* the node's state and its G and H into its block */
-                const Py_ssize_t at = start + r - 1;
                 float *cx = bx + (size_t)(at / 8) * M * 8 + at % 8;
                 wt *cg = bg + (size_t)(at / 8) * Wc * 8 + at % 8;
                 for (Py_ssize_t j = 0; j < M; ++j) cx[8 * j] = (float)q[j];
@@ -554,7 +554,6 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
             if (start == 0 && r == 1) memcpy(origin, full, (size_t)D * sizeof(float));
             /* [e - o, |e - o|^2, 1] and, with R, [u - o, |u - o|^2, 1], into the row's
                place in its block (number j eight floats after number j - 1) */
-            const Py_ssize_t at = start + r - 1;
             float *row = F + (size_t)(at / 8) * stride * 8 + at % 8, n2 = 0.0f, u2 = 0.0f;
             for (Py_ssize_t j = 0; j < Dm; ++j) {
                 const float x = full[j] - origin[j];

@@ -76,7 +76,6 @@ class EmbeddingCache:
 
     Attributes:
         n: rows cached.
-        capacity: rows the storage holds.
         generation: the NodeArray generation they belong to (its ``clear()`` bumps it).
     """
 
@@ -85,9 +84,9 @@ class EmbeddingCache:
         # product with [-2 (e_q - o), 1, ‖e_q - o‖²] gives ‖e - o‖² - 2 (e - o)·(e_q - o) +
         # ‖e_q - o‖² = ‖e - e_q‖², the one with its u column that for u
         self.width = dim + 2 + (quad + 2 if quad else 0)
-        self.capacity = _eights(capacity)
-        self._F = np.empty((self.capacity // 8, self.width, 8), dtype=np.float32)
-        self._a = np.empty(self.capacity, dtype=np.float32)
+        cap = _eights(capacity)
+        self._F = np.empty((cap // 8, self.width, 8), dtype=np.float32)
+        self._a = np.empty(cap, dtype=np.float32)
         self._V = np.zeros((self.width, 2 if quad else 1), dtype=np.float32)
         self._V[dim, 0] = 1.0
         if quad:
@@ -109,6 +108,11 @@ class EmbeddingCache:
     def __len__(self) -> int:
         return self.n
 
+    @property
+    def capacity(self) -> int:
+        """Rows the storage holds (a multiple of eight)."""
+        return len(self._a)
+
     def reset(self, generation: int | None) -> None:
         """Forget every row (the storage is kept)."""
         self.n = 0
@@ -122,7 +126,7 @@ class EmbeddingCache:
             F[: len(self._F)] = self._F
             a = np.empty(cap, dtype=np.float32)
             a[: self.n] = self._a[: self.n]
-            self._F, self._a, self.capacity = F, a, cap
+            self._F, self._a = F, a
             if self.blocks is not None:
                 new = self._blank(cap)
                 for old, grown in zip(self.blocks, new):
