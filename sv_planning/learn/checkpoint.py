@@ -29,7 +29,7 @@ from safetensors.torch import load_file, save_file
 
 from .._warn import warn
 from ..errors import SVPlanningError
-from ..robots import Robot, RobotSpec
+from ..robots import Robot, RobotSpec, robot_spec
 from .model import Architecture, Normalization, NumpyMLP, SVNet
 
 FORMAT = "sv-planning-checkpoint/1"
@@ -201,7 +201,7 @@ class SVModel:
     def robot_spec(self) -> RobotSpec | None:
         """The description of the robot the checkpoint was trained for (None if unrecorded)."""
         spec = self.meta["robot"].get("spec")
-        return RobotSpec.from_dict(spec) if spec is not None else None
+        return robot_spec(spec) if spec is not None else None
 
     @classmethod
     def load(
@@ -302,7 +302,7 @@ def check_robot(meta: dict, robot: Robot, path, allow_changed_robot: bool = Fals
             f"checkpoint {path} was made for other bounds of {robot.name!r}: "
             f"{r['lower']}..{r['upper']}"
         )
-    made = RobotSpec.from_dict(r["spec"]) if r.get("spec") is not None else None
+    made = robot_spec(r["spec"]) if r.get("spec") is not None else None
     have = robot.spec
     if made is not None and have is not None and not (made.is_builtin or have.is_builtin):
         if dict(made.locked_joints) != dict(have.locked_joints):

@@ -90,10 +90,7 @@ class DatasetSpec:
     group_size: int = 1
 
     def __post_init__(self) -> None:
-        if isinstance(self.robot, dict):
-            object.__setattr__(self, "robot", RobotSpec.from_dict(self.robot))
-        else:
-            object.__setattr__(self, "robot", robot_spec(self.robot))
+        object.__setattr__(self, "robot", robot_spec(self.robot))
         if not isinstance(self.pairs, (int, np.integer)) or self.pairs < 1:
             raise DatasetError(f"pairs must be a positive integer, got {self.pairs!r}")
         if not isinstance(self.shard_size, (int, np.integer)) or self.shard_size < 1:
@@ -466,10 +463,10 @@ def _check_same_spec(manifest: dict, settings: dict, out: Path) -> None:
     defaults = {f.name: f.default for f in fields(DatasetSpec)}
     old = {**defaults, **manifest.get("spec", {})}
     try:
-        old_robot = RobotSpec.from_dict(old["robot"])
+        old_robot = robot_spec(old["robot"])
     except SVPlanningError as exc:
         raise DatasetError(f"{out}/{MANIFEST} describes its robot unreadably: {exc}") from exc
-    new_robot = RobotSpec.from_dict(settings["robot"])
+    new_robot = robot_spec(settings["robot"])
     if old_robot.sha256 is None:  # a manifest from before robots were hashed: its name
         new_robot = new_robot.without_hash()
     elif old_robot.without_hash() == new_robot.without_hash() and old_robot != new_robot:

@@ -114,7 +114,7 @@ def available_robots() -> list[str]:
 
 
 def robot_spec(
-    name_or_path: str | os.PathLike | RobotSpec,
+    name_or_path: str | os.PathLike | RobotSpec | Mapping,
     *,
     srdf: str | os.PathLike | None = None,
     package_dirs: Iterable[str | os.PathLike] | None = None,
@@ -123,6 +123,8 @@ def robot_spec(
 ) -> RobotSpec:
     """The :class:`RobotSpec` of a built-in name or a URDF path with its options.
 
+    Also takes a :class:`RobotSpec` (returned as it is) or its recorded data
+    (:meth:`RobotSpec.to_dict`, as manifests and checkpoints store it).
     Takes the arguments of :func:`load_robot`; nothing is read yet (see :func:`load_robot`
     for the errors of missing or malformed files).
 
@@ -138,6 +140,13 @@ def robot_spec(
                 "locked_joints and name in it"
             )
         return name_or_path
+    if isinstance(name_or_path, Mapping):
+        if options or name is not None:
+            raise RobotDescriptionError(
+                "a robot spec's data (RobotSpec.to_dict) carries srdf, package_dirs, "
+                "locked_joints and name in it"
+            )
+        return RobotSpec.from_dict(name_or_path)
     if not isinstance(name_or_path, (str, os.PathLike)):
         raise UnknownRobotError(
             f"a robot is a built-in name ({', '.join(available_robots())}), a URDF path or a "

@@ -111,15 +111,12 @@ class RobotSpec:
         return out
 
     @classmethod
-    def from_dict(cls, data: Mapping | str) -> RobotSpec:
-        """Read :meth:`to_dict`'s data; a plain string is a built-in name or a URDF path."""
-        if isinstance(data, (str, os.PathLike)):
-            from .registry import robot_spec
-
-            return robot_spec(data)
+    def from_dict(cls, data: Mapping) -> RobotSpec:
+        """Read :meth:`to_dict`'s data (``robot_spec`` also takes a name or a URDF path)."""
         if not isinstance(data, Mapping):
             raise RobotDescriptionError(
-                f"a robot spec is a mapping (RobotSpec.to_dict) or a name, got {data!r}"
+                f"a robot spec's data is a mapping (RobotSpec.to_dict), got {data!r}; "
+                "robot_spec reads a built-in name or a URDF path"
             )
         known = {"name", "urdf", "srdf", "package_dirs", "locked_joints", "sha256"}
         unknown = sorted(set(data) - known)

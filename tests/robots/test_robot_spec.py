@@ -66,7 +66,8 @@ def test_json_round_trip():
     data = json.loads(json.dumps(spec.to_dict()))
     assert data["locked_joints"] == {"panda_finger_joint1": 0.04}
     assert RobotSpec.from_dict(data) == spec and hash(spec) == hash(RobotSpec.from_dict(data))
-    assert RobotSpec.from_dict("panda") == RobotSpec(name="panda")
+    assert robot_spec("panda") == RobotSpec(name="panda")
+    assert robot_spec(data) == spec
     assert RobotSpec.from_dict({"name": "lshape", "sha256": None}) == RobotSpec(name="lshape")
 
 
