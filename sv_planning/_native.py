@@ -1,6 +1,8 @@
 """The compiled kernels, in the best build the CPU runs.
 
-Each kernel (``sweep._voxel``, ``learn._mlp``) is built for any CPU of its architecture and,
+Each kernel (``sweep._voxel``: the labeler's voxel union; ``learn._mlp``: the networks'
+forward passes and the embedding query; ``planning._collide``: the collision
+checker's broad phase) is built for any CPU of its architecture and,
 on x86-64, also for the x86-64-v3 level (AVX2, FMA, F16C) and the x86-64-v4 level (AVX-512)
 (see setup.py). :func:`kernel` asks the baseline build which level the CPU runs and imports
 the highest build at or below it, so one wheel runs everywhere and at full speed where the

@@ -28,7 +28,7 @@
  * are counted as they are set, so the volume costs no extra pass, and a part whose
  * placement is unchanged since the previous pose is skipped.
  *
- * Geometry arrives as flat buffers (see sweep/_kernel.py for the packing).  The
+ * Geometry arrives as flat buffers (see sweep/shapes.py, pack_parts, for the packing).  The
  * module uses only the CPython buffer protocol, so it builds without numpy's
  * headers, and it releases the GIL while it works.
  */
