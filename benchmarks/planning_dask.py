@@ -39,9 +39,10 @@ import platform
 import sqlite3
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
-from sv_planning.benchmarking import machine, run_benchmark
+from sv_planning.benchmarking import BenchmarkSettings, machine, run_benchmark
 from sv_planning.cli._common import RECOMMENDED
 
 SCENES = {"panda": ["bookshelf", "box_pick", "table_under_pick"], "lshape": ["window"]}
@@ -82,23 +83,23 @@ def main():
     scenes = SCENES[args.robot]
     n = args.problems * len(scenes)
     configs = len(PLANNERS) * len(METRICS) + 2  # and OMPL's PRM and RRT-Connect
-    settings = dict(
-        planners=PLANNERS, metrics=METRICS, time_limit=args.time, runs=args.runs,
-        problems=args.problems, progress=False, model=RECOMMENDED["model"],
-        workspace_resolution=RECOMMENDED["workspace_resolution"],
+    settings = BenchmarkSettings(
+        scenes=tuple(scenes), planners=tuple(PLANNERS), metrics=tuple(METRICS),
+        time_limit=args.time, runs=args.runs, problems=args.problems,
+        model=RECOMMENDED["model"], workspace_resolution=RECOMMENDED["workspace_resolution"],
     )  # fmt: skip
     seconds: dict[str, float] = {}
     loads = [os.getloadavg()[0]]
     w = args.workers
     names = ("1 process", f"workers={w} (start-up included)", f"running LocalCluster of {w}")
-    from sv_planning.learn._dask import local_cluster
+    from sv_planning._dask import local_cluster
 
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
 
         def timed(name: str, out: Path, **backend) -> None:
             start = time.perf_counter()
-            run = run_benchmark(args.robot, scenes, out=out, **settings, **backend)
+            run = run_benchmark(args.robot, settings, out=out, progress=False, **backend)
             seconds[name] = time.perf_counter() - start
             loads.append(os.getloadavg()[0])
             assert len(run.logs) == n and not run.failed, (name, run.failed)
@@ -106,8 +107,9 @@ def main():
         timed(names[0], tmp / "serial")
         timed(names[1], tmp / "workers", workers=w)
         with local_cluster(w) as client:
-            warm = dict(settings, problems=w, time_limit=0.1)  # a problem for each worker
-            run_benchmark(args.robot, scenes[:1], out=tmp / "warm", scheduler=client, **warm)
+            # a problem for each worker
+            warm = replace(settings, scenes=tuple(scenes[:1]), problems=w, time_limit=0.1)
+            run_benchmark(args.robot, warm, out=tmp / "warm", scheduler=client, progress=False)
             timed(names[2], tmp / "cluster", scheduler=client)
         reference = _seeds(tmp / "serial" / f"{args.robot}.db")
         for folder in ("workers", "cluster"):

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .learn.checkpoint import CheckpointError, load_pretrained
+from .learn import CheckpointError, load_pretrained
 from .robots import available_robots, load_robot
 from .sweep import SweptVolumeLabeler
 
@@ -73,7 +73,6 @@ def planning_comparison(
     """
     from ompl import util as ou
 
-    from .benchmarking import make_metric
     from .planning import (
         generate_problem,
         make_setup,
@@ -82,6 +81,7 @@ def planning_comparison(
         read_scene,
         register_metric,
     )
+    from .planning.factories import make_metric
 
     ou.setLogLevel(ou.LOG_NONE)
     robots = {name: load_robot(name) for name in ("panda", "iiwa14", "lshape")}

@@ -145,12 +145,12 @@ def test_a_urdf_robot_is_rebuilt_on_the_workers_from_its_spec(client, tmp_path):
     # a worker whose files hash otherwise refuses the shard
     stale = DatasetSpec(**{**on_cluster["spec"], "robot": {**on_cluster["spec"]["robot"],
                                                            "sha256": "0" * 64}})  # fmt: skip
-    from sv_planning.learn._dask import _label_task
+    from sv_planning.learn.dataset import label_task
     from sv_planning.robots.spec import RobotChangedError
     from sv_planning.sweep import LABELER_VERSION
 
     with pytest.raises(RobotChangedError, match="changed since it was described"):
-        client.submit(_label_task, stale, 0, LABELER_VERSION, pure=False).result()
+        client.submit(label_task, stale, 0, LABELER_VERSION, pure=False).result()
 
 
 def test_started_locally_resumed_on_cluster_and_back(client, reference, tmp_path, monkeypatch):

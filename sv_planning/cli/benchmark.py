@@ -88,23 +88,40 @@ def add_parser(sub) -> argparse.ArgumentParser:
     return p
 
 
+def settings_of(args):
+    """The :class:`~sv_planning.benchmarking.BenchmarkSettings` of the parsed ``args``.
+
+    After :func:`~sv_planning.cli._common.resolve_configuration` filled the metrics, model
+    and motion checking left unset.
+
+    Raises:
+        PlanningError: an unknown planner or metric, or a count or time that is not positive.
+    """
+    from ..benchmarking import BenchmarkSettings
+
+    return BenchmarkSettings(
+        scenes=tuple(args.scenes), planners=tuple(args.planners.split(",")),
+        metrics=tuple(args.metrics.split(",")), time_limit=args.time, runs=args.runs,
+        seed=args.seed, problems=args.problems, reference=not args.no_reference,
+        workspace_resolution=args.workspace_resolution, planner_range=args.range,
+        model=args.model,
+    )  # fmt: skip
+
+
 def run(args) -> int:
     """Run ``sv-planning benchmark`` with the parsed ``args``; returns the exit status."""
     import platform
 
-    from ..benchmarking import machine, plot, plot_success, run_benchmark, summary, tree_range
+    from ..benchmarking import machine, plot, plot_success, run_benchmark, summary
     from ..learn.checkpoint import is_embedding_checkpoint
+    from ..planning.factories import tree_range
     from ._common import resolve_configuration
 
     resolve_configuration(args)
     run = run_benchmark(
-        robot_spec_of(args), args.scenes, args.planners.split(","), args.metrics.split(","),
-        args.time, args.runs, args.out, seed=args.seed, progress=not args.quiet,
-        reference=not args.no_reference, problems=args.problems,
-        workspace_resolution=args.workspace_resolution, planner_range=args.range,
-        model=args.model, skip_invalid=args.skip_invalid,
-        allow_changed_robot=args.allow_changed_robot, scheduler=args.scheduler,
-        workers=args.workers,
+        robot_spec_of(args), settings_of(args), out=args.out, progress=not args.quiet,
+        skip_invalid=args.skip_invalid, allow_changed_robot=args.allow_changed_robot,
+        scheduler=args.scheduler, workers=args.workers,
     )  # fmt: skip
     db = run.database
     failed = [{"problem": f.source, "reason": f.reason} for f in run.failed]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -83,155 +84,172 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 def run(args) -> int:
     """Run ``sv-planning plan`` with the parsed ``args``; returns the exit status."""
-    from pathlib import Path
-
     from ompl import util as ou
 
-    from ..errors import PlanningError
-    from ..learn.checkpoint import CheckpointError
-    from ..planning import generate_problem, path_sv, read_request, read_scene
+    from ..planning.factories import make_metric
     from ._common import resolve_configuration
 
     resolve_configuration(args)
-    if not (np.isfinite(args.time) and args.time > 0):
-        raise PlanningError(f"--time must be a positive number of seconds, got {args.time:g}")
+    _check_time(args.time)
     ou.RNG.setSeed(args.seed + 1)  # before any OMPL sampler exists; OMPL refuses 0
     ou.setLogLevel(ou.LOG_ERROR if args.quiet else ou.LOG_WARN)
     robot = load(args)
-    if Path(args.scene).is_file():
-        if not args.request:
-            raise PlanningError(f"a scene file ({args.scene}) needs --request for start and goal")
-        scene = read_scene(args.scene)
-        start, goal = read_request(args.request, robot)
-    else:
-        problem = generate_problem(robot, args.scene, seed=args.seed)
-        scene, start, goal = problem.scene, problem.start, problem.goal
-        if args.request:
-            start, goal = read_request(args.request, robot)
-
-    from ..benchmarking import TREE_PLANNERS, load_model, tree_range, validator_name
-
-    tree_range(args.range)  # a bad range fails before the planning starts
-    if args.range is not None and args.planner not in TREE_PLANNERS:
-        raise PlanningError(f"--range is for {', '.join(TREE_PLANNERS)}, not {args.planner}")
-    allow = args.allow_changed_robot
-    metrics = {args.metric, args.compare} - {None}
-    if metrics - {"euclidean", "embedding"} or args.model_given:
-        model = load_model(robot, args.model, allow)
-    else:
-        try:  # only to report the path's SV
-            model = load_model(robot, args.model, allow)
-        except CheckpointError:
-            model = None
-    from ..benchmarking import make_metric
-
+    problem = _problem(robot, args)
+    _check_range(args)
+    model = _model(robot, args)
     if args.html:
         from ..viz import require_meshcat
 
         require_meshcat()  # no meshcat: say so before the planning
-
-    metric = make_metric(args.metric, robot, model, seed=args.seed, width=args.width)
-    other = None  # made before the planning: a metric that cannot be made fails first
+    # every metric made before the planning: a metric that cannot be made fails first
+    names = [args.metric] + ([args.compare] if args.compare else [])
+    metrics = [make_metric(n, robot, model, seed=args.seed, width=args.width) for n in names]
+    first = _plan(robot, problem, args.metric, metrics[0], model, args)
+    result = _result(robot, problem, first, model, args)
+    _print_first(robot, problem, first, model, result, args)
+    paths = {path_label(args.metric): first.waypoints} if first.solved else {}
     if args.compare:
-        other = make_metric(args.compare, robot, model, seed=args.seed, width=args.width)
-    planner, ss, status, elapsed = _solve(robot, scene, start, goal, metric, args)
-    waypoints = ss.solution()
-    solved = bool(ss.haveSolutionPath())
-    exact = bool(ss.haveExactSolutionPath())
-    length = float(np.linalg.norm(np.diff(waypoints, axis=0), axis=1).sum()) if solved else None
-    sv = path_sv(model, waypoints) if (solved and model is not None) else None
-    c = planner.counters
-    result = {
-        "robot": robot.name,
-        "scene": scene.name or args.scene,
-        "planner": planner.getName(),
-        "metric": args.metric,
-        "model": args.model if model is not None else None,
-        "motion_validator": validator_name(ss),
-        "status": status.asString(),
-        "solved": solved,
-        "exact": exact,
-        "time": elapsed,
-        "path_length": length,
-        "path_sv": sv,
-        "waypoints": int(len(waypoints)),
-        "collision_checks": c["collision_checks"],
-        "metric_calls": c["metric_calls"],
-        "metric_seconds": c["metric_seconds"],
-        "local_planner_attempts": c["local_attempts"],
-        "local_planner_failures": c["local_failures"],
-        "iterations": c["iterations"],
-        "graph_states": c["graph_states"],
-    }
-    print(
-        f"robot        {robot.name} ({robot.dof} DOF), scene {result['scene']} "
-        f"({len(scene)} obstacles)"
-    )
-    print(
-        f"planner      {planner.getName()}, time limit {args.time} s, seed {args.seed}, "
-        f"motions checked {result['motion_validator']}"
-    )
-    network = f", network {result['model']}" if result["model"] else ""
-    from ..learn.embed import EmbedModel
-
-    if args.metric == "embedding" and not isinstance(model, EmbedModel):
-        network = f" ({robot.name}/embed){network.replace('network', 'path SV′ from')}"
-    print(f"metric       {args.metric}{network}")
-    print(f"status       {result['status']} in {elapsed:.3f} s")
-    if solved:
-        sv_text = f"{sv:.4f} m³" if sv is not None else "n/a (no model)"
-        print(f"path         {len(waypoints)} waypoints, length {length:.3f}, SV' {sv_text}")
-    print(
-        f"counters     {c['collision_checks']} collision checks, {c['local_attempts']} local plans "
-        f"({c['local_failures']} failed), {c['metric_calls']} metric calls "
-        f"({c['metric_seconds'] * 1e3:.1f} ms), {c['graph_states']} states"
-    )
-    paths = {_LABELS.get(args.metric, args.metric): waypoints} if solved else {}
-    if other is not None:
-        planner2, ss2, status2, elapsed2 = _solve(robot, scene, start, goal, other, args)
-        path2 = ss2.solution()
-        solved2 = bool(ss2.haveSolutionPath())
-        sv2 = path_sv(model, path2) if (solved2 and model is not None) else None
-        result["compare"] = {
-            "metric": args.compare,
-            "planner": planner2.getName(),
-            "status": status2.asString(),
-            "solved": solved2,
-            "exact": bool(ss2.haveExactSolutionPath()),
-            "time": elapsed2,
-            "path_sv": sv2,
-            "waypoints": int(len(path2)),
-        }
-        line = f"compare      {args.compare}: {status2.asString()} in {elapsed2:.3f} s"
-        if solved2:
-            sv_text = f"{sv2:.4f} m³" if sv2 is not None else "n/a (no model)"
-            line += f", {len(path2)} waypoints, SV' {sv_text}"
-            label = _LABELS.get(args.compare, args.compare)
-            paths[label if label not in paths else f"{label} (compare)"] = path2
-        print(line)
+        other = _plan(robot, problem, args.compare, metrics[1], model, args)
+        result["compare"] = _compared(other)
+        print(_compare_line(other))
+        if other.solved:
+            label = path_label(args.compare)
+            paths[label if label not in paths else f"{label} (compare)"] = other.waypoints
     if args.html:
-        from ..viz import path_page, save_html
-
-        if not paths:
-            raise PlanningError(f"--html {args.html}: no path to draw, the planner found none")
-        result["html"] = str(save_html(path_page(robot, scene, paths), args.html))
+        result["html"] = _write_page(robot, problem, paths, args.html)
         print(f"page         {result['html']}")
     if args.json:
         print(json.dumps(result))
     return 0
 
 
-#: How the page names each metric's path.
-_LABELS = {"sv": "SV′", "prefilter": "SV′ (prefiltered)", "euclidean": "Euclidean"}
+#: How the page names each metric's path: its own name for every one of
+#: :data:`~sv_planning.planning.factories.METRICS`.
+LABELS = {
+    "sv": "SV′",
+    "euclidean": "Euclidean",
+    "prefilter": "SV′ (prefiltered)",
+    "embedding": "SV′ (embedding)",
+    "prefilter-embedding": "SV′ (prefilter-embedding)",
+}
 
 
-def _solve(robot, scene, start, goal, metric, args):
+def path_label(metric: str) -> str:
+    """The name of ``metric``'s path on the page (:data:`LABELS`; else the metric's name)."""
+    return LABELS.get(metric, metric)
+
+
+@dataclass(frozen=True)
+class _Problem:
+    scene: object
+    start: np.ndarray
+    goal: np.ndarray
+
+
+@dataclass(frozen=True)
+class _Planned:
+    """One metric's plan of the problem.
+
+    Attributes:
+        metric: the metric's name (``--metric`` or ``--compare``).
+        planner: our planner, after the solve (its counters, its name).
+        setup: the OMPL setup it planned in.
+        status: OMPL's planner status.
+        seconds: the solve's wall-clock time.
+        waypoints: the solution path (the closest approximate one when not solved exactly).
+        solved: a path was found; ``exact``: it reaches the goal.
+        path_sv: the path's SV′ under the model (None without a model or a path).
+    """
+
+    metric: str
+    planner: object
+    setup: object
+    status: object
+    seconds: float
+    waypoints: np.ndarray
+    solved: bool
+    exact: bool
+    path_sv: float | None
+
+
+def _check_time(seconds: float) -> None:
+    from ..errors import PlanningError
+
+    if not (np.isfinite(seconds) and seconds > 0):
+        raise PlanningError(f"--time must be a positive number of seconds, got {seconds:g}")
+
+
+def _problem(robot, args) -> _Problem:
+    """The scene, start and goal of ``--scene`` (a file or a built-in) and ``--request``."""
+    from pathlib import Path
+
+    from ..errors import PlanningError
+    from ..planning import generate_problem, read_request, read_scene
+
+    if Path(args.scene).is_file():
+        if not args.request:
+            raise PlanningError(f"a scene file ({args.scene}) needs --request for start and goal")
+        return _Problem(read_scene(args.scene), *read_request(args.request, robot))
+    problem = generate_problem(robot, args.scene, seed=args.seed)
+    start, goal = problem.start, problem.goal
+    if args.request:
+        start, goal = read_request(args.request, robot)
+    return _Problem(problem.scene, start, goal)
+
+
+def _check_range(args) -> None:
+    """A bad ``--range``, or one for a planner without a range, fails before the planning."""
+    from ..errors import PlanningError
+    from ..planning.factories import TREE_PLANNERS, tree_range
+
+    tree_range(args.range)
+    if args.range is not None and args.planner not in TREE_PLANNERS:
+        raise PlanningError(f"--range is for {', '.join(TREE_PLANNERS)}, not {args.planner}")
+
+
+def _model(robot, args):
+    """The ``--model`` network; None where no metric needs it and the robot ships none.
+
+    Euclidean distance and the embedding need no ``--model``: it then only reports the
+    path's SV′, and a robot without the default network plans all the same.
+    """
+    from ..learn import CheckpointError
+    from ..planning.factories import load_model
+
+    metrics = {args.metric, args.compare} - {None}
+    if metrics - {"euclidean", "embedding"} or args.model_given:
+        return load_model(robot, args.model, args.allow_changed_robot)
+    try:
+        return load_model(robot, args.model, args.allow_changed_robot)
+    except CheckpointError:
+        return None
+
+
+def _plan(robot, problem: _Problem, name: str, metric, model, args) -> _Planned:
+    """Plan ``problem`` with the metric ``metric`` (named ``name``) as ``args`` say."""
+    from ..planning import path_sv
+
+    planner, ss, status, seconds = _solve(robot, problem, metric, args)
+    waypoints = ss.solution()
+    solved = bool(ss.haveSolutionPath())
+    sv = path_sv(model, waypoints) if (solved and model is not None) else None
+    return _Planned(
+        name, planner, ss, status, seconds, waypoints, solved, bool(ss.haveExactSolutionPath()),
+        sv,
+    )  # fmt: skip
+
+
+def _solve(robot, problem: _Problem, metric, args):
     """Plan the problem with ``metric``: the planner, setup, status and seconds."""
-    from ..benchmarking import TREE_PLANNERS, tree_range
     from ..planning import make_setup, register_metric
+    from ..planning.factories import TREE_PLANNERS, tree_range
 
     ss = make_setup(
-        robot, scene, start=start, goal=goal, workspace_resolution=args.workspace_resolution
+        robot,
+        problem.scene,
+        start=problem.start,
+        goal=problem.goal,
+        workspace_resolution=args.workspace_resolution,
     )
     options = {"seed": args.seed}
     if args.planner in TREE_PLANNERS:
@@ -243,3 +261,103 @@ def _solve(robot, scene, start, goal, metric, args):
     if planner.last_error is not None:
         raise planner.last_error
     return planner, ss, status, elapsed
+
+
+def _path_length(planned: _Planned) -> float | None:
+    if not planned.solved:
+        return None
+    return float(np.linalg.norm(np.diff(planned.waypoints, axis=0), axis=1).sum())
+
+
+def _result(robot, problem: _Problem, planned: _Planned, model, args) -> dict:
+    """The ``--json`` object of the plan ``planned``."""
+    from ..planning.factories import validator_name
+
+    c = planned.planner.counters
+    return {
+        "robot": robot.name,
+        "scene": problem.scene.name or args.scene,
+        "planner": planned.planner.getName(),
+        "metric": args.metric,
+        "model": args.model if model is not None else None,
+        "motion_validator": validator_name(planned.setup),
+        "status": planned.status.asString(),
+        "solved": planned.solved,
+        "exact": planned.exact,
+        "time": planned.seconds,
+        "path_length": _path_length(planned),
+        "path_sv": planned.path_sv,
+        "waypoints": int(len(planned.waypoints)),
+        "collision_checks": c["collision_checks"],
+        "metric_calls": c["metric_calls"],
+        "metric_seconds": c["metric_seconds"],
+        "local_planner_attempts": c["local_attempts"],
+        "local_planner_failures": c["local_failures"],
+        "iterations": c["iterations"],
+        "graph_states": c["graph_states"],
+    }
+
+
+def _print_first(robot, problem: _Problem, planned: _Planned, model, result, args) -> None:
+    """The lines of the ``--metric`` plan: problem, planner, metric, status, path, counters."""
+    from ..learn import EmbedModel
+
+    print(
+        f"robot        {robot.name} ({robot.dof} DOF), scene {result['scene']} "
+        f"({len(problem.scene)} obstacles)"
+    )
+    print(
+        f"planner      {planned.planner.getName()}, time limit {args.time} s, seed {args.seed}, "
+        f"motions checked {result['motion_validator']}"
+    )
+    network = f", network {result['model']}" if result["model"] else ""
+    if args.metric == "embedding" and not isinstance(model, EmbedModel):
+        network = f" ({robot.name}/embed){network.replace('network', 'path SV′ from')}"
+    print(f"metric       {args.metric}{network}")
+    print(f"status       {result['status']} in {planned.seconds:.3f} s")
+    if planned.solved:
+        print(
+            f"path         {len(planned.waypoints)} waypoints, length {result['path_length']:.3f}, "
+            f"SV' {_sv_text(planned.path_sv)}"
+        )
+    c = planned.planner.counters
+    print(
+        f"counters     {c['collision_checks']} collision checks, {c['local_attempts']} local plans "
+        f"({c['local_failures']} failed), {c['metric_calls']} metric calls "
+        f"({c['metric_seconds'] * 1e3:.1f} ms), {c['graph_states']} states"
+    )
+
+
+def _sv_text(sv: float | None) -> str:
+    return f"{sv:.4f} m³" if sv is not None else "n/a (no model)"
+
+
+def _compared(planned: _Planned) -> dict:
+    """The ``--json`` object's ``compare`` entry of the ``--compare`` plan."""
+    return {
+        "metric": planned.metric,
+        "planner": planned.planner.getName(),
+        "status": planned.status.asString(),
+        "solved": planned.solved,
+        "exact": planned.exact,
+        "time": planned.seconds,
+        "path_sv": planned.path_sv,
+        "waypoints": int(len(planned.waypoints)),
+    }
+
+
+def _compare_line(planned: _Planned) -> str:
+    line = f"compare      {planned.metric}: {planned.status.asString()} in {planned.seconds:.3f} s"
+    if planned.solved:
+        line += f", {len(planned.waypoints)} waypoints, SV' {_sv_text(planned.path_sv)}"
+    return line
+
+
+def _write_page(robot, problem: _Problem, paths: dict, path: str) -> str:
+    """The ``--html`` page of the paths ``{label: waypoints}``; where it was written."""
+    from ..errors import PlanningError
+    from ..viz import path_page, save_html
+
+    if not paths:
+        raise PlanningError(f"--html {path}: no path to draw, the planner found none")
+    return str(save_html(path_page(robot, problem.scene, paths), path))

@@ -18,8 +18,11 @@ At most ``IN_FLIGHT_PER_THREAD`` tasks per worker thread are submitted at a time
 again every few seconds, so workers that join later are used), which keeps both this
 process's and the cluster's memory flat however many shards the dataset has.
 
-:func:`connect`, :func:`local_cluster` and :func:`failure_reason` serve the planning
-benchmark's tasks too (:mod:`sv_planning._benchmark_dask`).
+This module does not import :mod:`~sv_planning.learn.dataset` (which calls it):
+:func:`~sv_planning.learn.dataset.build_dataset` hands :func:`label_on_cluster` the task a
+worker runs (:func:`~sv_planning.learn.dataset.label_task`), the shards' file names and
+its error class. Connecting to the cluster and the retry policy are shared with the
+planning benchmark's tasks (:mod:`sv_planning._dask`).
 """
 
 from __future__ import annotations
@@ -27,139 +30,18 @@ from __future__ import annotations
 import itertools
 import time
 import uuid
-from collections.abc import Iterator
-from contextlib import contextmanager
+from collections.abc import Callable, Iterator
 from typing import TYPE_CHECKING
 
+from .._dask import TASK_RETRIES, failure_reason
 from ..errors import SVPlanningError
 from ..sweep import LABELER_VERSION
-from . import dataset as _dataset
-from .dataset import DatasetError, DatasetSpec
 
 if TYPE_CHECKING:
     from distributed import Client
 
-TASK_RETRIES = 2
 IN_FLIGHT_PER_THREAD = 2
 _RECOUNT_S = 5.0
-_INSTALL = "pip install 'sv-planning[dask]'"
-
-
-@contextmanager
-def connect(
-    scheduler: str | Client,
-    timeout: float,
-    what: str = "labeling",
-    error: type[SVPlanningError] = DatasetError,
-) -> Iterator[Client]:
-    """A client of the cluster ``scheduler``: an address, or a client to use as it is.
-
-    A client made here is closed on exit; one passed in is left open. ``what`` names the
-    job in the messages and ``error`` is the class they are raised as.
-
-    Raises:
-        DatasetError: (or ``error``) Dask is not installed, ``scheduler`` is neither an
-            address nor a client, or no scheduler answers at the address within
-            ``timeout`` seconds.
-    """
-    distributed = _import_distributed(what, error)
-    if isinstance(scheduler, distributed.Client):
-        yield scheduler
-        return
-    if not isinstance(scheduler, str):
-        raise error(
-            "scheduler must be an address such as 'tcp://10.0.0.5:8786' or a "
-            f"distributed.Client, got {scheduler!r}"
-        )
-    failure = None
-    try:
-        client = distributed.Client(scheduler, timeout=timeout, set_as_default=False)
-    except (OSError, TimeoutError, ValueError) as exc:
-        failure = f"{type(exc).__name__}: {exc}"
-    if failure is not None:
-        # raised outside the except block: a chained exception would keep the half-made
-        # client alive, whose close at exit then hangs for seconds
-        raise error(
-            f"cannot reach a Dask scheduler at {scheduler!r} within {timeout:g} s ({failure}); "
-            "start one with `dask scheduler` and pass the address it prints"
-        )
-    try:
-        yield client
-    finally:
-        client.close()
-
-
-def _import_distributed(what: str = "labeling", error: type[SVPlanningError] = DatasetError):
-    """``dask.distributed``, or ``error`` saying how to install it."""
-    try:
-        import distributed
-    except ImportError as exc:
-        raise error(
-            f"{what} on a Dask cluster needs dask.distributed ({exc}); install the extra: "
-            f"{_INSTALL}"
-        ) from exc
-    return distributed
-
-
-@contextmanager
-def local_cluster(
-    workers: int, what: str = "labeling", error: type[SVPlanningError] = DatasetError
-) -> Iterator[Client]:
-    """A client of a ``LocalCluster`` of ``workers`` worker processes of one thread each.
-
-    Dask's nanny starts each worker with ``OMP_NUM_THREADS``, ``MKL_NUM_THREADS`` and
-    ``OPENBLAS_NUM_THREADS`` set to 1 (``distributed.nanny.pre-spawn-environ``). The cluster
-    and the client are closed on exit.
-
-    Raises:
-        DatasetError: (or ``error``) Dask is not installed.
-    """
-    import logging
-    import warnings
-
-    distributed = _import_distributed(what, error)
-    with warnings.catch_warnings():
-        # the scheduler's HTTP server (metrics, health) takes a free port when 8787 is taken
-        warnings.filterwarnings("ignore", "Port .* is already in use")
-        cluster = distributed.LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            silence_logs=logging.ERROR,
-        )
-    with (
-        cluster,
-        distributed.Client(cluster, set_as_default=False) as client,
-    ):
-        client.wait_for_workers(workers)
-        yield client
-
-
-def failure_reason(exc: BaseException, retries: int = TASK_RETRIES) -> str:
-    """Why a Dask task failed for good: its worker kept dying, or it kept raising ``exc``."""
-    from distributed import KilledWorker
-
-    if isinstance(exc, KilledWorker):
-        return (
-            "its worker died on every attempt (the scheduler's "
-            "distributed.scheduler.allowed-failures)"
-        )
-    why = f"it raised {type(exc).__name__}: {exc} on all {retries + 1} attempts"
-    if isinstance(exc, ImportError):
-        why += " (is the same sv-planning installed on every worker?)"
-    return why
-
-
-def _label_task(spec: DatasetSpec, k: int, labeler_version: str) -> dict:
-    """On a worker: the arrays of shard ``k``, from this worker thread's cached labeler."""
-    if labeler_version != LABELER_VERSION:
-        raise DatasetError(
-            f"this worker's sv-planning has labeler version {LABELER_VERSION!r}, the client's "
-            f"{labeler_version!r}: install the same sv-planning on the client and every worker"
-        )
-    # looked up on the module at call time, so a test can stand in for label_shard
-    return _dataset.label_shard(spec, k, _dataset._labeler_for(spec))
 
 
 def _in_flight_limit(client: Client) -> int:
@@ -167,14 +49,21 @@ def _in_flight_limit(client: Client) -> int:
 
 
 def label_on_cluster(
-    client: Client, spec: DatasetSpec, todo: list[int]
+    client: Client,
+    spec,
+    todo: list[int],
+    task: Callable[..., dict],
+    shard_name: Callable[[int], str],
+    error: type[SVPlanningError],
 ) -> Iterator[tuple[int, dict]]:
-    """Yield ``(k, arrays)`` for the shards ``todo`` as the cluster finishes them.
+    """Yield ``(k, arrays)`` for the shards ``todo`` of ``spec`` as the cluster finishes them.
 
-    Closing the generator early cancels the tasks not yet finished.
+    A worker runs ``task(spec, k, labeler_version)`` for shard ``k`` (a module-level function,
+    which Dask sends by name); ``shard_name(k)`` names the shard in the messages. Closing the
+    generator early cancels the tasks not yet finished.
 
     Raises:
-        DatasetError: a shard failed on every attempt.
+        SVPlanningError: (``error``) a shard failed on every attempt, or was cancelled.
     """
     from distributed import as_completed
 
@@ -188,7 +77,7 @@ def label_on_cluster(
     def submit(n: int) -> None:
         for k in itertools.islice(pending, max(n, 0)):
             future = client.submit(
-                _label_task,
+                task,
                 spec,
                 k,
                 LABELER_VERSION,
@@ -206,10 +95,10 @@ def label_on_cluster(
             k = shard_of.pop(future)
             if future.status == "error":
                 exc = future.exception()
-                raise DatasetError(_failure_message(k, exc)) from exc
+                raise error(_failure_message(k, shard_name(k), exc)) from exc
             if future.status != "finished":  # cancelled: the scheduler is gone, or restarted
-                raise DatasetError(
-                    f"shard {k} ({_dataset.shard_name(k)}) was {future.status} on the Dask "
+                raise error(
+                    f"shard {k} ({shard_name(k)}) was {future.status} on the Dask "
                     "cluster: is the scheduler still running? The shards completed so far are "
                     "kept, and the same command resumes from them"
                 )
@@ -224,9 +113,9 @@ def label_on_cluster(
             client.cancel(list(shard_of))
 
 
-def _failure_message(k: int, exc: BaseException) -> str:
+def _failure_message(k: int, name: str, exc: BaseException) -> str:
     why = failure_reason(exc)
     return (
-        f"shard {k} ({_dataset.shard_name(k)}) failed on the Dask cluster: {why}; the shards "
+        f"shard {k} ({name}) failed on the Dask cluster: {why}; the shards "
         "completed so far are kept, and the same command resumes from them"
     )

@@ -230,6 +230,21 @@ def _labeler_for(spec: DatasetSpec) -> SweptVolumeLabeler:
     return _THREAD.labeler
 
 
+def label_task(spec: DatasetSpec, k: int, labeler_version: str) -> dict:
+    """On a Dask worker: the arrays of shard ``k``, from this worker thread's cached labeler.
+
+    Raises:
+        DatasetError: the worker's labeler version is not the client's ``labeler_version``.
+    """
+    if labeler_version != LABELER_VERSION:
+        raise DatasetError(
+            f"this worker's sv-planning has labeler version {LABELER_VERSION!r}, the client's "
+            f"{labeler_version!r}: install the same sv-planning on the client and every worker"
+        )
+    # looked up on the module at call time, so a test can stand in for label_shard
+    return label_shard(spec, k, _labeler_for(spec))
+
+
 def _label_shard_job(args):
     spec, k = args
     return k, label_shard(spec, k)
@@ -323,9 +338,9 @@ def build_dataset(
         check_device(device)  # a bad device fails before any folder is made
     if scheduler is None:
         return _build(spec, out, workers, progress, None, device)
-    from ._dask import connect
+    from .._dask import connect
 
-    with connect(scheduler, scheduler_timeout) as client:
+    with connect(scheduler, scheduler_timeout, "labeling", DatasetError) as client:
         return _build(spec, out, workers, progress, client)
 
 
@@ -416,7 +431,7 @@ def _build_locked(spec, out, robot, manifest, workers, progress, client, device=
         if client is not None:
             from ._dask import label_on_cluster
 
-            shards = label_on_cluster(client, spec, todo)
+            shards = label_on_cluster(client, spec, todo, label_task, shard_name, DatasetError)
         else:
             shards = _label_locally(spec, robot, todo, workers, device)
         for k, arrays in shards:

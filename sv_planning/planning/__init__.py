@@ -13,10 +13,10 @@ Typical use::
     waypoints = ss.solution()
 """
 
-from .benchmark import PropertyRecorder
 from .broadphase import BroadPhase
 from .collision import CollisionChecker
 from .embedding import EmbeddingCache, EmbeddingDistance, EmbeddingIndex
+from .factories import make_planner, register_metric
 from .generators import available_scenes, generate_problem, generate_scene
 from .graph import Roadmap, Tree
 from .lazy_prm import LazyPRM, LazyPRMOptions
@@ -27,7 +27,6 @@ from .objective import SVMotionCostObjective
 from .planner import MetricPlanner, solution_path
 from .prefilter import PrefilterDistance, fit_weights, recall
 from .prm import PRM, PRMOptions
-from .register import make_planner, register_metric
 from .rrt import RRT, RRTOptions
 from .rrt_connect import RRTConnect, RRTConnectOptions
 from .scene import Box, Cylinder, Obstacle, PlanningProblem, Pose, Scene, Sphere
@@ -57,7 +56,6 @@ __all__ = [
     "PlanningProblem",
     "Pose",
     "PrefilterDistance",
-    "PropertyRecorder",
     "RRTConnect",
     "RRTConnectOptions",
     "RRTOptions",

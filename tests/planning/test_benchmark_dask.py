@@ -17,14 +17,17 @@ from distributed import Client, LocalCluster, WorkerPlugin
 from ompl import base as ob
 
 import sv_planning.benchmarking as bm
+import sv_planning.benchmarking.runner as runner_mod
+import sv_planning.benchmarking.task as task_mod
 from sv_planning.cli import main
 from sv_planning.errors import PlanningError, SVPlanningError
 
 #: iterations after which our planners stop, on the workers as in this process
 ITERATIONS = 3000
 
-QUICK = dict(planners=["rrtconnect"], metrics=["euclidean"], time_limit=1.0, runs=2,
-             progress=False, reference=False, problems=3)  # fmt: skip
+QUICK = bm.BenchmarkSettings(scenes=("window",), planners=("rrtconnect",),
+                             metrics=("euclidean",), time_limit=1.0, runs=2, reference=False,
+                             problems=3)  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -72,9 +75,9 @@ def _restore():
     solve = getattr(MetricPlanner.solve, "real", None)
     if solve is not None:
         MetricPlanner.solve = solve
-    problem = getattr(bm._benchmark_problem, "real", None)
+    problem = getattr(task_mod.benchmark_problem, "real", None)
     if problem is not None:
-        bm._benchmark_problem = problem
+        task_mod.benchmark_problem = problem
 
 
 def _stop_by_count():
@@ -95,7 +98,7 @@ def _stop_by_count():
 def _crash_once_on(name, marker):
     """The first worker to run problem `name` dies when its log is written; the retry runs."""
     _restore()
-    real = bm._benchmark_problem
+    real = task_mod.benchmark_problem
 
     def crashing(item, *args):
         real(item, *args)
@@ -104,12 +107,12 @@ def _crash_once_on(name, marker):
             os._exit(1)  # the log is on the worker's disk; its text never leaves
 
     crashing.real = real
-    bm._benchmark_problem = crashing
+    task_mod.benchmark_problem = crashing
 
 
 def _always_fail_on(name):
     _restore()
-    real = bm._benchmark_problem
+    real = task_mod.benchmark_problem
 
     def failing(item, *args):
         if item.name == name:
@@ -117,7 +120,7 @@ def _always_fail_on(name):
         return real(item, *args)
 
     failing.real = real
-    bm._benchmark_problem = failing
+    task_mod.benchmark_problem = failing
 
 
 @contextmanager
@@ -157,13 +160,14 @@ def _experiments(db):
 
 def test_the_cluster_runs_the_serial_runs(client, tmp_path):
     # common random numbers and a count termination: every run is a function of its seed
-    settings = dict(planners=["rrtconnect", "rrt"], metrics=["euclidean", "sv"], runs=2,
-                    time_limit=60.0, problems=3, progress=False, reference=False)  # fmt: skip
+    settings = bm.BenchmarkSettings(scenes=("window",), planners=("rrtconnect", "rrt"),
+                                    metrics=("euclidean", "sv"), runs=2, time_limit=60.0,
+                                    problems=3, reference=False)  # fmt: skip
     with _here(_stop_by_count):
-        serial = bm.run_benchmark("lshape", ["window"], out=tmp_path / "serial", **settings)
+        serial = bm.run_benchmark("lshape", settings, out=tmp_path / "serial", progress=False)
     client.register_plugin(_Patch(_stop_by_count))
     on_cluster = bm.run_benchmark(
-        "lshape", ["window"], out=tmp_path / "cluster", scheduler=client, **settings
+        "lshape", settings, out=tmp_path / "cluster", scheduler=client, progress=False
     )
     assert on_cluster.workers == 2 and serial.workers == 1 and not on_cluster.failed
     expected, got = _runs(serial.database), _runs(on_cluster.database)
@@ -182,7 +186,7 @@ def test_a_worker_killed_mid_problem_is_rerun_and_counted_once(client, tmp_path)
     marker = tmp_path / "crashed"
     client.register_plugin(_Patch(_crash_once_on, "window-1", str(marker)))
     out = tmp_path / "bench"
-    run = bm.run_benchmark("lshape", ["window"], out=out, scheduler=client, **QUICK)
+    run = bm.run_benchmark("lshape", QUICK, out=out, scheduler=client, progress=False)
     assert marker.exists(), "no worker died: the test did not test anything"
     assert not run.failed and run.resumed == []
     assert sorted(p.name for p in out.glob("*.log")) == [f"lshape-window-{k}.log" for k in range(3)]
@@ -199,7 +203,7 @@ def test_a_worker_killed_mid_problem_is_rerun_and_counted_once(client, tmp_path)
     client.unregister_worker_plugin(_Patch.name)
     (out / "lshape-window-2.log").unlink()
     first = (out / "lshape-window-0.log").read_bytes()
-    again = bm.run_benchmark("lshape", ["window"], out=out, scheduler=client, **QUICK)
+    again = bm.run_benchmark("lshape", QUICK, out=out, scheduler=client, progress=False)
     assert again.resumed == ["window-0", "window-1"] and not again.failed
     assert (out / "lshape-window-0.log").read_bytes() == first
     assert sorted(_runs(again.database)) == sorted(runs)
@@ -243,8 +247,6 @@ def test_a_problem_failing_for_good_is_reported_and_the_rest_finish(cluster, cli
 
 def test_workers_starts_a_local_cluster_of_that_many(client, tmp_path, monkeypatch, capsys):
     # a stand-in for the LocalCluster --workers starts: the module's, already running
-    from sv_planning.learn import _dask
-
     asked = []
 
     @contextmanager
@@ -252,7 +254,7 @@ def test_workers_starts_a_local_cluster_of_that_many(client, tmp_path, monkeypat
         asked.append(workers)
         yield client
 
-    monkeypatch.setattr(_dask, "local_cluster", local_cluster)
+    monkeypatch.setattr(runner_mod, "local_cluster", local_cluster)
     out = tmp_path / "bench"
     args = ["benchmark", "--robot", "lshape", "--scenes", "window", "--planners", "rrtconnect",
             "--metrics", "euclidean", "--runs", "1", "--time", "1", "--no-reference",
@@ -266,7 +268,7 @@ def test_workers_starts_a_local_cluster_of_that_many(client, tmp_path, monkeypat
 
 
 def test_workers_that_share_cores_are_warned_about():
-    from sv_planning._benchmark_dask import check_workers
+    from sv_planning.benchmarking import check_workers
 
     class Cluster:  # three one-thread workers on a 2-core host, one of 4 threads elsewhere
         def wait_for_workers(self, n, timeout):
@@ -288,14 +290,14 @@ def test_workers_that_share_cores_are_warned_about():
 
 def test_bad_cluster_arguments(tmp_path, capsys):
     with pytest.raises(PlanningError, match="pass one of the two"):
-        bm.run_benchmark("lshape", ["window"], out=tmp_path / "b", workers=2,
-                         scheduler="tcp://127.0.0.1:8786", **QUICK)  # fmt: skip
+        bm.run_benchmark("lshape", QUICK, out=tmp_path / "b", workers=2,
+                         scheduler="tcp://127.0.0.1:8786", progress=False)  # fmt: skip
     for bad in (0, -1, 1.5):
         with pytest.raises(PlanningError, match="workers must be a positive integer"):
-            bm.run_benchmark("lshape", ["window"], out=tmp_path / "b", workers=bad, **QUICK)
+            bm.run_benchmark("lshape", QUICK, out=tmp_path / "b", workers=bad, progress=False)
     with pytest.raises(PlanningError, match="cannot reach a Dask scheduler") as raised:
-        bm.run_benchmark("lshape", ["window"], out=tmp_path / "b", scheduler="no-port-here",
-                         scheduler_timeout=1, **QUICK)  # fmt: skip
+        bm.run_benchmark("lshape", QUICK, out=tmp_path / "b", scheduler="no-port-here",
+                         scheduler_timeout=1, progress=False)  # fmt: skip
     assert isinstance(raised.value, SVPlanningError)
     assert not (tmp_path / "b").exists()
     args = ["benchmark", "--robot", "lshape", "--scenes", "window", "--out", str(tmp_path / "b")]
@@ -312,11 +314,11 @@ def test_a_problem_runs_on_one_thread_and_the_limits_are_restored(tmp_path, monk
     def record(*args):
         seen.append((torch.get_num_threads(), {p["num_threads"] for p in threadpool_info()}))
 
-    monkeypatch.setattr(bm, "_benchmark_problem_now", record)
+    monkeypatch.setattr(task_mod, "_benchmark_problem_now", record)
     before = torch.get_num_threads()
     torch.set_num_threads(2)
     try:
-        bm._benchmark_problem(None, tmp_path / "log", None, None, None, False, 1)
+        task_mod.benchmark_problem(None, tmp_path / "log", None, None, None, False, 1)
         assert seen == [(1, {1})]  # torch's pool, and every BLAS and OpenMP pool
         assert torch.get_num_threads() == 2
     finally:

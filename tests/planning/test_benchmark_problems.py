@@ -8,6 +8,7 @@ import pytest
 import yaml
 
 import sv_planning.benchmarking as bm
+import sv_planning.benchmarking.task as task_mod
 from sv_planning import load_robot
 from sv_planning.cli import main
 from sv_planning.errors import ConfigurationError, PlanningError, SceneError
@@ -15,8 +16,14 @@ from sv_planning.planning import generate_problem, write_request, write_scene
 from sv_planning.planning.collision import CollisionChecker
 from sv_planning.robots.robot import CLAMP_TOLERANCE, BoundsWarning
 
-QUICK = dict(planners=["rrtconnect"], metrics=["euclidean"], time_limit=1.0, runs=1,
-             progress=False, reference=False)  # fmt: skip
+QUICK = dict(planners=("rrtconnect",), metrics=("euclidean",), time_limit=1.0, runs=1,
+             reference=False)  # fmt: skip
+
+
+def _bench(scenes, out, **changes):
+    """`run_benchmark` of QUICK's settings with `changes`, on the L-shape, without progress."""
+    settings = bm.BenchmarkSettings(scenes=tuple(scenes), **(QUICK | changes))
+    return bm.run_benchmark("lshape", settings, out=out, progress=False)
 
 
 @pytest.fixture(scope="module")
@@ -74,7 +81,7 @@ def test_problems_are_read_and_checked_before_anything_runs(robot, folder):
 def test_one_bad_problem_stops_the_benchmark_before_any_planning(robot, folder, tmp_path):
     out = tmp_path / "bench"
     with pytest.raises(PlanningError) as err, pytest.warns(BoundsWarning):
-        bm.run_benchmark("lshape", [str(folder)], out=out, **QUICK)
+        _bench([str(folder)], out)
     message = str(err.value)
     assert "2 of 3 problem(s) refused, nothing was planned" in message
     assert "scene0002.yaml" in message and "scene0003.yaml" in message
@@ -107,7 +114,7 @@ def test_an_unknown_scene_is_refused_outright(robot):
 
 def test_a_failure_half_way_keeps_what_finished_and_a_rerun_resumes(tmp_path, monkeypatch):
     out = tmp_path / "bench"
-    real = bm._benchmark_problem
+    real = task_mod.benchmark_problem
     ran, fail = [], {"window-1"}
 
     def second_fails(item, *args):
@@ -116,9 +123,9 @@ def test_a_failure_half_way_keeps_what_finished_and_a_rerun_resumes(tmp_path, mo
             raise RuntimeError("the machine went away")
         return real(item, *args)
 
-    monkeypatch.setattr(bm, "_benchmark_problem", second_fails)
+    monkeypatch.setattr(task_mod, "benchmark_problem", second_fails)
     with pytest.raises(RuntimeError, match="went away"):
-        bm.run_benchmark("lshape", ["window"], out=out, problems=3, **QUICK)
+        _bench(["window"], out, problems=3)
     assert [p.name for p in out.glob("*.log")] == ["lshape-window-0.log"]
     assert not list(out.glob("*.partial"))
     con = sqlite3.connect(out / "lshape.db")  # the database of what finished
@@ -128,7 +135,7 @@ def test_a_failure_half_way_keeps_what_finished_and_a_rerun_resumes(tmp_path, mo
 
     ran.clear()
     fail.clear()
-    run = bm.run_benchmark("lshape", ["window"], out=out, problems=3, **QUICK)
+    run = _bench(["window"], out, problems=3)
     assert run.resumed == ["window-0"] and ran == ["window-1", "window-2"]
     assert (out / "lshape-window-0.log").read_bytes() == first
     con = sqlite3.connect(run.database)
@@ -139,11 +146,10 @@ def test_a_failure_half_way_keeps_what_finished_and_a_rerun_resumes(tmp_path, mo
 
 def test_a_folder_made_with_other_settings_is_refused_and_kept(tmp_path):
     out = tmp_path / "bench"
-    bm.run_benchmark("lshape", ["window"], out=out, **QUICK)
+    _bench(["window"], out)
     before = {p.name: p.read_bytes() for p in out.iterdir()}
-    other = dict(QUICK, runs=2)
     with pytest.raises(PlanningError, match=r"other settings \(runs: 1 there, 2 now\)"):
-        bm.run_benchmark("lshape", ["window"], out=out, **other)
+        _bench(["window"], out, runs=2)
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
 
 
@@ -159,7 +165,7 @@ def test_a_folder_made_with_other_settings_is_refused_and_kept(tmp_path):
 def test_bad_settings_are_refused_before_the_folder_is_touched(tmp_path, change, message):
     out = tmp_path / "bench"
     with pytest.raises(PlanningError, match=message):
-        bm.run_benchmark("lshape", ["window"], out=out, **(QUICK | change))
+        _bench(["window"], out, **change)
     assert not out.exists()
 
 
@@ -178,10 +184,10 @@ def test_clamping_stops_at_the_tolerance(robot):
 
 def test_a_folder_made_for_changed_robot_files_is_refused(tmp_path):
     out = tmp_path / "bench"
-    bm.run_benchmark("lshape", ["window"], out=out, **QUICK)
+    _bench(["window"], out)
     settings = json.loads((out / "benchmark.json").read_text())
     assert settings["robot"]["name"] == "lshape" and len(settings["robot"]["sha256"]) == 64
     settings["robot"]["sha256"] = "0" * 64  # as if the robot's files had changed since
     (out / "benchmark.json").write_text(json.dumps(settings))
     with pytest.raises(PlanningError, match="other settings \\(robot: "):
-        bm.run_benchmark("lshape", ["window"], out=out, **QUICK)
+        _bench(["window"], out)

@@ -4,13 +4,13 @@ from ompl import base as ob
 from ompl import tools as ot
 from planning_helpers import anisotropic_model, toy_setup
 
+from sv_planning.benchmarking import PropertyRecorder
 from sv_planning.errors import MetricError, PlanningError
 from sv_planning.planning import (
     PRM,
     RRT,
     EuclideanDistance,
     LazyPRM,
-    PropertyRecorder,
     RRTConnect,
     SVDistance,
     generate_problem,
@@ -532,7 +532,7 @@ def test_components_prm_spends_its_k_motions_on_other_components():
 
 
 def test_make_planner_takes_every_name_it_lists():
-    from sv_planning.planning.register import NAMES
+    from sv_planning.planning.factories import NAMES
 
     # what each name promises (the docstring of make_planner): the class, the name OMPL
     # reports, and the option that sets it apart

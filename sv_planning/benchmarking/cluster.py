@@ -1,21 +1,21 @@
 """Benchmarks on a ``dask.distributed`` cluster: one task per problem, its log sent back.
 
 A task runs one problem's ``ompl.tools.Benchmark`` on a worker, exactly as the serial
-benchmark runs it (:func:`~sv_planning.benchmarking._benchmark_problem`: the same
-planners, the same :func:`~sv_planning.benchmarking.run_seed` samples, one thread), into a
-temporary file on the worker, and *returns* the log's text; the process that called
+runner runs it (:func:`.task.benchmark_problem`: the same planners, the same
+:func:`~sv_planning.benchmarking.run_seed` samples, one thread), into a temporary file on
+the worker, and *returns* the log's text; the process that called
 :func:`~sv_planning.benchmarking.run_benchmark` writes the log (``.partial`` and rename)
 and the database. So the workers need no shared filesystem, and a worker that dies in the
 middle of a problem leaves nothing behind: the scheduler runs the task again on another
 worker, whose log is the only one written, so no run is counted twice.
 
-Failures and retries are labeling's (:mod:`sv_planning.learn._dask`): a task that raises
+Failures and retries are labeling's (:mod:`sv_planning._dask`): a task that raises
 is retried ``TASK_RETRIES`` times, a task whose worker dies is rescheduled up to the
 scheduler's ``distributed.scheduler.allowed-failures`` times; a problem that fails for good
 is reported with its reason while the other problems finish.
 
 Honest time limits: a worker process runs one problem at a time whatever its thread count
-(a lock), on one thread (:func:`~sv_planning.benchmarking.one_thread`), and the client
+(a lock), on one thread (:func:`.task.one_thread`), and the client
 warns when a host has more worker processes than cores. Every problem is submitted at once:
 problems are few (hundreds) and small, and the scheduler queues them.
 """
@@ -30,16 +30,18 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from . import benchmarking
-from ._warn import warn
-from .errors import PlanningError
-from .learn._dask import TASK_RETRIES, failure_reason
+from .._dask import TASK_RETRIES, failure_reason, package_versions
+from .._warn import warn
+from ..errors import PlanningError
+from ..planning.factories import load_model
+from . import task
+from .problems import BenchmarkProblem
 
 if TYPE_CHECKING:
     from distributed import Client
 
-    from .benchmarking import BenchmarkProblem, _Settings
-    from .robots import Robot, RobotSpec
+    from ..robots import Robot, RobotSpec
+    from .settings import BenchmarkSettings
 
 #: Seconds to wait for a cluster with no workers to get its first.
 WORKER_WAIT_S = 30.0
@@ -47,15 +49,6 @@ WORKER_WAIT_S = 30.0
 _ONE_AT_A_TIME = threading.Lock()
 _LOADED: dict = {}
 _SEEDED: list[int] = []
-
-
-def _versions() -> dict[str, str]:
-    """What must match between the client and every worker for the runs to be alike."""
-    from importlib.metadata import version
-
-    from . import __version__
-
-    return {"sv-planning": __version__, "ompl": version("ompl")}
 
 
 def _cores() -> int:
@@ -68,20 +61,20 @@ def _cores() -> int:
 
 def _loaded(spec: RobotSpec, model_name: str, allow_changed_robot: bool):
     """This worker's robot and SV′ network, made once and reused while they are the same."""
-    from .robots import load_robot
+    from ..robots import load_robot
 
     key = (spec, model_name, allow_changed_robot)
     if _LOADED.get("key") != key:
         _LOADED.clear()
         robot = load_robot(spec)  # refuses files whose content hash differs from the client's
-        model = benchmarking.load_model(robot, model_name, allow_changed_robot)
+        model = load_model(robot, model_name, allow_changed_robot)
         _LOADED.update(key=key, robot=robot, model=model)
     return _LOADED["robot"], _LOADED["model"]
 
 
 def _problem_task(
     spec: RobotSpec,
-    settings: _Settings,
+    settings: BenchmarkSettings,
     allow_changed_robot: bool,
     item: BenchmarkProblem,
     workers: int,
@@ -90,14 +83,14 @@ def _problem_task(
     """On a worker: the whole ``.log`` text of ``item``'s benchmark."""
     from ompl import util as ou
 
-    here = _versions()
+    here = package_versions()  # what must match for the runs to be alike
     if versions != here:
         raise PlanningError(
             f"this worker runs {here}, the client {versions}: install the same sv-planning "
             "and OMPL on the client and every worker"
         )
     with _ONE_AT_A_TIME:  # a worker of several threads still runs one problem at a time
-        robot, model = _loaded(spec, settings.model_name, allow_changed_robot)
+        robot, model = _loaded(spec, settings.model, allow_changed_robot)
         ou.setLogLevel(ou.LOG_ERROR)
         if not _SEEDED:  # OMPL's RNG takes a seed only before its first use in a process
             ou.RNG.setSeed(settings.seed + 1)
@@ -105,7 +98,7 @@ def _problem_task(
         with tempfile.TemporaryDirectory(prefix="sv-planning-benchmark-") as tmp:
             partial = Path(tmp) / "problem.log"
             # looked up on the module at call time, so a test can stand in for it
-            benchmarking._benchmark_problem(item, partial, robot, model, settings, False, workers)
+            task.benchmark_problem(item, partial, robot, model, settings, False, workers)
             return partial.read_text()
 
 
@@ -162,7 +155,7 @@ class ClusterRun:
         self,
         client: Client,
         robot: Robot,
-        settings: _Settings,
+        settings: BenchmarkSettings,
         allow_changed_robot: bool,
         items: list[BenchmarkProblem],
         progress: bool,
@@ -187,7 +180,7 @@ class ClusterRun:
         # keys new to each run: a task cancelled by an earlier run on the same client may
         # still be cancelling on the scheduler, and would cancel a new one of the same key
         run = uuid.uuid4().hex
-        versions = _versions()
+        versions = package_versions()
         problem_of = {}
         for k, item in enumerate(self.items):
             future = client.submit(

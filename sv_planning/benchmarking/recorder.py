@@ -16,7 +16,7 @@ from pathlib import Path
 
 from ompl import tools as ot
 
-from .planner import MetricPlanner
+from ..planning.planner import MetricPlanner
 
 
 class PropertyRecorder:
