@@ -62,8 +62,8 @@ METRIC_STYLES = {
     "sv": "-",
     "euclidean": "--",
     "prefilter": "-.",
-    "embedding": (0, (6, 1.5, 1, 1.5, 1, 1.5)),  # dash-dot-dot
-    "prefilter-embedding": (0, (10, 2, 3, 2)),  # long and short dashes
+    "embedding": (0, (5, 1, 1, 1, 1, 1)),  # dash-dot-dot
+    "prefilter-embedding": (0, (3, 1, 1, 1)),  # densely dash-dotted: prefiltered too
 }
 #: OMPL's C++ planners (the reference, without a metric in their name): dotted.
 REFERENCE_STYLE = ":"
@@ -85,8 +85,8 @@ def draw_success(ax, curves: dict[str, tuple[np.ndarray, np.ndarray]], title: st
     """Draw ``{planner: (times, shares)}`` as step curves on ``ax``.
 
     Each planner keeps its colour and each metric its line style (:func:`line_style`):
-    SV′ solid, Euclidean dashed, prefiltered SV′ dash-dot, the embedding dash-dot-dot, the
-    embedding-prefiltered SV′ long and short dashes, OMPL's C++ planners dotted.
+    SV′ solid, Euclidean dashed, prefiltered SV′ dash-dot, the embedding dash-dot-dot, SV′
+    prefiltered by the embedding densely dash-dotted, OMPL's C++ planners dotted.
     """
     for planner, (t, share) in curves.items():
         base, bracket, _ = planner.partition("[")
@@ -113,7 +113,8 @@ def plot_success(db: str | Path, path: str | Path) -> Path:
     fig, axes = plt.subplots(1, len(scenes), figsize=(5 * len(scenes), 4), squeeze=False)
     for ax, scene in zip(axes[0], scenes):
         draw_success(ax, curves[scene], scene)
-    axes[0][-1].legend(fontsize=7, loc="lower right")
+    # handles long enough to show a whole dash-dot-dot period
+    axes[0][-1].legend(fontsize=7, loc="lower right", handlelength=3.5)
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=110)
