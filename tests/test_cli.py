@@ -120,10 +120,10 @@ def test_demo_runs_both_parts(capsys, tmp_path):
 
 def test_literal_choices_match_the_registries():
     # the parser names planners and recipes literally (it imports neither torch nor OMPL)
-    from sv_planning.planning.factories import METRICS, PLANNERS
     from sv_planning.cli import build_parser
     from sv_planning.learn.embed import KIND
     from sv_planning.learn.train import RECIPES
+    from sv_planning.planning.factories import METRICS, PLANNERS
 
     sub = next(a for a in build_parser()._actions if a.dest == "command")
     choices = {a.dest: a.choices for a in sub.choices["plan"]._actions if a.choices}

@@ -199,3 +199,30 @@ def test_a_robot_without_a_shipped_embedding_defaults_to_the_prefiltered_network
         resolve_configuration(args)
         assert (args.metric, args.metrics) == (expected, f"{expected},euclidean")
         assert args.model == (given or "fast1") and args.workspace_resolution == 0.07
+
+
+def test_every_metric_labels_its_path_by_its_own_name():
+    from sv_planning.cli.plan import LABELS, path_label
+    from sv_planning.planning.factories import METRICS
+
+    assert set(LABELS) == set(METRICS)
+    labels = [path_label(m) for m in METRICS]
+    assert len(set(labels)) == len(labels)  # two metrics' paths never share a name
+    assert path_label("embedding") == "SV′ (embedding)"
+    assert "prefilter-embedding" in path_label("prefilter-embedding")
+    assert (path_label("sv"), path_label("euclidean")) == ("SV′", "Euclidean")
+
+
+def test_plan_compare_plans_the_same_problem_with_the_second_metric(capsys, by_count):
+    args = ["plan", "--robot", "lshape", "--scene", "window", "--planner", "rrtconnect",
+            "--time", "20", "--compare", "euclidean", "--quiet", "--json"]  # fmt: skip
+    assert main(args) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    result = json.loads(lines[-1])
+    assert result["metric"] == "embedding" and result["compare"]["metric"] == "euclidean"
+    assert result["compare"]["planner"] == "RRTConnect[euclidean]"
+    assert result["solved"] and result["compare"]["solved"]
+    assert any(line.startswith("metric       embedding (lshape/embed)") for line in lines)
+    compare = next(line for line in lines if line.startswith("compare      "))
+    assert compare.startswith("compare      euclidean: ")
+    assert f"{result['compare']['waypoints']} waypoints" in compare
