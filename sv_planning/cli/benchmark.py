@@ -110,11 +110,7 @@ def settings_of(args):
 
 def run(args) -> int:
     """Run ``sv-planning benchmark`` with the parsed ``args``; returns the exit status."""
-    import platform
-
-    from ..benchmarking import machine, plot, plot_success, run_benchmark, summary
-    from ..learn.checkpoint import is_embedding_checkpoint
-    from ..planning.factories import tree_range
+    from ..benchmarking import plot, plot_success, run_benchmark, summary
     from ._common import resolve_configuration
 
     resolve_configuration(args)
@@ -124,30 +120,64 @@ def run(args) -> int:
         scheduler=args.scheduler, workers=args.workers,
     )  # fmt: skip
     db = run.database
-    failed = [{"problem": f.source, "reason": f.reason} for f in run.failed]
-    skipped = [{"problem": k.source, "reason": k.reason} for k in run.skipped]
-    if run.failed:
-        listed = Path(args.out) / "failed.json"
-        print(
-            f"failed: {len(run.failed)} problem(s) failed on every attempt (listed in {listed}; "
-            "the same command runs them again)",
-            file=sys.stderr,
-        )
-        for item in run.failed:
-            print(f"  {item.source}: {item.reason}", file=sys.stderr)
+    _report_failed(run, args.out)
     if not Path(db).is_file():  # nothing finished: nothing to summarize
         for item in run.skipped:
             print(f"skipped (refused): {item.source}: {item.reason}", file=sys.stderr)
         if args.json:
-            print(json.dumps({"database": None, "summary": [], "resumed": run.resumed,
-                              "skipped": skipped, "failed": failed,
-                              "workers": run.workers}))  # fmt: skip
+            print(json.dumps(_json(run, None, [])))
         return 1
     name = Path(db).stem  # the robot's name (--robot may be a URDF path)
     rows = summary(db)
+    print(_header(name, run, args))
+    _print_table(rows)
+    if run.resumed:
+        print(f"\nresumed: {len(run.resumed)} problem(s) whose log was there were not run again")
+    if run.skipped:
+        listed = Path(args.out) / "skipped.json"
+        print(f"\nskipped: {len(run.skipped)} problem(s) refused (listed in {listed})")
+        for item in run.skipped:
+            print(f"  {item.source}: {item.reason}")
+    png = plot(db, Path(args.out) / f"{name}_time.png")
+    curves = plot_success(db, Path(args.out) / f"{name}_success.png")
+    print(f"\ndatabase (Planner Arena): {db}\nplots: {png}, {curves}")
+    if args.json:
+        print(json.dumps(_json(run, str(db), rows)))
+    return 1 if run.failed else 0
+
+
+def _report_failed(run, out: str) -> None:
+    """On stderr: the problems that failed on every attempt, with their reasons."""
+    if not run.failed:
+        return
+    listed = Path(out) / "failed.json"
+    print(
+        f"failed: {len(run.failed)} problem(s) failed on every attempt (listed in {listed}; "
+        "the same command runs them again)",
+        file=sys.stderr,
+    )
+    for item in run.failed:
+        print(f"  {item.source}: {item.reason}", file=sys.stderr)
+
+
+def _json(run, database: str | None, rows: list[dict]) -> dict:
+    """The ``--json`` object: the database, its summary, and what was resumed, skipped, failed."""
+    failed = [{"problem": f.source, "reason": f.reason} for f in run.failed]
+    skipped = [{"problem": k.source, "reason": k.reason} for k in run.skipped]
+    return {"database": database, "summary": rows, "resumed": run.resumed, "skipped": skipped,
+            "failed": failed, "workers": run.workers}  # fmt: skip
+
+
+def _header(name: str, run, args) -> str:
+    """The line above the table: the problems, runs, motion checking, network and machine."""
+    import platform
     from importlib.metadata import version
 
-    print(
+    from ..benchmarking import machine
+    from ..learn.checkpoint import is_embedding_checkpoint
+    from ..planning.factories import tree_range
+
+    return (
         f"\n{name}: {args.problems} problem(s) per scene from seed {args.seed}, "
         f"{args.runs} runs per planner and problem, {args.time} s each; motions checked "
         + (
@@ -169,6 +199,10 @@ def run(args) -> int:
         + f"{machine()}, "
         f"Python {platform.python_version()}, OMPL {version('ompl')}"
     )
+
+
+def _print_table(rows: list[dict]) -> None:
+    """The summary's rows, one per scene and planner."""
     print(
         f"{'scene':18} {'planner':22} {'solved':>7} {'time q1/med/q3 s':>22} "
         f"{'checks':>8} {'fail %':>7} {'length':>7} {'path SV′':>9}"
@@ -190,18 +224,3 @@ def run(args) -> int:
             f"{fmt(100 * fail if fail is not None else None, '7.1f')} "
             f"{fmt(r.get('path_length'), '7.2f')} {fmt(r.get('path_sv'), '9.3f')}"
         )
-    if run.resumed:
-        print(f"\nresumed: {len(run.resumed)} problem(s) whose log was there were not run again")
-    if run.skipped:
-        listed = Path(args.out) / "skipped.json"
-        print(f"\nskipped: {len(run.skipped)} problem(s) refused (listed in {listed})")
-        for item in run.skipped:
-            print(f"  {item.source}: {item.reason}")
-    png = plot(db, Path(args.out) / f"{name}_time.png")
-    curves = plot_success(db, Path(args.out) / f"{name}_success.png")
-    print(f"\ndatabase (Planner Arena): {db}\nplots: {png}, {curves}")
-    if args.json:
-        print(json.dumps({"database": str(db), "summary": rows, "resumed": run.resumed,
-                          "skipped": skipped, "failed": failed,
-                          "workers": run.workers}))  # fmt: skip
-    return 1 if run.failed else 0
