@@ -1,18 +1,11 @@
-"""benchmarks/compare_runs.py: two benchmark folders of the same problems side by side."""
+"""benchmarks.planning.compare_runs: two benchmark folders of the same problems side by side."""
 
-import importlib.util
 import sys
-from pathlib import Path
 
 import pytest
+from test_goal_summary import write_db
 
-sys.path.insert(0, str(Path(__file__).parent))
-from test_goal_summary import write_db  # noqa: E402
-
-path = Path(__file__).parents[1] / "benchmarks" / "compare_runs.py"
-spec = importlib.util.spec_from_file_location("compare_runs", path)
-cmp = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(cmp)
+from benchmarks.planning import compare_runs as cmp
 
 
 def test_solved_times_and_the_metric_ratio_by_hand(tmp_path, capsys, monkeypatch):

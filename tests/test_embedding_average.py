@@ -1,6 +1,5 @@
-"""benchmarks/embedding_average.py: recall@10 of networks and of their mean SV′."""
+"""benchmarks.research.embedding_average: recall@10 of networks and of their mean SV′."""
 
-import importlib.util
 import json
 import sys
 from pathlib import Path
@@ -8,15 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from benchmarks.research import embedding_average as average
 from sv_planning.learn.checkpoint import load_pretrained
 from sv_planning.learn.dataset import DatasetSpec, build_dataset, load_dataset
 from sv_planning.learn.metrics import neighbour_recall
 
 root = Path(__file__).parents[1]
-path = root / "benchmarks" / "embedding_average.py"
-spec = importlib.util.spec_from_file_location("embedding_average", path)
-average = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(average)
 
 
 def test_the_mean_of_two_networks_is_scored_on_the_held_out_groups(tmp_path, monkeypatch, capsys):

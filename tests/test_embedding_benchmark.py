@@ -1,16 +1,11 @@
-"""benchmarks/embedding_metric.py: a quick run prints its tables and one JSON object."""
+"""benchmarks.embedding.metric: a quick run prints its tables and one JSON object."""
 
-import importlib.util
 import json
 import sys
-from pathlib import Path
 
 import numpy as np
 
-path = Path(__file__).parents[1] / "benchmarks" / "embedding_metric.py"
-spec = importlib.util.spec_from_file_location("embedding_metric", path)
-bench = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(bench)
+from benchmarks.embedding import metric as bench
 
 
 def test_quick_run_reports_accuracy_cost_and_prefilter(monkeypatch, capsys):
@@ -41,10 +36,7 @@ def test_quick_run_reports_accuracy_cost_and_prefilter(monkeypatch, capsys):
 
 
 def test_kd_tree_gives_the_brute_force_answer():
-    path = Path(__file__).parents[1] / "benchmarks" / "embedding_roadmap.py"
-    spec = importlib.util.spec_from_file_location("embedding_roadmap", path)
-    roadmap = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(roadmap)
+    from benchmarks.embedding import roadmap
     row = roadmap.run("iiwa14", 3000, queries=5, k=10, scene_name=None, edges_up_to=0, out="")
     assert row["agree"] == 1.0 and row["kdtree_mean_k"] >= 40 and row["n"] == 3000
 
@@ -52,10 +44,7 @@ def test_kd_tree_gives_the_brute_force_answer():
 def test_scene_roadmap_is_built_saved_and_loaded(tmp_path):
     """With a scene: valid states only, the edges of every state, the index saved and read
     back before the queries; the kd-tree still gives the brute-force answer."""
-    path = Path(__file__).parents[1] / "benchmarks" / "embedding_roadmap.py"
-    spec = importlib.util.spec_from_file_location("embedding_roadmap", path)
-    roadmap = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(roadmap)
+    from benchmarks.embedding import roadmap
     from sv_planning import load_robot
     from sv_planning.planning.collision import CollisionChecker
     from sv_planning.planning.generators import generate_scene

@@ -1,19 +1,15 @@
-"""benchmarks/embedding_finetune.py: configs fine-tune, are scored on validation groups, the
+"""benchmarks.research.embedding_finetune: configs fine-tune, are scored on validation groups, the
 best is chosen by them alone and tested on the held-out groups."""
 
-import importlib.util
 import json
 import sys
 from pathlib import Path
 
 import pytest
 
+from benchmarks.research import embedding_finetune as bench
 from sv_planning.errors import SVPlanningError
 
-path = Path(__file__).parents[1] / "benchmarks" / "embedding_finetune.py"
-spec = importlib.util.spec_from_file_location("embedding_finetune", path)
-bench = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(bench)
 MODEL = Path(__file__).parents[1] / "models" / "lshape" / "embed"
 
 

@@ -1,21 +1,15 @@
-"""benchmarks/embedding_forms.py: each variant trains, is evaluated, and is what it says."""
+"""benchmarks.research.embedding_forms: each variant trains, is evaluated, and is what it says."""
 
-import importlib.util
 import json
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
 
 import sv_planning.learn.embed as embed
+from benchmarks.research import embedding_forms as forms
 from sv_planning import load_robot
-
-path = Path(__file__).parents[1] / "benchmarks" / "embedding_forms.py"
-spec = importlib.util.spec_from_file_location("embedding_forms", path)
-forms = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(forms)
 
 
 def _net(variant, robot):

@@ -1,18 +1,12 @@
-"""benchmarks/embedding_triangle.py: labeled triples and translation–turn quadruples."""
+"""benchmarks.research.embedding_triangle: labeled triples and translation–turn quadruples."""
 
-import importlib.util
 import json
 import sys
-from pathlib import Path
 
 import pytest
 
+from benchmarks.research import embedding_triangle as triangle
 from sv_planning.errors import SVPlanningError
-
-path = Path(__file__).parents[1] / "benchmarks" / "embedding_triangle.py"
-spec = importlib.util.spec_from_file_location("embedding_triangle", path)
-triangle = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(triangle)
 
 
 def test_labels_on_the_segment_keep_the_triangle_inequality():

@@ -1,6 +1,5 @@
-"""benchmarks/goal_summary.py: the README's table from benchmark databases."""
+"""benchmarks.planning.goal_summary: the README's table from benchmark databases."""
 
-import importlib.util
 import json
 import sqlite3
 import sys
@@ -8,10 +7,7 @@ from pathlib import Path
 
 import pytest
 
-path = Path(__file__).parents[1] / "benchmarks" / "goal_summary.py"
-spec = importlib.util.spec_from_file_location("goal_summary", path)
-goal = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(goal)
+from benchmarks.planning import goal_summary as goal
 
 
 def write_db(path: Path, runs: list[tuple[str, str, bool, int, float]], model="fast1") -> None:

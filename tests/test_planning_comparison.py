@@ -1,16 +1,11 @@
-"""The statistics of benchmarks/planning_comparison.py's paired tables."""
+"""The statistics of benchmarks.planning.comparison's paired tables."""
 
-import importlib.util
 import math
 import re
-from pathlib import Path
 
 import pytest
 
-path = Path(__file__).parents[1] / "benchmarks" / "planning_comparison.py"
-spec = importlib.util.spec_from_file_location("planning_comparison", path)
-comparison = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(comparison)
+from benchmarks.planning import comparison
 
 
 def test_sign_test_is_the_exact_binomial_tail():

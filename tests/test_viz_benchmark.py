@@ -1,13 +1,8 @@
-"""benchmarks/viz_cost.py: a quick run prints its table and one JSON object."""
+"""benchmarks.system.viz_cost: a quick run prints its table and one JSON object."""
 
-import importlib.util
 import json
-from pathlib import Path
 
-path = Path(__file__).parents[1] / "benchmarks" / "viz_cost.py"
-spec = importlib.util.spec_from_file_location("viz_cost", path)
-bench = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(bench)
+from benchmarks.system import viz_cost as bench
 
 
 def test_lshape_run_reports_both_pages(capsys):

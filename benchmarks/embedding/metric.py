@@ -1,6 +1,6 @@
 """The swept-volume embedding against the pairwise network and Euclidean distance.
 
-    python benchmarks/embedding_metric.py [--robots lshape,iiwa14,panda] [--data data]
+    python -m benchmarks.embedding.metric [--robots lshape,iiwa14,panda] [--data data]
         [--sizes 1000,10000,100000] [--widths 10,15,20,30,40] [--embed CKPT] [--quick] [--json]
 
 Per robot, on the held-out sets under ``--data``/ROBOT/ (test-uniform, test-short,
@@ -37,16 +37,14 @@ and times fewer calls.
 
 from __future__ import annotations
 
-import argparse
-import json
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
+from benchmarks.common import argument_parser, group_size, held_out, print_json
 from sv_planning.learn.checkpoint import load_pretrained
-from sv_planning.learn.dataset import DatasetSpec, build_dataset, load_dataset
 from sv_planning.learn.metrics import (
     euclidean,
     neighbour_recall,
@@ -56,30 +54,9 @@ from sv_planning.learn.metrics import (
 from sv_planning.planning import EmbeddingDistance, EuclideanDistance, Tree
 from sv_planning.planning.planner import blas_threads
 
-#: name: (folder, pairs, seed, local fraction, group size), as scripts/make_datasets.sh
-SETS = {
-    "uniform": ("test-uniform", 10_000, 2, 0.0, 1),
-    "short": ("test-short", 5_000, 3, 1.0, 1),
-    "recall-uniform": ("recall-uniform", 10_000, 4, 0.0, 200),
-    "recall-short": ("recall-short", 10_000, 5, 1.0, 200),
-    "recall-uniform-large": ("recall-uniform-large", 100_000, 14, 0.0, 200),  # arms: 50 000
-    "recall-short-large": ("recall-short-large", 100_000, 15, 1.0, 200),
-}
-QUICK = {"uniform": 200, "short": 200, "recall-uniform": 1000, "recall-short": 1000,
-         "recall-uniform-large": 1000, "recall-short-large": 1000}  # fmt: skip
+#: The group sets of the held-out ones (:data:`benchmarks.common.HELD_OUT`), those the
+#: prefilter's recall is measured on
 GROUP_SETS = ("recall-uniform", "recall-short", "recall-uniform-large", "recall-short-large")
-
-
-def _datasets(robot: str, root: Path, quick: bool) -> dict:
-    out = {}
-    for name, (folder, _pairs, seed, local, group) in SETS.items():
-        path = root / robot / folder
-        if quick:
-            spec = DatasetSpec(robot, QUICK[name], seed, local_fraction=local, group_size=group)
-            build_dataset(spec, path, progress=False)
-        if (path / "manifest.json").exists():
-            out[name] = load_dataset(path)
-    return out
 
 
 #: an embedding checkpoint to score in place of models/ROBOT/embed (``--embed``)
@@ -107,7 +84,7 @@ def accuracy(robot: str, data: dict, models: dict | None = None) -> dict:
     out: dict = {}
     for name, ds in data.items():
         eu = euclidean(ds.q1, ds.q2)
-        group = int(ds.manifest["spec"].get("group_size", 1))
+        group = group_size(ds)
         row = {"rows": len(ds)}
         preds = {key: model.predict(ds.q1, ds.q2) for key, model in models.items()}
         for key, pred in preds.items():
@@ -148,7 +125,7 @@ def prefilter_recall(robot: str, data: dict, widths) -> dict:
         if name not in data:
             continue
         ds = data[name]
-        g = int(ds.manifest["spec"]["group_size"])
+        g = group_size(ds)
         full = fast.predict(ds.q1, ds.q2)
         row = {"fast": neighbour_recall(ds.sv, full, g)}
         first = emb.model.predict(ds.q1, ds.q2).reshape(-1, g)
@@ -229,14 +206,12 @@ def query_cost(robot: str, sizes, quick: bool, seed: int = 0) -> dict:
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argument_parser(__doc__, quick="a smoke run")
     p.add_argument("--robots", default="lshape,iiwa14,panda")
     p.add_argument("--data", default="data", help="folder of the held-out sets")
     p.add_argument("--sizes", default="1000,10000,100000")
     p.add_argument("--widths", default="10,15,20,30,40")
     p.add_argument("--embed", help="an embedding checkpoint to score (one robot)")
-    p.add_argument("--quick", action="store_true")
-    p.add_argument("--json", action="store_true")
     args = p.parse_args()
     global EMBED_PATH
     if args.embed:
@@ -249,15 +224,14 @@ def main() -> None:
     widths = [int(w) for w in args.widths.split(",")]
     report = {}
     for robot in args.robots.split(","):
-        data = _datasets(robot, root, args.quick)
+        data = held_out(robot, root, label=args.quick, quick=args.quick)
         report[robot] = {
             "accuracy": accuracy(robot, data),
             "prefilter": prefilter_recall(robot, data, widths),
             "query_us": query_cost(robot, sizes, args.quick),
         }
     _print(report, sizes, widths)
-    if args.json:
-        print(json.dumps(report, default=float))
+    print_json(args, report, default=float)
 
 
 def _print(report: dict, sizes, widths) -> None:

@@ -1,6 +1,6 @@
 """Large roadmaps with the embedding: `EmbeddingIndex` (a kd-tree over E) against the cache's pass.
 
-    python benchmarks/embedding_roadmap.py [--robot panda] [--sizes 10000,100000,1000000]
+    python -m benchmarks.embedding.roadmap [--robot panda] [--sizes 10000,100000,1000000]
         [--scene bookshelf] [--edges-up-to 100000] [--queries 100] [--k 10] [--out DIR]
         [--json]
 
@@ -28,7 +28,6 @@ of queries whose two answers agree. BLAS on one thread, as inside a planner's so
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import tempfile
@@ -36,6 +35,7 @@ import time
 
 import numpy as np
 
+from benchmarks.common import argument_parser, print_json
 from sv_planning import load_robot
 from sv_planning.learn.checkpoint import load_pretrained
 from sv_planning.planning import EmbeddingDistance, EmbeddingIndex, Tree
@@ -122,7 +122,7 @@ def run(robot_name: str, n: int, queries: int, k: int, scene_name: str | None,
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argument_parser(__doc__)
     p.add_argument("--robot", default="panda")
     p.add_argument("--sizes", default="10000,100000,1000000")
     p.add_argument("--scene", default=None, help="a generated scene: its valid states")
@@ -130,7 +130,6 @@ def main() -> None:
     p.add_argument("--queries", type=int, default=100)
     p.add_argument("--k", type=int, default=10)
     p.add_argument("--out", default=None, help="folder for the saved index (a temp dir)")
-    p.add_argument("--json", action="store_true")
     args = p.parse_args()
     out = args.out or tempfile.mkdtemp(prefix="sv-roadmap-")
     os.makedirs(out, exist_ok=True)
@@ -158,8 +157,7 @@ def main() -> None:
             f"| {edges} | {files} | {r['brute_query_us']:.0f} | {r['kdtree_query_us']:.0f} "
             f"| {r['kdtree_mean_k']:.0f} | {r['agree']:.2f} |"
         )
-    if args.json:
-        print(json.dumps({"robot": args.robot, "scene": args.scene, "k": args.k, "rows": rows}))
+    print_json(args, {"robot": args.robot, "scene": args.scene, "k": args.k, "rows": rows})
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """Convergence of the voxel swept volume to the continuous one as Δ shrinks.
 
-    python benchmarks/label_convergence.py [--quick] [--json]
+    python -m benchmarks.labeling.convergence [--quick] [--json]
 
 A sphere of radius r translating by L sweeps a capsule of volume (4/3)πr³ + πr²L; the
 L-shaped body at rest occupies 0.009 m³. The table gives the labeler's value and its
@@ -9,21 +9,17 @@ relative excess for a decreasing sequence of Δ (N = 100).
 
 from __future__ import annotations
 
-import argparse
-import json
-
 import coal
 import numpy as np
 import pinocchio as pin
 
 import sv_planning as sv
+from benchmarks.common import argument_parser, print_json
 from sv_planning.robots.lshape import rigid_body
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="three resolutions only")
-    parser.add_argument("--json", action="store_true", help="print one JSON object last")
+    parser = argument_parser(__doc__, quick="three resolutions only")
     args = parser.parse_args()
     deltas = (0.04, 0.02, 0.01) if args.quick else (0.04, 0.02, 0.01, 0.005, 0.0025)
 
@@ -59,8 +55,7 @@ def main():
             f"{100 * row['sphere_excess']:7.1f}% {row['lshape_pose_m3']:11.6f} "
             f"{100 * row['lshape_excess']:7.1f}%"
         )
-    if args.json:
-        print(json.dumps({"capsule_m3": capsule, "rows": rows}))
+    print_json(args, {"capsule_m3": capsule, "rows": rows})
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """Labeling throughput: local processes against a Dask cluster of 1 and 2 workers.
 
-    python benchmarks/label_dask.py [--pairs 20000] [--shard-size 1000] [--repeats 3]
+    python -m benchmarks.labeling.dask_throughput [--pairs 20000] [--shard-size 1000] [--repeats 3]
         [--quick] [--json]
 
 Labels the same L-shape dataset (Δ = 0.025 m, N = 100, uniform pairs, seeded) into fresh
@@ -28,14 +28,13 @@ import os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-import argparse  # noqa: E402
-import json  # noqa: E402
 import platform  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
 from contextlib import contextmanager  # noqa: E402
 from pathlib import Path  # noqa: E402
 
+from benchmarks.common import argument_parser, print_json  # noqa: E402
 from sv_planning.benchmarking import machine  # noqa: E402
 from sv_planning.learn.dataset import DatasetSpec, build_dataset, load_dataset  # noqa: E402
 
@@ -99,13 +98,11 @@ def _cluster(n: int, trim: bool):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argument_parser(__doc__, quick="a smoke run: few pairs")
     parser.add_argument("--pairs", type=int, default=20000)
     parser.add_argument("--repeats", type=int, default=3, help="best of this many runs each")
     parser.add_argument("--shard-size", type=int, default=1000)
     parser.add_argument("--small-shard", type=int, default=50, help="shards of the overhead run")
-    parser.add_argument("--quick", action="store_true", help="a smoke run: few pairs")
-    parser.add_argument("--json", action="store_true", help="print one JSON object last")
     args = parser.parse_args()
     pairs, shard = (2000, 200) if args.quick else (args.pairs, args.shard_size)
     if args.quick:
@@ -185,8 +182,7 @@ def main():
             f"{overhead * 1e3:.1f} ms on the 1-worker cluster, {local_overhead * 1e3:.1f} ms "
             "in one local process (writing the shard and the manifest)"
         )
-    if args.json:
-        print(json.dumps(report))
+    print_json(args, report)
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """Labeling speed: seconds per swept-volume label, and how it grows with 1/Δ and with N.
 
-    python benchmarks/label_speed.py [--pairs 200] [--quick] [--json] [--device cpu|cuda]
+    python -m benchmarks.labeling.speed [--pairs 200] [--quick] [--json] [--device cpu|cuda]
 
 Pairs are uniformly random within each robot's bounds (seeded). The process is pinned to
 one CPU core and numpy to one thread, so the figures are single-core. For each robot the
@@ -24,14 +24,13 @@ import os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-import argparse  # noqa: E402
-import json  # noqa: E402
 import platform  # noqa: E402
 import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
 import sv_planning as sv  # noqa: E402
+from benchmarks.common import argument_parser, print_json  # noqa: E402
 from sv_planning.benchmarking import machine  # noqa: E402
 from sv_planning.sweep.labeler import _voxel  # noqa: E402
 
@@ -100,12 +99,10 @@ def _slope(xs, ys):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argument_parser(__doc__, quick="a smoke run: few pairs, small sweeps")
     parser.add_argument("--pairs", type=int, default=200, help="pairs per robot at Δ=0.025, N=100")
     parser.add_argument("--robots", default="lshape,iiwa14,panda")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--quick", action="store_true", help="a smoke run: few pairs, small sweeps")
-    parser.add_argument("--json", action="store_true", help="print one JSON object last")
     parser.add_argument(
         "--device", choices=["cpu", "cuda"], help="also time the torch backend on this device"
     )
@@ -232,8 +229,7 @@ def main():
         ns = "  ".join(f"N={n}: {t * 1e3:.2f}" for n, t in e["seconds_by_steps"].items())
         print(f"{name:8} {ds}  (1/Δ exponent {e['exponent_inverse_resolution']:.2f})")
         print(f"{'':8} {ns}  (N exponent {e['exponent_steps']:.2f})")
-    if args.json:
-        print(json.dumps(report))
+    print_json(args, report)
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """The accuracy table of docs/learning.md: every pretrained checkpoint on held-out motions.
 
-    python benchmarks/accuracy.py [--robots lshape,iiwa14,panda] [--data data] [--quick]
+    python -m benchmarks.learning.accuracy [--robots lshape,iiwa14,panda] [--data data] [--quick]
         [--json]
 
 For each robot and each checkpoint in models/ROBOT/{default,fast,fast1}: mean relative error, R²
@@ -15,54 +15,29 @@ instead: a smoke run, its figures noisier than the table's.
 
 from __future__ import annotations
 
-import argparse
-import json
 import tempfile
 from pathlib import Path
 
+from benchmarks.common import argument_parser, held_out, print_json
 from sv_planning.learn.checkpoint import CheckpointError, load_pretrained
-from sv_planning.learn.dataset import DatasetSpec, build_dataset, load_dataset
 from sv_planning.learn.evaluate import evaluate
 
-#: name: (pairs, seed, local fraction, group size, shard size), as scripts/make_datasets.sh
-SETS = {
-    "uniform": ("test-uniform", 10_000, 2, 0.0, 1, 1000),
-    "short": ("test-short", 5_000, 3, 1.0, 1, 1000),
-    "recall-uniform": ("recall-uniform", 10_000, 4, 0.0, 200, 1000),
-    "recall-short": ("recall-short", 10_000, 5, 1.0, 200, 1000),
-}
-QUICK = {"uniform": 200, "short": 200, "recall-uniform": 1000, "recall-short": 1000}
-
-
-def _datasets(robot: str, root: Path, quick: bool) -> dict:
-    out = {}
-    for name, (folder, pairs, seed, local, group, shard) in SETS.items():
-        spec = DatasetSpec(
-            robot=robot,
-            pairs=QUICK[name] if quick else pairs,
-            seed=seed,
-            local_fraction=local,
-            shard_size=shard,
-            group_size=group,
-        )
-        path = root / robot / folder
-        build_dataset(spec, path, progress=True)  # labels what is missing, if anything
-        out[name] = load_dataset(path)
-    return out
+#: The held-out sets of the table, labeled as scripts/make_datasets.sh labels them
+#: (:data:`benchmarks.common.HELD_OUT`)
+SETS = ("uniform", "short", "recall-uniform", "recall-short")
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argument_parser(__doc__, quick="a smoke run")
     p.add_argument("--robots", default="lshape,iiwa14,panda")
     p.add_argument("--data", default="data", help="folder of the held-out sets")
-    p.add_argument("--quick", action="store_true")
-    p.add_argument("--json", action="store_true")
     args = p.parse_args()
     tmp = tempfile.TemporaryDirectory() if args.quick else None
     root = Path(tmp.name) if tmp else Path(args.data)
     rows = []
     for robot in args.robots.split(","):
-        data = _datasets(robot, root, args.quick)
+        # labels what is missing, if anything
+        data = held_out(robot, root, SETS, label=True, quick=args.quick, progress=True)
         for variant in ("default", "fast", "fast1"):
             try:
                 model = load_pretrained(robot, variant)
@@ -93,8 +68,7 @@ def main() -> None:
             f"{s['r2']:6.3f} {ru['recall@10']:12.3f} ({ru['recall@10_euclidean']:.3f}) "
             f"{rs['recall@10']:12.3f} ({rs['recall@10_euclidean']:.3f})"
         )
-    if args.json:
-        print(json.dumps({"quick": args.quick, "rows": rows}))
+    print_json(args, {"quick": args.quick, "rows": rows})
     if tmp:
         tmp.cleanup()
 

@@ -1,6 +1,6 @@
 """Inference speed of SV′: single-pair latency and batched throughput.
 
-    python benchmarks/inference_speed.py [--robot panda] [--quick] [--json] [--device cpu]
+    python -m benchmarks.learning.inference_speed [--robot panda] [--quick] [--json] [--device cpu]
 
 For the paper-size network (1024-512-256), the small planning network and its one-order
 twin (``fast1``: the same 128-128 evaluated in one order of the pair), measured on the
@@ -20,8 +20,6 @@ symmetric networks).
 
 from __future__ import annotations
 
-import argparse
-import json
 import os
 import time
 
@@ -29,6 +27,7 @@ import numpy as np
 import torch
 
 import sv_planning as sv
+from benchmarks.common import argument_parser, print_json
 from sv_planning.learn.checkpoint import CheckpointError, SVModel, load_pretrained
 from sv_planning.learn.model import Architecture, Normalization, SVNet
 from sv_planning.learn.train import DEFAULT, FAST, FAST_ONE_ORDER
@@ -95,12 +94,10 @@ def euclid(a, b):
 
 
 def main():
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argument_parser(__doc__, quick="a smoke run")
     p.add_argument("--robot", default="panda")
     p.add_argument("--device", default="cpu", help="cpu, or cuda for the torch path")
     p.add_argument("--threads", type=int, default=None)
-    p.add_argument("--quick", action="store_true")
-    p.add_argument("--json", action="store_true")
     args = p.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
@@ -188,8 +185,7 @@ def main():
             f"{r['single_us'] / eu:9.1f} {r['query64_us']:12.1f} {tree} "
             f"{r['pairs_per_s']:12.3g} {gap} {change:>21}"
         )
-    if args.json:
-        print(json.dumps({"robot": robot.name, "batch": batch, "rows": rows}))
+    print_json(args, {"robot": robot.name, "batch": batch, "rows": rows})
 
 
 if __name__ == "__main__":

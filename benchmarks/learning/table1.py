@@ -1,9 +1,9 @@
 """The paper's Table I on this machine: label time per sample, training time, inference time.
 
-    python benchmarks/table1.py [--pairs 100] [--quick] [--json]
+    python -m benchmarks.learning.table1 [--pairs 100] [--quick] [--json]
 
 Label time: seconds per SV label at Δ = 0.025 m, N = 100, one core, uniform pairs (as
-benchmarks/label_speed.py). Training time: the seconds recorded in each pretrained
+``benchmarks.labeling.speed``). Training time: the seconds recorded in each pretrained
 checkpoint (models/ROBOT/default/checkpoint.json), with its epochs and rows. Inference:
 median single-pair latency of SVModel.predict for the paper-size checkpoint, a new pair
 on every call, with its spread (median absolute deviation), as the paper reports mean ±
@@ -12,13 +12,12 @@ deviation.
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
 
 import numpy as np
 
 import sv_planning as sv
+from benchmarks.common import argument_parser, print_json
 from sv_planning.learn.checkpoint import CheckpointError, load_pretrained
 
 PAPER = {
@@ -28,11 +27,9 @@ PAPER = {
 
 
 def main():
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argument_parser(__doc__, quick="a smoke run")
     p.add_argument("--pairs", type=int, default=100)
     p.add_argument("--robots", default="lshape,iiwa14,panda")
-    p.add_argument("--quick", action="store_true")
-    p.add_argument("--json", action="store_true")
     args = p.parse_args()
     pairs = 10 if args.quick else args.pairs
     rows = {}
@@ -82,8 +79,7 @@ def main():
         else:
             tr, inf = "no checkpoint", "-"
         print(f"{name:8} {lab:>22} {tr:>28} {inf:>26}")
-    if args.json:
-        print(json.dumps(rows))
+    print_json(args, rows)
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """What one collision check costs, the exact check against the broad-phase one; do they agree.
 
-    python benchmarks/collision_speed.py [--robots panda,iiwa14,panda_spheres]
+    python -m benchmarks.planning.collision_speed [--robots panda,iiwa14,panda_spheres]
         [--scenes bookshelf,box_pick,table_under_pick,cage,table,moveit,clutter] [--states 2000]
         [--near 300] [--motions 300] [--seed 0] [--quick] [--quiet] [--json]
 
@@ -38,8 +38,6 @@ The exact check is the slow part: 100 000 states a scene take about 10-20 s on a
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
 from dataclasses import replace
 from importlib import resources
@@ -49,6 +47,7 @@ from ompl import geometric as og
 from ompl import util as ou
 from tqdm import tqdm
 
+from benchmarks.common import argument_parser, print_json
 from sv_planning import load_robot
 from sv_planning.planning import (
     CollisionChecker,
@@ -240,7 +239,7 @@ def measure(robot, scene, states: int, near: int, seed: int, motions: int = 0) -
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argument_parser(__doc__, quick="200 states, 20 motions of each kind")
     p.add_argument("--robots", default="panda,iiwa14,panda_spheres")
     p.add_argument("--scenes", default=",".join(SCENES))
     p.add_argument("--states", type=int, default=2000, help="uniform states per robot and scene")
@@ -249,9 +248,7 @@ def main() -> None:
         "--motions", type=int, default=300, help="motions timed per robot and scene (0: none)"
     )
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--quick", action="store_true", help="200 states, 20 motions of each kind")
     p.add_argument("--quiet", action="store_true")
-    p.add_argument("--json", action="store_true")
     args = p.parse_args()
     if args.quick:
         args.states, args.near, args.motions = 200, 20, 20
@@ -311,8 +308,7 @@ def main() -> None:
                     f"{m['answers_differ']:14d}"
                 )
         print("(µs per motion check, median (mean); × the median before over the one call's)")
-    if args.json:
-        print(json.dumps({"settings": vars(args), "robots": results}))
+    print_json(args, {"settings": vars(args), "robots": results})
 
 
 if __name__ == "__main__":

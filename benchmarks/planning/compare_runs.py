@@ -1,6 +1,6 @@
 """Two benchmark folders of the same problems side by side: before and after a change.
 
-    python benchmarks/compare_runs.py BEFORE AFTER [--robots panda,iiwa14] [--json]
+    python -m benchmarks.planning.compare_runs BEFORE AFTER [--robots panda,iiwa14] [--json]
 
 BEFORE and AFTER are ``sv-planning benchmark --out`` folders (``OUT/ROBOT/ROBOT.db``, one per
 robot) of the same command, run on two versions of the code (docs/collision.md runs it on
@@ -15,12 +15,12 @@ JSON object on the last line.
 
 from __future__ import annotations
 
-import argparse
-import json
 import sqlite3
 from pathlib import Path
 
 import numpy as np
+
+from benchmarks.common import argument_parser, print_json
 
 QUERY = """select e.name, p.name, r.solved, r.time, r.collision_checks from runs r
            join experiments e on e.id = r.experimentid
@@ -70,12 +70,11 @@ def metric_ratio(runs: dict, planner: str) -> tuple[float, int]:
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argument_parser(__doc__)
     p.add_argument("before", type=Path)
     p.add_argument("after", type=Path)
     p.add_argument("--robots", default="panda,iiwa14")
     p.add_argument("--planner", default="RRTConnectBackoff")
-    p.add_argument("--json", action="store_true")
     args = p.parse_args()
     report: dict = {}
     print("| robot | planner | solved before / after | median time to solution, s: before / "
@@ -101,8 +100,7 @@ def main() -> None:
     for robot, rep in report.items():
         (rb, nb), (ra, na) = rep["metric_ratio"]
         print(f"| {robot} | {rb:.2f}× ({nb}) | {ra:.2f}× ({na}) |")
-    if args.json:
-        print(json.dumps(report))
+    print_json(args, report)
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """The planning comparison of docs/results.md: SV′ against Euclidean distance, three robots.
 
-    python benchmarks/planning_comparison.py [--problems 5] [--runs 2] [--time 5]
+    python -m benchmarks.planning.comparison [--problems 5] [--runs 2] [--time 5]
         [--out bench/comparison] [--robots lshape,panda,iiwa14] [--workspace-resolution M]
         [--scheduler tcp://HOST:8786 | --workers N] [--quick] [--json]
 
@@ -60,7 +60,6 @@ both solved, as for the checks.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sqlite3
 import subprocess
@@ -72,6 +71,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from benchmarks.common import argument_parser, print_json
 from sv_planning.benchmarking import draw_success, machine, pyplot, success_curve, summary
 
 SCENES = {
@@ -296,7 +296,7 @@ def _check_robots_and_scenes(p: argparse.ArgumentParser, args) -> None:
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argument_parser(__doc__, quick="a smoke run")
     p.add_argument("--robots", default="lshape,panda,iiwa14")
     p.add_argument("--scenes", default=None, help="comma list instead of each robot's three")
     p.add_argument("--problems", type=int, default=5)
@@ -315,8 +315,6 @@ def main() -> None:
     p.add_argument("--plot", default=None, metavar="DIR", help="pooled success-over-time PNGs")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run the problems on this Dask cluster")
     p.add_argument("--workers", type=int, default=None, help="on a LocalCluster of N processes")
-    p.add_argument("--quick", action="store_true")
-    p.add_argument("--json", action="store_true")
     args = p.parse_args()
     if args.scheduler and args.workers:
         p.error("give --scheduler or --workers, not both")
@@ -451,9 +449,7 @@ def main() -> None:
             note = f"motions checked: {validator}"
             path = Path(args.plot) / f"{robot}_success.png"
             print(f"wrote {plot_success(runs, budget, path, robot, note)} ({note})")
-    if args.json:
-        out = {"settings": vars(args), "summary": rows, "paired": paired, "time": timed}
-        print(json.dumps(out))
+    print_json(args, {"settings": vars(args), "summary": rows, "paired": paired, "time": timed})
 
 
 def plot_success(runs: dict, budget: float, path: Path, robot: str, note: str = "") -> Path:

@@ -1,6 +1,6 @@
 """Planning benchmark throughput: one process against Dask workers, and the full job on paper.
 
-    python benchmarks/planning_dask.py [--robot panda] [--problems 2] [--runs 1] [--time 5]
+    python -m benchmarks.planning.dask_throughput [--robot panda] [--problems 2] [--runs 1] [--time 5]
         [--workers 2] [--quick] [--json]
 
 Runs the same benchmark (``run_benchmark``: the README's configuration, Lazy PRM heaviest
@@ -32,8 +32,6 @@ can pass N: the 1-minute load average is printed. Needs the ``dask`` extra:
 
 from __future__ import annotations
 
-import argparse
-import json
 import os
 import platform
 import sqlite3
@@ -41,6 +39,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from benchmarks.common import argument_parser, print_json
 from sv_planning.benchmarking import machine, run_benchmark
 from sv_planning.cli._common import RECOMMENDED
 
@@ -66,7 +65,7 @@ def _seeds(db: Path) -> dict:
 
 
 def main():
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argument_parser(__doc__, quick="a smoke run: L-shape, 2 problems, 0.5 s")
     p.add_argument("--robot", default="panda", choices=sorted(SCENES))
     p.add_argument("--problems", type=int, default=2, help="problems per scene (2)")
     p.add_argument("--runs", type=int, default=1, help="runs per planner and problem (1)")
@@ -74,8 +73,6 @@ def main():
     p.add_argument("--workers", type=int, default=2, help="workers of the parallel runs (2)")
     p.add_argument("--full", type=int, default=700, help="problems of the projected job")
     p.add_argument("--full-runs", type=int, default=10, help="runs of the projected job")
-    p.add_argument("--quick", action="store_true", help="a smoke run: L-shape, 2 problems, 0.5 s")
-    p.add_argument("--json", action="store_true", help="print one JSON object last")
     args = p.parse_args()
     if args.quick:
         args.robot, args.problems, args.runs, args.time = "lshape", 2, 1, 0.5
@@ -168,8 +165,7 @@ def main():
     print(f"{'workers':>8} {'hours':>8}")
     for k, hours in projected.items():
         print(f"{k:>8} {hours:8.1f}")
-    if args.json:
-        print(json.dumps(report))
+    print_json(args, report)
 
 
 if __name__ == "__main__":

@@ -1,14 +1,14 @@
 """The README's "What SV′ buys" table, from the databases of docs/results.md's sets.
 
-    python benchmarks/goal_summary.py [--bench bench] [--rows current|exact] [--metrics M,...]
+    python -m benchmarks.planning.goal_summary [--bench bench] [--rows current|exact] [--metrics M,...]
         [--plot PNG] [--json]
 
 Runs nothing: each row of :data:`ROWS` names a planner, a metric, a motion validator and,
 per robot, the benchmark sets (``BENCH/comparison-SET/ROBOT/ROBOT.db``, written by the
-``planning_comparison.py`` commands in docs/results.md) whose runs it pools. A cell gives
+``benchmarks.planning.comparison`` commands in docs/results.md) whose runs it pools. A cell gives
 the runs solved with SV′ and with Euclidean distance, SV′'s collision checks against
 Euclidean distance's on the problems both solved (geometric mean of the ratio, 95 %
-bootstrap interval), as ``planning_comparison.py`` computes them, ✓ where SV′ solves at
+bootstrap interval), as ``benchmarks.planning.comparison`` computes them, ✓ where SV′ solves at
 least as many runs with a ratio below 1 (the goal of the planning benchmark), and last its
 time to solution against Euclidean distance's on the same problems (geometric mean).
 Databases that differ in validator, range, network or time limit are refused, as that
@@ -20,14 +20,11 @@ need to be there. It runs no planner, so it has no ``--quick``."""
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
-import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).parent))
-import planning_comparison as comparison  # noqa: E402
+from benchmarks.common import argument_parser, print_json
+from benchmarks.planning import comparison
 
 ROBOTS = ("lshape", "iiwa14", "panda")
 
@@ -137,7 +134,7 @@ def _problems(bench: Path, robot: str, sets: list[str]) -> dict:
 
     Raises:
         SystemExit: a database is missing, or the databases differ in a setting that
-            ``planning_comparison.py`` refuses to pool.
+            ``benchmarks.planning.comparison`` refuses to pool.
     """
     problems: dict = {}
     seen: dict = {column: set() for column in comparison.POOLED_ALIKE}
@@ -230,13 +227,12 @@ def plot(table: list[dict], path: Path) -> Path:
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argument_parser(__doc__)
     p.add_argument("--bench", default="bench", help="folder holding the comparison-SET folders")
     p.add_argument("--plot", default=None, metavar="PNG", help="draw the table to this file")
     p.add_argument("--metrics", default=None, help="only the rows of these metrics (comma list)")
     p.add_argument("--rows", choices=("current", "exact"), default="current",
                    help="the sets of the default collision check, or of the exact one")  # fmt: skip
-    p.add_argument("--json", action="store_true")
     args = p.parse_args()
     bench = Path(args.bench)
     table = []
@@ -259,8 +255,7 @@ def main() -> None:
         print(f"| {name} | {row['validator']} | " + " | ".join(texts) + " |")
     if args.plot:
         print(f"plot: {plot(table, Path(args.plot))}")
-    if args.json:
-        print(json.dumps(table))
+    print_json(args, table)
 
 
 if __name__ == "__main__":

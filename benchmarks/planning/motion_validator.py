@@ -1,6 +1,6 @@
 """What the workspace-resolution motion validator costs and how tight its bound is.
 
-    python benchmarks/motion_validator.py [--robots lshape,iiwa14,panda] [--pairs 200]
+    python -m benchmarks.planning.motion_validator [--robots lshape,iiwa14,panda] [--pairs 200]
         [--resolutions 0.02,0.05,0.07,0.1] [--quick] [--json]
 
 Per robot, on random motions (start uniform in the bounds, end a tenth of the way to
@@ -20,11 +20,9 @@ Only kinematics: no scene, no planning, a few seconds.
 
 from __future__ import annotations
 
-import argparse
-import json
-
 import numpy as np
 
+from benchmarks.common import argument_parser, print_json
 from sv_planning import load_robot
 from sv_planning.planning import DisplacementBound, make_setup
 
@@ -62,12 +60,10 @@ def measure(robot, pairs: int, resolutions: list[float], rng) -> dict:
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argument_parser(__doc__, quick="a smoke run")
     p.add_argument("--robots", default="lshape,iiwa14,panda")
     p.add_argument("--pairs", type=int, default=200)
     p.add_argument("--resolutions", default="0.02,0.05,0.07,0.1")
-    p.add_argument("--quick", action="store_true")
-    p.add_argument("--json", action="store_true")
     args = p.parse_args()
     if args.quick:
         args.pairs = 20
@@ -89,8 +85,7 @@ def main() -> None:
             if kind in r:
                 cells = "  ".join(f"{k}: {v}" for k, v in r[kind].items())
                 print(f"  a {kind.replace('_', ' of C-space length ')}: {cells}")
-    if args.json:
-        print(json.dumps({"settings": vars(args), "robots": results}))
+    print_json(args, {"settings": vars(args), "robots": results})
 
 
 if __name__ == "__main__":

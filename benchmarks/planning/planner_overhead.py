@@ -1,6 +1,6 @@
 """Overhead of our Python planners against OMPL's C++ planners on the same problems.
 
-    python benchmarks/planner_overhead.py [--robots panda,iiwa14] [--seeds 5] [--time 10]
+    python -m benchmarks.planning.planner_overhead [--robots panda,iiwa14] [--seeds 5] [--time 10]
         [--quick] [--json]
 
 For each robot and generated scene (table, shelf, box, cage), each seed gives one problem
@@ -14,14 +14,13 @@ run only.
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
 
 import numpy as np
 from ompl import geometric as og
 from ompl import util as ou
 
+from benchmarks.common import argument_parser, print_json
 from sv_planning import load_robot
 from sv_planning.learn.checkpoint import CheckpointError, load_pretrained
 from sv_planning.planning import (
@@ -59,13 +58,11 @@ def run_one(robot, problem, kind, seed, limit, sv_model):
 
 
 def main():
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argument_parser(__doc__, quick="a smoke run")
     p.add_argument("--robots", default="panda,iiwa14")
     p.add_argument("--scenes", default="table,shelf,box,cage")
     p.add_argument("--seeds", type=int, default=5)
     p.add_argument("--time", type=float, default=10.0)
-    p.add_argument("--quick", action="store_true")
-    p.add_argument("--json", action="store_true")
     args = p.parse_args()
     ou.setLogLevel(ou.LOG_NONE)
     seeds = 2 if args.quick else args.seeds
@@ -120,8 +117,7 @@ def main():
                 f"{key:14} {kind:26} {len(solved):3d}/{len(runs):<3d} {med:9.4f} "
                 f"{checks:7.0f} {per:9.1f} {share:9.1f}"
             )
-    if args.json:
-        print(json.dumps(summary))
+    print_json(args, summary)
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """The hierarchical metric: how the prefilter width trades neighbour recall for speed.
 
-    python benchmarks/prefilter_width.py [--robot panda] [--data data/panda] [--quick] [--json]
+    python -m benchmarks.planning.prefilter_width [--robot panda] [--data data/panda] [--quick] [--json]
 
 Recall: DATA/recall-uniform and DATA/recall-short hold queries with 200 labeled candidates
 each; recall@10 is the share of each query's 10 truly nearest candidates (by SV) found
@@ -11,12 +11,11 @@ prefiltered network at each width.
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
 
 import numpy as np
 
+from benchmarks.common import argument_parser, print_json
 from sv_planning import load_robot
 from sv_planning.learn.checkpoint import load_pretrained
 from sv_planning.learn.dataset import load_dataset
@@ -43,12 +42,10 @@ def _us_per_query(metric, robot, n, repeats, rng):
 
 
 def main():
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argument_parser(__doc__, quick="a smoke run")
     p.add_argument("--robot", default="panda")
     p.add_argument("--data", default=None, help="folder with recall-uniform/ and recall-short/")
     p.add_argument("--variant", default="fast")
-    p.add_argument("--quick", action="store_true")
-    p.add_argument("--json", action="store_true")
     args = p.parse_args()
     robot = load_robot(args.robot)
     model = load_pretrained(args.robot, args.variant)
@@ -78,8 +75,7 @@ def main():
     for name, r in rows.items():
         times = "".join(f"{r[f'us_n{n}']:10.1f}" for n in sizes)
         print(f"{name:18} {r['recall_uniform']:8.3f} {r['recall_short']:8.3f}{times}")
-    if args.json:
-        print(json.dumps({"robot": robot.name, "variant": args.variant, "rows": rows}))
+    print_json(args, {"robot": robot.name, "variant": args.variant, "rows": rows})
 
 
 if __name__ == "__main__":

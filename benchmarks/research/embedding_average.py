@@ -1,10 +1,10 @@
 """Whether embeddings share their ranking error: recall@10 of networks and of their mean.
 
-    python benchmarks/embedding_average.py --robot lshape --models CKPT,CKPT[,...]
+    python -m benchmarks.research.embedding_average --robot lshape --models CKPT,CKPT[,...]
         [--data data] [--json]
 
 Each checkpoint (an embedding or pairwise network of the robot) is scored on the held-out
-group sets of ``benchmarks/embedding_metric.py`` (``data/ROBOT/recall-*``, labeled by the
+group sets of ``benchmarks.embedding.metric`` (``data/ROBOT/recall-*``, labeled by the
 labeler), then the mean SV′ of every subset of two or more of them. Where the networks'
 errors were independent, their mean would rank better than each; where they share them
 (a bias of the form they have in common), the mean ranks like its members. The mean of
@@ -14,37 +14,27 @@ norms of per-state differences), at the cost of every member's numbers per store
 
 from __future__ import annotations
 
-import argparse
 import itertools
-import json
-import sys
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).parent))
-import embedding_metric  # noqa: E402
-
-from sv_planning.learn.checkpoint import load_checkpoint  # noqa: E402
-from sv_planning.learn.metrics import neighbour_recall  # noqa: E402
-from sv_planning.robots import load_robot  # noqa: E402
+from benchmarks.common import argument_parser, group_sets, group_size, held_out, print_json
+from sv_planning.learn.checkpoint import load_checkpoint
+from sv_planning.learn.metrics import neighbour_recall
+from sv_planning.robots import load_robot
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argument_parser(__doc__)
     p.add_argument("--robot", default="lshape")
     p.add_argument("--models", required=True, help="comma-separated checkpoint folders")
     p.add_argument("--data", default="data", help="folder of the held-out sets")
-    p.add_argument("--json", action="store_true")
     args = p.parse_args()
     paths = [m for m in args.models.split(",") if m]
     if len(paths) < 2:
         p.error("--models: at least two checkpoints")
-    data = {
-        name: ds
-        for name, ds in embedding_metric._datasets(args.robot, Path(args.data), False).items()
-        if int(ds.manifest["spec"].get("group_size", 1)) > 1
-    }
+    data = group_sets(held_out(args.robot, args.data))
     if not data:
         p.error(f"no held-out group sets under {Path(args.data) / args.robot}")
     robot = load_robot(args.robot)
@@ -59,7 +49,7 @@ def main() -> None:
                 n: neighbour_recall(
                     ds.sv,
                     np.mean([preds[m][n] for m in members], 0),
-                    int(ds.manifest["spec"]["group_size"]),
+                    group_size(ds),
                 )
                 for n, ds in data.items()
             }
@@ -69,9 +59,8 @@ def main() -> None:
     print("|---" * (len(names) + 1) + "|")
     for key, row in rows.items():
         print(f"| {key} | " + " | ".join(f"{row[n]:.3f}" for n in names) + " |")
-    if args.json:
-        sizes = {n: len(ds) // int(ds.manifest["spec"]["group_size"]) for n, ds in data.items()}
-        print(json.dumps({"robot": args.robot, "groups": sizes, "recall@10": rows}))
+    sizes = {n: len(ds) // group_size(ds) for n, ds in data.items()}
+    print_json(args, {"robot": args.robot, "groups": sizes, "recall@10": rows})
 
 
 if __name__ == "__main__":

@@ -1,9 +1,9 @@
 """How hard to fine-tune an embedding with the ranking term: chosen on validation groups.
 
-    python benchmarks/embedding_finetune.py --robot panda --init data/ckpt/q/panda-base
+    python -m benchmarks.research.embedding_finetune --robot panda --init data/ckpt/q/panda-base
         [--configs 4:2:2000,8:2:2000,16:2:2000,8:4:4000,16:4:4000] [--rows 200000]
         [--test] [--data data] [--out DIR] [--quick] [--json]
-    python benchmarks/embedding_finetune.py --robot lshape --score CKPT[,CKPT...] [--json]
+    python -m benchmarks.research.embedding_finetune --robot lshape --score CKPT[,CKPT...] [--json]
 
 Each config ``W:E:G`` fine-tunes ``--init`` (a first training run, ``sv-planning train
 --recipe embed``) as ``sv-planning train --recipe embed --init INIT --distil ROWS
@@ -14,7 +14,7 @@ candidates, drawn with their own seed and labeled by the teacher (``models/ROBOT
 the recall@10 of the network's ranking against the teacher's. The labeler's held-out
 groups stay out of the choice. ``--test`` adds, for the config with the best validation
 recall on uniform groups (ties: the later config), its recall@10 on the held-out group sets
-of ``benchmarks/embedding_metric.py`` beside the pairwise ``fast`` network's, with the
+of ``benchmarks.embedding.metric`` beside the pairwise ``fast`` network's, with the
 paired difference and its 95 % interval; ``--out`` writes every fine-tuned network as a
 checkpoint folder (``DIR/ROBOT-wW-eE-gG``). ``--score`` scores embedding checkpoints
 trained otherwise (first runs of other recipes, say) on the same validation groups, with
@@ -27,9 +27,8 @@ run).
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
+import tempfile
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -38,15 +37,13 @@ from types import SimpleNamespace
 import numpy as np
 import torch
 
-sys.path.insert(0, str(Path(__file__).parent))
-import embedding_metric  # noqa: E402
-from embedding_metric import torch_predict  # noqa: E402
-
-import sv_planning.learn.embed as embed  # noqa: E402
-from sv_planning.errors import SVPlanningError  # noqa: E402
-from sv_planning.learn.checkpoint import load_pretrained  # noqa: E402
-from sv_planning.learn.metrics import neighbour_recall  # noqa: E402
-from sv_planning.robots import load_robot  # noqa: E402
+import sv_planning.learn.embed as embed
+from benchmarks.common import argument_parser, group_sets, held_out, print_json
+from benchmarks.embedding.metric import accuracy, torch_predict
+from sv_planning.errors import SVPlanningError
+from sv_planning.learn.checkpoint import load_pretrained
+from sv_planning.learn.metrics import neighbour_recall
+from sv_planning.robots import load_robot
 
 #: the validation groups' seed (the labeler's sets use 1–15, the distilled rows [seed, 7|8])
 VALIDATION_SEED = (2026, 12, 18)
@@ -103,7 +100,7 @@ def fine_tune(init: embed.EmbedModel, robot: str, weight: float, epochs: int, gr
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argument_parser(__doc__, quick="a smoke run")
     p.add_argument("--robot", default="panda")
     p.add_argument("--init", default=None, help="the first run's embedding checkpoint")
     p.add_argument("--score", default=None, metavar="CKPT,...",
@@ -114,8 +111,6 @@ def main() -> None:
     p.add_argument("--test", action="store_true", help="the chosen config on the test sets")
     p.add_argument("--data", default="data", help="folder of the held-out sets (--test)")
     p.add_argument("--out", default=None, help="write each network here")
-    p.add_argument("--quick", action="store_true")
-    p.add_argument("--json", action="store_true")
     args = p.parse_args()
     if args.init is None and args.score is None:
         p.error("give --init (fine-tune it) or --score (score checkpoints), or both")
@@ -128,10 +123,10 @@ def main() -> None:
     for m in ([init] if init else []) + scored:
         if m.robot_name != args.robot:
             p.error(f"{m.path} is an embedding of {m.robot_name!r}, not {args.robot!r}")
-    held_out = None
+    held_out_sets = None
     if args.test and not args.quick:  # read before any fine-tuning: a bad set fails at once
         try:
-            held_out = embedding_metric._datasets(args.robot, Path(args.data), False)
+            held_out_sets = held_out(args.robot, args.data)
         except SVPlanningError as e:
             p.error(str(e))
     torch.set_num_threads(1)
@@ -165,28 +160,24 @@ def main() -> None:
         best = max(reversed(names), key=lambda n: report["configs"][n]["uniform"])
         report["chosen"] = best
         if args.test:
-            report["test"] = test(args, nets[best], fast, held_out)
+            report["test"] = test(args, nets[best], fast, held_out_sets)
     _print(report)
-    if args.json:
-        print(json.dumps(report))
+    print_json(args, report)
 
 
 def test(args, net, fast, data: dict | None = None) -> dict:
     """The chosen network against ``fast`` on the held-out group sets.
 
-    ``data``: the sets as :func:`embedding_metric._datasets` loads them; None (``--quick``)
+    ``data``: the sets as :func:`benchmarks.common.held_out` loads them; None (``--quick``)
     labels small ones here.
     """
-    import tempfile
-
     with tempfile.TemporaryDirectory() as tmp:
         if data is None:
-            data = embedding_metric._datasets(args.robot, Path(tmp), True)
-        groups = {n: ds for n, ds in data.items()
-                  if int(ds.manifest["spec"].get("group_size", 1)) > 1}  # fmt: skip
+            data = held_out(args.robot, tmp, label=True, quick=True)
+        groups = group_sets(data)
         models = {"embed": SimpleNamespace(predict=torch_predict(net)),
                   "fast": fast}  # fmt: skip
-        acc = embedding_metric.accuracy(args.robot, groups, models)
+        acc = accuracy(args.robot, groups, models)
     return {name: {"embed": r["embed"]["recall@10"], "fast": r["fast"]["recall@10"],
                    "embed - fast": r["embed - fast"]} for name, r in acc.items()}  # fmt: skip
 

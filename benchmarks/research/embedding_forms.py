@@ -1,12 +1,12 @@
 """What the embedding's accuracy is limited by: variants of its form, inputs and size.
 
-    python benchmarks/embedding_forms.py [--robot panda] [--variants base,pow,...]
+    python -m benchmarks.research.embedding_forms [--robot panda] [--variants base,pow,...]
         [--rows 400000] [--epochs 8] [--data data] [--quick] [--json]
 
 Each variant is trained exactly as ``sv-planning train --recipe embed --distil ROWS
 --epochs E`` trains ``models/ROBOT/embed`` (the same distilled rows, seed, optimiser and
 schedule; :func:`sv_planning.learn.embed.fit_dataset`) with one thing changed, then
-evaluated on the held-out sets of ``benchmarks/embedding_metric.py`` (MRE on uniform and
+evaluated on the held-out sets of ``benchmarks.embedding.metric`` (MRE on uniform and
 short motions, recall@10 on the uniform and short groups, and the signed relative error of
 the smallest and the largest tenth of the uniform labels), beside the pretrained ``fast``
 pairwise network on the same rows. For a free body (the L-shape) each network is also
@@ -119,10 +119,9 @@ one epoch (20 ranking groups; a smoke run). On the project's 2-core VM a variant
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -130,18 +129,17 @@ import numpy as np
 import torch
 from torch import nn
 
-sys.path.insert(0, str(Path(__file__).parent))
-import embedding_metric  # noqa: E402
-
-import sv_planning.learn.embed as embed  # noqa: E402
-from sv_planning.learn.checkpoint import load_pretrained  # noqa: E402
-from sv_planning.learn.metrics import (  # noqa: E402
+import sv_planning.learn.embed as embed
+from benchmarks.common import argument_parser, group_sets, group_size, held_out, print_json
+from benchmarks.embedding.metric import torch_predict
+from sv_planning.learn.checkpoint import load_pretrained
+from sv_planning.learn.metrics import (
     neighbour_recall,
     paired_recall,
     regression_metrics,
 )
-from sv_planning.robots import load_robot  # noqa: E402
-from sv_planning.robots.kinematics import ChainKinematics  # noqa: E402
+from sv_planning.robots import load_robot
+from sv_planning.robots.kinematics import ChainKinematics
 
 VARIANTS = (
     "base",
@@ -549,7 +547,7 @@ def evaluate(
     out = translations.response(predict) if translations is not None else {}
     for name, ds in data.items():
         pred = predict(ds.q1, ds.q2)
-        group = int(ds.manifest["spec"].get("group_size", 1))
+        group = group_size(ds)
         if group > 1:
             out[name] = neighbour_recall(ds.sv, pred, group)
             if baseline is not None:
@@ -608,7 +606,7 @@ def train_variant(
         embed.FREQUENCIES = original_frequencies
         embed.train_embed = original_train
     net = result.net.eval()
-    predict = embedding_metric.torch_predict(net)
+    predict = torch_predict(net)
     hidden = config.hidden
     macs = net.body[0].in_features * hidden[0]
     macs += sum(a * b for a, b in zip(hidden, hidden[1:]))
@@ -621,14 +619,12 @@ def train_variant(
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argument_parser(__doc__, quick="5 000 rows, one epoch, small sets")
     p.add_argument("--robot", default="panda")
     p.add_argument("--variants", default=",".join(VARIANTS))
     p.add_argument("--rows", type=int, default=400_000, help="distilled training motions")
     p.add_argument("--epochs", type=int, default=8)
     p.add_argument("--data", default="data", help="folder of the held-out sets")
-    p.add_argument("--quick", action="store_true", help="5 000 rows, one epoch, small sets")
-    p.add_argument("--json", action="store_true")
     args = p.parse_args()
     variants = [v for v in args.variants.split(",") if v]
     unknown = sorted(set(variants) - set(VARIANTS))
@@ -642,14 +638,13 @@ def main() -> None:
         p.error(f"{', '.join(needs_body)}: for a free body (a position to measure)")
     torch.set_num_threads(1)
     rows, epochs = (5000, 1) if args.quick else (args.rows, args.epochs)
-    with embedding_metric.tempfile.TemporaryDirectory() as tmp:
+    with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp) if args.quick else Path(args.data)
-        data = embedding_metric._datasets(args.robot, root, args.quick)
+        data = held_out(args.robot, root, label=args.quick, quick=args.quick)
         if not data:
             p.error(f"no held-out sets under {root / args.robot}")
         fast = load_pretrained(args.robot, "fast")
-        baseline = {n: fast.predict(ds.q1, ds.q2) for n, ds in data.items()
-                    if int(ds.manifest["spec"].get("group_size", 1)) > 1}  # fmt: skip
+        baseline = {n: fast.predict(ds.q1, ds.q2) for n, ds in group_sets(data).items()}
         pairs = 200 if args.quick else TURN_PAIRS
         translations = Translations(args.robot, turn_pairs=pairs) if free_body else None
         report = {"robot": args.robot, "rows": rows, "epochs": epochs,
@@ -668,8 +663,7 @@ def main() -> None:
             print(f"{v}: {report['variants'][v]} ({time.perf_counter() - start:.0f} s)",
                   file=sys.stderr, flush=True)  # fmt: skip
     _print(report)
-    if args.json:
-        print(json.dumps(report))
+    print_json(args, report)
 
 
 def _print(report: dict) -> None:

@@ -1,8 +1,8 @@
 """How far swept volumes are from a metric: the triangle inequality on labeled triples.
 
-    python benchmarks/embedding_triangle.py [--robots lshape,iiwa14,panda] [--triples 300]
+    python -m benchmarks.research.embedding_triangle [--robots lshape,iiwa14,panda] [--triples 300]
         [--spreads 0,0.05,0.1,0.2] [--json]
-    python benchmarks/embedding_triangle.py --turns [--robots lshape] [--triples 300]
+    python -m benchmarks.research.embedding_triangle --turns [--robots lshape] [--triples 300]
         [--lengths 0.5,1,2] [--spreads 0.03,0.1,0.2] [--resolution 0.025] [--json]
 
 Any SV′ of the form a(q1) + a(q2) + m(φ(q1), φ(q2)) with m a metric obeys
@@ -36,12 +36,11 @@ translation's sweep changes with the orientation by more than any metric-form SV
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
 
 import numpy as np
 
+from benchmarks.common import argument_parser, print_json
 from sv_planning import SweptVolumeLabeler, load_robot
 from sv_planning.errors import SVPlanningError
 
@@ -119,7 +118,7 @@ def turns(
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argument_parser(__doc__)
     p.add_argument("--robots", default="lshape,iiwa14,panda")
     p.add_argument("--triples", type=int, default=300)
     p.add_argument(
@@ -129,7 +128,6 @@ def main() -> None:
     p.add_argument("--lengths", default="0.5,1,2", help="--turns: translation lengths, m")
     p.add_argument("--resolution", type=float, default=0.025, help="--turns: the grid, m")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--json", action="store_true")
     args = p.parse_args()
     if args.spreads is None:
         args.spreads = "0.03,0.1,0.2" if args.turns else "0,0.05,0.1,0.2"
@@ -145,8 +143,7 @@ def main() -> None:
             for key, row in res["sets"].items():
                 print(f"| {r} | {key} | {row['above 1.0']:.3f} | {row['above 2.0']:.3f} | "
                       f"{row['median']:.2f} |")  # fmt: skip
-        if args.json:
-            print(json.dumps(report))
+        print_json(args, report)
         return
     report = {r: triangle(r, args.triples, spreads, args.seed) for r in args.robots.split(",")}
     print("| robot | spread | ratio > 1 | > 1.05 | > 1.1 | > 1.2 | median | max |")
@@ -155,8 +152,7 @@ def main() -> None:
         for spread, row in res["spreads"].items():
             shares = " | ".join(f"{row[f'above {t}']:.3f}" for t in THRESHOLDS)
             print(f"| {r} | {spread} | {shares} | {row['median']:.3f} | {row['max']:.3f} |")
-    if args.json:
-        print(json.dumps(report))
+    print_json(args, report)
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """How noisy are the labels? SV under sub-voxel shifts and small perturbations.
 
-    python benchmarks/label_noise.py [--pairs 300] [--quick] [--json]
+    python -m benchmarks.research.label_noise [--pairs 300] [--quick] [--json]
 
 The L-shape's SV does not depend on where a motion happens, except through where the grid
 cuts it: shifting both ends by a common sub-voxel offset (8 random offsets in [0, Δ)³)
@@ -10,20 +10,16 @@ configurations by Gaussian noise of σ = 10⁻³, 10⁻² and 3·10⁻² measure
 
 from __future__ import annotations
 
-import argparse
-import json
-
 import numpy as np
 
 import sv_planning as sv
+from benchmarks.common import argument_parser, print_json
 from sv_planning.learn.dataset import sample_pairs
 
 
 def main():
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argument_parser(__doc__, quick="a smoke run")
     p.add_argument("--pairs", type=int, default=300)
-    p.add_argument("--quick", action="store_true")
-    p.add_argument("--json", action="store_true")
     args = p.parse_args()
     pairs = 30 if args.quick else args.pairs
     robot = sv.load_robot("lshape")
@@ -53,8 +49,7 @@ def main():
     )
     for key, value in report.items():
         print(f"  {key:24} {100 * value:6.2f} %")
-    if args.json:
-        print(json.dumps(report))
+    print_json(args, report)
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """Why the eager PRM does not turn SV′ into fewer collision checks: neighbour choices compared.
 
-    python benchmarks/prm_neighbours.py [--robot lshape] [--scenes window,windows]
+    python -m benchmarks.research.prm_neighbours [--robot lshape] [--scenes window,windows]
         [--problems 10] [--time 5] [--workspace-resolution M] [--variants A,B] [--quick]
         [--json]
 
@@ -33,13 +33,11 @@ C-space length (0.5) sweep beyond the body (300 random orientations each, the la
 
 from __future__ import annotations
 
-import argparse
-import json
-
 import numpy as np
 from ompl import base as ob
 from ompl import util as ou
 
+from benchmarks.common import argument_parser, print_json
 from sv_planning import load_robot
 from sv_planning.learn.checkpoint import load_pretrained
 from sv_planning.planning import (
@@ -83,7 +81,7 @@ def _rotation_against_translation(robot, rng) -> dict:
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argument_parser(__doc__, quick="a smoke run")
     p.add_argument("--robot", default="lshape")
     p.add_argument("--scenes", default="window,windows")
     p.add_argument("--problems", type=int, default=10)
@@ -101,8 +99,6 @@ def main() -> None:
         help="nearest nodes the components PRM looks at per new node (60)",
     )
     p.add_argument("--variants", default=None, help="comma-separated rows to run (default: all)")
-    p.add_argument("--quick", action="store_true")
-    p.add_argument("--json", action="store_true")
     args = p.parse_args()
     if args.quick:
         args.problems, args.time = 2, 1.0
@@ -204,12 +200,7 @@ def main() -> None:
             f"{name:28} {entry['solved']:4d}/{entry['runs']:<3d} {per_solved} "
             f"{entry['checks_per_attempt']:15.1f} {100 * entry['failure_fraction']:7.1f} {nodes}"
         )
-    if args.json:
-        print(
-            json.dumps(
-                {"robot": robot.name, "settings": vars(args), "sweep": sweep, "variants": out}
-            )
-        )
+    print_json(args, {"robot": robot.name, "settings": vars(args), "sweep": sweep, "variants": out})
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """Does a ranking term on short motions raise the network's neighbour recall where planners look?
 
-    python benchmarks/ranking_loss.py --data data/panda [--rank-data data/panda/rank-train]
+    python -m benchmarks.research.ranking_loss --data data/panda [--rank-data data/panda/rank-train]
         [--weights 0,1,3] [--epochs 100] [--hidden 128,128] [--threads 2] [--quick] [--json]
 
 The planners ask SV′ which of a node's neighbours is nearest, so the order of SV′ among
@@ -21,14 +21,13 @@ Each network is served as the planners serve it (``NumpyMLP``).
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
 from dataclasses import replace
 
 import numpy as np
 import torch
 
+from benchmarks.common import argument_parser, print_json
 from sv_planning import load_robot
 from sv_planning.learn.dataset import load_dataset
 from sv_planning.learn.metrics import neighbour_recall, regression_metrics
@@ -37,7 +36,7 @@ from sv_planning.learn.train import FAST, RankingSet, train
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argument_parser(__doc__, quick="5 000 rows, 3 epochs")
     p.add_argument("--data", required=True, help="folder with train/, test-*/ and recall-*/")
     p.add_argument("--rank-data", default=None, help="grouped short motions (DATA/rank-train)")
     p.add_argument("--weights", default="0,1,3", help="ranking-term weights; 0: squared error")
@@ -45,8 +44,6 @@ def main() -> None:
     p.add_argument("--hidden", default="128,128")
     p.add_argument("--threads", type=int, default=None)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--quick", action="store_true", help="5 000 rows, 3 epochs")
-    p.add_argument("--json", action="store_true")
     args = p.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
@@ -102,8 +99,7 @@ def main() -> None:
             f"{r['seconds']:6.1f} s",
             flush=True,
         )
-    if args.json:
-        print(json.dumps({"robot": robot.name, "settings": vars(args), "results": results}))
+    print_json(args, {"robot": robot.name, "settings": vars(args), "results": results})
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """Which training recipe learns SV best? Each variant trained and scored the same way.
 
-    python benchmarks/train_recipes.py --data data/lshape [--rows 50000] [--epochs 40]
+    python -m benchmarks.research.train_recipes --data data/lshape [--rows 50000] [--epochs 40]
         [--hidden 128,128] [--quick] [--json]
 
 Variants change one thing at a time from the default recipe (midpoint/difference inputs,
@@ -11,14 +11,13 @@ and short motions (DATA/test-uniform, DATA/test-short), and training time.
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
 from dataclasses import replace
 
 import numpy as np
 import torch
 
+from benchmarks.common import argument_parser, print_json
 from sv_planning import load_robot
 from sv_planning.learn.dataset import load_dataset
 from sv_planning.learn.metrics import regression_metrics
@@ -41,7 +40,7 @@ def variants(base):
 
 
 def main():
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argument_parser(__doc__, quick="2 000 rows, 3 epochs")
     p.add_argument("--data", required=True, help="folder with train/, test-uniform/, test-short/")
     p.add_argument("--rows", type=int, default=50000)
     p.add_argument("--epochs", type=int, default=40)
@@ -50,13 +49,11 @@ def main():
     p.add_argument("--lr", type=float, default=None, help="learning rate (default: the recipe's)")
     p.add_argument("--threads", type=int, default=None)
     p.add_argument("--only", default=None, help="comma-separated variant names")
-    p.add_argument("--quick", action="store_true", help="2 000 rows, 3 epochs")
     p.add_argument(
         "--no-invariance",
         action="store_true",
         help="keep the midpoint of shift-invariant coordinates as inputs",
     )
-    p.add_argument("--json", action="store_true")
     args = p.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
@@ -106,18 +103,10 @@ def main():
             f"{r['best_epoch']:3d}  {r['seconds']:6.1f} s",
             flush=True,
         )
-    if args.json:
-        print(
-            json.dumps(
-                {
-                    "robot": tr.manifest["robot"]["name"],
-                    "rows": rows,
-                    "epochs": epochs,
-                    "hidden": list(hidden),
-                    "results": results,
-                }
-            )
-        )
+    robot_name = tr.manifest["robot"]["name"]
+    report = {"robot": robot_name, "rows": rows, "epochs": epochs, "hidden": list(hidden),
+              "results": results}  # fmt: skip
+    print_json(args, report)
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """Why planners run BLAS on one thread: SV′ queries with a busy core, with 1 and 2 threads.
 
-    python benchmarks/blas_threads.py [--robot lshape] [--queries 300] [--quick] [--json]
+    python -m benchmarks.system.blas_threads [--robot lshape] [--queries 300] [--quick] [--json]
 
 Times one-against-n queries of SV′ on every state (the small pretrained network; n = 200
 and 1 000 random states, a new query each time, the path through numpy's BLAS), with BLAS
@@ -12,8 +12,6 @@ waits for a time slice; one thread does not.
 
 from __future__ import annotations
 
-import argparse
-import json
 import os
 import subprocess
 import sys
@@ -22,6 +20,7 @@ import time
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from benchmarks.common import argument_parser, print_json
 from sv_planning import load_robot
 from sv_planning.learn.checkpoint import load_pretrained
 from sv_planning.planning import SVDistance
@@ -38,11 +37,9 @@ def _times(metric, states, queries) -> np.ndarray:
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argument_parser(__doc__, quick="a smoke run")
     p.add_argument("--robot", default="lshape")
     p.add_argument("--queries", type=int, default=300)
-    p.add_argument("--quick", action="store_true")
-    p.add_argument("--json", action="store_true")
     args = p.parse_args()
     queries = 30 if args.quick else args.queries
     robot = load_robot(args.robot)
@@ -81,8 +78,7 @@ def main() -> None:
             f"{r['load']:14} {r['n']:6d} {r['blas_threads']:13d} {r['mean_us']:9.1f} "
             f"{r['p99_us']:9.1f} {r['max_us']:9.1f}"
         )
-    if args.json:
-        print(json.dumps({"robot": robot.name, "queries": queries, "rows": rows}))
+    print_json(args, {"robot": robot.name, "queries": queries, "rows": rows})
 
 
 if __name__ == "__main__":

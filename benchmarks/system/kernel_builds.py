@@ -1,6 +1,6 @@
 """The compiled kernels' CPU builds against each other: single-pair inference and label time.
 
-    python benchmarks/kernel_builds.py [--robots lshape,iiwa14,panda] [--before SITE]
+    python -m benchmarks.system.kernel_builds [--robots lshape,iiwa14,panda] [--before SITE]
         [--rounds 3] [--quick] [--json]
 
 The package ships each C kernel built for any CPU of its architecture (``baseline``) and,
@@ -23,75 +23,26 @@ measured the same way on the same checkpoints and pairs.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from benchmarks.common import argument_parser, print_json
+
+ROOT = Path(__file__).resolve().parents[2]
+#: Measures one build in a process of its own. It runs as a file, not as a module of the
+#: checkout: its folder holds no ``sv_planning``, so the environment (``--before``'s
+#: ``PYTHONPATH``) alone decides which installation it imports.
+WORKER = Path(__file__).with_name("kernel_worker.py")
 LEVELS = ("baseline", "x86-64-v3", "x86-64-v4")
-
-
-def _latency(fn, a, b) -> float:
-    for i in range(min(50, len(a))):
-        fn(a[i], b[i])
-    times = []
-    for i in range(len(a)):
-        t0 = time.perf_counter()
-        fn(a[i], b[i])
-        times.append(time.perf_counter() - t0)
-    times.sort()
-    return times[len(times) // 2]
-
-
-def worker(robots: list[str], quick: bool) -> dict:
-    """Measure in this process (its build is fixed by the environment)."""
-    import numpy as np
-    import torch
-
-    import sv_planning as sv
-    from sv_planning.learn.checkpoint import SVModel
-
-    torch.set_num_threads(1)
-    out = {"sv_planning": str(Path(sv.__file__).parent)}
-    if (Path(sv.__file__).parent / "_native.py").exists():
-        from sv_planning._native import variant
-
-        out["mlp_build"] = variant("sv_planning.learn._mlp")
-        out["voxel_build"] = variant("sv_planning.sweep._voxel")
-    else:  # an installation from before the CPU builds
-        out["mlp_build"] = out["voxel_build"] = "as built"
-    calls, pairs = (300, 20) if quick else (3000, 200)
-    for name in robots:
-        robot = sv.load_robot(name)
-        rng = np.random.default_rng(0)
-        span = robot.upper - robot.lower
-        a = robot.lower + span * rng.random((calls, robot.dof))
-        b = robot.lower + span * rng.random((calls, robot.dof))
-        row = {}
-        for variant_name in ("fast", "default"):
-            model = SVModel.load(ROOT / "models" / name / variant_name)
-            row[f"{variant_name}_us"] = 1e6 * _latency(model.predict, a, b)
-        lab = sv.SweptVolumeLabeler(robot, resolution=0.025, steps=100)
-        best = None
-        for _ in range(3):
-            t0 = time.perf_counter()
-            cells = lab.counts(a[:pairs], b[:pairs])
-            elapsed = (time.perf_counter() - t0) / pairs
-            best = elapsed if best is None else min(best, elapsed)
-        row["label_ms"] = 1e3 * best
-        row["cells_sum"] = int(np.sum(cells))
-        out[name] = row
-    return out
 
 
 def _run(robots, quick, env_extra) -> dict:
     env = dict(os.environ, OMP_NUM_THREADS="1", MKL_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
     env.update(env_extra)
-    cmd = [sys.executable, __file__, "--worker", "--robots", ",".join(robots)]
+    cmd = [sys.executable, str(WORKER), "--robots", ",".join(robots)]
     cmd += ["--quick"] if quick else []
     proc = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT)
     if proc.returncode != 0:
@@ -100,18 +51,12 @@ def _run(robots, quick, env_extra) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argument_parser(__doc__, quick="a smoke run: few calls and labels")
     parser.add_argument("--robots", default="lshape,iiwa14,panda")
     parser.add_argument("--before", help="a folder holding another build's sv_planning package")
-    parser.add_argument("--quick", action="store_true", help="a smoke run: few calls and labels")
     parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds, best kept (3)")
-    parser.add_argument("--json", action="store_true", help="print one JSON object last")
-    parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     robots = args.robots.split(",")
-    if args.worker:
-        print(json.dumps(worker(robots, args.quick)))
-        return
 
     from sv_planning._native import kernel
 
@@ -151,8 +96,7 @@ def main() -> None:
                 f"{build:<11} {name:<7} {r['fast_us']:8.1f} {r['default_us']:11.1f} "
                 f"{r['label_ms']:11.2f}  {r['cells_sum']}"
             )
-    if args.json:
-        print(json.dumps({"cpu_level": cpu, "runs": runs}))
+    print_json(args, {"cpu_level": cpu, "runs": runs})
 
 
 if __name__ == "__main__":

@@ -14,9 +14,9 @@ mutmut in the virtual environment and the C kernels built in place (``./run.sh t
 that)::
 
     .venv/bin/pip install mutmut==3.10.0
-    .venv/bin/python benchmarks/mutation.py                      # all five modules
-    .venv/bin/python benchmarks/mutation.py --modules metric,metrics --json
-    .venv/bin/python benchmarks/mutation.py --rev d23a92c          # the tests of a commit
+    .venv/bin/python -m benchmarks.system.mutation                      # all five modules
+    .venv/bin/python -m benchmarks.system.mutation --modules metric,metrics --json
+    .venv/bin/python -m benchmarks.system.mutation --rev d23a92c          # the tests of a commit
 
 Each module is tested in its own copy of the tree (``--workdir``, a temporary folder by
 default), so the checkout is never changed. ``--rev`` copies the tree of that commit instead
@@ -39,7 +39,6 @@ killed / total.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import random
@@ -51,7 +50,9 @@ import time
 from collections import Counter
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from benchmarks.common import argument_parser, print_json
+
+ROOT = Path(__file__).resolve().parents[2]
 
 #: Each module and the test files that exercise it (found by grepping tests/ for its names).
 MODULES: dict[str, tuple[str, tuple[str, ...]]] = {
@@ -313,7 +314,7 @@ def run_module(name: str, workdir: Path, args, previous: dict | None = None) -> 
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argument_parser(__doc__)
     parser.add_argument(
         "--modules",
         default=",".join(MODULES),
@@ -354,7 +355,6 @@ def main(argv=None) -> int:
         help="a --save file: run only the mutants it does not count as killed",
     )
     parser.add_argument("--quiet", action="store_true", help="no mutmut progress output")
-    parser.add_argument("--json", action="store_true", help="a JSON object as the last line")
     args = parser.parse_args(argv)
     names = [m.strip() for m in args.modules.split(",") if m.strip()]
     bad = [m for m in names if m not in MODULES]
@@ -416,15 +416,11 @@ def main(argv=None) -> int:
     if args.save:
         saved = {"rev": args.rev, "modules": {r["module"]: r["status"] for r in results}}
         args.save.write_text(json.dumps(saved, indent=1) + "\n")
-    if args.json:
-        out = {
-            "rev": args.rev,
-            "modules": {
-                r["module"]: {k: v for k, v in r.items() if k not in ("module", "diffs", "status")}
-                for r in results
-            },
-        }
-        print(json.dumps(out))
+    modules = {
+        r["module"]: {k: v for k, v in r.items() if k not in ("module", "diffs", "status")}
+        for r in results
+    }
+    print_json(args, {"rev": args.rev, "modules": modules})
     return 0
 
 

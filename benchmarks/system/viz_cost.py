@@ -1,6 +1,6 @@
 """What a page costs: seconds to build and write it, and its size, for each robot.
 
-    python benchmarks/viz_cost.py [--robots lshape,iiwa14,panda] [--repeats 3] [--quiet] [--json]
+    python -m benchmarks.system.viz_cost [--robots lshape,iiwa14,panda] [--repeats 3] [--quiet] [--json]
 
 Two pages per robot, as ``sv-planning sweep --html`` and ``plan --html --compare`` write
 them:
@@ -20,8 +20,6 @@ second and under 10 MB.
 
 from __future__ import annotations
 
-import argparse
-import json
 import tempfile
 import time
 from pathlib import Path
@@ -30,6 +28,7 @@ import numpy as np
 from tqdm import tqdm
 
 import sv_planning as sv
+from benchmarks.common import argument_parser, print_json
 from sv_planning.benchmarking import machine
 from sv_planning.planning import generate_problem
 from sv_planning.viz import path_cells, path_page, save_html, sweep_page
@@ -133,12 +132,11 @@ def measure(name, repeats, rng):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argument_parser(__doc__)
     parser.add_argument("--robots", default="lshape,iiwa14,panda")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
-    parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     names = args.robots.split(",")
@@ -158,8 +156,7 @@ def main(argv=None):
         )
     ok = all(r["page_s"] < 1.0 and r["mb"] < 10 for r in rows)
     print(f"budget (page < 1 s, < 10 MB): {'met' if ok else 'NOT met'}")
-    if args.json:
-        print(json.dumps({"machine": machine(), "rows": rows, "budget_met": ok}))
+    print_json(args, {"machine": machine(), "rows": rows, "budget_met": ok})
 
 
 if __name__ == "__main__":

@@ -1,0 +1,1 @@
+"""The swept-volume embedding: its accuracy and query cost, large roadmaps over it."""

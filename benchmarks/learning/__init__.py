@@ -1,0 +1,1 @@
+"""Learning: the pretrained networks' accuracy and speed, the paper's Table I."""

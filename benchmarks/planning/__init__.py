@@ -1,0 +1,1 @@
+"""Planning: SV′ against Euclidean distance, collision and motion checks, their tables."""

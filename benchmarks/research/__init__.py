@@ -1,0 +1,1 @@
+"""One-off studies of a question (forms, losses, recipes, label noise); nothing here ships."""
