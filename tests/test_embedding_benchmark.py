@@ -37,6 +37,7 @@ def test_quick_run_reports_accuracy_cost_and_prefilter(monkeypatch, capsys):
 
 def test_kd_tree_gives_the_brute_force_answer():
     from benchmarks.embedding import roadmap
+
     row = roadmap.run("iiwa14", 3000, queries=5, k=10, scene_name=None, edges_up_to=0, out="")
     assert row["agree"] == 1.0 and row["kdtree_mean_k"] >= 40 and row["n"] == 3000
 

@@ -43,7 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.common import argument_parser, group_size, held_out, print_json
+from benchmarks.common import argument_parser, group_size, held_out, markdown_head, print_json
 from sv_planning.learn.checkpoint import load_pretrained
 from sv_planning.learn.metrics import (
     euclidean,
@@ -236,11 +236,9 @@ def main() -> None:
 
 def _print(report: dict, sizes, widths) -> None:
     print("accuracy on held-out motions (embed | fast | Euclidean)")
-    print(
-        "| robot | set | rows | MRE embed | MRE fast | R² embed | R² fast | ρ embed | ρ fast "
-        "| ρ Euclidean | recall@10 embed | recall@10 fast | recall@10 Euclidean |"
-    )
-    print("|---" * 13 + "|")
+    print(markdown_head("robot", "set", "rows", "MRE embed", "MRE fast", "R² embed", "R² fast",
+                        "ρ embed", "ρ fast", "ρ Euclidean", "recall@10 embed", "recall@10 fast",
+                        "recall@10 Euclidean"))  # fmt: skip
     f = lambda x: "–" if x is None else f"{x:.3f}"  # noqa: E731
     pc = lambda x: "–" if x is None else f"{100 * x:.2f} %"  # noqa: E731
     for robot, r in report.items():
@@ -253,8 +251,8 @@ def _print(report: dict, sizes, widths) -> None:
                 f"| {f(s.get('recall@10'))} | {f(u.get('recall@10'))} |"
             )
     print("\nrecall@10 of the embedding minus the fast network's, same groups (95 % interval)")
-    print("| robot | set | queries | embed − fast | 95 % interval | standard error |")
-    print("|---" * 6 + "|")
+    print(markdown_head("robot", "set", "queries", "embed − fast", "95 % interval",
+                        "standard error"))  # fmt: skip
     for robot, r in report.items():
         for name, row in r["accuracy"].items():
             if "embed - fast" in row:
@@ -264,11 +262,8 @@ def _print(report: dict, sizes, widths) -> None:
                     f"| [{d['low']:+.3f}, {d['high']:+.3f}] | {d['se']:.3f} |"
                 )
     print("\nquery µs over n cached states, BLAS on one thread (median)")
-    print(
-        "| robot | n | Euclidean | embedding | × Euclidean | add + query | planner query "
-        "| Euclidean planner query | φ per node |"
-    )
-    print("|---" * 9 + "|")
+    print(markdown_head("robot", "n", "Euclidean", "embedding", "× Euclidean", "add + query",
+                        "planner query", "Euclidean planner query", "φ per node"))  # fmt: skip
     for robot, r in report.items():
         q = r["query_us"]
         for n in sizes:
@@ -284,8 +279,7 @@ def _print(report: dict, sizes, widths) -> None:
                 f"| k = {q['growth embedding']:.2f} | | | | | |"
             )
     print("\nprefilter recall@10: embedding picks `width`, the fast network ranks them")
-    print("| robot | set | fast (all 200) | " + " | ".join(f"width {w}" for w in widths) + " |")
-    print("|---" * (3 + len(widths)) + "|")
+    print(markdown_head("robot", "set", "fast (all 200)", *(f"width {w}" for w in widths)))
     for robot, r in report.items():
         for name, row in r["prefilter"].items():
             cells = " | ".join(f"{row[f'width {w}']:.3f}" for w in widths)

@@ -35,7 +35,7 @@ import time
 
 import numpy as np
 
-from benchmarks.common import argument_parser, print_json
+from benchmarks.common import argument_parser, markdown_head, print_json
 from sv_planning import load_robot
 from sv_planning.learn.checkpoint import load_pretrained
 from sv_planning.planning import EmbeddingDistance, EmbeddingIndex, Tree
@@ -145,8 +145,7 @@ def main() -> None:
     cols = ["n", "sample s (valid share)", "φ µs/state", "kd-tree build s", "edges s",
             "save / load s (MB)", "brute-force query µs", "kd-tree query µs", "mean k′",
             "same answer"]  # fmt: skip
-    print("| " + " | ".join(cols) + " |")
-    print("|---" * len(cols) + "|")
+    print(markdown_head(*cols))
     for r in rows:
         sample = f"{r['sample_s']:.1f} ({r['valid_share']:.2f})" if "sample_s" in r else "–"
         edges = f"{r['edges_s']:.1f}" if "edges_s" in r else "–"

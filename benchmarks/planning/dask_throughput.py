@@ -1,7 +1,7 @@
 """Planning benchmark throughput: one process against Dask workers, and the full job on paper.
 
-    python -m benchmarks.planning.dask_throughput [--robot panda] [--problems 2] [--runs 1] [--time 5]
-        [--workers 2] [--quick] [--json]
+    python -m benchmarks.planning.dask_throughput [--robot panda] [--problems 2] [--runs 1]
+        [--time 5] [--workers 2] [--quick] [--json]
 
 Runs the same benchmark (``run_benchmark``: the README's configuration, Lazy PRM heaviest
 edge first, RRT and the backing-off RRT-Connect with prefiltered SV′ from ``fast1`` and

@@ -1,7 +1,7 @@
 """The README's "What SV′ buys" table, from the databases of docs/results.md's sets.
 
-    python -m benchmarks.planning.goal_summary [--bench bench] [--rows current|exact] [--metrics M,...]
-        [--plot PNG] [--json]
+    python -m benchmarks.planning.goal_summary [--bench bench] [--rows current|exact]
+        [--metrics M,...] [--plot PNG] [--json]
 
 Runs nothing: each row of :data:`ROWS` names a planner, a metric, a motion validator and,
 per robot, the benchmark sets (``BENCH/comparison-SET/ROBOT/ROBOT.db``, written by the
@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from benchmarks.common import argument_parser, print_json
+from benchmarks.common import argument_parser, markdown_head, print_json
 from benchmarks.planning import comparison
 
 ROBOTS = ("lshape", "iiwa14", "panda")
@@ -245,8 +245,7 @@ def main() -> None:
             for robot, names in sets.items()
         }
         table.append({"planner": label, "metric": metric, "validator": validator, "cells": cells})
-    print("| planner, metric | motion validator | " + " | ".join(ROBOTS) + " |")
-    print("|---|---|" + "---|" * len(ROBOTS))
+    print(markdown_head("planner, metric", "motion validator", *ROBOTS))
     for i, row in enumerate(table):
         key = (row["planner"], row["metric"])
         first = i == 0 or (table[i - 1]["planner"], table[i - 1]["metric"]) != key

@@ -1,6 +1,7 @@
 """The hierarchical metric: how the prefilter width trades neighbour recall for speed.
 
-    python -m benchmarks.planning.prefilter_width [--robot panda] [--data data/panda] [--quick] [--json]
+    python -m benchmarks.planning.prefilter_width [--robot panda] [--data data/panda] [--quick]
+        [--json]
 
 Recall: DATA/recall-uniform and DATA/recall-short hold queries with 200 labeled candidates
 each; recall@10 is the share of each query's 10 truly nearest candidates (by SV) found

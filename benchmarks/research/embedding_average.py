@@ -19,7 +19,14 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.common import argument_parser, group_sets, group_size, held_out, print_json
+from benchmarks.common import (
+    argument_parser,
+    group_sets,
+    group_size,
+    held_out,
+    markdown_head,
+    print_json,
+)
 from sv_planning.learn.checkpoint import load_checkpoint
 from sv_planning.learn.metrics import neighbour_recall
 from sv_planning.robots import load_robot
@@ -55,8 +62,7 @@ def main() -> None:
             }
     names = list(data)
     print(f"{args.robot}: recall@10 on the held-out group sets")
-    print("| networks | " + " | ".join(names) + " |")
-    print("|---" * (len(names) + 1) + "|")
+    print(markdown_head("networks", *names))
     for key, row in rows.items():
         print(f"| {key} | " + " | ".join(f"{row[n]:.3f}" for n in names) + " |")
     sizes = {n: len(ds) // group_size(ds) for n, ds in data.items()}

@@ -38,7 +38,7 @@ import numpy as np
 import torch
 
 import sv_planning.learn.embed as embed
-from benchmarks.common import argument_parser, group_sets, held_out, print_json
+from benchmarks.common import argument_parser, group_sets, held_out, markdown_head, print_json
 from benchmarks.embedding.metric import accuracy, torch_predict
 from sv_planning.errors import SVPlanningError
 from sv_planning.learn.checkpoint import load_pretrained
@@ -192,8 +192,8 @@ def _print(report: dict) -> None:
         f"\n{report['robot']}: {what}validation: {vg['uniform']} uniform and {vg['short']} "
         f"short groups of {GROUP}, teacher-labeled"
     )
-    print("| network | weight | epochs | groups | recall@10 uniform | recall@10 short | train s |")
-    print("|---" * 7 + "|")
+    print(markdown_head("network", "weight", "epochs", "groups", "recall@10 uniform",
+                        "recall@10 short", "train s"))  # fmt: skip
     print(f"| `fast` (pairwise) | | | | {v['fast']['uniform']:.4f} | {v['fast']['short']:.4f} | |")
     for name, r in report["scored"].items():
         print(f"| {name} | | | | {r['uniform']:.4f} | {r['short']:.4f} | |")
@@ -206,8 +206,7 @@ def _print(report: dict) -> None:
               f"| {r['uniform']:.4f} | {r['short']:.4f} | {r['seconds']:.0f} |")  # fmt: skip
     if "test" in report:
         print(f"\n{report['chosen']} on the held-out groups (labeler), beside `fast`")
-        print("| set | queries | embed | fast | embed − fast | 95 % interval |")
-        print("|---" * 6 + "|")
+        print(markdown_head("set", "queries", "embed", "fast", "embed − fast", "95 % interval"))
         for name, r in report["test"].items():
             d = r["embed - fast"]
             print(f"| {name} | {d['queries']} | {r['embed']:.3f} | {r['fast']:.3f} "

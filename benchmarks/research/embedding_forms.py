@@ -130,7 +130,14 @@ import torch
 from torch import nn
 
 import sv_planning.learn.embed as embed
-from benchmarks.common import argument_parser, group_sets, group_size, held_out, print_json
+from benchmarks.common import (
+    argument_parser,
+    group_sets,
+    group_size,
+    held_out,
+    markdown_head,
+    print_json,
+)
 from benchmarks.embedding.metric import torch_predict
 from sv_planning.learn.checkpoint import load_pretrained
 from sv_planning.learn.metrics import (
@@ -682,8 +689,7 @@ def _print(report: dict) -> None:
     heads = [label[n] for n in names]
     heads += [f"{b.split()[0]} error, {ends[b.split()[-1]]} tenth" for b in bias]
     heads += [f"R² {k.split()[0]}s {k.split()[1]} m" for k in probe]
-    print("| variant | " + " | ".join(heads) + " | φ multiply-adds | train s |")
-    print("|---" * (len(heads) + 3) + "|")
+    print(markdown_head("variant", *heads, "φ multiply-adds", "train s"))
     signed = lambda v: f"{100 * v:+.1f} %"  # noqa: E731
 
     def cells(r):

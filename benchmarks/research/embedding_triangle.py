@@ -40,7 +40,7 @@ import time
 
 import numpy as np
 
-from benchmarks.common import argument_parser, print_json
+from benchmarks.common import argument_parser, markdown_head, print_json
 from sv_planning import SweptVolumeLabeler, load_robot
 from sv_planning.errors import SVPlanningError
 
@@ -137,8 +137,7 @@ def main() -> None:
         lengths = [float(x) for x in args.lengths.split(",")]
         report = {r: turns(r, args.triples, lengths, spreads, args.seed, args.resolution)
                   for r in robots.split(",")}  # fmt: skip
-        print("| robot | translation, turn spread | ratio > 1 | > 2 | median |")
-        print("|---|---|---|---|---|")
+        print(markdown_head("robot", "translation, turn spread", "ratio > 1", "> 2", "median"))
         for r, res in report.items():
             for key, row in res["sets"].items():
                 print(f"| {r} | {key} | {row['above 1.0']:.3f} | {row['above 2.0']:.3f} | "
@@ -146,8 +145,8 @@ def main() -> None:
         print_json(args, report)
         return
     report = {r: triangle(r, args.triples, spreads, args.seed) for r in args.robots.split(",")}
-    print("| robot | spread | ratio > 1 | > 1.05 | > 1.1 | > 1.2 | median | max |")
-    print("|---|---|---|---|---|---|---|---|")
+    shares = (f"> {t}" for t in THRESHOLDS[1:])
+    print(markdown_head("robot", "spread", "ratio > 1", *shares, "median", "max"))
     for r, res in report.items():
         for spread, row in res["spreads"].items():
             shares = " | ".join(f"{row[f'above {t}']:.3f}" for t in THRESHOLDS)

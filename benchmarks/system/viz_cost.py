@@ -1,6 +1,7 @@
 """What a page costs: seconds to build and write it, and its size, for each robot.
 
-    python -m benchmarks.system.viz_cost [--robots lshape,iiwa14,panda] [--repeats 3] [--quiet] [--json]
+    python -m benchmarks.system.viz_cost [--robots lshape,iiwa14,panda] [--repeats 3] [--quiet]
+        [--json]
 
 Two pages per robot, as ``sv-planning sweep --html`` and ``plan --html --compare`` write
 them:
