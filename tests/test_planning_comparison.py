@@ -125,11 +125,11 @@ def test_settings_read_defaults_for_databases_that_predate_them(tmp_path):
     with sqlite3.connect(new) as con:
         con.execute("create table experiments (id integer, sv_model text, tree_range text)")
         con.executemany("insert into experiments values (?, ?, ?)", [(1, "fast1", "10%")] * 2)
-    assert comparison._settings(old, "sv_model") == {"fast"}
-    assert comparison._settings(old, "tree_range") == {"20%"}
-    assert comparison._settings(old, "motion_validator") == {"C-space 0.005"}
-    assert comparison._settings(new, "sv_model") == {"fast1"}
-    assert comparison._settings(new, "tree_range") == {"10%"}
+    assert comparison.recorded_settings(old, "sv_model") == {"fast"}
+    assert comparison.recorded_settings(old, "tree_range") == {"20%"}
+    assert comparison.recorded_settings(old, "motion_validator") == {"C-space 0.005"}
+    assert comparison.recorded_settings(new, "sv_model") == {"fast1"}
+    assert comparison.recorded_settings(new, "tree_range") == {"10%"}
 
 
 def test_a_quick_run_on_another_scene(tmp_path, capsys, monkeypatch):

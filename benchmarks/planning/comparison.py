@@ -123,7 +123,7 @@ class Run(NamedTuple):
     time: float
 
 
-def _problem_runs(db: Path) -> dict:
+def problem_runs(db: Path) -> dict:
     """{(problem, planner): [Run, ...]} of one database's runs."""
     con = sqlite3.connect(str(db))
     runs: dict = {}
@@ -149,7 +149,7 @@ POOLED_ALIKE = {
 }
 
 
-def _settings(db: Path, column: str) -> set[str]:
+def recorded_settings(db: Path, column: str) -> set[str]:
     """The values of an experiment parameter in a database (its default where not recorded)."""
     con = sqlite3.connect(str(db))
     columns = {r[1] for r in con.execute("pragma table_info(experiments)")}
@@ -327,12 +327,12 @@ def main() -> None:
 
     def read(robot: str, db: Path) -> None:
         for column, seen in settings.items():
-            for value in _settings(db, column):
+            for value in recorded_settings(db, column):
                 seen.setdefault(value, []).append(str(db))
             if len(seen) > 1:
                 p.error(f"databases differ in {column}, not pooled: {seen}")
         rows.extend({"robot": robot, **r} for r in summary(db))
-        for key, runs in _problem_runs(db).items():  # databases may share problems: pool
+        for key, runs in problem_runs(db).items():  # databases may share problems: pool
             problems.setdefault(robot, {}).setdefault(key, []).extend(runs)
 
     started = time.perf_counter()

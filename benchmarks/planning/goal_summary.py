@@ -143,8 +143,8 @@ def _problems(bench: Path, robot: str, sets: list[str]) -> dict:
         if not db.is_file():
             raise SystemExit(f"goal_summary: no {db} (run the set's command in docs/results.md)")
         for column in seen:
-            seen[column] |= comparison._settings(db, column)
-        for key, runs in comparison._problem_runs(db).items():
+            seen[column] |= comparison.recorded_settings(db, column)
+        for key, runs in comparison.problem_runs(db).items():
             problems.setdefault(key, []).extend(runs)
     differ = {column: sorted(values) for column, values in seen.items() if len(values) > 1}
     if differ:
