@@ -40,7 +40,7 @@ class PRMOptions:
             (in the metric's unit: m³ for SV′).
         max_neighbors: with ``"radius"``, at most this many, nearest first.
         candidates: with ``"components"``, how many of the nearest nodes are looked at
-            (``benchmarks/prm_neighbours.py --candidates`` measures 15 to 100).
+            (``python -m benchmarks.research.prm_neighbours --candidates`` measures 15 to 100).
         skip_same_component: try no edge to a node already in the new node's component
             (a sparser roadmap, fewer motion checks, paths less short).
         seed: the sampler's seed; None draws one from OMPL's RNG.

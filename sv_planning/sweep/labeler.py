@@ -12,7 +12,7 @@ conservative within Δ/250 for cylinders (see :mod:`.shapes`).
 
 Cost: each pose costs one interval per grid column that the shape's shadow covers, so a
 label costs O(N · A / Δ²) for a robot of projected area A, plus O(Δ⁻³) bits of the
-motion's bounding box to clear; ``benchmarks/label_speed.py`` measures it.
+motion's bounding box to clear; ``python -m benchmarks.labeling.speed`` measures it.
 
 Two backends compute the same labels: by default the C kernel (``_voxel.c``), one motion
 at a time on one core; with ``device="cuda"`` (or ``"cpu"``) the same arithmetic in torch
