@@ -37,8 +37,8 @@ planner asks the metric one small question after another (a few hundred rows thr
 keeps a core busy, each product then waits for a time slice, and nearest queries that take
 0.3 ms took several: on the 2-core machine of ``docs/results.md`` with one core busy, SV′
 against 200 states averaged 1 018 µs (longest 12 ms) with two BLAS threads and 276 µs
-(longest 0.5 ms) with one (``python -m benchmarks.system.blas_threads``). On an idle machine one thread
-is as fast at 200 states and 12 % slower at 1 000.
+(longest 0.5 ms) with one (``python -m benchmarks.system.blas_threads``). On an idle machine
+one thread is as fast at 200 states and 12 % slower at 1 000.
 """
 
 from __future__ import annotations
