@@ -25,9 +25,9 @@ start from the guess its last call on the same pair left (``enable_cached_gjk_gu
 the exact check's answer depends on the states checked before it. Within a micrometre of
 contact it goes both ways (``python -m benchmarks.planning.collision_speed`` counts it on
 states bisected to contact), and it was seen to miss a collision 3.75 cm deep (the iiwa in
-the cage scene, one of 2 000 uniform states, found at once by a fresh check of that state). The default
-check starts GJK afresh on every call, so its answer is a function of the state alone, and
-adds the margin, so that it calls a state colliding wherever GJK's tolerance could let the
+the cage scene, one of 2 000 uniform states, found at once by a fresh check of that state).
+The default check starts GJK afresh on every call, so its answer is a function of the state
+alone, and adds the margin, so that it calls a state colliding wherever GJK's tolerance could let the
 exact check call it so; a free state is called colliding only when some pair is closer
 than :data:`SAFETY_MARGIN`.
 
