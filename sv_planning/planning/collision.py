@@ -27,9 +27,9 @@ contact it goes both ways (``python -m benchmarks.planning.collision_speed`` cou
 states bisected to contact), and it was seen to miss a collision 3.75 cm deep (the iiwa in
 the cage scene, one of 2 000 uniform states, found at once by a fresh check of that state).
 The default check starts GJK afresh on every call, so its answer is a function of the state
-alone, and adds the margin, so that it calls a state colliding wherever GJK's tolerance could let the
-exact check call it so; a free state is called colliding only when some pair is closer
-than :data:`SAFETY_MARGIN`.
+alone, and adds the margin, so that it calls a state colliding wherever GJK's tolerance could
+let the exact check call it so; a free state is called colliding only when some pair is
+closer than :data:`SAFETY_MARGIN`.
 
 Motions are checked in one call (:meth:`CollisionChecker.first_collision`): the broad phase
 runs over the motion's states in growing chunks, in the order the caller gives, and the
