@@ -3,7 +3,7 @@
     python -m benchmarks.planning.dask_throughput [--robot panda] [--problems 2] [--runs 1]
         [--time 5] [--workers 2] [--quick] [--json]
 
-Runs the same benchmark (``run_benchmark``: the README's configuration, Lazy PRM heaviest
+Runs the same benchmark (``run_benchmark``: the recommended configuration, Lazy PRM heaviest
 edge first, RRT and the backing-off RRT-Connect with prefiltered SV′ from ``fast1`` and
 with Euclidean distance, OMPL's C++ PRM and RRT-Connect beside them, the workspace
 validator at 7 cm; ``--problems`` seeded problems of each of the robot's three pick scenes,

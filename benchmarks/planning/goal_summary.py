@@ -1,4 +1,4 @@
-"""The README's "What SV′ buys" table, from the databases of docs/results.md's sets.
+"""The goal table of docs/results.md ("Where SV′ meets the goal"), from its sets' databases.
 
     python -m benchmarks.planning.goal_summary [--bench bench] [--rows current|exact]
         [--metrics M,...] [--plot PNG] [--json]
