@@ -8,7 +8,7 @@
 Each config ``W:E:G`` fine-tunes ``--init`` (a first training run, ``sv-planning train
 --recipe embed``) as ``sv-planning train --recipe embed --init INIT --distil ROWS
 --distil-groups G --rank-weight W --lr 5e-4 --epochs E --seed 1`` does (the same
-distilled rows and ranking groups, :func:`sv_planning.learn.embed.fit_dataset`), then scores
+distilled rows and ranking groups, :func:`sv_planning.learn.embed_train.fit_dataset`), then scores
 it on **validation groups**: 1 000 uniform and 500 short groups of one start and 200
 candidates, drawn with their own seed and labeled by the teacher (``models/ROBOT/default``),
 the recall@10 of the network's ranking against the teacher's. The labeler's held-out
@@ -42,9 +42,10 @@ sys.path.insert(0, str(Path(__file__).parent))
 import embedding_metric  # noqa: E402
 from embedding_metric import torch_predict  # noqa: E402
 
-import sv_planning.learn.embed as embed  # noqa: E402
+import sv_planning.learn.embed_train as embed  # noqa: E402
 from sv_planning.errors import SVPlanningError  # noqa: E402
 from sv_planning.learn.checkpoint import load_pretrained  # noqa: E402
+from sv_planning.learn.embed_model import EmbedModel  # noqa: E402
 from sv_planning.learn.metrics import neighbour_recall  # noqa: E402
 from sv_planning.robots import load_robot  # noqa: E402
 
@@ -87,7 +88,7 @@ def score(predict, groups: dict) -> dict:
     return {k: neighbour_recall(sv, predict(q1, q2), GROUP) for k, (q1, q2, sv) in groups.items()}
 
 
-def fine_tune(init: embed.EmbedModel, robot: str, weight: float, epochs: int, groups: int,
+def fine_tune(init: EmbedModel, robot: str, weight: float, epochs: int, groups: int,
               rows: int) -> tuple:  # fmt: skip
     """``(result, dataset record, config)`` of ``sv-planning train --init``'s fine-tuning."""
     arch = init.net.arch
@@ -121,8 +122,8 @@ def main() -> None:
         p.error("give --init (fine-tune it) or --score (score checkpoints), or both")
     try:
         configs = parse_configs(args.configs) if args.init else []
-        init = embed.EmbedModel.load(args.init) if args.init else None
-        scored = [embed.EmbedModel.load(c) for c in (args.score or "").split(",") if c]
+        init = EmbedModel.load(args.init) if args.init else None
+        scored = [EmbedModel.load(c) for c in (args.score or "").split(",") if c]
     except SVPlanningError as e:
         p.error(str(e))
     for m in ([init] if init else []) + scored:

@@ -5,7 +5,7 @@
 
 Each variant is trained exactly as ``sv-planning train --recipe embed --distil ROWS
 --epochs E`` trains ``models/ROBOT/embed`` (the same distilled rows, seed, optimiser and
-schedule; :func:`sv_planning.learn.embed.fit_dataset`) with one thing changed, then
+schedule; :func:`sv_planning.learn.embed_train.fit_dataset`) with one thing changed, then
 evaluated on the held-out sets of ``benchmarks/embedding_metric.py`` (MRE on uniform and
 short motions, recall@10 on the uniform and short groups, and the signed relative error of
 the smallest and the largest tenth of the uniform labels), beside the pretrained ``fast``
@@ -133,7 +133,8 @@ from torch import nn
 sys.path.insert(0, str(Path(__file__).parent))
 import embedding_metric  # noqa: E402
 
-import sv_planning.learn.embed as embed  # noqa: E402
+import sv_planning.learn.embed_net as embed_net  # noqa: E402
+import sv_planning.learn.embed_train as embed  # noqa: E402
 from sv_planning.learn.checkpoint import load_pretrained  # noqa: E402
 from sv_planning.learn.metrics import (  # noqa: E402
     neighbour_recall,
@@ -207,7 +208,7 @@ MIXTURE_SCALES = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
 
 
 def variant_net(variant: str, robot):
-    """An :class:`~sv_planning.learn.embed.EmbedNet` subclass for ``variant``."""
+    """An :class:`~sv_planning.learn.embed_net.EmbedNet` subclass for ``variant``."""
     kin = ChainKinematics(robot.model) if variant == "fk" else None
     scales = torch.tensor(MIXTURE_SCALES)
 
@@ -271,13 +272,13 @@ def variant_net(variant: str, robot):
             if variant == "conformal":  # the metric's scale set by both ends: (b1 + b2) / 2
                 (eu1, a1, b1), (eu2, a2, b2) = self._parts(q1), self._parts(q2)
                 diff, d = eu1 - eu2, self.arch.dim
-                metric = torch.sqrt((diff[:, :d] ** 2).sum(-1) + embed.EPS**2)
+                metric = torch.sqrt((diff[:, :d] ** 2).sum(-1) + embed_net.EPS**2)
                 quad = (diff[:, d:] ** 2).sum(-1)
                 return self.scale * (a1 + a2 + (b1 + b2) / 2 * metric + quad)
             if variant == "waves-sum":
                 (eu1, a1), (eu2, a2) = self.embed(q1), self.embed(q2)
                 diff, d, k = eu1 - eu2, self.arch.dim, self.arch.fourier
-                norm = lambda v: torch.sqrt((v**2).sum(-1) + embed.EPS**2)  # noqa: E731
+                norm = lambda v: torch.sqrt((v**2).sum(-1) + embed_net.EPS**2)  # noqa: E731
                 waves = norm(diff[:, d : d + 2 * k].reshape(-1, k, 2)).sum(-1)
                 quad = (diff[:, d + 2 * k :] ** 2).sum(-1)
                 return self.scale * (a1 + a2 + norm(diff[:, :d]) + waves + quad)
@@ -286,7 +287,7 @@ def variant_net(variant: str, robot):
             if variant == "waves-quad":  # [e | waves, u]: the waves in the squared part
                 (eu1, a1), (eu2, a2) = self.embed(q1), self.embed(q2)
                 diff, d = eu1 - eu2, self.arch.dim
-                metric = torch.sqrt((diff[:, :d] ** 2).sum(-1) + embed.EPS**2)
+                metric = torch.sqrt((diff[:, :d] ** 2).sum(-1) + embed_net.EPS**2)
                 return self.scale * (a1 + a2 + metric + (diff[:, d:] ** 2).sum(-1))
             if variant.startswith("waves-long") or variant == "waves-both":
                 (eu1, a1), (eu2, a2) = self._long(q1), self._long(q2)
@@ -294,14 +295,14 @@ def variant_net(variant: str, robot):
                 d = self.arch.metric_dim  # waves-both: the extra waves join u
                 if variant != "waves-both":
                     d += 2 * len(self.lomega)
-                metric = torch.sqrt((diff[:, :d] ** 2).sum(-1) + embed.EPS**2)
+                metric = torch.sqrt((diff[:, :d] ** 2).sum(-1) + embed_net.EPS**2)
                 return self.scale * (a1 + a2 + metric + (diff[:, d:] ** 2).sum(-1))
             if variant.startswith("quad-blocks"):  # (Σ_j ‖Δu_j‖)²
                 (eu1, a1), (eu2, a2) = self.embed(q1), self.embed(q2)
                 diff, d = eu1 - eu2, self.arch.metric_dim
-                metric = torch.sqrt((diff[:, :d] ** 2).sum(-1) + embed.EPS**2)
+                metric = torch.sqrt((diff[:, :d] ** 2).sum(-1) + embed_net.EPS**2)
                 blocks = diff[:, d:].reshape(len(q1), int(variant[-1]), -1)
-                quad = torch.sqrt((blocks**2).sum(-1) + embed.EPS**2).sum(-1) ** 2
+                quad = torch.sqrt((blocks**2).sum(-1) + embed_net.EPS**2).sum(-1) ** 2
                 return self.scale * (a1 + a2 + metric + quad)
             if variant in QUADRATIC:
                 out = super().forward(q1, q2)
@@ -313,7 +314,7 @@ def variant_net(variant: str, robot):
             if variant == "l1":
                 d = (e1 - e2).abs().sum(-1)
             else:
-                d = torch.sqrt(((e1 - e2) ** 2).sum(-1) + embed.EPS**2)
+                d = torch.sqrt(((e1 - e2) ** 2).sum(-1) + embed_net.EPS**2)
             if variant == "rational":
                 d = d / (1 + d / torch.exp(self.log_c))
             elif variant == "mixture":
@@ -352,9 +353,9 @@ def variant_net(variant: str, robot):
                 sq = e2 + (((g1 - g2) @ dx) ** 2).sum((1, 2))
                 if m1 is not None:
                     sq = sq + (((m1 @ dp) ** 2).sum((1, 2)) + ((m2 @ dp) ** 2).sum((1, 2))) / 2
-                return self.scale * (a1 + a2 + torch.sqrt(sq + embed.EPS**2) + quad)
+                return self.scale * (a1 + a2 + torch.sqrt(sq + embed_net.EPS**2) + quad)
             if variant == "body-frame-l1":  # a zonotope's width: Σ_j |l_j(q) · Δp| at each end
-                metric = torch.sqrt(e2 + embed.EPS**2)
+                metric = torch.sqrt(e2 + embed_net.EPS**2)
                 width = ((m1 @ dp).abs().sum((1, 2)) + (m2 @ dp).abs().sum((1, 2))) / 2
                 return self.scale * (a1 + a2 + metric + width + quad)
             t1, t2 = ((m1 @ dp)[..., 0] ** 2, (m2 @ dp)[..., 0] ** 2)  # (L Δp, N Δp)²
@@ -362,9 +363,9 @@ def variant_net(variant: str, robot):
                 quad = quad + (t1[:, 3:].sum(-1) + t2[:, 3:].sum(-1)) / 2
             t1, t2 = t1[:, :3].sum(-1), t2[:, :3].sum(-1)
             if variant != "body-frame-sum":  # inside the one norm: ‖[Δe, L1 Δp / √2, L2 Δp / √2]‖
-                metric = torch.sqrt(e2 + (t1 + t2) / 2 + embed.EPS**2)
+                metric = torch.sqrt(e2 + (t1 + t2) / 2 + embed_net.EPS**2)
             else:  # a norm of its own: ‖Δe‖ + (‖L1 Δp‖ + ‖L2 Δp‖) / 2
-                root = lambda v: torch.sqrt(v + embed.EPS**2)  # noqa: E731
+                root = lambda v: torch.sqrt(v + embed_net.EPS**2)  # noqa: E731
                 metric = root(e2) + (root(t1) + root(t2)) / 2
             return self.scale * (a1 + a2 + metric + quad)
 
@@ -404,7 +405,7 @@ def variant_net(variant: str, robot):
 
 
 def _multiscale_distil(teacher, n, rng, local_fraction=0.3, local_scale=0.1, group_size=1):
-    """:func:`~sv_planning.learn.embed.distil` with each short motion's step scale drawn
+    """:func:`~sv_planning.learn.embed_train.distil` with each short motion's step scale drawn
     log-uniform from :data:`MULTISCALE` (``local_scale`` is ignored)."""
     if group_size != 1:  # the ranking set's groups keep the recipe's motions
         return RECIPE_DISTIL(teacher, n, rng, local_fraction, local_scale, group_size)
@@ -422,7 +423,7 @@ NEAREST = (20, 2)
 
 
 def _nearest_distil(teacher, n, rng, local_fraction=0.3, local_scale=0.1, group_size=1):
-    """:func:`~sv_planning.learn.embed.distil` with half its uniform motions the nearest
+    """:func:`~sv_planning.learn.embed_train.distil` with half its uniform motions the nearest
     of :data:`NEAREST` uniform candidates from their start."""
     if group_size != 1:
         return RECIPE_DISTIL(teacher, n, rng, local_fraction, local_scale, group_size)
@@ -582,7 +583,7 @@ def train_variant(
     """
     robot = load_robot(robot_name)
     original, original_distil = embed.EmbedNet, embed.distil
-    original_frequencies = embed.FREQUENCIES
+    original_frequencies = embed_net.FREQUENCIES
     original_train = embed.train_embed
     if variant == "free-position":  # the position as an input like the rest: no invariance
         embed.train_embed = lambda *a, **kw: original_train(*a, **{**kw, "invariant": ()})
@@ -592,9 +593,9 @@ def train_variant(
     if variant == "quad8-nearest":
         embed.distil = _nearest_distil
     if variant == "waves-low":
-        embed.FREQUENCIES = (0.1, original_frequencies[1])
+        embed_net.FREQUENCIES = (0.1, original_frequencies[1])
     if variant == "waves-quad":
-        embed.FREQUENCIES = (LONG_FREQUENCY, original_frequencies[1])
+        embed_net.FREQUENCIES = (LONG_FREQUENCY, original_frequencies[1])
     try:
         config = config_for(variant, epochs)
         result, _ = embed.fit_dataset(
@@ -605,7 +606,7 @@ def train_variant(
         )  # fmt: skip
     finally:
         embed.EmbedNet, embed.distil = original, original_distil
-        embed.FREQUENCIES = original_frequencies
+        embed_net.FREQUENCIES = original_frequencies
         embed.train_embed = original_train
     net = result.net.eval()
     predict = embedding_metric.torch_predict(net)

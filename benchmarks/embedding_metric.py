@@ -91,7 +91,7 @@ def _embed(robot: str):
     if EMBED_PATH is None:
         return load_pretrained(robot, "embed")
     from sv_planning import load_robot
-    from sv_planning.learn.embed import EmbedModel
+    from sv_planning.learn.embed_model import EmbedModel
 
     return EmbedModel.load(EMBED_PATH, load_robot(robot))
 

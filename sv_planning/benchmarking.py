@@ -106,7 +106,7 @@ def load_model(robot, model: str, allow_changed_robot: bool = False):
     """The network ``model`` names: a checkpoint folder, else a pretrained variant.
 
     A folder may hold a pairwise SV′ network (:class:`~sv_planning.learn.SVModel`) or an
-    embedding (:class:`~sv_planning.learn.embed.EmbedModel`, from ``train --recipe embed``:
+    embedding (:class:`~sv_planning.learn.embed_model.EmbedModel`, from ``train --recipe embed``:
     the metric of ``embedding``). ``allow_changed_robot`` accepts a checkpoint whose
     robot's files hashed otherwise (see :meth:`~sv_planning.learn.SVModel.load`).
 
@@ -136,7 +136,7 @@ def make_metric(name: str, robot, model=None, seed: int = 0, width: int | None =
     """
     from .errors import PlanningError
     from .learn.checkpoint import CheckpointError
-    from .learn.embed import EmbedModel
+    from .learn.embed_model import EmbedModel
     from .planning import EmbeddingDistance, EuclideanDistance, PrefilterDistance, SVDistance
     from .planning.prefilter import EMBED_WIDTH, WIDTH
 

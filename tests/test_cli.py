@@ -122,7 +122,7 @@ def test_literal_choices_match_the_registries():
     # the parser names planners and recipes literally (it imports neither torch nor OMPL)
     from sv_planning.benchmarking import METRICS, PLANNERS
     from sv_planning.cli import build_parser
-    from sv_planning.learn.embed import KIND
+    from sv_planning.learn.embed_model import KIND
     from sv_planning.learn.train import RECIPES
 
     sub = next(a for a in build_parser()._actions if a.dest == "command")

@@ -34,7 +34,7 @@ def test_quick_run_chooses_on_validation_and_tests_the_choice(monkeypatch, capsy
     d = report["test"]["recall-uniform"]
     assert abs(d["embed - fast"]["difference"] - (d["embed"] - d["fast"])) < 1e-9
     # each network written as a checkpoint that loads, marked as fine-tuned from the init
-    from sv_planning.learn.embed import EmbedModel
+    from sv_planning.learn.embed_model import EmbedModel
 
     for name in configs:
         m = EmbedModel.load(tmp_path / f"lshape-{name}")
@@ -68,7 +68,7 @@ def test_score_alone_scores_checkpoints_without_fine_tuning(monkeypatch, capsys)
     r = report["scored"][str(MODEL)]
     assert 0 < r["uniform"] <= 1 and 0 < r["short"] <= 1
     # the same network scores the same as when it is the init of a fine-tuning run
-    from sv_planning.learn.embed import EmbedModel
+    from sv_planning.learn.embed_model import EmbedModel
 
     groups = bench.validation_groups("lshape", 20, 10)
     assert r == bench.score(EmbedModel.load(MODEL).predict, groups)

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 import torch
 
-import sv_planning.learn.embed as embed
+import sv_planning.learn.embed_net as embed_net
+import sv_planning.learn.embed_train as embed
 from sv_planning import load_robot
 
 path = Path(__file__).parents[1] / "benchmarks" / "embedding_forms.py"
@@ -38,7 +39,7 @@ def test_quick_run_trains_every_variant_and_restores_the_recipe(monkeypatch, cap
     out = capsys.readouterr().out.strip().splitlines()
     report = json.loads(out[-1])
     assert embed.EmbedNet is forms.embed.EmbedNet and embed.EmbedNet.__name__ == "EmbedNet"
-    assert embed.distil is forms.RECIPE_DISTIL and embed.FREQUENCIES == (1.0, 30.0)
+    assert embed.distil is forms.RECIPE_DISTIL and embed_net.FREQUENCIES == (1.0, 30.0)
     assert list(report["variants"]) == variants and report["rows"] == 5000
     for r in [report["fast"], *report["variants"].values()]:
         assert np.isfinite(r["uniform"]) and r["uniform"] > 0 and r["short"] > 0

@@ -172,7 +172,7 @@ def run(args) -> int:
         f"motions checked {result['motion_validator']}"
     )
     network = f", network {result['model']}" if result["model"] else ""
-    from ..learn.embed import EmbedModel
+    from ..learn.embed_model import EmbedModel
 
     if args.metric == "embedding" and not isinstance(model, EmbedModel):
         network = f" ({robot.name}/embed){network.replace('network', 'path SV′ from')}"

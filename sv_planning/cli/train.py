@@ -1,6 +1,6 @@
 """``sv-planning train``: fit an SVNet or the swept-volume embedding, save a checkpoint.
 
-``--recipe embed`` trains the embedding (:mod:`sv_planning.learn.embed`) on a dataset,
+``--recipe embed`` trains the embedding (:mod:`sv_planning.learn.embed_train`) on a dataset,
 on rows distilled from a pretrained pairwise network, or on both.
 """
 
@@ -120,7 +120,7 @@ def run(args) -> int:
     """Run ``sv-planning train`` with the parsed ``args``; returns the exit status."""
     from dataclasses import replace
 
-    from ..learn.checkpoint import save_checkpoint
+    from ..learn.checkpoint import label_section, robot_section, save_trained
     from ..learn.dataset import load_dataset
     from ..learn.train import RECIPES, train
 
@@ -150,7 +150,7 @@ def run(args) -> int:
         changes["features"] = args.features
     ranking = None
     if args.rank_data:
-        from ..learn.train import RankingSet
+        from ..learn.ranking import RankingSet
 
         rank_ds = load_dataset(args.rank_data)
         if rank_ds.manifest["robot"]["name"] != ds.manifest["robot"]["name"]:
@@ -169,19 +169,6 @@ def run(args) -> int:
     from pathlib import Path
 
     state_dir = Path(args.out) / "train-state"
-    quiet = args.quiet
-
-    def log(record):
-        if not quiet and args.log_every and record["epoch"] % args.log_every == 0:
-            from tqdm import tqdm
-
-            tqdm.write(
-                " ".join(
-                    f"{k} {v:.5g}" if isinstance(v, float) else f"{k} {v}"
-                    for k, v in record.items()
-                )
-            )
-
     result = train(
         ds.q1[ds_rows],
         ds.q2[ds_rows],
@@ -190,48 +177,25 @@ def run(args) -> int:
         np.array(robot["upper"]),
         config,
         device=args.device,
-        progress=not quiet,
-        log=log,
+        progress=not args.quiet,
+        log=_epoch_logger(args),
         periodic=described.revolute_coordinates,
         invariant=described.shift_invariant,
         state_dir=state_dir,
         ranking=ranking,
     )
-    spec = ds.manifest["spec"]
-    path = save_checkpoint(
+    dataset = {"digest": ds.digest, "rows": len(ds.sv[ds_rows]), "spec": ds.manifest["spec"]}
+    if ranking is not None:
+        dataset["ranking"] = {"digest": rank_ds.digest, "spec": rank_ds.manifest["spec"]}
+    path = save_trained(
         args.out,
-        result.net,
-        robot={
-            **{k: robot[k] for k in ("name", "dof", "lower", "upper", "joint_names")},
-            "spec": robot_spec.to_dict(),
-            "sha256": robot_spec.sha256,
-        },
-        label={
-            "resolution": spec["resolution"],
-            "steps": spec["steps"],
-            "labeler_version": ds.manifest["labeler_version"],
-        },
-        dataset={
-            "digest": ds.digest,
-            "rows": len(ds.sv[ds_rows]),
-            "spec": spec,
-            **(
-                {"ranking": {"digest": rank_ds.digest, "spec": rank_ds.manifest["spec"]}}
-                if ranking is not None
-                else {}
-            ),
-        },
-        training={
-            "recipe": args.recipe,
-            "config": config.to_dict(),
-            "seconds": result.seconds,
-            "best_epoch": result.best_epoch,
-            "epochs_run": len(result.history),
-            "train_rows": result.train_rows,
-            "val_rows": result.val_rows,
-            "device": str(args.device or "auto"),
-            "history": result.history,
-        },
+        result,
+        robot_section(robot, robot_spec),
+        label_section(ds.manifest),
+        dataset,
+        args.recipe,
+        config,
+        device=str(args.device or "auto"),
     )
     import shutil
 
@@ -282,8 +246,9 @@ def _run_embed(args) -> int:
     """``train --recipe embed``: the embedding on a dataset and/or distilled rows."""
     from dataclasses import replace
 
+    from ..learn.checkpoint import label_section
     from ..learn.dataset import load_dataset
-    from ..learn.embed import EMBED, fit_dataset, save_result
+    from ..learn.embed_train import EMBED, fit_dataset, save_result
 
     if args.features or args.rank_weight and not (args.rank_data or args.distil_groups):
         raise SVPlanningError(
@@ -319,7 +284,7 @@ def _run_embed(args) -> int:
         changes["lr"] = args.lr
     init = None
     if args.init:
-        from ..learn.embed import EmbedModel
+        from ..learn.embed_model import EmbedModel
 
         base = EmbedModel.load(args.init)
         init = base.net
@@ -335,19 +300,10 @@ def _run_embed(args) -> int:
         changes["rank_weight"] = args.rank_weight
     ranking = None
     if args.rank_data:
-        from ..learn.train import RankingSet
+        from ..learn.ranking import RankingSet
 
         ranking = RankingSet.from_dataset(load_dataset(args.rank_data))
     config = replace(EMBED, **changes)
-    quiet = args.quiet
-
-    def log(record):
-        if not quiet and args.log_every and record["epoch"] % args.log_every == 0:
-            from tqdm import tqdm
-
-            tqdm.write(" ".join(f"{k} {v:.5g}" if isinstance(v, float) else f"{k} {v}"
-                                for k, v in record.items()))  # fmt: skip
-
     robot = _robot_of(args, ds)[0] if ds is not None else load(args)
     result, record = fit_dataset(
         ds,
@@ -359,21 +315,27 @@ def _run_embed(args) -> int:
         robot=robot,
         ranking=ranking,
         device=args.device,
-        progress=not quiet,
-        log=log,
+        progress=not args.quiet,
+        log=_epoch_logger(args),
         distil_groups=args.distil_groups,
         init=init,
     )
-    label = None
-    if ds is not None:
-        spec = ds.manifest["spec"]
-        label = {
-            "resolution": spec["resolution"],
-            "steps": spec["steps"],
-            "labeler_version": ds.manifest["labeler_version"],
-        }
+    label = label_section(ds.manifest) if ds is not None else None
     path = save_result(args.out, result, robot, record, config, label)
     return _report(args, path, result)
+
+
+def _epoch_logger(args):
+    """What prints every ``--log-every``-th epoch's record (nothing with ``--quiet``)."""
+
+    def log(record):
+        if not args.quiet and args.log_every and record["epoch"] % args.log_every == 0:
+            from tqdm import tqdm
+
+            tqdm.write(" ".join(f"{k} {v:.5g}" if isinstance(v, float) else f"{k} {v}"
+                                for k, v in record.items()))  # fmt: skip
+
+    return log
 
 
 def _report(args, path, result) -> int:

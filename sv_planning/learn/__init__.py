@@ -1,24 +1,18 @@
-"""Learning SV: datasets, the SVNet model, training, checkpoints and evaluation."""
+"""Learning SV: datasets, the SVNet model, the embedding, training, checkpoints, evaluation."""
 
 from .checkpoint import (
     CheckpointError,
-    SVModel,
     load_checkpoint,
     load_pretrained,
     save_checkpoint,
+    save_embed_checkpoint,
 )
 from .dataset import Dataset, DatasetError, DatasetSpec, build_dataset, load_dataset
-from .embed import (
-    EMBED,
-    EmbedArchitecture,
-    EmbedConfig,
-    EmbedModel,
-    EmbedNet,
-    distil,
-    save_embed_checkpoint,
-    train_embed,
-)
+from .embed_model import EmbedModel
+from .embed_net import EmbedArchitecture, EmbedNet
+from .embed_train import EMBED, EmbedConfig, distil, train_embed
 from .model import Architecture, SVNet
+from .sv_model import SVModel
 from .train import DEFAULT, FAST, PAPER, TrainConfig, train
 
 __all__ = [

@@ -29,6 +29,10 @@
 #if defined(__AVX512F__) || defined(__F16C__) || defined(__AVX2__)
 #include <immintrin.h>
 #endif
+#ifndef SV_MODULE
+#define SV_MODULE _mlp
+#endif
+#include "_native.h"
 
 /* Vectors of VW floats, the machine's widest, and VB of them per block of outputs:
    GROUP * VB accumulators and VB loaded weight vectors must fit the registers (32 with
@@ -424,71 +428,188 @@ static void query_pass(const float *F, const float *A, Py_ssize_t total, Py_ssiz
     if (best) *best = at < 0 && total > 0 ? 0 : at;
 }
 
-/* embed_query(dims, first-layer weights, other weights, biases, trig (int32 indices),
-                skip float32 (M, D + R), s (the a term's scale), D (the metric's
-                coordinates), omega float32 (W, P), inv int32 (P,), w0, C, Fr, frame
-                coordinates int32 (P',), pad,                         -- the model's, then
-                query float64 (M,), new float64 (n - 1, M), F float32 (cap / 8, stride, 8),
-                A float32 (cap,), start, origin float32 (D + R,), out float64
-                (start + n - 1,; empty with nearest), nearest, states' blocks float32,
-                G and H's blocks (weight type))                       -- the call's
+/* a * b + c, fused where the CPU has FMA. The sum of u's squares in a cached row is fused
+   (as the pass's dot products are) and e's is not (the compiler computes its squares as
+   vectors): spelled out for u, whose loop the compiler may or may not vectorize depending
+   on the code around it, so that a cached row keeps the same bits from build to build. */
+#if defined(__FMA__)
+#define MADD(a, b, c) fmaf((a), (b), (c))
+#else
+#define MADD(a, b, c) ((a) * (b) + (c))
+#endif
+
+/* PackedEmbedding(dims int32 (L+1,), first-layer weights float32, other weights (weight
+                   type), biases float32, trig int32 (K,), skip float32 (M, D + R), s,
+                   Dm, omega float32 (W, P), inv int32 (P,), w0, C, Fr,
+                   frame coordinates int32 (P',), pad)
+   An embedding network as embed_query serves it (sv_planning.learn.packing builds it once
+   per EmbedModel): the buffers are held for the object's life, and every size and index
+   the query reads from them is checked here, once, so that a query checks only its own
+   arguments. The layout of the network's outputs: E = [e and waves (Dm), u (R), G (C x M),
+   H (Fr x P'), pad zeros] and then a; the first layer's input is [q (M), sin q[trig],
+   cos q[trig]]. */
+typedef struct {
+    PyObject_HEAD
+    Py_buffer dims, w1, wh, b, trig, skip, omega, inv, frame;
+    int held; /* whether the buffers above are acquired */
+    double s;
+    Py_ssize_t layers, widest, K, M, Pf, Wc, Dall, D, Dm, R, stride, P, W, w0, C, Fr, pad;
+} PackedEmbedding;
+
+static void packed_release(PackedEmbedding *m) {
+    if (!m->held) return;
+    PyBuffer_Release(&m->dims); PyBuffer_Release(&m->w1); PyBuffer_Release(&m->wh);
+    PyBuffer_Release(&m->b); PyBuffer_Release(&m->trig); PyBuffer_Release(&m->skip);
+    PyBuffer_Release(&m->omega); PyBuffer_Release(&m->inv); PyBuffer_Release(&m->frame);
+    m->held = 0;
+}
+
+static void packed_dealloc(PackedEmbedding *m) {
+    packed_release(m);
+    Py_TYPE(m)->tp_free((PyObject *)m);
+}
+
+/* Whether the int32 buffer `v` holds whole int32s, each in 0..M - 1. */
+static int indices_ok(const Py_buffer *v, Py_ssize_t M) {
+    if (v->len % (Py_ssize_t)sizeof(int32_t)) return 0;
+    const int32_t *p = v->buf;
+    for (Py_ssize_t i = 0; i < v->len / (Py_ssize_t)sizeof(int32_t); ++i)
+        if (p[i] < 0 || p[i] >= M) return 0;
+    return 1;
+}
+
+static int packed_init(PackedEmbedding *m, PyObject *args, PyObject *kwds) {
+    static char *names[] = {"dims", "first", "hidden", "biases", "trig", "skip", "scale",
+                            "metric_dim", "omega", "invariant", "wave0", "coupling",
+                            "frame", "frame_coordinates", "pad", NULL};
+    packed_release(m);
+    if (!PyArg_ParseTupleAndKeywords(args, kwds, "y*y*y*y*y*y*dny*y*nnny*n", names, &m->dims,
+                                     &m->w1, &m->wh, &m->b, &m->trig, &m->skip, &m->s, &m->Dm,
+                                     &m->omega, &m->inv, &m->w0, &m->C, &m->Fr, &m->frame,
+                                     &m->pad))
+        return -1;
+    m->held = 1;
+    const char *why = NULL;
+    const int32_t *d = m->dims.buf;
+    const Py_ssize_t i32 = (Py_ssize_t)sizeof(int32_t), f32 = (Py_ssize_t)sizeof(float);
+    m->layers = m->dims.len / i32 - 1;
+    if (m->dims.len % i32 || m->layers < 1) {
+        why = "dims must hold at least two int32 layer sizes";
+        goto bad;
+    }
+    for (Py_ssize_t l = 0; l <= m->layers; ++l)
+        if (d[l] < 1) { why = "every layer size must be >= 1"; goto bad; }
+    if (!check_sizes(d, m->layers, &m->w1, &m->wh, &m->b, "PackedEmbedding", &m->widest, 0))
+        goto fail;
+    if (m->trig.len % i32 || m->inv.len % i32 || m->frame.len % i32 || m->omega.len % f32) {
+        why = "trig, invariant and frame_coordinates must be int32, omega float32";
+        goto bad;
+    }
+    m->K = m->trig.len / i32;
+    m->M = d[0] - 2 * m->K;
+    m->Pf = m->frame.len / i32;
+    m->P = m->inv.len / i32;
+    if (m->M < 1) { why = "the first layer is narrower than its trig inputs"; goto bad; }
+    if (!indices_ok(&m->trig, m->M) || !indices_ok(&m->inv, m->M) || !indices_ok(&m->frame, m->M)) {
+        why = "trig, invariant and frame_coordinates must be coordinates 0..M - 1";
+        goto bad;
+    }
+    if (m->C < 0 || m->Fr < 0 || m->pad < 0 || (m->Fr > 0) != (m->Pf > 0)) {
+        why = "coupling, frame and pad must be >= 0, and frame > 0 exactly with frame coordinates";
+        goto bad;
+    }
+    m->W = m->P ? m->omega.len / (f32 * m->P) : 0;
+    m->Wc = m->C * m->M + m->Fr * m->Pf;
+    m->Dall = d[m->layers] - 1;
+    m->D = m->Dall - m->Wc - m->pad;
+    m->R = m->D - m->Dm;
+    m->stride = m->R ? m->D + 4 : m->D + 2;
+    if (m->omega.len != m->W * m->P * f32 || m->w0 < 0 || m->w0 + 2 * m->W > m->Dm) {
+        why = "omega must be (W, P) float32 with waves 2W inside the metric's Dm numbers from wave0";
+        goto bad;
+    }
+    if (m->Dm < 1 || m->R < 0) {
+        why = "the last layer does not hold metric_dim >= 1 numbers, G, H, the pad and a";
+        goto bad;
+    }
+    if (m->skip.len != m->M * m->D * f32) { why = "skip must be (M, D + R) float32"; goto bad; }
+    return 0;
+bad:
+    PyErr_Format(PyExc_ValueError, "PackedEmbedding: %s", why);
+fail:
+    packed_release(m);
+    return -1;
+}
+
+static PyObject *packed_get(PackedEmbedding *m, void *which) {
+    const Py_ssize_t v = (intptr_t)which == 0 ? m->M : (intptr_t)which == 1 ? m->D : m->Wc;
+    return PyLong_FromSsize_t(m->held ? v : 0);
+}
+
+static PyGetSetDef packed_getset[] = {
+    {"dof", (getter)packed_get, NULL, "M, the configurations' length.", (void *)0},
+    {"width", (getter)packed_get, NULL, "D + R, the numbers of e, the waves and u.", (void *)1},
+    {"coupled_width", (getter)packed_get, NULL, "Numbers of G and H in a served row.", (void *)2},
+    {NULL, NULL, NULL, NULL, NULL},
+};
+
+static PyTypeObject PackedEmbeddingType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = SV_STR(SV_MODULE) ".PackedEmbedding",
+    .tp_doc = "An embedding network packed for embed_query, its sizes checked once.",
+    .tp_basicsize = sizeof(PackedEmbedding),
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_new = PyType_GenericNew,
+    .tp_init = (initproc)packed_init,
+    .tp_dealloc = (destructor)packed_dealloc,
+    .tp_getset = packed_getset,
+};
+
+/* embed_query(model (a PackedEmbedding), query float64 (M,), new float64 (n - 1, M),
+               F float32 (cap / 8, stride, 8), A float32 (cap,), start, origin float32
+               (D + R,), out float64 (start + n - 1,; empty with nearest), nearest, states'
+               blocks float32, G and H's blocks (weight type))
    A planner's whole query through the embedding in one call: phi = (E, a) of the n rows
    (the query state, then the nodes added since the last query), those nodes appended to
    the cache at rows start.. (F in query_pass's layout, A: a; origin is set from the first
    of them when start is 0), then SV' from the query to every cached row (query_pass), the
    arithmetic of EmbeddingCache.query. E = head(h)[:D + R] + q skip,
    a = s softplus(head(h)[D + R]); R is the width of E less D. With W waves, E's pairs at
-   w0 + 2j, w0 + 2j + 1 are turned by the angle omega_j . q[inv] (EmbedModel._turn).
+   w0 + 2j, w0 + 2j + 1 are turned by the angle omega_j . q[inv] (EmbedModel's waves).
    With coupling terms (C rows of G, Fr of H), E ends in G (C x M), H (Fr x P') and pad
    zeros (G and H rounded to the weights' type), the
    nodes' fields go to blocks (coupled_pass's layout, eight rows to a block) and their
    terms join the metric's square (coupled_pass).
    Returns None, or with nearest the index of the least SV' in out (the first of equals). */
 static PyObject *py_embed_query(PyObject *self, PyObject *args) {
-    Py_buffer dims, w1, wh, b, trig, skip, query_b, new_b, F_b, A_b, origin_b, out_b, om_b, inv_b;
-    Py_buffer fi_b, bx_b, bg_b;
-    double s;
-    Py_ssize_t start, Dm, w0, C, Fr, pad, best = -1;
+    PackedEmbedding *m;
+    Py_buffer query_b, new_b, F_b, A_b, origin_b, out_b, bx_b, bg_b;
+    Py_ssize_t start, best = -1;
     int nearest;
-    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*dny*y*nnny*ny*y*w*w*nw*w*pw*w*", &dims, &w1, &wh,
-                          &b, &trig, &skip, &s, &Dm, &om_b, &inv_b, &w0, &C, &Fr, &fi_b, &pad,
-                          &query_b, &new_b, &F_b, &A_b, &start, &origin_b, &out_b, &nearest,
-                          &bx_b, &bg_b))
+    if (!PyArg_ParseTuple(args, "O!y*y*w*w*nw*w*pw*w*", &PackedEmbeddingType, &m, &query_b,
+                          &new_b, &F_b, &A_b, &start, &origin_b, &out_b, &nearest, &bx_b, &bg_b))
         return NULL;
     PyObject *result = NULL;
-    const int32_t *d = dims.buf;
-    Py_ssize_t layers = dims.len / (Py_ssize_t)sizeof(int32_t) - 1, widest;
-    if (!check_sizes(d, layers, &w1, &wh, &b, "embed_query", &widest, 0)) goto done;
-    const Py_ssize_t K = trig.len / (Py_ssize_t)sizeof(int32_t), on = d[layers];
-    const Py_ssize_t M = d[0] - 2 * K, Pf = fi_b.len / (Py_ssize_t)sizeof(int32_t);
-    /* E: D numbers of e and u, then Wc of G and H, then pad zeros */
-    const Py_ssize_t Wc = C * M + Fr * Pf, Dall = on - 1, D = Dall - Wc - pad;
-    const Py_ssize_t R = D - Dm, stride = R ? D + 4 : D + 2;
-
-    const Py_ssize_t n = 1 + new_b.len / (Py_ssize_t)(sizeof(double) * (M > 0 ? M : 1));
+    if (!m->held) {
+        PyErr_SetString(PyExc_ValueError, "embed_query: the PackedEmbedding was not built");
+        goto done;
+    }
+    const Py_ssize_t M = m->M, K = m->K, D = m->D, Dm = m->Dm, R = m->R, Wc = m->Wc;
+    const Py_ssize_t Dall = m->Dall, stride = m->stride, P = m->P, W = m->W, Pf = m->Pf;
+    const Py_ssize_t widest = m->widest, w0 = m->w0, C = m->C, Fr = m->Fr;
+    const double s = m->s;
+    const Py_ssize_t n = 1 + new_b.len / (Py_ssize_t)(sizeof(double) * M);
     const Py_ssize_t cap = A_b.len / (Py_ssize_t)sizeof(float), total = start + n - 1;
-    const Py_ssize_t P = inv_b.len / (Py_ssize_t)sizeof(int32_t);
-    const Py_ssize_t W = P ? om_b.len / (Py_ssize_t)(sizeof(float) * P) : 0;
-    int bad_inv = C < 0 || Fr < 0 || pad < 0 || (Fr > 0) != (Pf > 0);
-    for (Py_ssize_t p = 0; p < P; ++p) {
-        const int32_t j = ((const int32_t *)inv_b.buf)[p];
-        bad_inv |= j < 0 || j >= M;
-    }
-    for (Py_ssize_t p = 0; p < Pf; ++p) {
-        const int32_t j = ((const int32_t *)fi_b.buf)[p];
-        bad_inv |= j < 0 || j >= M;
-    }
     const Py_ssize_t nblocks = (cap + 7) / 8;
-    bad_inv |= bx_b.len != (Wc ? nblocks * 8 * M * (Py_ssize_t)sizeof(float) : 0);
-    bad_inv |= bg_b.len != nblocks * 8 * Wc * (Py_ssize_t)sizeof(wt);
-    if (bad_inv || om_b.len != W * P * (Py_ssize_t)sizeof(float) || w0 < 0 || w0 + 2 * W > Dm ||
-        M < 1 || Dm < 1 || R < 0 || query_b.len != M * (Py_ssize_t)sizeof(double) ||
+    if (query_b.len != M * (Py_ssize_t)sizeof(double) ||
         new_b.len != (n - 1) * M * (Py_ssize_t)sizeof(double) ||
-        skip.len != M * D * (Py_ssize_t)sizeof(float) ||
+        A_b.len != cap * (Py_ssize_t)sizeof(float) ||
         F_b.len != nblocks * 8 * stride * (Py_ssize_t)sizeof(float) ||
         origin_b.len != D * (Py_ssize_t)sizeof(float) || start < 0 || total > cap ||
-        out_b.len != (nearest ? 0 : total) * (Py_ssize_t)sizeof(double)) {
-        PyErr_SetString(PyExc_ValueError, "embed_query: buffers do not match the layer sizes");
+        out_b.len != (nearest ? 0 : total) * (Py_ssize_t)sizeof(double) ||
+        bx_b.len != (Wc ? nblocks * 8 * M * (Py_ssize_t)sizeof(float) : 0) ||
+        bg_b.len != nblocks * 8 * Wc * (Py_ssize_t)sizeof(wt)) {
+        PyErr_SetString(PyExc_ValueError, "embed_query: buffers do not match the model's sizes");
         goto done;
     }
     float *buf = scratch(widest, n);
@@ -498,10 +619,11 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
     if (Wc && !extra) { free(buf); PyErr_NoMemory(); goto done; }
     float *o = NULL;
     Py_BEGIN_ALLOW_THREADS
+    const int32_t *d = m->dims.buf;
     const double *qq = query_b.buf, *qn = new_b.buf;
-    const int32_t *ti = trig.buf;
-    const float *S = skip.buf, *om = om_b.buf;
-    const int32_t *iv = inv_b.buf, *fi = fi_b.buf;
+    const int32_t *ti = m->trig.buf;
+    const float *S = m->skip.buf, *om = m->omega.buf;
+    const int32_t *iv = m->inv.buf, *fi = m->frame.buf;
     float *F = F_b.buf, *A = A_b.buf, *origin = origin_b.buf, *bx = bx_b.buf;
     wt *bg = bg_b.buf;
     double *res = out_b.buf;
@@ -516,7 +638,7 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
             x[M + K + t] = cosf(v);
         }
     }
-    o = run_layers(d, layers, widest, w1.buf, wh.buf, b.buf, h, g, zero, n);
+    o = run_layers(d, m->layers, widest, m->w1.buf, m->wh.buf, m->b.buf, h, g, zero, n);
     if (o) {
         float e[Dall > 0 ? Dall : 1], aq = 0.0f;
         for (Py_ssize_t r = 0; r < n; ++r) {
@@ -530,7 +652,7 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
             for (Py_ssize_t i = 0; i < M; ++i)
                 for (Py_ssize_t j = 0; j < D; ++j) vec[j] += qf[i] * S[i * D + j];
             /* G and H in the weights' precision (float16 where the C loop reads it), as
-               EmbedModel._phi rounds them */
+               EmbedModel.phi rounds them */
             for (Py_ssize_t j = D; j < D + Wc; ++j) vec[j] = (float)(wt)vec[j];
             for (Py_ssize_t k = 0; k < W; ++k) { /* the waves */
                 float phase = 0.0f;
@@ -567,7 +689,7 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
                 for (Py_ssize_t j = 0; j < R; ++j) {
                     const float x = full[Dm + j] - origin[Dm + j];
                     ur[8 * j] = x;
-                    u2 += x * x;
+                    u2 = MADD(x, x, u2);
                 }
                 ur[8 * R] = u2;
                 ur[8 * (R + 1)] = 1.0f;
@@ -593,12 +715,9 @@ static PyObject *py_embed_query(PyObject *self, PyObject *args) {
     if (!o) { PyErr_NoMemory(); goto done; }
     result = nearest ? PyLong_FromSsize_t(best) : Py_NewRef(Py_None);
 done:
-    PyBuffer_Release(&dims); PyBuffer_Release(&w1); PyBuffer_Release(&wh); PyBuffer_Release(&b);
-    PyBuffer_Release(&trig); PyBuffer_Release(&skip); PyBuffer_Release(&query_b);
-    PyBuffer_Release(&new_b);
-    PyBuffer_Release(&F_b); PyBuffer_Release(&A_b); PyBuffer_Release(&origin_b);
-    PyBuffer_Release(&out_b); PyBuffer_Release(&om_b); PyBuffer_Release(&inv_b);
-    PyBuffer_Release(&fi_b); PyBuffer_Release(&bx_b); PyBuffer_Release(&bg_b);
+    PyBuffer_Release(&query_b); PyBuffer_Release(&new_b); PyBuffer_Release(&F_b);
+    PyBuffer_Release(&A_b); PyBuffer_Release(&origin_b); PyBuffer_Release(&out_b);
+    PyBuffer_Release(&bx_b); PyBuffer_Release(&bg_b);
     return result;
 }
 
@@ -720,10 +839,6 @@ done:
     return result;
 }
 
-#ifndef SV_MODULE
-#define SV_MODULE _mlp
-#endif
-#include "_native.h"
 
 static PyMethodDef methods[] = {
     {"cpu_level", py_cpu_level, METH_NOARGS, "The CPU's x86-64 level: 1, 3, 4 (0: not x86-64)."},
@@ -737,7 +852,10 @@ static PyMethodDef methods[] = {
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, SV_STR(SV_MODULE), "Small-batch MLP forward.", -1, methods};
 
 PyMODINIT_FUNC SV_CAT(PyInit_, SV_MODULE)(void) {
+    if (PyType_Ready(&PackedEmbeddingType) < 0) return NULL;
     PyObject *m = PyModule_Create(&module);
+    if (m && PyModule_AddObjectRef(m, "PackedEmbedding", (PyObject *)&PackedEmbeddingType) < 0)
+        Py_CLEAR(m);
     /* bytes per weight the later layers are passed in: 2 (float16) or 4 (float32) */
     if (m && PyModule_AddIntConstant(m, "weight_bytes", (long)sizeof(wt)) < 0) Py_CLEAR(m);
     return m;

@@ -38,30 +38,14 @@ import numpy as np
 import torch
 from torch import nn
 
-from .._native import kernel
 from ..errors import SVPlanningError
-
-#: The small-batch forward pass (_mlp.c), in the best build for this CPU.
-_mlp = kernel("sv_planning.learn._mlp")
+from . import packing
 
 FEATURES = ("pair", "midpoint", "trig", "path")
-
-#: Up to this many pairs go through the C loop instead of numpy's BLAS; at most
-#: LARGE_SMALL_BATCH for networks of more than LARGE_NETWORK parameters. The crossovers,
-#: measured on a 2-core Xeon with new pairs on every call (as a planner asks): about 80
-#: pairs for 128-128 (96 with one BLAS thread), about 20 for 1024-512-256 (about 56 with
-#: one BLAS thread, as in a planner's solve).
-SMALL_BATCH = 64
-LARGE_SMALL_BATCH = 24
-LARGE_NETWORK = 200_000
 
 #: Pairs whose features are built at once for large batches.
 CHUNK = 2048
 
-#: Rows per BLAS pass through the layers, through buffers allocated once per call: a pass
-#: over thousands of rows at once allocates megabytes of temporaries per layer, and their
-#: page faults cost more than the products (docs/learning.md, "Speed").
-ROWS = 1024
 TARGETS = ("linear", "log")
 
 
@@ -260,9 +244,9 @@ class NumpyMLP:
     network go through the layers as one stacked batch.
 
     Arithmetic is float32 like the torch model's. The first layer's weights are float32;
-    the later layers' weights are rounded to float16 once, here, and every batch size uses
-    the rounded values (the C loop for a few rows reads them as float16, BLAS as float32).
-    Half the bytes let a paper-size network's weights stay in a core's L2 cache, which
+    the later layers' weights are rounded to float16 once (:mod:`.packing`), and every batch
+    size uses the rounded values (the C loop for a few rows reads them as float16, BLAS as
+    float32). Half the bytes let a paper-size network's weights stay in a core's L2 cache, which
     makes a single pair several times faster; the rounding moves predictions of the
     pretrained networks by 0.002-0.008 % on average and 0.06 % at most
     (``benchmarks/inference_speed.py`` measures it), far below their error and the labels'
@@ -271,38 +255,8 @@ class NumpyMLP:
 
     def __init__(self, net: SVNet):
         self.arch = net.arch
-        linears = [m for m in net.mlp if isinstance(m, nn.Linear)]
-        weights = [
-            (m.weight.detach().cpu().double().numpy().T, m.bias.detach().cpu().double().numpy())
-            for m in linears
-        ]
-        c = net.centre.cpu().double().numpy()
-        r = net.half_range.cpu().double().numpy()
-        w1, b1 = weights[0]
-        M = self.arch.dof
-        if self.arch.features == "pair":
-            wa, wb = w1[:M], w1[M:]
-            first = np.vstack([wa / r[:, None], wb / r[:, None]])
-            bias = b1 - (c / r) @ (wa + wb)
-        else:  # m = (a + b)/2 (kept coordinates), d = b - a, |d| = |q2 - q1| / r, then trig
-            k = len(self.arch.kept)
-            wm = np.zeros((M, w1.shape[1]))
-            wm[self.arch.kept] = w1[:k]
-            wd, wabs = w1[k : k + M], w1[k + M : k + 2 * M]
-            first = np.vstack(
-                [
-                    (wm / 2 - wd) / r[:, None],
-                    (wm / 2 + wd) / r[:, None],
-                    wabs / r[:, None],
-                    w1[k + 2 * M :],
-                ]
-            )
-            bias = b1 - (c / r) @ wm
-        half = [np.ascontiguousarray(w, dtype=np.float16) for w, _ in weights[1:]]
-        self.weights = [
-            (np.ascontiguousarray(w, dtype=np.float32), np.asarray(b, dtype=np.float32))
-            for w, b in [(first, bias)] + [(h, b) for h, (_, b) in zip(half, weights[1:])]
-        ]
+        self.packed = packing.pack_svnet(net)
+        self.weights = self.packed.layers
         self._combos = self.arch.combinations().T
         # what the C loop needs to build trig and path features itself
         self._periodic = np.asarray(
@@ -311,21 +265,17 @@ class NumpyMLP:
         self._combos_c = np.ascontiguousarray(
             self.arch.combinations() if self.arch.features == "path" else np.zeros((0, 0))
         )
-        self._dims = np.array(
-            [self.weights[0][0].shape[0]] + [w.shape[1] for w, _ in self.weights], dtype=np.int32
-        )
-        self._first_w = self.weights[0][0].ravel()
-        # float16 where the C loop converts in hardware, else the same values as float32
-        dtype = np.float16 if _mlp.weight_bytes == 2 else np.float32
-        self._half_w = np.concatenate([h.ravel() for h in half]).astype(dtype)
-        self._flat_b = np.concatenate([b for _, b in self.weights]).astype(np.float32)
+        p = self.packed
+        self._c_weights = (p.dims, p.first_w, p.half_w, p.flat_b)
         self.target_mean = float(net.norm.target_mean)
         self.target_std = float(net.norm.target_std)
-        self._large = int(self._dims[:-1] @ self._dims[1:]) > LARGE_NETWORK
+        self._large = p.parameters > packing.LARGE_NETWORK
 
     def _small_batch(self) -> int:
         """Up to how many pairs the C loop is faster than BLAS for this network."""
-        return min(SMALL_BATCH, LARGE_SMALL_BATCH) if self._large else SMALL_BATCH
+        if self._large:
+            return min(packing.PAIRS_IN_C_LOOP, packing.PAIRS_IN_C_LOOP_LARGE)
+        return packing.PAIRS_IN_C_LOOP
 
     @classmethod
     def from_net(cls, net: SVNet) -> NumpyMLP:
@@ -351,12 +301,9 @@ class NumpyMLP:
         n = len(x)
         out = np.empty(n, dtype=np.float32)
         if n <= 2 * self._small_batch():  # per-call overhead dominates: one C loop
-            _mlp.forward(
-                self._dims, self._first_w, self._half_w, self._flat_b,
-                np.ascontiguousarray(x), out,
-            )  # fmt: skip
+            packing.native.forward(*self._c_weights, np.ascontiguousarray(x), out)
             return out
-        rows = min(ROWS, n)
+        rows = min(packing.PAIR_ROWS_PER_PASS, n)
         *hidden, (w_out, b_out) = self.weights
         buffers = [np.empty((rows, w.shape[1]), dtype=np.float32) for w, _ in hidden]
         for lo in range(0, n, rows):
@@ -376,8 +323,8 @@ class NumpyMLP:
         n = len(q1)
         if n <= self._small_batch():
             out = np.empty(n)
-            _mlp.predict(
-                self._dims, self._first_w, self._half_w, self._flat_b,
+            packing.native.predict(
+                *self._c_weights,
                 np.ascontiguousarray(q1, dtype=np.float64),
                 np.ascontiguousarray(q2, dtype=np.float64),
                 FEATURES.index(self.arch.features), self._periodic, self._combos_c,

@@ -1,11 +1,16 @@
 """`EmbeddingDistance`: SV′ from a learned embedding, with φ cached per planner node.
 
-The embedding network (:class:`~sv_planning.learn.embed.EmbedModel`) predicts
+The embedding network (:class:`~sv_planning.learn.embed_model.EmbedModel`) predicts, from
+served rows E = [e, u, G′, H′] and the per-state term a,
 
-    SV′(q1, q2) = a(q1) + a(q2) + ‖e(q1) − e(q2)‖ + ‖u(q1) − u(q2)‖²      (m³),
+    SV′(q1, q2) = a1 + a2 + √(‖e1 − e2‖² + ‖(G′1 − G′2) Δq‖² + ‖H′1 Δp‖² + ‖H′2 Δp‖²)
+                  + ‖u1 − u2‖²      (m³),
 
-with E = [e, u] (u empty for a model without the quadratic term), so the per-state part
-φ(q) = (E(q), a(q)) can be computed once per state. A planner's
+with e holding the learned vector and, for a free-flying body, its waves (turned by the
+angles of its position), u empty for a model without the quadratic term, Δq = q1 − q2, Δp
+its shift-invariant coordinates (a free body's position), and G′, H′ the coupling matrices
+(C × M and F × P; none where C = F = 0: the root is then ‖e1 − e2‖). Every part is per
+state, so φ(q) = (E(q), a(q)) can be computed once per state. A planner's
 nearest-neighbour query goes through :meth:`Metric.node_distances` with the planner's
 :class:`~sv_planning.planning.graph.NodeArray`; this metric keeps φ of every node of that
 array in an :class:`EmbeddingCache` (keyed by the array, dropped with it) and evaluates φ
@@ -15,7 +20,8 @@ over the cache is one matrix product:
     ‖e_i − e‖² = ‖e_i − o‖² + ‖e − o‖² − 2 (e_i − o)·(e − o),
 
 the same for u, with ‖e_i − o‖² stored per node and the origin ``o`` the first cached
-node's vector, which keeps the float32 cancellation small for near neighbours.
+node's vector, which keeps the float32 cancellation small for near neighbours; the coupling
+terms are added to the root's square from each row's stored state and G′, H′.
 ``distances(q, Q)`` for any ``Q`` (no cache) computes φ of ``Q`` and uses the same
 arithmetic, so both give the same numbers.
 """
@@ -64,7 +70,7 @@ class EmbeddingCache:
         dim: d, the length of e.
         capacity: rows to allocate at first (rounded up to a multiple of eight).
         quad: r, the length of u (0: none).
-        coupled: the model's coupling terms (:class:`~sv_planning.learn.embed.Coupled`;
+        coupled: the model's coupling terms (:class:`~sv_planning.learn.embed_model.Coupled`;
             None or empty: none).
 
     Every per-row number is kept eight rows to a block, number by number, which the C
@@ -100,9 +106,7 @@ class EmbeddingCache:
         self.coupled = coupled if coupled else None
         self.blocks: tuple[np.ndarray, np.ndarray] | None = None
         if self.coupled:
-            from ..learn.embed import _mlp
-
-            self._gh_dtype = np.float16 if _mlp.weight_bytes == 2 else np.float32
+            self._gh_dtype = self.coupled.dtype
             self.blocks = self._blank(self.capacity)
 
     def __len__(self) -> int:
@@ -213,8 +217,8 @@ class EmbeddingCache:
         if self.origin is None:  # set from the first node
             self.origin = np.zeros(self.dim + self.quad, dtype=np.float32)
         out = _NO_DISTANCES if nearest else np.empty(self.n + m)
-        best = model._query_cache(q, new, self._F, self._a, self.n, self.origin, out, nearest,
-                                  self.blocks)  # fmt: skip
+        best = model.query_cache(q, new, self._F, self._a, self.n, self.origin, out, nearest,
+                                 self.blocks)  # fmt: skip
         self.n += m
         return best if nearest else out
 
@@ -253,7 +257,7 @@ class EmbeddingDistance(Metric):
     """SV′ from a learned embedding: per-state φ cached for the nodes a planner stores.
 
     Args:
-        model: an :class:`~sv_planning.learn.embed.EmbedModel`
+        model: an :class:`~sv_planning.learn.embed_model.EmbedModel`
             (``load_pretrained(robot, "embed")`` or ``EmbedModel.load``).
         robot: if given, the model must have been trained for this robot.
 
@@ -265,7 +269,7 @@ class EmbeddingDistance(Metric):
     name = "embedding"
 
     def __init__(self, model, robot: Robot | None = None):
-        from ..learn.embed import EmbedModel
+        from ..learn.embed_model import EmbedModel
 
         if not isinstance(model, EmbedModel):
             raise MetricError(f"EmbeddingDistance needs an EmbedModel, got {type(model).__name__}")
@@ -287,7 +291,7 @@ class EmbeddingDistance(Metric):
             cache = self._caches.get(nodes)
             if cache is None:
                 cache = EmbeddingCache(
-                    self.model.dim, len(nodes._q), self.model.quad, self.model.coupled
+                    self.model.dim, nodes.capacity, self.model.quad, self.model.coupled
                 )
                 cache.generation = nodes.generation
                 self._caches[nodes] = cache
@@ -298,7 +302,7 @@ class EmbeddingDistance(Metric):
 
     def _phi(self, Q: np.ndarray):
         self.phi_rows += len(Q)
-        return self.model._phi(Q)
+        return self.model.phi(Q)
 
     def node_distances(self, q, nodes, index=None) -> np.ndarray:
         """Distances from ``q`` to ``nodes`` (all, or rows ``index``), with φ cached per node.
@@ -347,7 +351,7 @@ class EmbeddingDistance(Metric):
         cache = self.cache(nodes)
         if nodes.n - cache.n >= C_ROWS or not a.flags.c_contiguous:
             return None
-        new = nodes._q[cache.n : nodes.n]  # the rows added since (states[cache.n:])
+        new = nodes.states[cache.n :]  # the rows added since
         self.phi_rows += 1 + len(new)
         out = cache.append_and_query(self.model, a, new, nearest)
         self.seconds += time.perf_counter() - start
@@ -381,7 +385,7 @@ class EmbeddingIndex:
     instead (:class:`EmbeddingDistance`): the kd-tree is static.
 
     Args:
-        model: an :class:`~sv_planning.learn.embed.EmbedModel`.
+        model: an :class:`~sv_planning.learn.embed_model.EmbedModel`.
         states: the stored configurations (n, dof).
         u_weight: λ, the weight of u in the tree's vectors, in units of √s (the model's
             scale); any λ ≥ 0 gives the exact answer, λ sets how many candidates it takes
@@ -397,7 +401,7 @@ class EmbeddingIndex:
     def __init__(self, model, states, u_weight: float = 0.25, *, _phi=None):
         from scipy.spatial import cKDTree
 
-        from ..learn.embed import EmbedModel
+        from ..learn.embed_model import EmbedModel
 
         if not isinstance(model, EmbedModel):
             raise MetricError(f"EmbeddingIndex needs an EmbedModel, got {type(model).__name__}")
@@ -409,7 +413,7 @@ class EmbeddingIndex:
         self.model = model
         self.states = np.ascontiguousarray(Q)
         if _phi is None:
-            E, a = model._phi(self.states)
+            E, a = model.phi(self.states)
         else:
             E, a = _phi
         self.vectors = np.ascontiguousarray(E, dtype=np.float32)
@@ -506,7 +510,7 @@ class EmbeddingIndex:
                 f"got {np.shape(q)}"
             )
         k = self._check_k(k)
-        E, a = self.model._phi(Q)
+        E, a = self.model.phi(Q)
         if method == "brute" or (method == "auto" and len(self) < BRUTE_BELOW):
             idx, sv = self._brute(E, a.astype(np.float64), Q, k)
         else:
@@ -565,16 +569,6 @@ class EmbeddingIndex:
         return int(k)
 
     # -- files
-    @staticmethod
-    def _model_digest(m) -> str:
-        """sha256 of an EmbedModel's serving weights: what φ depends on."""
-        import hashlib
-
-        h = hashlib.sha256()
-        for arr in (m._dims, m._first_w, m._half_w, m._flat_b, m._skip):
-            h.update(np.ascontiguousarray(arr).tobytes())
-        return h.hexdigest()
-
     def save(self, path) -> None:
         """Write the states, φ and the model's identity to ``path`` (.npz, no pickles).
 
@@ -588,7 +582,7 @@ class EmbeddingIndex:
         path = Path(path)
         tmp = path.with_name(path.name + ".partial")
         meta = {"format": self.FORMAT, "robot": self.model.robot_name,
-                "model": self._model_digest(self.model), "n": len(self)}  # fmt: skip
+                "model": self.model.serving_digest(), "n": len(self)}  # fmt: skip
         with open(tmp, "wb") as f:
             np.savez(f, states=self.states, vectors=self.vectors, a=self.a,
                      meta=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8))  # fmt: skip
@@ -615,11 +609,11 @@ class EmbeddingIndex:
             raise MetricError(f"{path}: not a readable embedding index ({exc})") from exc
         if not isinstance(meta, dict) or meta.get("format") != cls.FORMAT:
             raise MetricError(f"{path}: not an embedding index (format {meta!r})")
-        from ..learn.embed import EmbedModel
+        from ..learn.embed_model import EmbedModel
 
         if not isinstance(model, EmbedModel):
             raise MetricError(f"EmbeddingIndex needs an EmbedModel, got {type(model).__name__}")
-        if meta.get("robot") != model.robot_name or (meta.get("model") != cls._model_digest(model)):
+        if meta.get("robot") != model.robot_name or (meta.get("model") != model.serving_digest()):
             raise MetricError(
                 f"{path} was written with another embedding model (robot {meta.get('robot')!r}); "
                 "rebuild it with this one"

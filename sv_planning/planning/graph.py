@@ -26,6 +26,11 @@ class NodeArray:
         return self.n
 
     @property
+    def capacity(self) -> int:
+        """Rows the storage holds before it grows (what a per-node cache may allocate)."""
+        return len(self._q)
+
+    @property
     def states(self) -> np.ndarray:
         """The filled rows, (n, dof) (a view: do not keep it across appends)."""
         return self._q[: self.n]

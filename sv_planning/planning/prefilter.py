@@ -97,7 +97,7 @@ class PrefilterDistance(Metric):
         robot: if given, the model must have been trained for it.
         fit_pairs: pairs drawn for the self-fit.
         seed: seed of those pairs.
-        embedding: an :class:`~sv_planning.learn.embed.EmbedModel` (or an
+        embedding: an :class:`~sv_planning.learn.embed_model.EmbedModel` (or an
             :class:`~sv_planning.planning.EmbeddingDistance`) to use as the first stage in
             place of the weighted Euclidean distance; ``weights`` and ``labels`` are then
             not used.

@@ -22,7 +22,8 @@ from sv_planning.learn import (
     train_embed,
 )
 from sv_planning.learn.dataset import sample_pairs
-from sv_planning.learn.embed import fit_dataset, sv_of
+from sv_planning.learn.embed_model import sv_of
+from sv_planning.learn.embed_train import fit_dataset
 from sv_planning.learn.train import RankingSet
 
 
@@ -168,7 +169,7 @@ def test_coupling_terms_join_the_metric(name, coupling, frame, request, rng, tmp
     width = m.dim + 3
     # G, H and the zeros that make the network's outputs whole vectors for the C loop
     cp = m.coupled
-    assert cp.width - cp.pad == coupling * robot.dof + frame * 3 and m._dims[-1] % 16 == 0
+    assert cp.width - cp.pad == coupling * robot.dof + frame * 3 and m.packed.mlp.dims[-1] % 16 == 0
     assert E1.shape == (300, width + cp.width) and not E1[:, width + cp.width - cp.pad :].any()
     plain = sv_of(E1[:, :width].astype(float) - E2[:, :width], a1.astype(float) + a2, m.dim)
     assert (got >= plain * (1 - 1e-6)).all() and (got > plain * (1 + 1e-4)).mean() > 0.5

@@ -36,7 +36,7 @@ def test_symmetric_network_is_exactly_symmetric(kw, target):
 
 
 @pytest.mark.parametrize("kw", FEATURE_SETS)
-@pytest.mark.parametrize("rows", [1, 3, 40, 300])  # the C path up to SMALL_BATCH, then BLAS
+@pytest.mark.parametrize("rows", [1, 3, 40, 300])  # the C path up to PAIRS_IN_C_LOOP, then BLAS
 @pytest.mark.parametrize("symmetric", [True, False])
 def test_numpy_forward_matches_torch(kw, rows, symmetric):
     net = _net(target="log", symmetric=symmetric, **kw)
@@ -221,14 +221,14 @@ def test_neighbour_recall():
 @pytest.mark.parametrize("symmetric", [True, False])
 @pytest.mark.parametrize("rows", [1, 3, 8, 9, 16, 17, 64, 65, 100])  # the C loop's blocks of 8
 def test_small_batch_c_loop_matches_blas(rows, symmetric, monkeypatch):
-    import sv_planning.learn.model as mod
+    import sv_planning.learn.packing as packing
 
     net = _net(features="midpoint", target="log", symmetric=symmetric)
     f = NumpyMLP(net)
     a, b = np.random.default_rng(1).uniform(-1, 2, (2, rows, 6))
-    monkeypatch.setattr(mod, "SMALL_BATCH", 10**6)  # every row through the C loop
+    monkeypatch.setattr(packing, "PAIRS_IN_C_LOOP", 10**6)  # every row through the C loop
     got = f(a, b)
-    monkeypatch.setattr(mod, "SMALL_BATCH", -1)  # every row through BLAS
+    monkeypatch.setattr(packing, "PAIRS_IN_C_LOOP", -1)  # every row through BLAS
     np.testing.assert_allclose(got, f(a, b), rtol=1e-5)
 
 
@@ -267,14 +267,15 @@ def test_interrupted_training_resumes_to_the_same_weights(tmp_path, lshape, rng)
 @pytest.mark.parametrize("symmetric", [True, False])
 def test_chunked_batches_match_one_pass(symmetric, monkeypatch):
     import sv_planning.learn.model as mod
+    import sv_planning.learn.packing as packing
 
     f = NumpyMLP(_net(features="path", periodic=(3, 4, 5), symmetric=symmetric))
     a, b = np.random.default_rng(2).uniform(-1, 2, (2, 300, 6))
-    monkeypatch.setattr(mod, "ROWS", 10_000)
+    monkeypatch.setattr(packing, "PAIR_ROWS_PER_PASS", 10_000)
     whole = f(a, b)
-    # features 90 pairs at a time (past SMALL_BATCH, so BLAS), layers 64 rows a pass
+    # features 90 pairs at a time (past PAIRS_IN_C_LOOP, so BLAS), layers 64 rows a pass
     monkeypatch.setattr(mod, "CHUNK", 90)
-    monkeypatch.setattr(mod, "ROWS", 64)
+    monkeypatch.setattr(packing, "PAIR_ROWS_PER_PASS", 64)
     np.testing.assert_allclose(f(a, b), whole, rtol=1e-6)
 
 

@@ -302,7 +302,7 @@ def test_index_nearest_is_the_brute_force_k_nearest(quad, u_weight, fourier, cou
     for method in ("kdtree", "brute"):  # "auto" took the pass: 600 states
         m_idx, m_sv = index.nearest(queries, k=7, method=method)
         assert m_idx.tolist() == idx.tolist() and m_sv == pytest.approx(sv, rel=1e-7)
-    _, _, used = index._search(*model._phi(queries), queries, 7, 1)
+    _, _, used = index._search(*model.phi(queries), queries, 7, 1)
     assert used.max() > 28  # some queries needed k′ doubled
     if not quad:
         assert used.min() == 28
