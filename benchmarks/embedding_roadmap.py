@@ -75,7 +75,7 @@ def run(robot_name: str, n: int, queries: int, k: int, scene_name: str | None,
         Q = robot.sample_uniform(queries, rng)
     with blas_threads(1):
         t = time.perf_counter()
-        E, a = model._phi(states)
+        E, a = model.phi(states)
         row["fill_us_per_state"] = (time.perf_counter() - t) / n * 1e6
         t = time.perf_counter()
         index = EmbeddingIndex(model, states, _phi=(E, a))
@@ -109,7 +109,7 @@ def run(robot_name: str, n: int, queries: int, k: int, scene_name: str | None,
             t = time.perf_counter()
             got, _ = index.nearest(q, k, method="kdtree")
             kd_t.append(time.perf_counter() - t)
-            e, aq = model._phi(q[None])
+            e, aq = model.phi(q[None])
             kks.append(int(index._search(e, aq.astype(np.float64), q[None], k, 1)[2][0]))
             agree += set(got.tolist()) == set(brute.tolist())
     row.update({

@@ -110,11 +110,6 @@ class EmbedModel(ServedModel):
             )
         return net
 
-    @property
-    def width(self) -> int:
-        """Numbers of a served row of :meth:`embed`: d + 2K + r, then G′, H′ and the padding."""
-        return self._outputs - 1
-
     def serving_digest(self) -> str:
         """sha256 of the served weights: what φ depends on (an index's check of its model)."""
         import hashlib
@@ -224,9 +219,6 @@ class EmbedModel(ServedModel):
             raise SVPlanningError(f"q1 has {len(a)} rows and q2 {len(b)}; expected equal or 1")
         E1, a1 = self.phi(a)
         E2, a2 = self.phi(b)
-        return self.sv_rows(E1, a1, a, E2, a2, b)
-
-        E2, a2 = self._phi(b)
         return self.sv_rows(E1, a1, a, E2, a2, b)
 
     def sv_rows(self, E1, a1, Q1, E2, a2, Q2) -> np.ndarray:

@@ -321,6 +321,26 @@ def test_load_pretrained_by_name_or_robot_and_load_checkpoint_dispatch(lshape, p
         load_checkpoint(MODELS_DIR / "lshape" / "nowhere")
 
 
+def test_one_loader_names_the_formats_it_knows(saved, tmp_path):
+    from sv_planning.learn import EmbedModel
+
+    path, _ = saved
+    meta = json.loads((path / "checkpoint.json").read_text())
+    (path / "checkpoint.json").write_text(json.dumps({**meta, "format": "other/1"}))
+    with pytest.raises(
+        CheckpointError,
+        match=r"has format 'other/1', expected one of \('sv-planning-checkpoint/1', "
+        r"'sv-planning-embed/1'\)",
+    ):
+        load_checkpoint(path)
+    with pytest.raises(CheckpointError, match=r"expected 'sv-planning-embed/1'"):
+        EmbedModel.load(path)
+    del meta["normalization"]
+    (path / "checkpoint.json").write_text(json.dumps(meta))
+    with pytest.raises(CheckpointError, match="has no 'normalization' section"):
+        load_checkpoint(path)
+
+
 def test_models_dir_holds_every_robots_checkpoints():
     assert MODELS_DIR.is_dir()
     assert {p.name for p in MODELS_DIR.iterdir() if p.is_dir()} >= {"lshape", "iiwa14", "panda"}

@@ -81,6 +81,45 @@ def test_ranking_term_trains(lshape, rng):
         train_embed(q1, q2, sv, lshape.lower, lshape.upper, cfg, progress=False)
 
 
+@pytest.mark.parametrize(
+    "field, value",
+    [("rank_temperature", 0.0), ("rank_temperature", -1.0), ("rank_groups", 0),
+     ("rank_top", 0), ("rank_tie", -0.1), ("rank_weight", -1.0)],
+)  # fmt: skip
+def test_ranking_options_are_checked_as_the_pairwise_recipe_checks_them(lshape, rng, field, value):
+    """The embedding's recipe shares the pairwise one's checks (a temperature of 0 would
+    reach a division by zero in the hinge)."""
+    from dataclasses import replace
+
+    from sv_planning.learn.train import TrainConfig, train
+
+    q1, q2, sv = _synthetic(lshape, 200, rng)
+    g1, g2, _ = sample_pairs(lshape, 40, rng, local_fraction=1.0, group_size=20)
+    ranking = RankingSet(g1, g2, np.full(40, 0.05), 20)
+    cfg = replace(EmbedConfig(hidden=(8,), dim=2, epochs=1, rank_weight=1.0), **{field: value})
+    with pytest.raises(SVPlanningError, match=rf"{field}.*got .*{value}"):
+        train_embed(q1, q2, sv, lshape.lower, lshape.upper, cfg, ranking=ranking, progress=False)
+    pair = replace(TrainConfig(hidden=(8,), epochs=1, rank_weight=1.0), **{field: value})
+    with pytest.raises(SVPlanningError, match=rf"{field}.*got .*{value}"):
+        train(q1, q2, sv, lshape.lower, lshape.upper, pair, ranking=ranking, progress=False)
+
+
+def test_both_kinds_train_through_one_loop_and_return_one_result_type(lshape, rng):
+    from sv_planning.learn.loop import TrainResult
+    from sv_planning.learn.train import TrainConfig, train
+
+    q1, q2, sv = _synthetic(lshape, 300, rng)
+    embed = train_embed(q1, q2, sv, lshape.lower, lshape.upper,
+                        EmbedConfig(hidden=(8,), dim=2, epochs=2, batch_size=64), progress=False)
+    pair = train(q1, q2, sv, lshape.lower, lshape.upper,
+                 TrainConfig(hidden=(8,), epochs=2, batch_size=64), progress=False)  # fmt: skip
+    assert type(embed) is type(pair) is TrainResult
+    assert [list(h) for h in embed.history] == [["epoch", "train_loss", "lr", "val_mre"]] * 2
+    assert [list(h) for h in pair.history] == [["epoch", "train_loss", "lr", "val_loss",
+                                                "val_mre"]] * 2  # fmt: skip
+    assert embed.train_rows + embed.val_rows == pair.train_rows + pair.val_rows == 300
+
+
 def test_bad_training_input_is_refused(lshape, rng):
     q1, q2, sv = _synthetic(lshape, 100, rng)
     with pytest.raises(SVPlanningError, match="positive"):
@@ -221,6 +260,89 @@ def test_checkpoint_round_trip_and_refusals(tmp_path, lshape, panda, rng):
     (path / "checkpoint.json").write_text("{not json")
     with pytest.raises(CheckpointError, match="JSON"):
         EmbedModel.load(path)
+
+
+def test_embedding_check_robot_takes_allow_changed_robot(tmp_path, lshape):
+    record = {**_meta(lshape), "spec": lshape.spec.to_dict(), "sha256": "1" * 64}
+    path = save_embed_checkpoint(tmp_path / "e", _model(lshape).net, record, {"steps": 100})
+    model = EmbedModel.load(path)
+    with pytest.raises(CheckpointError, match="changed since training"):
+        model.check_robot(lshape)
+    with pytest.warns(UserWarning, match="used anyway"):
+        model.check_robot(lshape, allow_changed_robot=True)
+    with pytest.raises(CheckpointError, match="changed since training"):
+        load_checkpoint(path, lshape)
+    with pytest.warns(UserWarning, match="used anyway"):
+        loaded = load_checkpoint(path, lshape, allow_changed_robot=True)
+    assert isinstance(loaded, EmbedModel) and loaded.allow_changed_robot is True
+    with pytest.warns(UserWarning, match="used anyway"):
+        loaded.check_robot(lshape)  # the model's own permission, from the load
+
+
+def test_packed_embedding_refuses_malformed_buffers(lshape, rng):
+    """embed_query's model object checks every size and index it reads, once, when built:
+    wrong buffers raise ValueError instead of reading past them."""
+    from sv_planning.learn import packing
+
+    m = _model(lshape, quad=3, fourier=2, coupling=2, frame=1)
+    p = m.packed
+    good = dict(
+        dims=p.mlp.dims, first=p.mlp.first_w, hidden=p.mlp.half_w, biases=p.mlp.flat_b,
+        trig=np.asarray(m.net.arch.trig, np.int32), skip=p.skip, scale=float(m.scale),
+        metric_dim=m.dim, omega=p.omega, invariant=p.invariant.astype(np.int32),
+        wave0=p.wave0, coupling=m.coupling, frame=m.frame,
+        frame_coordinates=np.asarray(m.coupled.frame_coordinates, np.int32), pad=p.pad,
+    )  # fmt: skip
+    kernel = packing.native.PackedEmbedding(**good)
+    assert (kernel.dof, kernel.width, kernel.coupled_width) == (6, m.dim + 3, m.coupled.matrices)
+    i32 = lambda *v: np.array(v, np.int32)  # noqa: E731
+    bad = {
+        "dims": [i32(5), good["dims"][:-1], good["dims"].astype(np.int64),
+                 np.where(np.arange(len(good["dims"])) == 1, 0, good["dims"]).astype(np.int32)],
+        "first": [good["first"][:-1]],
+        "hidden": [good["hidden"][:-1], np.zeros(0, good["hidden"].dtype)],
+        "biases": [good["biases"][1:]],
+        "trig": [i32(0, 1, 2, 3, 4, 5, 6), i32(*[99] * len(good["trig"])), b"\x01"],
+        "skip": [good["skip"][:-1], good["skip"][:, :-1].copy()],
+        "metric_dim": [0, m.dim + 4, 10**6],
+        "omega": [np.zeros((10, 3), np.float32), good["omega"].ravel()[:-1].copy()],
+        "invariant": [i32(6, 7), i32(-1, 0), i32(0)],
+        "wave0": [-1, m.dim],
+        "coupling": [-1, 50],
+        "frame": [-1, 0, 99],
+        "frame_coordinates": [i32(), i32(6), i32(0, 1)],
+        "pad": [-1, 10**6],
+    }  # fmt: skip
+    for field, values in bad.items():
+        for value in values:
+            with pytest.raises(ValueError, match="PackedEmbedding"):
+                packing.native.PackedEmbedding(**{**good, field: value})
+    with pytest.raises(TypeError):
+        packing.native.PackedEmbedding(**{**good, "scale": "big"})
+    # a query's own buffers are checked on every call, against the model's sizes
+    cache_rows, stride = 8, m.dim + 3 + 4
+    F = np.zeros((1, stride, 8), np.float32)
+    A = np.zeros(cache_rows, np.float32)
+    blocks = (np.zeros((1, 6, 8), np.float32), np.zeros((1, m.coupled.matrices, 8),
+                                                         m.coupled.dtype))  # fmt: skip
+    origin = np.zeros(m.dim + 3, np.float32)
+    q, new = lshape.sample_uniform(1, rng)[0], lshape.sample_uniform(2, rng)
+    out = np.empty(2)
+    m.query_cache(q, new, F, A, 0, origin, out, False, blocks)
+    assert out == pytest.approx(m.predict(q, new), rel=1e-4)
+    for args in [(q[:-1], new, F, A, 0, origin, np.empty(2)),
+                 (q, new[:, :-1].copy(), F, A, 0, origin, np.empty(2)),
+                 (q, new, F[:, :-1].copy(), A, 0, origin, np.empty(2)),
+                 (q, new, F, A, 7, origin, np.empty(9)),
+                 (q, new, F, A, -1, origin, np.empty(1)),
+                 (q, new, F, A, 0, origin[:-1].copy(), np.empty(2)),
+                 (q, new, F, A, 0, origin, np.empty(3))]:  # fmt: skip
+        with pytest.raises(ValueError, match="embed_query"):
+            m.query_cache(*args, False, blocks)
+    with pytest.raises(ValueError, match="embed_query"):
+        m.query_cache(q, new, F, A, 0, origin, out, False, None)  # coupling rows missing
+    with pytest.raises(TypeError):
+        packing.native.embed_query(object(), q, new, F, A, 0, origin, out, False, *blocks)
 
 
 def test_quadratic_checkpoint_round_trip_and_one_without_the_field(tmp_path, lshape, rng):
