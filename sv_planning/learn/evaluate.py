@@ -7,9 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .checkpoint import SVModel
 from .dataset import Dataset
 from .metrics import euclidean, neighbour_recall, regression_metrics
+from .sv_model import SVModel
 
 
 def evaluate(model: SVModel, datasets: dict[str, Dataset]) -> dict:

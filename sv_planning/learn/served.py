@@ -50,6 +50,16 @@ class ServedModel:
         self.upper = np.asarray(r["upper"], dtype=np.float64)
         self.allow_changed_robot = False
 
+    def __getstate__(self) -> dict:
+        # what the model is built from: its packed weights (C objects among them) are
+        # rebuilt on unpickling, as a load builds them
+        return {"net": self.net, "meta": self.meta, "path": self.path,
+                "allow_changed_robot": self.allow_changed_robot}  # fmt: skip
+
+    def __setstate__(self, state: dict) -> None:
+        self.__init__(state["net"], state["meta"], state["path"])
+        self.allow_changed_robot = state["allow_changed_robot"]
+
     @classmethod
     def load(
         cls,

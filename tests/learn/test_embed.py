@@ -279,6 +279,18 @@ def test_embedding_check_robot_takes_allow_changed_robot(tmp_path, lshape):
         loaded.check_robot(lshape)  # the model's own permission, from the load
 
 
+@pytest.mark.parametrize("variant", ["embed", "fast"])
+def test_a_served_model_pickles_and_comes_back_the_same(variant, rng):
+    import pickle
+
+    model = load_pretrained("lshape", variant)
+    model.allow_changed_robot = True
+    back = pickle.loads(pickle.dumps(model))
+    q1, q2 = model.lower + rng.random((20, 6)) * (model.upper - model.lower), model.upper
+    assert type(back) is type(model) and back.allow_changed_robot is True
+    np.testing.assert_array_equal(back.predict(q1, q2), model.predict(q1, q2))
+
+
 def test_packed_embedding_refuses_malformed_buffers(lshape, rng):
     """embed_query's model object checks every size and index it reads, once, when built:
     wrong buffers raise ValueError instead of reading past them."""
