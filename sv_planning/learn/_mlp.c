@@ -482,7 +482,10 @@ static int packed_init(PackedEmbedding *m, PyObject *args, PyObject *kwds) {
     static char *names[] = {"dims", "first", "hidden", "biases", "trig", "skip", "scale",
                             "metric_dim", "omega", "invariant", "wave0", "coupling",
                             "frame", "frame_coordinates", "pad", NULL};
-    packed_release(m);
+    if (m->held) { /* a query may be reading the buffers with the GIL released */
+        PyErr_SetString(PyExc_TypeError, "PackedEmbedding: already built; build another");
+        return -1;
+    }
     if (!PyArg_ParseTupleAndKeywords(args, kwds, "y*y*y*y*y*y*dny*y*nnny*n", names, &m->dims,
                                      &m->w1, &m->wh, &m->b, &m->trig, &m->skip, &m->s, &m->Dm,
                                      &m->omega, &m->inv, &m->w0, &m->C, &m->Fr, &m->frame,

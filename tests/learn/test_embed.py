@@ -331,6 +331,8 @@ def test_packed_embedding_refuses_malformed_buffers(lshape, rng):
                 packing.native.PackedEmbedding(**{**good, field: value})
     with pytest.raises(TypeError):
         packing.native.PackedEmbedding(**{**good, "scale": "big"})
+    with pytest.raises(TypeError, match="already built"):
+        kernel.__init__(**good)  # its buffers stay those it was checked with
     # a query's own buffers are checked on every call, against the model's sizes
     cache_rows, stride = 8, m.dim + 3 + 4
     F = np.zeros((1, stride, 8), np.float32)
