@@ -8,7 +8,7 @@
 Each config ``W:E:G`` fine-tunes ``--init`` (a first training run, ``sv-planning train
 --recipe embed``) as ``sv-planning train --recipe embed --init INIT --distil ROWS
 --distil-groups G --rank-weight W --lr 5e-4 --epochs E --seed 1`` does (the same
-distilled rows and ranking groups, :func:`sv_planning.learn.embed.fit_dataset`), then scores
+distilled rows and ranking groups, :func:`sv_planning.learn.embed_train.fit_dataset`), then scores
 it on **validation groups**: 1 000 uniform and 500 short groups of one start and 200
 candidates, drawn with their own seed and labeled by the teacher (``models/ROBOT/default``),
 the recall@10 of the network's ranking against the teacher's. The labeler's held-out
@@ -37,11 +37,12 @@ from types import SimpleNamespace
 import numpy as np
 import torch
 
-import sv_planning.learn.embed as embed
+import sv_planning.learn.embed_train as embed
 from benchmarks.common import argument_parser, group_sets, held_out, markdown_head, print_json
 from benchmarks.embedding.metric import accuracy, torch_predict
 from sv_planning.errors import SVPlanningError
 from sv_planning.learn.checkpoint import load_pretrained
+from sv_planning.learn.embed_model import EmbedModel
 from sv_planning.learn.metrics import neighbour_recall
 from sv_planning.robots import load_robot
 
@@ -84,7 +85,7 @@ def score(predict, groups: dict) -> dict:
     return {k: neighbour_recall(sv, predict(q1, q2), GROUP) for k, (q1, q2, sv) in groups.items()}
 
 
-def fine_tune(init: embed.EmbedModel, robot: str, weight: float, epochs: int, groups: int,
+def fine_tune(init: EmbedModel, robot: str, weight: float, epochs: int, groups: int,
               rows: int) -> tuple:  # fmt: skip
     """``(result, dataset record, config)`` of ``sv-planning train --init``'s fine-tuning."""
     arch = init.net.arch
@@ -116,8 +117,8 @@ def main() -> None:
         p.error("give --init (fine-tune it) or --score (score checkpoints), or both")
     try:
         configs = parse_configs(args.configs) if args.init else []
-        init = embed.EmbedModel.load(args.init) if args.init else None
-        scored = [embed.EmbedModel.load(c) for c in (args.score or "").split(",") if c]
+        init = EmbedModel.load(args.init) if args.init else None
+        scored = [EmbedModel.load(c) for c in (args.score or "").split(",") if c]
     except SVPlanningError as e:
         p.error(str(e))
     for m in ([init] if init else []) + scored:
