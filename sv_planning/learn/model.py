@@ -249,8 +249,8 @@ class NumpyMLP:
     float32). Half the bytes let a paper-size network's weights stay in a core's L2 cache, which
     makes a single pair several times faster; the rounding moves predictions of the
     pretrained networks by 0.002-0.008 % on average and 0.06 % at most
-    (``benchmarks/inference_speed.py`` measures it), far below their error and the labels'
-    own noise.
+    (``python -m benchmarks.learning.inference_speed`` measures it), far below their error
+    and the labels' own noise.
     """
 
     def __init__(self, net: SVNet):

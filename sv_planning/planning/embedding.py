@@ -44,7 +44,7 @@ C_ROWS = 16
 
 #: ``EmbeddingIndex.nearest(method="auto")`` passes over every state below this many
 #: stored states and asks the kd-tree from there on: with the shipped embeddings the two
-#: cost the same at about 10⁵ states (benchmarks/embedding_roadmap.py; docs/learning.md).
+#: cost the same at about 10⁵ states (python -m benchmarks.embedding.roadmap; docs/learning.md).
 BRUTE_BELOW = 100_000
 #: Candidates beyond k that the brute-force pass re-scores in float64.
 BRUTE_MARGIN = 16
@@ -389,7 +389,7 @@ class EmbeddingIndex:
         states: the stored configurations (n, dof).
         u_weight: λ, the weight of u in the tree's vectors, in units of √s (the model's
             scale); any λ ≥ 0 gives the exact answer, λ sets how many candidates it takes
-            (benchmarks/embedding_roadmap.py measures the default).
+            (``python -m benchmarks.embedding.roadmap`` measures the default).
 
     Raises:
         MetricError: ``model`` is not an EmbedModel, ``states`` has the wrong shape or

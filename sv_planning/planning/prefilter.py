@@ -31,7 +31,7 @@ from .metric import EuclideanDistance, Metric, SVDistance
 
 #: Default number of candidates the network ranks per query.
 WIDTH = 64
-#: ... when the embedding picks them (benchmarks/embedding_metric.py measures the recall).
+#: ... when the embedding picks them (python -m benchmarks.embedding.metric measures it).
 EMBED_WIDTH = 30
 
 
