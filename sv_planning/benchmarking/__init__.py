@@ -21,8 +21,8 @@ One module per job:
 
 - :mod:`.settings`: :class:`BenchmarkSettings`, what a benchmark runs;
 - :mod:`.problems`: reading and checking the problems, their run seeds;
-- :mod:`.task`: one problem's ``ot.Benchmark`` into its log (with :mod:`.recorder`'s
-  :class:`PropertyRecorder`);
+- :mod:`.task`: one problem's ``ot.Benchmark`` into its log (with
+  :class:`~sv_planning.planning.PropertyRecorder`);
 - :mod:`.serial` and :mod:`.cluster`: the two runners of the tasks, in this process or on a
   Dask cluster;
 - :mod:`.runner`: :func:`run_benchmark`, the folder, resuming and the database;
@@ -30,6 +30,7 @@ One module per job:
   :func:`machine` for the tables' headers.
 """
 
+from ..planning.recorder import PropertyRecorder
 from .analysis import read_runs, success_curve, success_curves, summary
 from .cluster import ClusterRun, check_workers, run_on_cluster
 from .plots import (
@@ -43,7 +44,6 @@ from .plots import (
     pyplot,
 )
 from .problems import BenchmarkProblem, FailedProblem, SkippedProblem, read_problems, run_seed
-from .recorder import PropertyRecorder
 from .report import machine
 from .runner import BenchmarkRun, run_benchmark
 from .serial import run_serially

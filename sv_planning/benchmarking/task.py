@@ -4,7 +4,7 @@ What the serial runner (:mod:`.serial`) runs in this process and the cluster run
 (:mod:`.cluster`) on a worker, alike: every planner x metric of the
 :class:`~sv_planning.benchmarking.BenchmarkSettings`, the experiment parameters, the
 common random numbers of :func:`~sv_planning.benchmarking.run_seed`, and our planners'
-counters and the path's SV′ merged into the log (:class:`.recorder.PropertyRecorder`).
+counters and the path's SV′ merged into the log (:class:`~sv_planning.planning.PropertyRecorder`).
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..planning.factories import TREE_PLANNERS, make_metric, tree_range, validator_name
+from ..planning.recorder import PropertyRecorder
 from .problems import BenchmarkProblem, run_seed
-from .recorder import PropertyRecorder
 
 if TYPE_CHECKING:
     from .settings import BenchmarkSettings

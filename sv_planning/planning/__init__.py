@@ -27,6 +27,7 @@ from .objective import SVMotionCostObjective
 from .planner import MetricPlanner, solution_path
 from .prefilter import PrefilterDistance, fit_weights, recall
 from .prm import PRM, PRMOptions
+from .recorder import PropertyRecorder
 from .rrt import RRT, RRTOptions
 from .rrt_connect import RRTConnect, RRTConnectOptions
 from .scene import Box, Cylinder, Obstacle, PlanningProblem, Pose, Scene, Sphere
@@ -56,6 +57,7 @@ __all__ = [
     "PlanningProblem",
     "Pose",
     "PrefilterDistance",
+    "PropertyRecorder",
     "RRTConnect",
     "RRTConnectOptions",
     "RRTOptions",

@@ -25,7 +25,7 @@ How ``ob.Planner`` subclassing works in OMPL 2.0.1's nanobind bindings (found by
   the ``RunProperties`` that a Benchmark post-run event receives are read-only: no planner
   property defined in Python reaches an OMPL benchmark log by OMPL's own means. The counters
   are in :meth:`properties` (keys in OMPL's ``"name TYPE"`` form), and
-  :class:`~sv_planning.benchmarking.PropertyRecorder` collects them from a Benchmark's
+  :class:`~sv_planning.planning.PropertyRecorder` collects them from a Benchmark's
   post-run event (which does receive our Python planner object) and merges them into the log.
 - An exception escaping a Python ``solve`` propagates through ``SimpleSetup.solve``, but
   inside ``ompl.tools.Benchmark`` it aborts the interpreter; ``solve`` therefore catches it,

@@ -4,13 +4,13 @@ from ompl import base as ob
 from ompl import tools as ot
 from planning_helpers import anisotropic_model, toy_setup
 
-from sv_planning.benchmarking import PropertyRecorder
 from sv_planning.errors import MetricError, PlanningError
 from sv_planning.planning import (
     PRM,
     RRT,
     EuclideanDistance,
     LazyPRM,
+    PropertyRecorder,
     RRTConnect,
     SVDistance,
     generate_problem,

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from ompl import tools as ot
 
-from ..planning.planner import MetricPlanner
+from .planner import MetricPlanner
 
 
 class PropertyRecorder:
