@@ -61,6 +61,7 @@ PLANNER_COLOURS = {
 METRIC_STYLES = {
     "sv": "-",
     "euclidean": "--",
+    "se3": (0, (8, 2, 1, 2)),  # long dash, dot: the other metric without a network
     "prefilter": "-.",
     "embedding": (0, (5, 1, 1, 1, 1, 1)),  # dash-dot-dot
     "prefilter-embedding": (0, (3, 1, 1, 1)),  # densely dash-dotted: prefiltered too

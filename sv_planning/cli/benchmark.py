@@ -35,7 +35,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument(
         "--metrics",
         default=None,
-        help="of sv, prefilter, euclidean, embedding, prefilter-embedding (default: "
+        help="of sv, prefilter, euclidean, se3, embedding, prefilter-embedding (default: "
         "embedding,euclidean with an embedding: --model's, or the robot's pretrained one when "
         "no --model; else prefilter,euclidean; sv,euclidean with --paper)",
     )

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..planning.factories import METRICS
 from ._common import (
     add_allow_changed_robot,
     add_motion_args,
@@ -40,13 +41,14 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )  # fmt: skip
     p.add_argument(
         "--metric",
-        choices=["sv", "euclidean", "prefilter", "embedding", "prefilter-embedding"],
+        choices=METRICS,
         default=None,
         help="the distance (default: embedding, the swept-volume embedding: --model's when it "
         "names an embedding checkpoint, else the pretrained models/ROBOT/embed; prefilter, SV′ "
         "of a pairwise --model on the candidates a weighted Euclidean distance keeps, for a "
         "robot without an embedding or a pairwise --model; sv with --paper); "
-        "prefilter-embedding: the network ranks the embedding's nearest candidates",
+        "prefilter-embedding: the network ranks the embedding's nearest candidates; se3: "
+        "OMPL's SE3StateSpace distance, for a free-flying body",
     )
     p.add_argument(
         "--width",
@@ -66,7 +68,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="seed of the scene and the planner")
     p.add_argument(
         "--compare",
-        choices=["sv", "euclidean", "prefilter", "embedding", "prefilter-embedding"],
+        choices=METRICS,
         help="plan the same problem again with this distance (e.g. euclidean), and show both "
         "paths in --html",
     )
@@ -128,6 +130,7 @@ def run(args) -> int:
 LABELS = {
     "sv": "SV′",
     "euclidean": "Euclidean",
+    "se3": "SE(3)",
     "prefilter": "SV′ (prefiltered)",
     "embedding": "SV′ (embedding)",
     "prefilter-embedding": "SV′ (prefilter-embedding)",

@@ -16,7 +16,7 @@ Typical use::
 from .broadphase import BroadPhase
 from .collision import CollisionChecker
 from .embedding import EmbeddingCache, EmbeddingDistance, EmbeddingIndex
-from .factories import make_planner, register_metric
+from .factories import make_metric, make_planner, register_metric
 from .generators import available_scenes, generate_problem, generate_scene
 from .graph import Roadmap, Tree
 from .lazy_prm import LazyPRM, LazyPRMOptions
@@ -31,6 +31,7 @@ from .recorder import PropertyRecorder
 from .rrt import RRT, RRTOptions
 from .rrt_connect import RRTConnect, RRTConnectOptions
 from .scene import Box, Cylinder, Obstacle, PlanningProblem, Pose, Scene, Sphere
+from .se3 import SE3Distance
 from .setup import RobotSetup, RobotValidityChecker, make_setup
 from .space import SVStateSpace
 from .states import StateConverter
@@ -64,6 +65,7 @@ __all__ = [
     "Roadmap",
     "RobotSetup",
     "RobotValidityChecker",
+    "SE3Distance",
     "SVDistance",
     "SVMotionCostObjective",
     "SVStateSpace",
@@ -76,6 +78,7 @@ __all__ = [
     "fit_weights",
     "generate_problem",
     "generate_scene",
+    "make_metric",
     "make_planner",
     "make_setup",
     "path_sv",

@@ -23,7 +23,7 @@ from .rrt import RRT
 from .rrt_connect import BACKOFF, RRTConnect
 
 #: The metrics :func:`make_metric` makes, in the order ``plan --metric`` lists them.
-METRICS = ("sv", "euclidean", "prefilter", "embedding", "prefilter-embedding")
+METRICS = ("sv", "euclidean", "se3", "prefilter", "embedding", "prefilter-embedding")
 
 #: The planners ``plan`` and ``benchmark`` offer.
 PLANNERS = (
@@ -146,7 +146,8 @@ def make_metric(name: str, robot, model=None, seed: int = 0, width: int | None =
     """The metric ``plan --metric`` and ``benchmark --metrics`` name, for ``robot``.
 
     ``sv``: SV′ of the pairwise ``model``; ``euclidean``; ``prefilter``: ``model`` ranking
-    the candidates of a fitted weighted Euclidean distance; ``embedding``: SV′ of
+    the candidates of a fitted weighted Euclidean distance; ``se3``: OMPL's
+    ``SE3StateSpace`` distance, for a free-flying body; ``embedding``: SV′ of
     ``model`` when it is an embedding, else of the pretrained ``models/ROBOT/embed`` (φ
     cached per node); ``prefilter-embedding``: ``model`` ranking the candidates of the
     pretrained embedding.
@@ -160,6 +161,7 @@ def make_metric(name: str, robot, model=None, seed: int = 0, width: int | None =
     from .embedding import EmbeddingDistance
     from .metric import EuclideanDistance, SVDistance
     from .prefilter import EMBED_WIDTH, WIDTH, PrefilterDistance
+    from .se3 import SE3Distance
 
     embedded = isinstance(model, EmbedModel)
     if embedded and name in ("sv", "prefilter", "prefilter-embedding"):
@@ -171,6 +173,8 @@ def make_metric(name: str, robot, model=None, seed: int = 0, width: int | None =
 
     if name == "euclidean":
         return EuclideanDistance(robot.dof)
+    if name == "se3":
+        return SE3Distance(robot)
     if name == "sv":
         return SVDistance(model, robot)
     if name == "prefilter":
