@@ -10,6 +10,10 @@ from ..errors import PlanningError
 from ..planning.factories import METRICS, PLANNERS, tree_range
 from ..planning.motion import check_workspace_resolution
 
+#: OMPL's C++ planners a benchmark can run beside ours as references.
+REFERENCE_PLANNERS = ("prm", "rrtconnect", "kpiece1")
+DEFAULT_REFERENCES = ("prm", "rrtconnect")
+
 
 @dataclass(frozen=True)
 class BenchmarkSettings:
@@ -30,7 +34,9 @@ class BenchmarkSettings:
         seed: the first generated problem's seed (the problems' run seeds are
             :func:`~sv_planning.benchmarking.run_seed`'s); OMPL's RNG gets ``seed + 1``.
         problems: problems per generated scene.
-        reference: also run OMPL's C++ PRM and RRT-Connect with Euclidean distance.
+        references: OMPL's C++ planners to run beside ours, with OMPL's own distance, of
+            :data:`REFERENCE_PLANNERS` (``()``: none). The default is PRM and RRT-Connect;
+            OMPL.app's rigid-body problems are also benchmarked with ``"kpiece1"``.
         workspace_resolution: metres; checks motions with a
             :class:`~sv_planning.planning.WorkspaceMotionValidator` instead of OMPL's
             discrete validator (None); the experiment parameter ``motion_validator`` says
@@ -54,7 +60,7 @@ class BenchmarkSettings:
     runs: int
     seed: int = 0
     problems: int = 1
-    reference: bool = True
+    references: tuple[str, ...] = DEFAULT_REFERENCES
     workspace_resolution: float | None = None
     planner_range: str | float | None = None
     model: str = "fast"
@@ -63,6 +69,12 @@ class BenchmarkSettings:
         scenes = _names("scenes", self.scenes)
         planners = _names("planners", self.planners)
         metrics = _names("metrics", self.metrics)
+        references = _names("references", self.references)
+        for name in references:
+            if name not in REFERENCE_PLANNERS:
+                raise PlanningError(
+                    f"unknown reference planner {name!r}: expected {', '.join(REFERENCE_PLANNERS)}"
+                )
         for name in planners:
             if name not in PLANNERS:
                 raise PlanningError(f"unknown planner {name!r}: expected {', '.join(PLANNERS)}")
@@ -83,17 +95,26 @@ class BenchmarkSettings:
         normal = dict(
             scenes=scenes, planners=planners, metrics=metrics,
             time_limit=float(self.time_limit), runs=int(self.runs), seed=int(self.seed),
-            problems=int(self.problems), reference=bool(self.reference), model=str(self.model),
+            problems=int(self.problems), references=references, model=str(self.model),
         )  # fmt: skip
         for name, value in normal.items():
             object.__setattr__(self, name, value)  # frozen: set once, here
 
     def record(self) -> dict:
-        """The settings as ``OUT/benchmark.json`` records them (beside the robot)."""
+        """The settings as ``OUT/benchmark.json`` records them (beside the robot).
+
+        The default references and none are recorded as ``"reference": true`` and
+        ``false``, as folders were written before other references could be chosen, so
+        that those folders resume.
+        """
+        if self.references in (DEFAULT_REFERENCES, ()):
+            references = {"reference": bool(self.references)}
+        else:
+            references = {"references": list(self.references)}
         return {
             "scenes": list(self.scenes), "planners": list(self.planners),
             "metrics": list(self.metrics), "time_limit": self.time_limit, "runs": self.runs,
-            "seed": self.seed, "reference": self.reference, "problems": self.problems,
+            "seed": self.seed, **references, "problems": self.problems,
             "workspace_resolution": self.workspace_resolution,
             "tree_range": self.planner_range, "sv_model": self.model,
         }  # fmt: skip

@@ -83,11 +83,11 @@ def _benchmark_problem_now(item, log, robot, model, settings, progress, workers)
             metric = make_metric(metric_name, robot, model, seed=settings.seed)
             options = {"range": step} if planner in TREE_PLANNERS else {}
             bench.addPlanner(make_planner(planner, si, metric, **options))
-    if settings.reference:
-        bench.addPlanner(og.PRM(si))
-        connect = og.RRTConnect(si)  # the bindings have no og.LazyPRM
-        connect.setRange(step)
-        bench.addPlanner(connect)
+    for name in settings.references:  # the bindings have no og.LazyPRM
+        reference = {"prm": og.PRM, "rrtconnect": og.RRTConnect, "kpiece1": og.KPIECE1}[name](si)
+        if name != "prm":
+            reference.setRange(step)
+        bench.addPlanner(reference)
 
     hook: dict = {}
 

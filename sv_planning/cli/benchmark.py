@@ -59,9 +59,15 @@ def add_parser(sub) -> argparse.ArgumentParser:
     add_allow_changed_robot(p)
     add_motion_args(p, "RRT and RRT-Connect (ours and OMPL's)")
     p.add_argument(
+        "--references",
+        default="prm,rrtconnect",
+        help="OMPL's C++ planners run beside ours with OMPL's own distance, of prm, "
+        "rrtconnect, kpiece1 (default: prm,rrtconnect)",
+    )
+    p.add_argument(
         "--no-reference",
         action="store_true",
-        help="leave out OMPL's C++ PRM and RRT-Connect",
+        help="leave out OMPL's C++ planners (--references)",
     )
     p.add_argument(
         "--skip-invalid",
@@ -102,7 +108,8 @@ def settings_of(args):
     return BenchmarkSettings(
         scenes=tuple(args.scenes), planners=tuple(args.planners.split(",")),
         metrics=tuple(args.metrics.split(",")), time_limit=args.time, runs=args.runs,
-        seed=args.seed, problems=args.problems, reference=not args.no_reference,
+        seed=args.seed, problems=args.problems,
+        references=() if args.no_reference else tuple(args.references.split(",")),
         workspace_resolution=args.workspace_resolution, planner_range=args.range,
         model=args.model,
     )  # fmt: skip

@@ -38,6 +38,7 @@ def test_benchmark_writes_logs_database_and_summary(tmp_path, capsys, by_count):
     ours = [r for r in result["summary"] if "[" in r["planner"] and r["solved"]]
     assert ours and all(r["checks_per_solved"] > 0 and r["path_sv"] > 0 for r in ours)
     assert (out / "lshape-window.log").exists() and (out / "lshape_time.png").exists()
+
     con = sqlite3.connect(out / "lshape.db")
     params = {r[0] for r in con.execute("select * from experiments").description}
     assert "scene" in params and "robot" in params
@@ -299,3 +300,15 @@ def test_summary_and_plots_of_a_benchmark_that_solved_nothing(tmp_path):
     )
     assert plot(db, tmp_path / "time.png").stat().st_size > 1000
     assert plot_success(db, tmp_path / "success.png").stat().st_size > 1000
+
+
+def test_benchmark_runs_the_reference_planners_named(tmp_path, capsys, by_count):
+    out = tmp_path / "bench"
+    args = ["benchmark", "--robot", "lshape", "--scenes", "room", "--planners", "rrt",
+            "--metrics", "se3", "--references", "kpiece1,rrtconnect", "--runs", "1",
+            "--time", "1", "--out", str(out), "--quiet", "--json"]  # fmt: skip
+    assert main(args) == 0
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert {r["planner"] for r in result["summary"]} == {"RRT[se3]", "KPIECE1", "RRTConnect"}
+    recorded = json.loads((out / "benchmark.json").read_text())
+    assert recorded["references"] == ["kpiece1", "rrtconnect"]

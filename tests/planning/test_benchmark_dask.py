@@ -26,7 +26,7 @@ from sv_planning.errors import PlanningError, SVPlanningError
 ITERATIONS = 3000
 
 QUICK = bm.BenchmarkSettings(scenes=("window",), planners=("rrtconnect",),
-                             metrics=("euclidean",), time_limit=1.0, runs=2, reference=False,
+                             metrics=("euclidean",), time_limit=1.0, runs=2, references=(),
                              problems=3)  # fmt: skip
 
 
@@ -162,7 +162,7 @@ def test_the_cluster_runs_the_serial_runs(client, tmp_path):
     # common random numbers and a count termination: every run is a function of its seed
     settings = bm.BenchmarkSettings(scenes=("window",), planners=("rrtconnect", "rrt"),
                                     metrics=("euclidean", "sv"), runs=2, time_limit=60.0,
-                                    problems=3, reference=False)  # fmt: skip
+                                    problems=3, references=())  # fmt: skip
     with _here(_stop_by_count):
         serial = bm.run_benchmark("lshape", settings, out=tmp_path / "serial", progress=False)
     client.register_plugin(_Patch(_stop_by_count))

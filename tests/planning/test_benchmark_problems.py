@@ -17,7 +17,7 @@ from sv_planning.planning.collision import CollisionChecker
 from sv_planning.robots.robot import CLAMP_TOLERANCE, BoundsWarning
 
 QUICK = dict(planners=("rrtconnect",), metrics=("euclidean",), time_limit=1.0, runs=1,
-             reference=False)  # fmt: skip
+             references=())  # fmt: skip
 
 
 def _bench(scenes, out, **changes):

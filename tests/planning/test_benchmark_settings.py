@@ -20,7 +20,8 @@ def test_settings_keep_tuples_and_plain_numbers():
                                             time_limit=2, runs=3, seed=4)))  # fmt: skip
     assert s.scenes == ("window",) and s.planners == ("rrt", "prm")
     assert s.time_limit == 2.0 and isinstance(s.time_limit, float)
-    assert (s.runs, s.seed, s.problems, s.reference, s.model) == (3, 4, 1, True, "fast")
+    assert (s.runs, s.seed, s.problems, s.model) == (3, 4, 1, "fast")
+    assert s.references == ("prm", "rrtconnect")
     with pytest.raises(dataclasses.FrozenInstanceError):
         s.runs = 5
 
@@ -31,6 +32,18 @@ def test_settings_record_what_the_folder_compares():
                                 "reference", "problems", "workspace_resolution", "tree_range",
                                 "sv_model"]  # fmt: skip
     assert s.record()["tree_range"] == "10%" and s.record()["sv_model"] == "fast"
+
+
+def test_references_are_recorded_as_folders_written_before_them_hold_them():
+    assert bm.BenchmarkSettings(**GOOD).record()["reference"] is True
+    none = bm.BenchmarkSettings(**GOOD, references=())
+    assert none.record()["reference"] is False and "references" not in none.record()
+    more = bm.BenchmarkSettings(**GOOD, references=["prm", "rrtconnect", "kpiece1"])
+    assert more.references == ("prm", "rrtconnect", "kpiece1")
+    assert more.record()["references"] == ["prm", "rrtconnect", "kpiece1"]
+    assert "reference" not in more.record()
+    with pytest.raises(PlanningError, match="unknown reference planner 'est': expected prm"):
+        bm.BenchmarkSettings(**GOOD, references=("est",))
 
 
 @pytest.mark.parametrize(
