@@ -81,3 +81,19 @@ def test_prefilter_width_and_recall():
     assert recall(blind, Q[:20], Q, k=10) < recall(narrow, Q[:20], Q, k=10)
     with pytest.raises(MetricError, match="width"):
         PrefilterDistance(model, width=0)
+
+
+@pytest.mark.parametrize("robot_name, floor", [("iiwa14", 0.96), ("panda", 0.935)])
+def test_fitted_prefilter_keeps_the_networks_neighbours_at_its_width(robot_name, floor):
+    """The fit is judged by what it is for: recall@10 of the shipped network's own nearest
+    among 1 000 uniform states at the default width. The correct fit clears the floor (0.988
+    on the iiwa, 0.955 on the Panda with these seeds); a fit whose offset has the wrong sign
+    does not (0.925, 0.917)."""
+    from sv_planning import load_pretrained, load_robot
+    from sv_planning.planning.prefilter import WIDTH
+
+    robot = load_robot(robot_name)
+    metric = PrefilterDistance(load_pretrained(robot, "fast1"), width=WIDTH, robot=robot)
+    rng = np.random.default_rng(0)
+    candidates, queries = robot.sample_uniform(1000, rng), robot.sample_uniform(40, rng)
+    assert recall(metric, queries, candidates, k=10) >= floor
