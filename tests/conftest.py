@@ -2,8 +2,17 @@ import functools
 
 import numpy as np
 import pytest
+import torch
 
 import sv_planning as sv
+
+
+@pytest.fixture(autouse=True)
+def _seeded_global_rngs():
+    """Every test starts from the same global torch and numpy random state: a test that draws
+    from them (torch.rand, a network's initialisation) gets the same numbers on every run."""
+    torch.manual_seed(0)
+    np.random.seed(0)
 
 
 @functools.cache

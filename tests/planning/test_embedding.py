@@ -10,7 +10,13 @@ from ompl import base as ob
 from planning_helpers import toy_setup
 
 from sv_planning.errors import MetricError
-from sv_planning.learn import EmbedArchitecture, EmbedModel, EmbedNet, load_pretrained
+from sv_planning.learn import (
+    CheckpointError,
+    EmbedArchitecture,
+    EmbedModel,
+    EmbedNet,
+    load_pretrained,
+)
 from sv_planning.planning import (
     EmbeddingDistance,
     PrefilterDistance,
@@ -178,7 +184,7 @@ def test_each_node_array_keeps_its_own_cache_and_drops_it_with_the_array():
 def test_needs_an_embedding_model_for_the_robot(lshape):
     with pytest.raises(MetricError, match="EmbedModel"):
         EmbeddingDistance(load_pretrained("lshape", "fast"))
-    with pytest.raises(Exception, match="toy"):
+    with pytest.raises(CheckpointError, match="toy"):
         EmbeddingDistance(toy_embedding(6), robot=lshape)
 
 
@@ -187,7 +193,7 @@ PLANNERS = ["prm", "prmcomponents", "lazyprm", "lazyprmheaviest", "rrt", "rrtcon
 
 
 @pytest.mark.parametrize("name", PLANNERS)
-def test_every_planner_solves_with_the_embedding_and_caches_its_nodes(name):
+def test_every_planner_solves_with_the_embedding_and_caches_its_nodes(name, by_count):
     ss = toy_setup()
     metric = EmbeddingDistance(toy_embedding())
     planner = register_metric(ss, metric, name, seed=2)
