@@ -69,3 +69,30 @@ def anisotropic_model(coefficients, lower=None, upper=None, name="toy", floor=0.
         last.weight[0] = torch.as_tensor(c, dtype=torch.float32)
         last.bias.fill_(float(np.log(floor)) if log else floor)
     return SVModel(net, robot_meta(name, lower, upper))
+
+
+def toy_wall_hits(path, step: float = 0.005) -> int:
+    """States inside the toy setup's wall along ``path``'s straight motions, sampled every
+    ``step`` (well under the validator's 1 % of the extent): the wall's own inequality,
+    independent of the checker and validator the planner used."""
+    path = np.asarray(path, dtype=np.float64)
+    hits = 0
+    for a, b in zip(path[:-1], path[1:]):
+        n = max(2, int(np.ceil(np.linalg.norm(b - a) / step)) + 1)
+        s = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
+        hits += int(((np.abs(s[:, 0]) < 0.2) & (np.abs(s[:, 1]) < 0.8)).sum())
+    return hits
+
+
+def exact_path_collisions(robot, scene, path, spacing: float) -> int:
+    """States of ``path`` colliding under the exact check (Coal on every pair), its straight
+    motions sampled so that consecutive states are at most ``spacing`` apart in C-space."""
+    from sv_planning.planning import CollisionChecker
+
+    checker = CollisionChecker(robot, scene, exact=True)
+    path = np.asarray(path, dtype=np.float64)
+    states = [path[:1]]
+    for a, b in zip(path[:-1], path[1:]):
+        n = max(1, int(np.ceil(np.linalg.norm(b - a) / spacing)))
+        states.append(a + np.linspace(0.0, 1.0, n + 1)[1:, None] * (b - a))
+    return int((~checker.valid(np.concatenate(states))).sum())

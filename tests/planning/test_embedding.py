@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 from ompl import base as ob
-from planning_helpers import toy_setup
+from planning_helpers import toy_setup, toy_wall_hits
 
 from sv_planning.errors import MetricError
 from sv_planning.learn import (
@@ -201,6 +201,7 @@ def test_every_planner_solves_with_the_embedding_and_caches_its_nodes(name, by_c
     assert ss.solve(5.0).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
     path = solution_path(ss, 2)
     assert path[0] == pytest.approx([-0.5, 0]) and path[-1] == pytest.approx([0.5, 0])
+    assert toy_wall_hits(path) == 0
     arrays = [getattr(planner, a) for a in ("roadmap", "tree", "start_tree", "goal_tree")
               if hasattr(planner, a)]  # fmt: skip
     nodes = sum(len(a) for a in arrays)

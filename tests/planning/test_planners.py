@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from ompl import base as ob
 from ompl import tools as ot
-from planning_helpers import anisotropic_model, toy_setup
+from planning_helpers import anisotropic_model, exact_path_collisions, toy_setup, toy_wall_hits
 
 from sv_planning.errors import MetricError, PlanningError
 from sv_planning.planning import (
@@ -76,7 +76,7 @@ def test_solves_around_the_wall(name):
     assert status.getStatus() == ob.PlannerStatus.EXACT_SOLUTION
     path = solution_path(ss, 2)
     assert path[0] == pytest.approx([-0.5, 0]) and path[-1] == pytest.approx([0.5, 0])
-    assert ss.getSolutionPath().check()
+    assert ss.getSolutionPath().check() and toy_wall_hits(path) == 0
     c = planner.counters
     assert c["collision_checks"] > 0 and c["local_attempts"] >= c["local_failures"] > 0
     assert c["metric_calls"] > 0 and c["graph_states"] >= 2
@@ -227,7 +227,7 @@ def test_planner_options_are_checked():
         RRT(si, EuclideanDistance(3))
 
 
-def test_benchmark_records_our_counters(tmp_path):
+def test_benchmark_records_our_counters(tmp_path, by_count):
     ss = toy_setup()
     si = ss.getSpaceInformation()
     bench = ot.Benchmark(ss, "toy")
@@ -283,7 +283,7 @@ def test_planners_reseeded_alike_draw_the_same_samples():
         a.reseed(-3)
 
 
-def test_merged_log_keeps_a_property_that_only_later_runs_have(tmp_path):
+def test_merged_log_keeps_a_property_that_only_later_runs_have(tmp_path, by_count):
     ss = toy_setup()
     bench = ot.Benchmark(ss, "toy")
     planner = PRM(ss.getSpaceInformation(), seed=1)
@@ -321,6 +321,9 @@ def test_robot_setup_plans_through_the_window(lshape):
     assert ss.solve(stop_after(planner, 20000)).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
     path = ss.solution()
     assert all(ss.is_valid(q) for q in path)
+    si = ss.getSpaceInformation()
+    spacing = si.getStateValidityCheckingResolution() * si.getMaximumExtent()
+    assert exact_path_collisions(lshape, problem.scene, path, spacing) == 0
 
 
 class _BlasThreadsSeen(EuclideanDistance):
@@ -366,7 +369,7 @@ def test_lazy_prm_checks_only_the_edges_of_candidate_paths():
     assert (state == 0).any() and (state != 0).sum() == c["local_attempts"]
     assert (state == -1).sum() == c["local_failures"] > 0
     path = solution_path(ss, 2)
-    assert ss.getSolutionPath().check()
+    assert ss.getSolutionPath().check() and toy_wall_hits(path) == 0
     rm = planner.roadmap
     valid = {tuple(sorted(e)) for e in rm.edges[state == 1].tolist()}
     nodes = [int(np.flatnonzero((rm.states == q).all(axis=1))[0]) for q in path]
@@ -468,7 +471,7 @@ def test_rrt_connect_backs_off_to_a_shorter_step_when_a_step_collides(backoff):
     planner.motions = []
     ss.setPlanner(planner)
     assert ss.solve(stop_after(planner, 5000)).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
-    assert ss.getSolutionPath().check()
+    assert ss.getSolutionPath().check() and toy_wall_hits(solution_path(ss, 2)) == 0
     step = planner.range()
     log = planner.motions
     length = [float(np.linalg.norm(b - a)) for a, b, _ in log]
