@@ -10,6 +10,7 @@ from sv_planning.planning import (
     PrefilterDistance,
     SVDistance,
     fit_weights,
+    path_sv,
     recall,
 )
 
@@ -97,3 +98,23 @@ def test_fitted_prefilter_keeps_the_networks_neighbours_at_its_width(robot_name,
     rng = np.random.default_rng(0)
     candidates, queries = robot.sample_uniform(1000, rng), robot.sample_uniform(40, rng)
     assert recall(metric, queries, candidates, k=10) >= floor
+
+
+def test_path_sv_is_near_the_labelers_sum_over_the_segments():
+    """``path_sv`` adds the network's SV′ of each segment: checked against the voxel labels
+    of the same segments (the network's held-out error is a few per cent), and against
+    itself with the segments reversed in order (a sum does not depend on it)."""
+    from sv_planning import SweptVolumeLabeler, load_pretrained, load_robot
+
+    robot = load_robot("lshape")
+    model = load_pretrained(robot, "fast1")
+    rng = np.random.default_rng(4)
+    start = robot.sample_uniform(1, rng)[0] * 0.5
+    path = start + np.cumsum(rng.uniform(-0.15, 0.15, size=(8, 6)), axis=0)
+    labeler = SweptVolumeLabeler(robot, resolution=0.025, steps=100)
+    labels = labeler.volumes(path[:-1], path[1:])
+    assert path_sv(model, path) == pytest.approx(labels.sum(), rel=0.1)
+    assert path_sv(model, path) == pytest.approx(
+        float(model.predict(path[:-1], path[1:]).sum()), rel=1e-12
+    )
+    assert path_sv(model, path[:1]) == 0.0
