@@ -3,6 +3,7 @@ import functools
 import numpy as np
 import pytest
 import torch
+from ompl import base as ob
 
 import sv_planning as sv
 
@@ -43,3 +44,28 @@ def iiwa14():
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+#: iterations after which `by_count` stops our planners
+ITERATIONS = 3000
+
+
+@pytest.fixture
+def by_count(monkeypatch):
+    """Our planners stop after ITERATIONS iterations, not at a time limit: alike on any machine.
+
+    For the commands that take only ``--time``. OMPL's own planners keep the time limit.
+    Returns the names of our planners, one per solve, in order.
+    """
+    from sv_planning.planning.planner import MetricPlanner
+
+    solve = MetricPlanner.solve
+    seen = []
+
+    def solve_by_count(self, ptc):
+        seen.append(self.getName())
+        stop = ob.PlannerTerminationCondition(lambda: self.counters["iterations"] >= ITERATIONS)
+        return solve(self, stop)
+
+    monkeypatch.setattr(MetricPlanner, "solve", solve_by_count)
+    return seen

@@ -73,7 +73,7 @@ def test_iiwa14_example_plans_with_the_embedding_or_prefilter_and_euclidean_dist
     planner, metric
 ):
     extra = ["--metric", metric] if metric else []
-    out = run("plan_iiwa14_shelf.py", "--time", "0.5", "--planner", planner, *extra)
+    out = run_by_count("plan_iiwa14_shelf.py", 2000, "--time", "0.001", "--planner", planner, *extra)
     lines = printed(out)
     names = {"rrtconnectbackoff": "RRTConnectBackoff", "lazyprmheaviest": "LazyPRMheaviest"}
     assert [line.split()[0] for line in lines] == [
@@ -85,7 +85,7 @@ def test_iiwa14_example_plans_with_the_embedding_or_prefilter_and_euclidean_dist
 
 
 def test_lshape_example_compares_two_metrics():
-    out = run("plan_lshape_window.py", "--time", "1")
+    out = run_by_count("plan_lshape_window.py", 3000, "--time", "0.001")
     assert [line.split()[0] for line in printed(out)] == [
         "RRTConnect[euclidean]",
         "RRTConnect[sv]",
@@ -106,12 +106,12 @@ def test_panda_example_prints_a_status_and_its_counters():
 def test_show_example_writes_both_pages(tmp_path):
     from viz.viz_helpers import read_page
 
-    out = run("show_panda_shelf.py", "--out", str(tmp_path), "--time", "1")
+    out = run_by_count("show_panda_shelf.py", 3000, "--out", str(tmp_path), "--time", "0.001")
     sweep = read_page(tmp_path / "panda_sweep.html")
     assert "/meshcat/swept_volume" in sweep.objects()
     assert any(p.startswith("/meshcat/start/visuals/panda_link") for p in sweep.objects())
     solved = [line.split()[0] for line in printed(out) if "Exact solution" in line]
-    if solved:  # a page of the paths found in the time given
-        shelf = read_page(tmp_path / "panda_shelf.html")
-        for name in solved:
-            assert f"/meshcat/{name}/swept_volume" in shelf.objects()
+    assert len(solved) == 2  # both metrics' paths, each drawn with its swept volume
+    shelf = read_page(tmp_path / "panda_shelf.html")
+    for name in solved:
+        assert f"/meshcat/{name}/swept_volume" in shelf.objects()

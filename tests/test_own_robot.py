@@ -87,14 +87,13 @@ def test_the_checkpoint_records_the_spec_and_evaluate_prints_numbers(walk):
     assert "MAE" in walk["evaluate"] and "held-out" in walk["evaluate"]
 
 
-def test_plan_with_the_checkpoint_on_a_generated_table(walk):
+def test_plan_with_the_checkpoint_on_a_generated_table(walk, by_count):
     out = ok("plan", *ROBOT, "--scene", "table", "--model", walk["root"] / "model",
              "--metric", "sv", "--time", 2, "--quiet", "--json")  # fmt: skip
     result = json.loads(out.strip().splitlines()[-1])
     assert result["robot"] == "ur5" and result["metric"] == "sv"
     assert result["status"] and result["collision_checks"] > 0 and result["metric_calls"] > 0
-    if result["solved"]:
-        assert result["path_sv"] is not None and result["path_sv"] > 0
+    assert result["solved"] and result["path_sv"] > 0
 
 
 def test_a_one_run_benchmark_writes_runs(walk):
@@ -107,7 +106,7 @@ def test_a_one_run_benchmark_writes_runs(walk):
     assert (out_dir / "ur5_time.png").is_file()
 
 
-def test_an_embedding_of_the_ur5_is_the_metric_once_it_is_the_model(walk):
+def test_an_embedding_of_the_ur5_is_the_metric_once_it_is_the_model(walk, by_count):
     embedding = walk["root"] / "embed"
     meta = json.loads((embedding / "checkpoint.json").read_text())
     distilled = meta["dataset"]["distilled"]  # extra motions labeled by the UR5's own network
@@ -117,8 +116,7 @@ def test_an_embedding_of_the_ur5_is_the_metric_once_it_is_the_model(walk):
     result = json.loads(out.strip().splitlines()[-1])
     assert result["metric"] == "embedding" and result["planner"].endswith("[embedding]")
     assert result["metric_calls"] > 0
-    if result["solved"]:  # the path weighed by the embedding itself
-        assert result["path_sv"] is not None and result["path_sv"] > 0
+    assert result["solved"] and result["path_sv"] > 0  # the path weighed by the embedding itself
     out_dir = walk["root"] / "bench-embed"
     ok("benchmark", *ROBOT, "--scenes", "table", "--planners", "prm", "--runs", 1,
        "--time", 0.5, "--model", embedding, "--no-reference", "--out", out_dir, "--quiet")  # fmt: skip
