@@ -12,22 +12,14 @@ EXAMPLES = Path(__file__).parents[1] / "examples"
 OMPL_LOG = re.compile(r"(Debug|Info|Warning|Error): ")
 
 
-def run(script: str, *args: str) -> str:
-    proc = subprocess.run(
-        [sys.executable, str(EXAMPLES / script), *args],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    return proc.stdout
-
-
-# runs a script with our planners stopping after a number of iterations, whatever its --time
+# runs a script with our planners stopping after a number of iterations, whatever its --time,
+# and OMPL's RNG seeded first (a script may seed it again)
 BY_COUNT = """
 import runpy, sys
 from ompl import base as ob
+from ompl import util as ou
 from sv_planning.planning.planner import MetricPlanner
+ou.RNG.setSeed(1)
 solve = MetricPlanner.solve
 def by_count(self, ptc):
     return solve(self, ob.PlannerTerminationCondition(
@@ -38,7 +30,8 @@ runpy.run_path(sys.argv[0], run_name="__main__")
 """
 
 
-def run_by_count(script: str, iterations: int, *args: str) -> str:
+def run_by_count(script: str | Path, iterations: int, *args: str) -> str:
+    """Run ``script`` (a name in examples/, or a path) as ``BY_COUNT`` says; its stdout."""
     code = BY_COUNT.format(iterations=iterations)
     proc = subprocess.run(
         [sys.executable, "-c", code, str(EXAMPLES / script), *args],
