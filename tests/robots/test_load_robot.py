@@ -1,7 +1,11 @@
+import itertools
+import xml.etree.ElementTree as ET
+
 import numpy as np
 import pinocchio as pin
 
 import sv_planning as sv
+from sv_planning.robots import example_robot_data_share
 from sv_planning.robots.lshape import BARS, centre_of_mass
 
 
@@ -45,7 +49,21 @@ def test_panda_fingers_locked_and_srdf_applied(panda):
     # panda.srdf disables link0-link2 (not adjacent): pruning must have removed it.
     assert frozenset(("panda_link0_0", "panda_link2_0")) not in pairs
     assert frozenset(("panda_link0_0", "panda_link1_0")) not in pairs  # adjacent
-    assert len(pairs) > 0
+    # exactly the pairs of geometries on different links that the SRDF does not disable
+    srdf = (example_robot_data_share() / "example-robot-data" / "robots" / "panda_description"
+            / "srdf" / "panda.srdf")  # fmt: skip
+    disabled = {
+        frozenset((e.get("link1"), e.get("link2")))
+        for e in ET.parse(srdf).getroot().iter("disable_collisions")
+    }
+    link = {g.name: panda.model.frames[g.parentFrame].name
+            for g in panda.collision_model.geometryObjects}  # fmt: skip
+    expected = {
+        frozenset((a, b))
+        for a, b in itertools.combinations(names, 2)
+        if link[a] != link[b] and frozenset((link[a], link[b])) not in disabled
+    }
+    assert pairs == expected and len(pairs) == 44
 
 
 def test_iiwa14_kinematics_from_public_data(iiwa14):
