@@ -404,3 +404,23 @@ def test_index_round_trip_and_refusals(tmp_path, monkeypatch):
         back.neighbours(50)  # 49 others
     with pytest.raises(MetricError, match="shape"):
         back.nearest(np.zeros(3), 2)
+
+
+@pytest.mark.parametrize("kind", ["int64", "int32", "float32", "list"])
+def test_a_query_of_another_type_gets_the_float64_answer(kind):
+    """The C query reads its buffer as float64: a query given as integers, float32 or a
+    list must be converted first, or it would read other numbers (and find other nodes)."""
+    metric = EmbeddingDistance(toy_embedding(dof=2, coupling=2))
+    rng = np.random.default_rng(5)
+    tree = Tree(2)
+    for q in rng.uniform(-1, 1, (40, 2)):
+        tree.add(q)
+    metric.node_distances(np.zeros(2), tree)  # the nodes cached: each query below embeds itself
+    for q in ([1, 0], [0, -1], [-1, 1]):
+        want_d = metric.node_distances(np.array(q, dtype=np.float64), tree)
+        want_n = metric.nearest_node(np.array(q, dtype=np.float64), tree)
+        given = list(q) if kind == "list" else np.array(q, dtype=kind)
+        np.testing.assert_array_equal(metric.node_distances(given, tree), want_d)
+        assert metric.nearest_node(given, tree) == want_n
+        np.testing.assert_array_equal(metric.distances(given, tree.states), metric.distances(
+            np.array(q, dtype=np.float64), tree.states))
