@@ -17,7 +17,10 @@ def test_quick_run_reports_accuracy_cost_and_prefilter(monkeypatch, capsys):
     report = json.loads(out[-1])["lshape"]
     acc = report["accuracy"]
     assert acc["uniform"]["rows"] == 200 and 0 < acc["uniform"]["embed"]["mre"] < 0.3
-    assert 0 <= acc["recall-short"]["embed"]["recall@10"] <= 1
+    # the shipped embedding ranks short motions far better than Euclidean distance (0.92
+    # against 0.18 on these seeded groups): a recall computed from the wrong score fails this
+    short = acc["recall-short"]
+    assert short["embed"]["recall@10"] >= 0.8 and short["euclidean"]["recall@10"] <= 0.4
     # the paired difference on the same groups: the two recalls' difference, inside its interval
     for name in ("recall-uniform", "recall-short-large"):
         d = acc[name]["embed - fast"]
