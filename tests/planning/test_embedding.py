@@ -424,3 +424,39 @@ def test_a_query_of_another_type_gets_the_float64_answer(kind):
         assert metric.nearest_node(given, tree) == want_n
         np.testing.assert_array_equal(metric.distances(given, tree.states), metric.distances(
             np.array(q, dtype=np.float64), tree.states))
+
+
+def test_index_widens_where_the_trees_nearest_are_not_the_nearest_by_sv():
+    """A case built so that stopping too soon returns a wrong neighbour. Under SV′ a stored
+    state scores α + ‖Δe‖ above the least a (no u, no coupling); the tree ranks it by
+    √(α² + ‖Δe‖²). Eight states at α = ‖Δe‖ = 0.7 are the tree's nearest (0.99) but score
+    1.4; one state at α = 0, ‖Δe‖ = 1 is the tree's ninth (1.0) and scores 1.0, the
+    nearest. The first k′ = 4 candidates hold none of it: only a search that widens while
+    its k-th best exceeds the bound finds it."""
+    from sv_planning.planning import EmbeddingIndex
+
+    model = toy_embedding(dof=2, seed=3, dim=4)
+    q = np.array([0.1, -0.2])
+    e_q, a_q = model.phi(q[None])
+    dim = e_q.shape[1]
+    offsets, alphas = [], []
+    for axis in range(4):  # the eight decoys: ±0.7 along each axis, α = 0.7
+        for sign in (1.0, -1.0):
+            offsets.append(sign * 0.7 * np.eye(dim)[axis])
+            alphas.append(0.7)
+    offsets.append(np.array([0.0, 0.6, 0.8, 0.0][:dim]))  # the nearest: ‖Δe‖ = 1, α = 0
+    alphas.append(0.0)
+    rng = np.random.default_rng(0)
+    for _ in range(200):  # far fillers, so that widening does not reach every state at once
+        v = rng.normal(size=dim)
+        offsets.append(5.0 * v / np.linalg.norm(v))
+        alphas.append(0.0)
+    vectors = (e_q[0] + np.array(offsets)).astype(np.float32)
+    a = float(a_q[0]) + np.array(alphas)  # the least stored a equals the query's
+    states = rng.uniform(-1, 1, (len(a), 2))
+    index = EmbeddingIndex(model, states, _phi=(vectors, a))
+    for method in ("kdtree", "brute"):
+        idx, sv = index.nearest(q, k=1, method=method)
+        assert idx.tolist() == [8], method
+    _, _, used = index._search(e_q, a_q.astype(np.float64), q[None], 1, 1)
+    assert used[0] >= 9  # it had to widen past the eight decoys
