@@ -169,3 +169,35 @@ def test_unknown_robots_and_scenes_are_refused_up_front(
         comparison.main()
     assert exit.value.code == 2 and message in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_paired_ratio_is_the_geometric_mean_of_per_problem_ratios_with_its_bootstrap():
+    """Recomputed by hand: per problem the mean checks of the solved runs of each metric, the
+    ratio's logarithm, their mean (the geometric mean of the ratios, not the ratio of the
+    means nor their arithmetic mean) and the percentile bootstrap of that mean over problems
+    (10 000 resamples, seed 0)."""
+    import numpy as np
+
+    Run = comparison.Run
+    # (SV′ runs' checks, Euclidean runs' checks); None: an unsolved run, left out of the mean
+    data = [([10, 30], [40]), ([90], [30, 30]), ([50, None], [100]), ([7], [7]), ([64], [16])]
+    problems = {}
+    for i, (mine, theirs) in enumerate(data):
+        problems[(f"p{i}", "PRM[sv]")] = [Run(c is not None, c, 1.0) for c in mine]
+        problems[(f"p{i}", "PRM[euclidean]")] = [Run(True, c, 1.0) for c in theirs]
+    ratios = []
+    for mine, theirs in data:
+        solved = [c for c in mine if c is not None]
+        ratios.append((sum(solved) / len(solved)) / (sum(theirs) / len(theirs)))
+    assert ratios == pytest.approx([0.5, 3.0, 0.5, 1.0, 4.0])
+    logs = np.log(ratios)
+    rng = np.random.default_rng(0)
+    means = logs[rng.integers(0, 5, (10_000, 5))].mean(axis=1)
+    low, high = np.exp(np.percentile(means, [2.5, 97.5]))
+    r = comparison.paired_ratio(problems, "PRM", "sv")
+    assert r.mean == pytest.approx(math.exp(logs.mean()))  # 1.2457...
+    assert r.mean != pytest.approx(np.mean(ratios)) and r.mean != pytest.approx(
+        sum(sum(c for c in m if c) for m, _ in data) / sum(sum(t) for _, t in data)
+    )
+    assert (r.low, r.high) == pytest.approx((low, high))
+    assert (r.fewer, r.equal, r.problems) == (2, 1, 5)
