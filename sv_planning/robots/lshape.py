@@ -17,15 +17,16 @@ import coal
 import numpy as np
 import pinocchio as pin
 
+from .rigid_body import JOINT_NAMES, POSITION_BOUND, rigid_body
 from .robot import Robot
+
+__all__ = ["BARS", "JOINT_NAMES", "POSITION_BOUND", "build_lshape", "centre_of_mass", "rigid_body"]
 
 #: The two bars as (min corner, max corner) in the uncentred body frame, metres.
 BARS = (
     (np.array([0.0, 0.0, -0.05]), np.array([0.4, 0.1, 0.05])),
     (np.array([0.0, 0.1, -0.05]), np.array([0.1, 0.6, 0.05])),
 )
-POSITION_BOUND = 1.5
-JOINT_NAMES = ("x", "y", "z", "yaw", "pitch", "roll")
 
 
 def centre_of_mass() -> np.ndarray:
@@ -33,52 +34,6 @@ def centre_of_mass() -> np.ndarray:
     volumes = np.array([np.prod(hi - lo) for lo, hi in BARS])
     centres = np.array([(lo + hi) / 2 for lo, hi in BARS])
     return volumes @ centres / volumes.sum()
-
-
-def rigid_body(
-    name: str,
-    shapes: list[tuple[str, object, pin.SE3]],
-    position_bound: float = POSITION_BOUND,
-) -> Robot:
-    """A free-flying rigid body with configuration ``(x, y, z, yaw, pitch, roll)``.
-
-    Args:
-        name: the robot's name.
-        shapes: ``(name, coal shape, placement in the body frame)`` for each collision shape.
-        position_bound: positions are bounded by ``±position_bound`` metres, angles by ±π.
-
-    """
-    model = pin.Model()
-    model.name = name
-    joint_types = (
-        pin.JointModelPX(),
-        pin.JointModelPY(),
-        pin.JointModelPZ(),
-        pin.JointModelRZ(),
-        pin.JointModelRY(),
-        pin.JointModelRX(),
-    )
-    parent = 0
-    for joint_name, joint in zip(JOINT_NAMES, joint_types):
-        parent = model.addJoint(parent, joint, pin.SE3.Identity(), joint_name)
-    model.appendBodyToJoint(parent, pin.Inertia.FromBox(1.0, 0.4, 0.6, 0.1), pin.SE3.Identity())
-    frame = model.addBodyFrame("body", parent, pin.SE3.Identity(), 0)
-    lower = np.array([-position_bound] * 3 + [-np.pi] * 3)
-    upper = -lower
-    model.lowerPositionLimit = lower.copy()
-    model.upperPositionLimit = upper.copy()
-    geometry = pin.GeometryModel()
-    for shape_name, shape, placement in shapes:
-        geometry.addGeometryObject(pin.GeometryObject(shape_name, parent, frame, placement, shape))
-    return Robot(
-        name=name,
-        model=model,
-        collision_model=geometry,
-        joint_names=JOINT_NAMES,
-        lower=lower,
-        upper=upper,
-        shift_invariant=(0, 1, 2),
-    )
 
 
 def build_lshape() -> Robot:

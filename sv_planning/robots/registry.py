@@ -1,4 +1,9 @@
-"""`load_robot`: the built-in robots by name, or any URDF (with optional SRDF)."""
+"""`load_robot`: the built-in robots by name, any URDF (with optional SRDF), or a mesh body.
+
+A mesh file (``.dae``, ``.obj``, ``.stl``) with ``position_bounds`` is a free-flying rigid
+body (:func:`.mesh.mesh_body`); an OMPL.app problem file (``.cfg``) names its robot mesh
+and the box (``volume.min``/``volume.max``) for it.
+"""
 
 from __future__ import annotations
 
@@ -15,6 +20,7 @@ import pinocchio as pin
 from ..errors import RobotDescriptionError, UnknownRobotError
 from . import lshape
 from .lshape import build_lshape
+from .mesh import MESH_SUFFIXES, is_mesh_path, is_omplapp_cfg, mesh_body, read_omplapp_robot
 from .robot import Robot
 from .spec import RobotChangedError, RobotSpec, content_hash, text_hash
 
@@ -120,8 +126,14 @@ def robot_spec(
     package_dirs: Iterable[str | os.PathLike] | None = None,
     locked_joints: Mapping[str, float] | Iterable[str] | None = None,
     name: str | None = None,
+    position_bounds=None,
 ) -> RobotSpec:
-    """The :class:`RobotSpec` of a built-in name or a URDF path with its options.
+    """The :class:`RobotSpec` of a built-in name, a URDF path or a mesh, with its options.
+
+    A mesh (``.dae``, ``.obj``, ``.stl``) needs ``position_bounds``, ``(lower, upper)``
+    each three numbers in the mesh's units; an OMPL.app ``.cfg`` gives its robot mesh
+    (relative to the cfg's folder) with its ``volume.min``/``volume.max`` as the bounds
+    (``position_bounds`` given as well replace them).
 
     Also takes a :class:`RobotSpec` (returned as it is) or its recorded data
     (:meth:`RobotSpec.to_dict`, as manifests and checkpoints store it).
@@ -130,9 +142,17 @@ def robot_spec(
 
     Raises:
         UnknownRobotError: a name that is not built in and no file of that name exists.
-        RobotDescriptionError: options for a built-in robot, or malformed options.
+        RobotDescriptionError: options for a built-in robot, or malformed options; a mesh
+            without position_bounds, or bounds for a robot that is not a mesh.
     """
     options = srdf is not None or package_dirs is not None or locked_joints is not None
+    if position_bounds is not None and not (
+        is_mesh_path(name_or_path) or is_omplapp_cfg(name_or_path)
+    ):
+        raise RobotDescriptionError(
+            f"position_bounds apply to a mesh body ({', '.join(MESH_SUFFIXES)} or an OMPL.app "
+            f".cfg), not to {name_or_path!r}"
+        )
     if isinstance(name_or_path, RobotSpec):
         if options or name is not None:
             raise RobotDescriptionError(
@@ -161,6 +181,12 @@ def robot_spec(
             )
         return RobotSpec(name=key)
     path = Path(key)
+    if is_mesh_path(key) or is_omplapp_cfg(key):
+        if options:
+            raise RobotDescriptionError(
+                f"{key}: srdf, package_dirs and locked_joints apply to URDF paths, not meshes"
+            )
+        return _mesh_spec(key, position_bounds, name)
     if path.suffix.lower() not in (".urdf", ".xml") and not path.exists():
         raise UnknownRobotError(
             f"unknown robot {key!r}: expected one of {', '.join(available_robots())} or a URDF path"
@@ -176,6 +202,25 @@ def robot_spec(
     )
 
 
+def _mesh_spec(key: str, position_bounds, name: str | None) -> RobotSpec:
+    """The spec of a mesh file with its bounds, or of an OMPL.app ``.cfg``'s robot."""
+    if is_omplapp_cfg(key):
+        problem = read_omplapp_robot(key)
+        mesh = problem.mesh
+        if position_bounds is None:
+            position_bounds = (problem.lower, problem.upper)
+    else:
+        mesh = key
+    if position_bounds is None:
+        raise RobotDescriptionError(
+            f"mesh body {key} needs the box its centre stays in: "
+            "load_robot(path, position_bounds=((xmin, ymin, zmin), (xmax, ymax, zmax))), on "
+            "the command line --bounds XMIN YMIN ZMIN XMAX YMAX ZMAX (in the mesh's units), "
+            "or an OMPL.app .cfg that names the mesh and its volume.min/max"
+        )
+    return RobotSpec(name=name or Path(mesh).stem, mesh=mesh, position_bounds=position_bounds)
+
+
 def load_robot(
     name_or_path: str | os.PathLike | RobotSpec,
     *,
@@ -184,15 +229,18 @@ def load_robot(
     locked_joints: Mapping[str, float] | Iterable[str] | None = None,
     name: str | None = None,
     collision: str | None = None,
+    position_bounds=None,
 ) -> Robot:
     """Load a built-in robot by name, a robot from a URDF file, or one a RobotSpec describes.
 
     The robot's :attr:`Robot.spec` describes it, with the content hash of its files.
 
     Args:
-        name_or_path: ``"lshape"``, ``"iiwa14"``, ``"panda"``, the path of a URDF, or a
-            :class:`RobotSpec` (with no further arguments). A spec that carries a
-            ``sha256`` must match the files it names.
+        name_or_path: ``"lshape"``, ``"iiwa14"``, ``"panda"``, the path of a URDF, a mesh
+            (``.dae``, ``.obj``, ``.stl``: a free-flying rigid body, see
+            :func:`.mesh.mesh_body`), an OMPL.app problem (``.cfg``: its robot mesh and
+            volume), or a :class:`RobotSpec` (with no further arguments). A spec that
+            carries a ``sha256`` must match the files it names.
         srdf: for a URDF, an SRDF whose ``disable_collisions`` pairs are removed.
         package_dirs: folders that resolve ``package://`` mesh names.
         locked_joints: joints to remove from the configuration, as ``{name: value}``,
@@ -203,6 +251,8 @@ def load_robot(
             ``"panda_spheres"``, the Panda bounded by spheres and cylinders (faster checks,
             looser geometry); None or the robot's own model (``"meshes"`` for the Panda)
             loads the name as it is.
+        position_bounds: for a mesh, ``(lower, upper)``: the box (three numbers each, in
+            the mesh's units) its vertex mean stays in; required unless a ``.cfg`` gives it.
 
     Raises:
         UnknownRobotError: a name that is not built in and no file of that name exists.
@@ -211,13 +261,25 @@ def load_robot(
             lacks or a value outside its limits; a collision model the robot does not have.
         RobotChangedError: the spec's ``sha256`` differs from its files' hash now.
 
+    Example:
+        >>> load_robot("body.stl", position_bounds=((0, 0, 0), (10, 10, 5)))
+        >>> load_robot("omplapp/resources/3D/cubicles.cfg")  # its robot and volume
+
     """
     if collision is not None:
         name_or_path = _collision_model(name_or_path, collision)
     spec = robot_spec(
-        name_or_path, srdf=srdf, package_dirs=package_dirs, locked_joints=locked_joints, name=name
+        name_or_path,
+        srdf=srdf,
+        package_dirs=package_dirs,
+        locked_joints=locked_joints,
+        name=name,
+        position_bounds=position_bounds,
     )
-    if spec.is_builtin:
+    if spec.is_mesh:
+        lower, upper = spec.position_bounds
+        robot = mesh_body(spec.mesh, lower, upper, name=spec.name)
+    elif spec.is_builtin:
         build = BUILT_IN.get(spec.name) or VARIANTS.get(spec.name)
         if build is None:
             raise UnknownRobotError(
@@ -236,8 +298,9 @@ def load_robot(
         )
     if spec.sha256 is not None and robot.spec.sha256 != spec.sha256:
         raise RobotChangedError(
-            f"the files of robot {spec} changed since it was described: its URDF, SRDF and "
-            f"meshes hashed to {spec.sha256[:12]}..., now to {robot.spec.sha256[:12]}..."
+            f"the files of robot {spec} changed since it was described: its "
+            + ("mesh and position bounds" if spec.is_mesh else "URDF, SRDF and meshes")
+            + f" hashed to {spec.sha256[:12]}..., now to {robot.spec.sha256[:12]}..."
         )
     return robot
 

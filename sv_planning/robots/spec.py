@@ -1,7 +1,8 @@
 """`RobotSpec`: a robot described as data, from which :func:`load_robot` builds it.
 
 A spec names a built-in robot, or a URDF with its optional SRDF, the folders that resolve
-its ``package://`` mesh names, and the joints locked at fixed values. It is frozen,
+its ``package://`` mesh names, and the joints locked at fixed values, or a mesh file
+(Collada, OBJ, STL) of a free-flying rigid body with the box its position stays in. It is frozen,
 hashable and JSON-serialisable (:meth:`RobotSpec.to_dict`, :meth:`RobotSpec.from_dict`),
 so datasets, checkpoints, worker processes and Dask tasks carry it instead of a bare name,
 and each of them rebuilds the same robot.
@@ -12,12 +13,15 @@ as Pinocchio resolved them (the visual meshes are never read). The hash covers t
 bytes only, not where they lie, so a moved installation keeps its hash while an edited
 mesh changes it. A spec that carries a hash is checked against it when loaded
 (:class:`RobotChangedError`), and a checkpoint records it to tell its robot from another
-with the same joints.
+with the same joints. A mesh body's hash covers the mesh file's bytes and its position
+box (:func:`mesh_hash`), so a dataset or checkpoint of one body refuses another, or the
+same body in another box.
 """
 
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 import os
 import re
@@ -36,7 +40,7 @@ class RobotChangedError(RobotDescriptionError):
 
 @dataclass(frozen=True)
 class RobotSpec:
-    """A built-in robot by name, or a URDF robot with its options.
+    """A built-in robot by name, a URDF robot with its options, or a mesh body.
 
     Attributes:
         name: the built-in robot's name (``"panda"``), or the name of a URDF robot (None:
@@ -47,6 +51,11 @@ class RobotSpec:
         locked_joints: ``(joint, value)`` pairs removed from the configuration; a value of
             None locks the joint at the middle of its limits (the loaded robot's spec
             records the value used).
+        mesh: the mesh file (``.dae``, ``.obj``, ``.stl``) of a free-flying rigid body
+            (:func:`sv_planning.robots.mesh.mesh_body`), as an absolute path; None otherwise.
+        position_bounds: a mesh body's box, ``((xmin, ymin, zmin), (xmax, ymax, zmax))`` in
+            the mesh's units: its vertex mean stays in it. Required with ``mesh``, refused
+            without.
         sha256: the content hash of the robot's files (see the module's docstring); None
             until the robot has been loaded.
     """
@@ -57,13 +66,21 @@ class RobotSpec:
     package_dirs: tuple[str, ...] = ()
     locked_joints: tuple[tuple[str, float | None], ...] = field(default=())
     sha256: str | None = None
+    mesh: str | None = None
+    position_bounds: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None
 
     def __post_init__(self) -> None:
         if self.name is not None and (not isinstance(self.name, str) or not self.name):
             raise RobotDescriptionError(
                 f"a robot's name must be a non-empty string, got {self.name!r}"
             )
-        if self.urdf is None:
+        if self.mesh is not None:
+            self._check_mesh()
+        elif self.position_bounds is not None:
+            raise RobotDescriptionError(
+                f"position_bounds {self.position_bounds!r} apply to a mesh body; give mesh too"
+            )
+        if self.urdf is None and self.mesh is None:
             if self.name is None:
                 raise RobotDescriptionError("a robot spec needs a built-in name or a URDF path")
             if self.srdf is not None or self.package_dirs or self.locked_joints:
@@ -71,7 +88,7 @@ class RobotSpec:
                     f"{self.name!r} is a built-in robot; srdf, package_dirs and locked_joints "
                     "apply to URDF paths"
                 )
-        else:
+        elif self.urdf is not None:
             object.__setattr__(self, "urdf", _absolute(self.urdf, "urdf"))
         if self.srdf is not None:
             object.__setattr__(self, "srdf", _absolute(self.srdf, "srdf"))
@@ -90,10 +107,32 @@ class RobotSpec:
                 f"sha256 must be 64 lowercase hex digits, got {self.sha256!r}"
             )
 
+    def _check_mesh(self) -> None:
+        if self.urdf is not None:
+            raise RobotDescriptionError(
+                f"a robot spec is a URDF ({self.urdf}) or a mesh ({self.mesh}), not both"
+            )
+        if self.srdf is not None or self.package_dirs or self.locked_joints:
+            raise RobotDescriptionError(
+                f"mesh body {self.mesh}: srdf, package_dirs and locked_joints apply to URDF paths"
+            )
+        object.__setattr__(self, "mesh", _absolute(self.mesh, "mesh"))
+        if self.position_bounds is None:
+            raise RobotDescriptionError(
+                f"mesh body {self.mesh} needs position_bounds: ((xmin, ymin, zmin), "
+                "(xmax, ymax, zmax)), the box its centre stays in (--bounds on the command line)"
+            )
+        object.__setattr__(self, "position_bounds", check_position_bounds(self.position_bounds))
+
     @property
     def is_builtin(self) -> bool:
-        """Whether this names a built-in robot (no URDF path)."""
-        return self.urdf is None
+        """Whether this names a built-in robot (no URDF, no mesh)."""
+        return self.urdf is None and self.mesh is None
+
+    @property
+    def is_mesh(self) -> bool:
+        """Whether this is a mesh body (a ``mesh`` file and its ``position_bounds``)."""
+        return self.mesh is not None
 
     def without_hash(self) -> RobotSpec:
         """The same description with no content hash (loads whatever the files hold now)."""
@@ -102,7 +141,10 @@ class RobotSpec:
     def to_dict(self) -> dict:
         """The spec as plain JSON data; :meth:`from_dict` reads it back."""
         out: dict = {"name": self.name}
-        if not self.is_builtin:
+        if self.is_mesh:
+            out["mesh"] = self.mesh
+            out["position_bounds"] = [list(self.position_bounds[0]), list(self.position_bounds[1])]
+        elif not self.is_builtin:
             out["urdf"] = self.urdf
             out["srdf"] = self.srdf
             out["package_dirs"] = list(self.package_dirs)
@@ -118,7 +160,10 @@ class RobotSpec:
                 f"a robot spec's data is a mapping (RobotSpec.to_dict), got {data!r}; "
                 "robot_spec reads a built-in name or a URDF path"
             )
-        known = {"name", "urdf", "srdf", "package_dirs", "locked_joints", "sha256"}
+        known = {
+            "name", "urdf", "srdf", "package_dirs", "locked_joints", "sha256", "mesh",
+            "position_bounds",
+        }  # fmt: skip
         unknown = sorted(set(data) - known)
         if unknown:
             raise RobotDescriptionError(
@@ -129,6 +174,10 @@ class RobotSpec:
     def __str__(self) -> str:
         if self.is_builtin:
             return f"{self.name} (built-in)"
+        if self.is_mesh:
+            lo, hi = self.position_bounds
+            box = " × ".join(f"[{a:g}, {b:g}]" for a, b in zip(lo, hi))
+            return f"{self.name or Path(self.mesh).stem} (mesh {self.mesh}, positions in {box})"
         text = f"{self.name or Path(self.urdf).stem} (URDF {self.urdf}"
         if self.srdf:
             text += f", SRDF {self.srdf}"
@@ -137,6 +186,34 @@ class RobotSpec:
                 f"{n}={v:g}" if v is not None else n for n, v in self.locked_joints
             )
         return text + ")"
+
+
+def check_position_bounds(
+    bounds, what: str = "position_bounds"
+) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """``(lower3, upper3)`` as two tuples of floats, finite and ``lower < upper`` per axis.
+
+    Raises:
+        RobotDescriptionError: not two triples of finite numbers with lower < upper.
+    """
+    try:
+        lower, upper = bounds
+        lower = tuple(float(x) for x in lower)
+        upper = tuple(float(x) for x in upper)
+    except (TypeError, ValueError) as exc:
+        raise RobotDescriptionError(
+            f"{what} must be (lower, upper), each three numbers (x, y, z), got {bounds!r}"
+        ) from exc
+    if len(lower) != 3 or len(upper) != 3:
+        raise RobotDescriptionError(
+            f"{what} must be (lower, upper), each three numbers (x, y, z), got {bounds!r}"
+        )
+    for axis, lo, hi in zip("xyz", lower, upper):
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise RobotDescriptionError(
+                f"{what}: {axis} from {lo} to {hi}; expected finite numbers with lower < upper"
+            )
+    return lower, upper
 
 
 def _absolute(path, what: str) -> str:
@@ -214,3 +291,21 @@ def content_hash(files: Iterable[tuple[str, str | os.PathLike]]) -> str:
 def text_hash(text: str) -> str:
     """The hash of a built-in robot described in code (its defining numbers as text)."""
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+def mesh_hash(path: str | os.PathLike, position_bounds) -> str:
+    """The content hash of a mesh body: the mesh file's bytes and its position box.
+
+    The sha256 of three lines of text: ``mesh-body 1``, ``mesh`` and the sha256 of the
+    file's bytes, ``bounds`` and the box as JSON; the file's path does not enter it.
+
+    Raises:
+        RobotDescriptionError: a file that cannot be read.
+    """
+    try:
+        digest = file_sha256(path)
+    except OSError as exc:
+        raise RobotDescriptionError(f"cannot read the robot's mesh {path}: {exc}") from exc
+    lower, upper = position_bounds
+    box = json.dumps([[float(x) for x in lower], [float(x) for x in upper]])
+    return text_hash(f"mesh-body 1\nmesh {digest}\nbounds {box}\n")
