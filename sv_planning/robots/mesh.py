@@ -1,8 +1,18 @@
 """Triangle meshes from files (Collada, OBJ, STL) and the free-flying body they describe.
 
-:func:`read_mesh` returns a file's vertices and triangles in a right-handed **Z-up** frame
-in the file's own units (no scaling: OMPL.app's meshes are about 100 units per body
-length and its problems use those numbers as they are):
+:func:`read_mesh` returns a file's vertices and triangles in the file's own units (no
+scaling: OMPL.app's meshes are about 100 units per body length and its problems use those
+numbers as they are), in one of two frames:
+
+* ``up="z"`` (the default): a right-handed **Z-up** frame, the file's declared up axis
+  turned to +Z (for OBJ and STL, which declare none, the numbers as written);
+* ``up="y"``: the frame Assimp loads into, and so **OMPL.app's**: a Collada file's up axis
+  turned to +Y (``Z_UP``: ``(x, y, z) -> (x, z, -y)``); OBJ and STL as written. OMPL.app's
+  ``.cfg`` bounds, starts, goals and ``.path`` states are in this frame: its Collada
+  files say ``Z_UP`` and its scenes' bounding boxes equal the ``.cfg`` volumes only after
+  this turn (``load_robot(FILE.cfg)`` uses it).
+
+The formats:
 
 * **Collada** (``.dae``) is read here (``xml.etree``): every ``<triangles>``,
   ``<polylist>`` and ``<polygons>`` primitive (polygons as fans; ``<lines>`` ignored) of
@@ -21,19 +31,21 @@ length and its problems use those numbers as they are):
   ``X_UP``    (-Y, +X, +Z)          ``(-y, -z, x)``
   ==========  ====================  ==============================
 
-  ``<unit meter=...>`` is not applied (OMPL.app does not apply it either).
+  ``<unit meter=...>`` is not applied (OMPL.app does not apply it either). With
+  ``up="y"`` the Z-up result is then turned by ``(x, y, z) -> (x, z, -y)``
+  (:data:`Z_UP_TO_Y_UP`), which for every up axis gives Assimp's frame.
 * **OBJ** (``.obj``) is read here too: ``v`` and ``f`` lines (polygons as fans, negative
   indices counted from the end, ``v/vt/vn`` corners); the file's numbers as they are.
 * **STL** (``.stl``, binary or ASCII) through ``coal.MeshLoader`` (one mesh a file, which
   it numbers correctly); the file's numbers as they are.
 
-Vertices no triangle uses are dropped and identical positions merged, so the vertex mean
-(:func:`mesh_body` centres the body on it, as OMPL.app does) does not depend on how the
-exporter split the surface into faces.
+Vertices no triangle uses are dropped and identical positions merged. The body's centre
+is the mean of the file's distinct corners as Assimp counts them (``TriangleMesh.centre``),
+the point OMPL.app's states place.
 
 :func:`mesh_body` builds the free-flying :class:`Robot` of a mesh: the L-shape's
 configuration ``(x, y, z, yaw, pitch, roll)`` with ``R = Rz(yaw) · Ry(pitch) · Rx(roll)``,
-the body frame at the vertex mean ``c`` with the file's axes, so a configuration places
+the body frame at the centre ``c`` with the mesh's axes, so a configuration places
 vertex ``v`` at ``p + R (v - c)``; positions bounded per axis by a box (OMPL.app's
 ``volume.min``/``volume.max``), angles by ±π. :func:`read_omplapp_robot` reads the robot
 mesh and that box from an OMPL.app problem (``.cfg``).
@@ -49,7 +61,6 @@ import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import NamedTuple
 
 import numpy as np
 
@@ -66,15 +77,35 @@ UP_AXIS_TO_Z_UP = {
     "X_UP": np.array([[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]]),
 }
 
+#: Z-up to Assimp's Y-up: ``(x, y, z) -> (x, z, -y)`` (rows: new x, y, z).
+Z_UP_TO_Y_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
+
+#: ``read_mesh``'s frames: the file's up axis turned to +Z, or to +Y (Assimp, OMPL.app).
+UP_CHOICES = ("z", "y")
+
 #: Nested ``<instance_node>`` references followed at most this deep (a cycle is an error).
 MAX_NODE_DEPTH = 64
 
 
-class TriangleMesh(NamedTuple):
-    """Vertices ``(n, 3)`` float64 and triangles ``(m, 3)`` int64 (indices into vertices)."""
+@dataclass(frozen=True, eq=False)
+class TriangleMesh:
+    """A triangle mesh; unpacks as ``vertices, triangles = read_mesh(path)``.
+
+    Attributes:
+        vertices: ``(n, 3)`` float64, distinct positions used by a triangle.
+        triangles: ``(m, 3)`` int64, indices into ``vertices``.
+        centre: ``(3,)`` the vertex mean as OMPL.app (Assimp) counts vertices: the mean
+            ``c = (1/K) Σ_k p_k`` over the file's distinct corners ``k`` (a position with
+            its normal and texture coordinate, per primitive; see :func:`read_mesh`), the
+            point OMPL.app's states place.
+    """
 
     vertices: np.ndarray
     triangles: np.ndarray
+    centre: np.ndarray
+
+    def __iter__(self):
+        return iter((self.vertices, self.triangles))
 
     @property
     def lower(self) -> np.ndarray:
@@ -87,24 +118,28 @@ class TriangleMesh(NamedTuple):
         return self.vertices.max(axis=0)
 
     @property
-    def centre(self) -> np.ndarray:
-        """The vertex mean ``c = (1/n) Σ v_i``, (3,)."""
-        return self.vertices.mean(axis=0)
-
-    @property
     def largest_side(self) -> float:
         """The longest side of the axis-aligned bounding box, ``max_k (upper_k - lower_k)``."""
         return float(np.max(self.upper - self.lower))
 
 
-def read_mesh(path: str | os.PathLike) -> TriangleMesh:
-    """The triangles of a Collada, OBJ or STL file, in a Z-up frame (module docstring).
+def read_mesh(path: str | os.PathLike, up: str = "z") -> TriangleMesh:
+    """The triangles of a Collada, OBJ or STL file (module docstring).
+
+    Args:
+        path: a ``.dae``, ``.obj`` or ``.stl`` file.
+        up: ``"z"``: the file's up axis turned to +Z; ``"y"``: to +Y, the frame of Assimp
+            and OMPL.app (a Collada file's ``Z_UP`` turned by ``(x, y, z) -> (x, z, -y)``).
 
     Raises:
         RobotDescriptionError: a file that is missing, of another type, unreadable, with no
             triangle, or with a non-finite coordinate; the message names the file.
     """
     path = Path(os.fspath(path))
+    if up not in UP_CHOICES:
+        raise RobotDescriptionError(
+            f"mesh {path}: up must be one of {', '.join(map(repr, UP_CHOICES))}, got {up!r}"
+        )
     if not path.is_file():
         raise RobotDescriptionError(f"mesh file not found: {path}")
     suffix = path.suffix.lower()
@@ -115,19 +150,21 @@ def read_mesh(path: str | os.PathLike) -> TriangleMesh:
         )
     try:
         if suffix == ".dae":
-            vertices, triangles = _read_collada(path)
+            vertices, triangles, corners = _read_collada(path)
+            if up == "y":
+                vertices = vertices @ Z_UP_TO_Y_UP.T
         elif suffix == ".obj":
-            vertices, triangles = _read_obj(path)
+            vertices, triangles, corners = _read_obj(path)
         else:
-            vertices, triangles = _read_with_coal(path)
+            vertices, triangles, corners = _read_with_coal(path)
     except RobotDescriptionError:
         raise
     except (OSError, ValueError, IndexError, KeyError, RuntimeError, ET.ParseError) as exc:
         raise RobotDescriptionError(f"cannot read mesh {path}: {exc}") from exc
-    return _clean(vertices, triangles, path)
+    return _clean(vertices, triangles, corners, path)
 
 
-def _clean(vertices, triangles, path) -> TriangleMesh:
+def _clean(vertices, triangles, corners, path) -> TriangleMesh:
     """Referenced vertices only, identical positions merged; refuses empty or non-finite."""
     vertices = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
     triangles = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
@@ -149,7 +186,11 @@ def _clean(vertices, triangles, path) -> TriangleMesh:
     triangles = remap[triangles]
     if np.all(np.ptp(unique, axis=0) == 0):
         raise RobotDescriptionError(f"mesh {path} is a single point {unique[0].tolist()}")
-    return TriangleMesh(vertices=np.ascontiguousarray(unique), triangles=triangles)
+    corners = np.asarray(corners, dtype=np.int64).reshape(-1)
+    corners = corners[(corners >= 0) & (corners < len(vertices))]
+    corners = corners[np.isfinite(vertices[corners]).all(axis=1)]
+    centre = vertices[corners].mean(axis=0) if len(corners) else unique.mean(axis=0)
+    return TriangleMesh(vertices=np.ascontiguousarray(unique), triangles=triangles, centre=centre)
 
 
 # ---- Collada ---------------------------------------------------------------------------------
@@ -197,9 +238,10 @@ def _read_collada(path: Path) -> tuple[np.ndarray, np.ndarray]:
         raise RobotDescriptionError(f"mesh {path} is not a COLLADA document (<{root.tag}>)")
     ids = {e.get("id"): e for e in root.iter() if e.get("id")}
     scene = _visual_scene(root, ids, path)
-    geometries: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    geometries: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
     vertices: list[np.ndarray] = []
     triangles: list[np.ndarray] = []
+    corners: list[np.ndarray] = []
     count = 0
 
     def visit(node, transform, depth):
@@ -213,10 +255,11 @@ def _read_collada(path: Path) -> tuple[np.ndarray, np.ndarray]:
                 gid = (child.get("url") or "").lstrip("#")
                 if gid not in geometries:
                     geometries[gid] = _geometry(ids.get(gid), gid, path)
-                v, t = geometries[gid]
+                v, t, c = geometries[gid]
                 if len(t):
                     vertices.append(v @ transform[:3, :3].T + transform[:3, 3])
                     triangles.append(t + count)
+                    corners.append(c + count)
                     count += len(v)
             elif kind == "instance_node":
                 target = ids.get((child.get("url") or "").lstrip("#"))
@@ -233,7 +276,7 @@ def _read_collada(path: Path) -> tuple[np.ndarray, np.ndarray]:
     if not triangles:
         raise RobotDescriptionError(f"mesh {path} has no triangles")
     rotation = UP_AXIS_TO_Z_UP[_up_axis(root, path)]
-    return np.vstack(vertices) @ rotation.T, np.vstack(triangles)
+    return np.vstack(vertices) @ rotation.T, np.vstack(triangles), np.concatenate(corners)
 
 
 def _visual_scene(root, ids, path):
@@ -280,15 +323,25 @@ def _axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
     return np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * (k @ k)
 
 
-def _geometry(element, gid, path) -> tuple[np.ndarray, np.ndarray]:
-    """Positions and triangles of one ``<geometry>``'s ``<mesh>``."""
+def _geometry(element, gid, path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Positions, triangles and corners of one ``<geometry>``'s ``<mesh>``.
+
+    The corners are the position index of each distinct corner of each primitive: a
+    corner is the row of all the primitive's input indices (position, normal, texture
+    coordinate, ...), so a position shared by faces with other normals counts once a
+    normal, as Assimp's importer with ``JoinIdenticalVertices`` counts the vertices of
+    each of its meshes (one a primitive). Distinct index rows, not distinct values:
+    measured on OMPL.app's meshes, this is the centre its paths place (comparing values
+    instead leaves 113 of spirelli's 172 path states in collision, index rows none).
+    """
     if element is None or _local(element.tag) != "geometry":
         raise RobotDescriptionError(
             f"mesh {path}: <instance_geometry url='#{gid}'> names no geometry"
         )
+    empty = np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64), np.zeros(0, dtype=np.int64)
     mesh = _child(element, "mesh")
     if mesh is None:
-        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
+        return empty
     sources = {}
     for source in _children(mesh, "source"):
         array = _child(source, "float_array")
@@ -296,7 +349,7 @@ def _geometry(element, gid, path) -> tuple[np.ndarray, np.ndarray]:
         accessor = _child(technique, "accessor") if technique is not None else None
         stride = int(accessor.get("stride", 1)) if accessor is not None else 3
         values = _numbers(array.text if array is not None else "")
-        sources[source.get("id")] = values.reshape(-1, stride)[:, :3]
+        sources[source.get("id")] = values.reshape(-1, stride)[:, :4]
     vertices_of = {}
     for vertices in _children(mesh, "vertices"):
         for put in _children(vertices, "input"):
@@ -304,6 +357,7 @@ def _geometry(element, gid, path) -> tuple[np.ndarray, np.ndarray]:
                 vertices_of[vertices.get("id")] = (put.get("source") or "").lstrip("#")
     positions = None
     parts = []
+    corners_of = []
     for primitive in mesh:
         kind = _local(primitive.tag)
         if kind not in ("triangles", "polylist", "polygons", "trifans", "tristrips"):
@@ -330,23 +384,30 @@ def _geometry(element, gid, path) -> tuple[np.ndarray, np.ndarray]:
             raise RobotDescriptionError(
                 f"mesh {path}: geometry {gid!r} draws from two position arrays"
             )
+        rows = []
         if kind == "triangles":
             p = _numbers(getattr(_child(primitive, "p"), "text", ""), np.int64)
-            parts.append(p.reshape(-1, stride)[:, offset].reshape(-1, 3))
+            rows.append(p.reshape(-1, stride))
+            parts.append(rows[-1][:, offset].reshape(-1, 3))
         elif kind == "polylist":
-            counts = _numbers(_child(primitive, "vcount").text, np.int64)
-            corners = _numbers(_child(primitive, "p").text, np.int64).reshape(-1, stride)[:, offset]
-            parts.append(_fans(corners, counts))
+            counts = _numbers(getattr(_child(primitive, "vcount"), "text", ""), np.int64)
+            p = _numbers(getattr(_child(primitive, "p"), "text", ""), np.int64)
+            rows.append(p.reshape(-1, stride))
+            parts.append(_fans(rows[-1][:, offset], counts))
         else:  # polygons, trifans: one <p> a polygon (fan); tristrips: one strip a <p>
             for p in _children(primitive, "p"):
-                corners = _numbers(p.text, np.int64).reshape(-1, stride)[:, offset]
+                rows.append(_numbers(p.text, np.int64).reshape(-1, stride))
+                corners = rows[-1][:, offset]
                 if kind == "tristrips":
                     parts.append(_strip(corners))
                 else:
                     parts.append(_fans(corners, np.array([len(corners)])))
+        if rows:
+            rows = np.vstack(rows)
+            corners_of.append(np.unique(np.vstack(rows), axis=0)[:, offset])
     if positions is None or not parts:
-        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
-    return sources[positions], np.vstack(parts)
+        return empty
+    return sources[positions][:, :3], np.vstack(parts), np.concatenate(corners_of)
 
 
 def _fans(corners: np.ndarray, counts: np.ndarray) -> np.ndarray:
@@ -373,9 +434,11 @@ def _strip(corners: np.ndarray) -> np.ndarray:
 # ---- OBJ and STL ----------------------------------------------------------------------------
 
 
-def _read_obj(path: Path) -> tuple[np.ndarray, np.ndarray]:
+def _read_obj(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``v`` and ``f`` lines; corners: one per distinct ``v/vt/vn`` text of the faces."""
     vertices: list[list[float]] = []
     triangles: list[tuple[int, int, int]] = []
+    corners: dict[str, int] = {}
     with open(path, encoding="utf-8", errors="replace") as f:
         for number, line in enumerate(f, 1):
             fields = line.split()
@@ -386,16 +449,28 @@ def _read_obj(path: Path) -> tuple[np.ndarray, np.ndarray]:
                     raise RobotDescriptionError(f"mesh {path} line {number}: a vertex needs x y z")
                 vertices.append([float(x) for x in fields[1:4]])
             elif fields[0] == "f":
-                corners = []
+                face = []
                 for corner in fields[1:]:
                     k = int(corner.split("/")[0])
-                    corners.append(k - 1 if k > 0 else len(vertices) + k)
-                for k in range(1, len(corners) - 1):
-                    triangles.append((corners[0], corners[k], corners[k + 1]))
-    return np.array(vertices, dtype=np.float64).reshape(-1, 3), np.array(triangles).reshape(-1, 3)
+                    index = k - 1 if k > 0 else len(vertices) + k
+                    if not 0 <= index < len(vertices):
+                        raise RobotDescriptionError(
+                            f"mesh {path} line {number}: face corner {corner!r} names no vertex "
+                            f"(the file has {len(vertices)} so far)"
+                        )
+                    face.append(index)
+                    corners.setdefault(corner, index)
+                for k in range(1, len(face) - 1):
+                    triangles.append((face[0], face[k], face[k + 1]))
+    return (
+        np.array(vertices, dtype=np.float64).reshape(-1, 3),
+        np.array(triangles, dtype=np.int64).reshape(-1, 3),
+        np.array(list(corners.values()), dtype=np.int64),
+    )
 
 
-def _read_with_coal(path: Path) -> tuple[np.ndarray, np.ndarray]:
+def _read_with_coal(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """STL through Coal; corners: one per distinct (position, facet normal)."""
     import coal
 
     model = coal.MeshLoader().load(os.fspath(path))
@@ -404,7 +479,15 @@ def _read_with_coal(path: Path) -> tuple[np.ndarray, np.ndarray]:
         [[t[0], t[1], t[2]] for t in (model.tri_indices(i) for i in range(model.num_tris))],
         dtype=np.int64,
     ).reshape(-1, 3)
-    return vertices, triangles
+    if len(triangles) == 0 or len(vertices) == 0 or triangles.max() >= len(vertices):
+        return vertices, triangles, np.zeros(0, dtype=np.int64)
+    v = vertices[triangles]
+    normal = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    keys = np.hstack([triangles.reshape(-1, 1), np.repeat(np.round(normal, 6), 3, axis=0)])
+    corners = np.unique(keys, axis=0)[:, 0].astype(np.int64)
+    return vertices, triangles, corners
 
 
 # ---- the body --------------------------------------------------------------------------------
@@ -429,6 +512,7 @@ def mesh_body(
     lower: Sequence[float],
     upper: Sequence[float],
     name: str | None = None,
+    up: str = "z",
 ):
     """The free-flying :class:`Robot` of a mesh (module docstring), positions in the box.
 
@@ -442,6 +526,8 @@ def mesh_body(
         lower: the smallest x, y, z of the body's centre (OMPL.app's ``volume.min``).
         upper: the largest x, y, z (``volume.max``).
         name: the robot's name (default: the file's stem).
+        up: the frame (:func:`read_mesh`): ``"z"`` the file's up axis to +Z, ``"y"``
+            OMPL.app's (Assimp's) frame, the one its ``.cfg`` bounds and paths use.
 
     Raises:
         RobotDescriptionError: a bad mesh (:func:`read_mesh`) or bounds.
@@ -452,7 +538,7 @@ def mesh_body(
     from .spec import RobotSpec, mesh_hash
 
     lower, upper = check_position_bounds((lower, upper))
-    mesh = read_mesh(path)
+    mesh = read_mesh(path, up)
     centred = mesh.vertices - mesh.centre
     name = name or Path(os.fspath(path)).stem
     robot = rigid_body(
@@ -465,7 +551,8 @@ def mesh_body(
         name=name,
         mesh=os.fspath(path),
         position_bounds=(lower, upper),
-        sha256=mesh_hash(path, (lower, upper)),
+        mesh_up=up,
+        sha256=mesh_hash(path, (lower, upper), up),
     )
     return robot
 
@@ -476,6 +563,8 @@ def mesh_body(
 @dataclass(frozen=True)
 class OmplappRobot:
     """The robot of an OMPL.app problem (``.cfg``): its mesh and its position box.
+
+    The box is in OMPL.app's frame: read the mesh with ``up="y"`` (:func:`read_mesh`).
 
     Attributes:
         mesh: the ``[problem] robot`` file, as an absolute path (relative to the cfg's folder).

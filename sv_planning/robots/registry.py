@@ -127,13 +127,16 @@ def robot_spec(
     locked_joints: Mapping[str, float] | Iterable[str] | None = None,
     name: str | None = None,
     position_bounds=None,
+    mesh_up: str | None = None,
 ) -> RobotSpec:
     """The :class:`RobotSpec` of a built-in name, a URDF path or a mesh, with its options.
 
     A mesh (``.dae``, ``.obj``, ``.stl``) needs ``position_bounds``, ``(lower, upper)``
     each three numbers in the mesh's units; an OMPL.app ``.cfg`` gives its robot mesh
     (relative to the cfg's folder) with its ``volume.min``/``volume.max`` as the bounds
-    (``position_bounds`` given as well replace them).
+    (``position_bounds`` given as well replace them), read in OMPL.app's frame
+    (``mesh_up="y"``, :func:`.mesh.read_mesh`); ``mesh_up`` for a mesh: ``"z"`` (default)
+    or ``"y"``.
 
     Also takes a :class:`RobotSpec` (returned as it is) or its recorded data
     (:meth:`RobotSpec.to_dict`, as manifests and checkpoints store it).
@@ -146,12 +149,12 @@ def robot_spec(
             without position_bounds, or bounds for a robot that is not a mesh.
     """
     options = srdf is not None or package_dirs is not None or locked_joints is not None
-    if position_bounds is not None and not (
+    if (position_bounds is not None or mesh_up is not None) and not (
         is_mesh_path(name_or_path) or is_omplapp_cfg(name_or_path)
     ):
         raise RobotDescriptionError(
-            f"position_bounds apply to a mesh body ({', '.join(MESH_SUFFIXES)} or an OMPL.app "
-            f".cfg), not to {name_or_path!r}"
+            "position_bounds and mesh_up apply to a mesh body "
+            f"({', '.join(MESH_SUFFIXES)} or an OMPL.app .cfg), not to {name_or_path!r}"
         )
     if isinstance(name_or_path, RobotSpec):
         if options or name is not None:
@@ -186,7 +189,7 @@ def robot_spec(
             raise RobotDescriptionError(
                 f"{key}: srdf, package_dirs and locked_joints apply to URDF paths, not meshes"
             )
-        return _mesh_spec(key, position_bounds, name)
+        return _mesh_spec(key, position_bounds, name, mesh_up)
     if path.suffix.lower() not in (".urdf", ".xml") and not path.exists():
         raise UnknownRobotError(
             f"unknown robot {key!r}: expected one of {', '.join(available_robots())} or a URDF path"
@@ -202,13 +205,14 @@ def robot_spec(
     )
 
 
-def _mesh_spec(key: str, position_bounds, name: str | None) -> RobotSpec:
+def _mesh_spec(key: str, position_bounds, name: str | None, up: str | None) -> RobotSpec:
     """The spec of a mesh file with its bounds, or of an OMPL.app ``.cfg``'s robot."""
     if is_omplapp_cfg(key):
         problem = read_omplapp_robot(key)
         mesh = problem.mesh
         if position_bounds is None:
             position_bounds = (problem.lower, problem.upper)
+        up = "y" if up is None else up
     else:
         mesh = key
     if position_bounds is None:
@@ -218,7 +222,9 @@ def _mesh_spec(key: str, position_bounds, name: str | None) -> RobotSpec:
             "the command line --bounds XMIN YMIN ZMIN XMAX YMAX ZMAX (in the mesh's units), "
             "or an OMPL.app .cfg that names the mesh and its volume.min/max"
         )
-    return RobotSpec(name=name or Path(mesh).stem, mesh=mesh, position_bounds=position_bounds)
+    return RobotSpec(
+        name=name or Path(mesh).stem, mesh=mesh, position_bounds=position_bounds, mesh_up=up
+    )
 
 
 def load_robot(
@@ -230,6 +236,7 @@ def load_robot(
     name: str | None = None,
     collision: str | None = None,
     position_bounds=None,
+    mesh_up: str | None = None,
 ) -> Robot:
     """Load a built-in robot by name, a robot from a URDF file, or one a RobotSpec describes.
 
@@ -252,7 +259,9 @@ def load_robot(
             looser geometry); None or the robot's own model (``"meshes"`` for the Panda)
             loads the name as it is.
         position_bounds: for a mesh, ``(lower, upper)``: the box (three numbers each, in
-            the mesh's units) its vertex mean stays in; required unless a ``.cfg`` gives it.
+            the mesh's units) its centre stays in; required unless a ``.cfg`` gives it.
+        mesh_up: for a mesh, its frame: ``"z"`` (default for a mesh file) the file's up
+            axis to +Z, ``"y"`` OMPL.app's frame (default for a ``.cfg``).
 
     Raises:
         UnknownRobotError: a name that is not built in and no file of that name exists.
@@ -275,10 +284,11 @@ def load_robot(
         locked_joints=locked_joints,
         name=name,
         position_bounds=position_bounds,
+        mesh_up=mesh_up,
     )
     if spec.is_mesh:
         lower, upper = spec.position_bounds
-        robot = mesh_body(spec.mesh, lower, upper, name=spec.name)
+        robot = mesh_body(spec.mesh, lower, upper, name=spec.name, up=spec.mesh_up)
     elif spec.is_builtin:
         build = BUILT_IN.get(spec.name) or VARIANTS.get(spec.name)
         if build is None:

@@ -54,8 +54,10 @@ class RobotSpec:
         mesh: the mesh file (``.dae``, ``.obj``, ``.stl``) of a free-flying rigid body
             (:func:`sv_planning.robots.mesh.mesh_body`), as an absolute path; None otherwise.
         position_bounds: a mesh body's box, ``((xmin, ymin, zmin), (xmax, ymax, zmax))`` in
-            the mesh's units: its vertex mean stays in it. Required with ``mesh``, refused
+            the mesh's units: its centre stays in it. Required with ``mesh``, refused
             without.
+        mesh_up: a mesh body's frame (``sv_planning.robots.mesh.read_mesh``): ``"z"`` (the
+            default) the file's up axis turned to +Z, ``"y"`` OMPL.app's (Assimp's) frame.
         sha256: the content hash of the robot's files (see the module's docstring); None
             until the robot has been loaded.
     """
@@ -68,6 +70,7 @@ class RobotSpec:
     sha256: str | None = None
     mesh: str | None = None
     position_bounds: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None
+    mesh_up: str | None = None
 
     def __post_init__(self) -> None:
         if self.name is not None and (not isinstance(self.name, str) or not self.name):
@@ -76,9 +79,10 @@ class RobotSpec:
             )
         if self.mesh is not None:
             self._check_mesh()
-        elif self.position_bounds is not None:
+        elif self.position_bounds is not None or self.mesh_up is not None:
             raise RobotDescriptionError(
-                f"position_bounds {self.position_bounds!r} apply to a mesh body; give mesh too"
+                f"position_bounds {self.position_bounds!r} and mesh_up {self.mesh_up!r} apply "
+                "to a mesh body; give mesh too"
             )
         if self.urdf is None and self.mesh is None:
             if self.name is None:
@@ -123,6 +127,13 @@ class RobotSpec:
                 "(xmax, ymax, zmax)), the box its centre stays in (--bounds on the command line)"
             )
         object.__setattr__(self, "position_bounds", check_position_bounds(self.position_bounds))
+        up = "z" if self.mesh_up is None else self.mesh_up
+        if up not in ("z", "y"):
+            raise RobotDescriptionError(
+                f"mesh body {self.mesh}: mesh_up must be 'z' (the file's up axis to +Z) or 'y' "
+                f"(OMPL.app's frame), got {self.mesh_up!r}"
+            )
+        object.__setattr__(self, "mesh_up", up)
 
     @property
     def is_builtin(self) -> bool:
@@ -144,6 +155,7 @@ class RobotSpec:
         if self.is_mesh:
             out["mesh"] = self.mesh
             out["position_bounds"] = [list(self.position_bounds[0]), list(self.position_bounds[1])]
+            out["mesh_up"] = self.mesh_up
         elif not self.is_builtin:
             out["urdf"] = self.urdf
             out["srdf"] = self.srdf
@@ -162,7 +174,7 @@ class RobotSpec:
             )
         known = {
             "name", "urdf", "srdf", "package_dirs", "locked_joints", "sha256", "mesh",
-            "position_bounds",
+            "position_bounds", "mesh_up",
         }  # fmt: skip
         unknown = sorted(set(data) - known)
         if unknown:
@@ -177,7 +189,10 @@ class RobotSpec:
         if self.is_mesh:
             lo, hi = self.position_bounds
             box = " × ".join(f"[{a:g}, {b:g}]" for a, b in zip(lo, hi))
-            return f"{self.name or Path(self.mesh).stem} (mesh {self.mesh}, positions in {box})"
+            frame = ", OMPL.app's frame" if self.mesh_up == "y" else ""
+            return (
+                f"{self.name or Path(self.mesh).stem} (mesh {self.mesh}{frame}, positions in {box})"
+            )
         text = f"{self.name or Path(self.urdf).stem} (URDF {self.urdf}"
         if self.srdf:
             text += f", SRDF {self.srdf}"
@@ -293,11 +308,12 @@ def text_hash(text: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def mesh_hash(path: str | os.PathLike, position_bounds) -> str:
+def mesh_hash(path: str | os.PathLike, position_bounds, up: str = "z") -> str:
     """The content hash of a mesh body: the mesh file's bytes and its position box.
 
-    The sha256 of three lines of text: ``mesh-body 1``, ``mesh`` and the sha256 of the
-    file's bytes, ``bounds`` and the box as JSON; the file's path does not enter it.
+    The sha256 of lines of text: ``mesh-body 1``, ``mesh`` and the sha256 of the file's
+    bytes, ``bounds`` and the box as JSON, and for OMPL.app's frame (``up="y"``) a line
+    ``up y``; the file's path does not enter it.
 
     Raises:
         RobotDescriptionError: a file that cannot be read.
@@ -308,4 +324,5 @@ def mesh_hash(path: str | os.PathLike, position_bounds) -> str:
         raise RobotDescriptionError(f"cannot read the robot's mesh {path}: {exc}") from exc
     lower, upper = position_bounds
     box = json.dumps([[float(x) for x in lower], [float(x) for x in upper]])
-    return text_hash(f"mesh-body 1\nmesh {digest}\nbounds {box}\n")
+    frame = "" if up == "z" else f"up {up}\n"
+    return text_hash(f"mesh-body 1\nmesh {digest}\nbounds {box}\n{frame}")
