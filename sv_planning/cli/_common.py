@@ -11,18 +11,45 @@ from ..robots import RobotSpec, available_robots, load_robot, robot_spec
 
 def add_label_settings(p: argparse.ArgumentParser) -> None:
     """``--resolution`` and ``--steps``: the labeler's grid and interpolation."""
-    p.add_argument("--resolution", type=float, default=0.025, help="cube side Δ in metres (0.025)")
+    p.add_argument(
+        "--resolution",
+        type=float,
+        default=None,
+        help="cube side Δ in the robot's units (default 0.025 m; a mesh body: its largest "
+        "bounding-box side / 24, the paper's L-shape's 0.6 m / 0.025 m)",
+    )
     p.add_argument("--steps", type=int, default=100, help="interpolation steps N (100)")
 
 
 def add_robot_args(
     p: argparse.ArgumentParser, required: bool = True, robot_help: str | None = None
 ) -> None:
-    """``--robot`` with the options of a URDF robot: SRDF, package folders, locked joints."""
+    """``--robot`` with the options of a URDF robot and of a mesh body.
+
+    A URDF's SRDF, package folders and locked joints; a mesh's ``--bounds`` and ``--mesh-up``.
+    """
     p.add_argument(
         "--robot",
         required=required,
-        help=robot_help or f"built-in robot ({', '.join(available_robots())}) or a URDF path",
+        help=robot_help
+        or f"built-in robot ({', '.join(available_robots())}), a URDF path, a mesh "
+        "(.dae, .obj, .stl: a free-flying rigid body; give --bounds) or an OMPL.app .cfg "
+        "(its robot mesh and volume)",
+    )
+    p.add_argument(
+        "--bounds",
+        type=float,
+        nargs=6,
+        metavar=("XMIN", "YMIN", "ZMIN", "XMAX", "YMAX", "ZMAX"),
+        help="the box a mesh robot's centre stays in, in the mesh's units (a .cfg gives its "
+        "volume.min/max)",
+    )
+    p.add_argument(
+        "--mesh-up",
+        choices=("z", "y"),
+        default=None,
+        help="a mesh robot's frame: z, the file's up axis turned to +Z (default for a mesh), "
+        "or y, OMPL.app's (Assimp's) frame (default for a .cfg)",
     )
     p.add_argument("--srdf", help="SRDF of a URDF robot")
     p.add_argument(
@@ -85,14 +112,35 @@ def robot_spec_of(args) -> RobotSpec:
             if joint in locked:
                 raise RobotDescriptionError(f"--lock-joint: {joint!r} is locked twice")
             locked[joint] = value
+    bounds = getattr(args, "bounds", None)
     return robot_spec(
-        args.robot, srdf=args.srdf, package_dirs=args.package_dirs, locked_joints=locked
+        args.robot,
+        srdf=args.srdf,
+        package_dirs=args.package_dirs,
+        locked_joints=locked,
+        position_bounds=None if bounds is None else (bounds[:3], bounds[3:]),
+        mesh_up=getattr(args, "mesh_up", None),
     )
 
 
 def load(args) -> object:
     """The robot that ``add_robot_args``' options describe."""
     return load_robot(robot_spec_of(args))
+
+
+def label_resolution(args, robot) -> float:
+    """``--resolution``, or the default Δ of ``robot`` (a Robot or a RobotSpec)."""
+    from ..sweep import default_resolution
+
+    return args.resolution if args.resolution is not None else default_resolution(robot)
+
+
+def units_of(robot) -> tuple[str, str]:
+    """The length and volume units the robot's numbers are in: metres, or a mesh's units."""
+    spec = getattr(robot, "spec", robot)
+    if isinstance(spec, RobotSpec) and spec.is_mesh:
+        return "mesh units", "mesh units³"
+    return "m", "m³"
 
 
 #: What ``plan``, ``benchmark`` and ``demo`` run unless told otherwise: the configuration

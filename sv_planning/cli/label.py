@@ -6,7 +6,13 @@ import argparse
 import json
 import time
 
-from ._common import add_label_settings, add_output_args, add_robot_args, robot_spec_of
+from ._common import (
+    add_label_settings,
+    add_output_args,
+    add_robot_args,
+    label_resolution,
+    robot_spec_of,
+)
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -54,11 +60,12 @@ def run(args) -> int:
     """Run ``sv-planning label`` with the parsed ``args``; returns the exit status."""
     from ..learn.dataset import DatasetSpec, build_dataset
 
+    robot = robot_spec_of(args)
     spec = DatasetSpec(
-        robot=robot_spec_of(args),
+        robot=robot,
         pairs=args.pairs,
         seed=args.seed,
-        resolution=args.resolution,
+        resolution=label_resolution(args, robot),
         steps=args.steps,
         local_fraction=args.local_fraction,
         local_scale=args.local_scale,

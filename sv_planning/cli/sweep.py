@@ -9,7 +9,14 @@ import time
 import numpy as np
 
 from ..sweep import SweptVolumeLabeler
-from ._common import add_json_arg, add_label_settings, add_robot_args, load
+from ._common import (
+    add_json_arg,
+    add_label_settings,
+    add_robot_args,
+    label_resolution,
+    load,
+    units_of,
+)
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -38,7 +45,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
 def run(args) -> int:
     """Run ``sv-planning sweep`` with the parsed ``args``; returns the exit status."""
     robot = load(args)
-    labeler = SweptVolumeLabeler(robot, resolution=args.resolution, steps=args.steps)
+    labeler = SweptVolumeLabeler(robot, resolution=label_resolution(args, robot), steps=args.steps)
+    length, volume_unit = units_of(robot)
     q1, q2 = np.array(args.q1, dtype=float), np.array(args.q2, dtype=float)
     if args.png:
         from ..viz import find_chromium
@@ -54,15 +62,17 @@ def run(args) -> int:
         "q1": list(map(float, args.q1)),
         "q2": list(map(float, args.q2)),
         "resolution": labeler.resolution,
+        "units": length,
         "steps": labeler.steps,
         "cells": cells,
         "sv": volume,
         "seconds": elapsed,
     }
     print(f"robot       {robot.name} ({robot.dof} DOF)")
-    print(f"grid        Δ = {labeler.resolution} m, N = {labeler.steps}")
+    print(f"grid        Δ = {labeler.resolution:g} {length}, N = {labeler.steps}")
     print(f"cells       {cells}")
-    print(f"swept volume {volume:.6f} m³")
+    shown = f"{volume:.6f}" if volume_unit == "m³" else f"{volume:.6g}"
+    print(f"swept volume {shown} {volume_unit}")
     print(f"time        {elapsed * 1e3:.2f} ms")
     if args.html or args.png:
         from ..viz import save_html, save_png, sweep_page

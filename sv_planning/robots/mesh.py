@@ -543,7 +543,7 @@ def mesh_body(
     name = name or Path(os.fspath(path)).stem
     robot = rigid_body(
         name,
-        [("mesh", mesh_bvh(centred, mesh.triangles), pin.SE3.Identity())],
+        [(Path(os.fspath(path)).name, mesh_bvh(centred, mesh.triangles), pin.SE3.Identity())],
         position_bounds=(lower, upper),
     )
     robot.source = os.path.abspath(os.fspath(path))

@@ -1,5 +1,5 @@
 """Swept-volume labels on a voxel grid."""
 
-from .labeler import LABELER_VERSION, SweepStats, SweptVolumeLabeler
+from .labeler import LABELER_VERSION, SweepStats, SweptVolumeLabeler, default_resolution
 
-__all__ = ["LABELER_VERSION", "SweepStats", "SweptVolumeLabeler"]
+__all__ = ["LABELER_VERSION", "SweepStats", "SweptVolumeLabeler", "default_resolution"]

@@ -7,7 +7,16 @@ configurations ``c_n = (1 - n/N) c1 + (n/N) c2``, n = 0..N, and
     SV(c1, c2) = (number of occupied cubes) · Δ³.
 
 This is the conservative occupancy of the paper's octree labeler (its leaves at depth
-Δ). The occupancy test is exact for boxes, spheres, capsules and convex meshes, and
+Δ). Lengths and volumes are in the robot's units: metres and m³ for the built-in and URDF
+robots, the mesh's units (and their cube) for a mesh body.
+
+The default Δ (:func:`default_resolution`) is the paper's 0.025 m for the built-in and URDF
+robots; for a mesh body it is the same number of cubes per body length as the paper's
+L-shape, whose largest bounding-box side is 0.6 m (0.6 / 24 = 0.025):
+
+    Δ = (largest side of the mesh's axis-aligned bounding box) / 24.
+
+The occupancy test is exact for boxes, spheres, capsules and convex meshes, and
 conservative within Δ/250 for cylinders (see :mod:`.shapes`).
 
 Cost: each pose costs one interval per grid column that the shape's shadow covers, so a
@@ -39,6 +48,13 @@ _voxel = kernel("sv_planning.sweep._voxel")
 #: The version of the labeling semantics, recorded with every dataset.
 LABELER_VERSION = "1"
 
+#: The paper's Δ in metres, the default for the built-in and URDF robots.
+PAPER_RESOLUTION = 0.025
+
+#: Cubes per largest body side of the default Δ for a mesh body: the paper's L-shape,
+#: 0.6 m at 0.025 m.
+CUBES_PER_BODY = 24
+
 #: Motions per call into the kernel: bounds the memory of the placements array.
 CHUNK = 256
 
@@ -51,12 +67,46 @@ class SweepStats:
     cells_touched: np.ndarray  # (n,) cubes written, counting repeats across poses
 
 
+def default_resolution(robot) -> float:
+    """The default Δ of a :class:`Robot` or a :class:`~sv_planning.robots.RobotSpec`.
+
+    ``Δ = max_k (upper_k - lower_k) / 24`` over the axes ``k`` of a mesh body's bounding
+    box (its vertices, in the mesh's units), so a mesh body is as many cubes long as the
+    paper's L-shape (0.6 m / 0.025 m = 24); the paper's 0.025 m for every other robot.
+
+    Raises:
+        RobotDescriptionError: a mesh spec whose file cannot be read.
+    """
+    from ..robots import RobotSpec
+
+    spec = robot if isinstance(robot, RobotSpec) else getattr(robot, "spec", None)
+    if spec is None or not spec.is_mesh:
+        return PAPER_RESOLUTION
+    if isinstance(robot, Robot):
+        points = [
+            np.asarray(g.geometry.vertices()).reshape(-1, 3)
+            for g in robot.collision_model.geometryObjects
+            if hasattr(g.geometry, "vertices")
+        ]
+        points = np.vstack(points) if points else np.zeros((0, 3))
+        side = float(np.ptp(points, axis=0).max()) if len(points) else 0.0
+    else:
+        from ..robots.mesh import read_mesh
+
+        side = read_mesh(spec.mesh, spec.mesh_up).largest_side
+    if not (np.isfinite(side) and side > 0):
+        return PAPER_RESOLUTION
+    return side / CUBES_PER_BODY
+
+
 class SweptVolumeLabeler:
     """Swept volumes of straight-line motions on a voxel grid.
 
     Args:
         robot: the robot whose collision geometry sweeps.
-        resolution: Δ, the cube side in metres (paper: 0.025).
+        resolution: Δ, the cube side in the robot's units (metres; a mesh body's units);
+            None: :func:`default_resolution` (0.025 m, the paper's, or a mesh body's
+            largest bounding-box side / 24).
         steps: N, the motion is sampled at N + 1 configurations (paper: 100).
         device: None for the C kernel; a torch device (``"cuda"``, ``"cuda:1"``, ``"cpu"``)
             for the torch backend, which labels many motions at once and gives the same
@@ -71,27 +121,30 @@ class SweptVolumeLabeler:
 
     Example:
         >>> labeler = SweptVolumeLabeler(load_robot("lshape"))
-        >>> labeler.volume(q1, q2)  # m³
+        >>> labeler.volumes(q1, q2)  # m³ (a mesh body: its units cubed)
 
     """
 
     def __init__(
         self,
         robot: Robot,
-        resolution: float = 0.025,
+        resolution: float | None = None,
         steps: int = 100,
         device=None,
         batch_memory: int | None = None,
     ):
         if not isinstance(robot, Robot):
             raise LabelerSettingsError(f"robot must be a Robot (see load_robot), got {robot!r}")
+        if resolution is None:
+            resolution = default_resolution(robot)
         try:
             resolution = float(resolution)
         except (TypeError, ValueError) as exc:
             raise LabelerSettingsError(f"resolution must be a number, got {resolution!r}") from exc
         if not (np.isfinite(resolution) and resolution > 0):
             raise LabelerSettingsError(
-                f"resolution must be a positive length in metres, got {resolution}"
+                f"resolution must be a positive length (metres, or a mesh body's units), "
+                f"got {resolution}"
             )
         if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
             raise LabelerSettingsError(f"steps must be an integer >= 1, got {steps!r}")
@@ -130,7 +183,7 @@ class SweptVolumeLabeler:
 
     @property
     def cell_volume(self) -> float:
-        """Δ³ in m³."""
+        """Δ³ (m³, or a mesh body's units cubed)."""
         return self.resolution**3
 
     # ---- placements -------------------------------------------------------------------------
@@ -196,11 +249,14 @@ class SweptVolumeLabeler:
         return self.stats(q1, q2).cells
 
     def volumes(self, q1, q2, progress: bool = False) -> np.ndarray:
-        """Swept volumes in m³ for a batch of motions, float64 (n,); see :meth:`stats`."""
+        """Swept volumes of a batch of motions, float64 (n,) in m³ (a mesh body: units³).
+
+        See :meth:`stats`.
+        """
         return self.stats(q1, q2, progress).cells * self.cell_volume
 
     def volume(self, q1, q2) -> float:
-        """Swept volume in m³ of the motion q1 -> q2 (each of shape (dof,))."""
+        """Swept volume of the motion q1 -> q2 (each (dof,)), m³ (a mesh body: units³)."""
         q1 = np.asarray(q1, dtype=np.float64)
         q2 = np.asarray(q2, dtype=np.float64)
         for what, q in (("q1", q1), ("q2", q2)):

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..planning.scene import Scene
 from ..robots.robot import Robot
-from ..sweep import SweptVolumeLabeler
+from ..sweep import SweptVolumeLabeler, default_resolution
 from .drawing import (
     MESH_DETAIL,
     Clips,
@@ -27,8 +27,12 @@ PATH_COLORS = (0x1F77B4, 0xFF7F0E, 0x2CA02C, 0xD62728, 0x9467BD)
 SV_COLOR = 0x3A7BD5
 
 
-def _labeler(robot: Robot, resolution: float, steps: int) -> SweptVolumeLabeler:
+def _labeler(robot: Robot, resolution: float | None, steps: int) -> SweptVolumeLabeler:
     return SweptVolumeLabeler(robot, resolution=resolution, steps=steps)
+
+
+def _is_mesh_body(robot: Robot) -> bool:
+    return robot.spec is not None and robot.spec.is_mesh
 
 
 def _one(robot: Robot, q, what: str) -> np.ndarray:
@@ -44,7 +48,7 @@ def sweep_page(
     q2,
     cells=None,
     *,
-    resolution: float = 0.025,
+    resolution: float | None = None,
     steps: int = 100,
     between: int = 3,
     title: str | None = None,
@@ -79,6 +83,8 @@ def sweep_page(
         raise VizError(f"robot must be a Robot (see load_robot), got {robot!r}")
     a = _one(robot, q1, "q1")
     b = _one(robot, q2, "q2")
+    if resolution is None:
+        resolution = default_resolution(robot)
     if isinstance(between, bool) or not isinstance(between, (int, np.integer)) or between < 0:
         raise VizError(f"between must be a whole number of poses >= 0, got {between!r}")
     if cells is None:
@@ -91,7 +97,10 @@ def sweep_page(
     volume = len(cells) * float(resolution) ** 3
     if title is None:
         title = (
-            f"{robot.name}: swept volume {volume:.4g} m³, {len(cells)} cubes of "
+            f"{robot.name}: swept volume {volume:.4g} mesh units³, {len(cells)} cubes of "
+            f"side {float(resolution):g}"
+            if _is_mesh_body(robot)
+            else f"{robot.name}: swept volume {volume:.4g} m³, {len(cells)} cubes of "
             f"{float(resolution) * 100:g} cm"
         )
     page = Page(
@@ -148,7 +157,7 @@ def path_page(
     *,
     cells: Mapping[str, np.ndarray] | None = None,
     swept_volumes: bool = True,
-    resolution: float = 0.025,
+    resolution: float | None = None,
     steps: int = 100,
     duration: float = 5.0,
     fps: int = 15,
@@ -209,6 +218,8 @@ def path_page(
             raise VizError(f"paths[{name!r}] has no waypoints (no solution to draw?)")
     labeler = None
     volumes = {}
+    if resolution is None:
+        resolution = default_resolution(robot)
     if swept_volumes:
         for name in paths:
             if name not in cells:
@@ -218,7 +229,8 @@ def path_page(
             volumes[name] = len(cells[name]) * float(resolution) ** 3
     label = scene.name or "scene"
     if title is None:
-        parts = [f"{name} {volumes[name]:.3g} m³" for name in paths] if volumes else []
+        unit = "mesh units³" if _is_mesh_body(robot) else "m³"
+        parts = [f"{name} {volumes[name]:.3g} {unit}" for name in paths] if volumes else []
         title = f"{robot.name} in {label}" + (": swept volume " + ", ".join(parts) if parts else "")
     legend = []
     for k, (name, q) in enumerate(waypoints.items()):
