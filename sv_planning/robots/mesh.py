@@ -590,7 +590,8 @@ def read_omplapp_robot(cfg: str | os.PathLike) -> OmplappRobot:
     cfg = Path(os.fspath(cfg))
     if not cfg.is_file():
         raise RobotDescriptionError(f"OMPL.app problem file not found: {cfg}")
-    parser = configparser.ConfigParser()
+    # OMPL.app's own files repeat keys ([planner] of Home.cfg) and leave values empty
+    parser = configparser.ConfigParser(strict=False, allow_no_value=True, interpolation=None)
     try:
         parser.read(cfg, encoding="utf-8")
     except (configparser.Error, UnicodeDecodeError) as exc:

@@ -326,7 +326,7 @@ def test_an_omplapp_cfg_names_its_robot_and_volume(tmp_path):
         "[problem]\nname = test\nrobot = meshes/robot.dae\nworld = meshes/world.dae\n"
         "volume.min.x = -10\nvolume.min.y = -20\nvolume.min.z = -30\n"
         "volume.max.x = 10\nvolume.max.y = 20\nvolume.max.z = 30\n"
-        "\n[benchmark]\ntime_limit = 1\n"
+        "\n[benchmark]\ntime_limit = 1\n[planner]\nrrt =\nprm\nrrt = 100%\n"  # as OMPL.app's own
     )
     problem = read_omplapp_robot(cfg)
     assert problem.mesh == str(tmp_path / "meshes" / "robot.dae")
