@@ -253,7 +253,7 @@ def _label_shard_job(args):
 def _robot_record(robot: Robot) -> dict:
     spec = robot.spec
     record = {
-        "ref": spec.name if spec.is_builtin else spec.urdf,
+        "ref": spec.name if spec.is_builtin else spec.urdf or spec.mesh,
         "name": robot.name,
         "dof": robot.dof,
         "joint_names": list(robot.joint_names),
@@ -262,7 +262,7 @@ def _robot_record(robot: Robot) -> dict:
         "spec": spec.to_dict(),
         "sha256": spec.sha256,
     }
-    if not spec.is_builtin:
+    if spec.urdf is not None:
         record["urdf_sha256"] = _checksum(Path(spec.urdf))
     return record
 

@@ -389,3 +389,48 @@ def test_the_lshape_is_unchanged():
     assert robot.spec.sha256 == "116a8bec82df44c5270c1c4b667e0f0863141c27815b28cce81e475fb7952c10"
     np.testing.assert_array_equal(robot.lower, [-1.5] * 3 + [-np.pi] * 3)
     np.testing.assert_array_equal(robot.upper, [1.5] * 3 + [np.pi] * 3)
+
+
+# ---- datasets and checkpoints ------------------------------------------------------------
+
+
+def test_a_dataset_of_a_mesh_body_records_it_and_refuses_another(tmp_path, box_obj, capsys):
+    from sv_planning.learn import DatasetError, DatasetSpec, build_dataset
+    from sv_planning.learn.dataset import load_dataset
+
+    out = tmp_path / "d"
+    args = ["label", "--robot", str(box_obj), "--bounds", *"-5 -5 -5 5 5 5".split(),
+            "--pairs", "8", "--steps", "4", "--shard-size", "4", "--workers", "1",
+            "--out", str(out), "--quiet"]  # fmt: skip
+    assert main(args) == 0
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["spec"]["resolution"] == pytest.approx(3.0 / 24)  # the body's default Δ
+    dataset = load_dataset(out)
+    robot = load_robot(box_obj, position_bounds=((-5,) * 3, (5,) * 3))
+    assert dataset.robot_spec == robot.spec and len(dataset) == 8
+    write_obj(box_obj, CORNERS * [1, 1, 2])  # another body under the same name and bounds
+    spec = DatasetSpec(robot=robot.spec.without_hash(), pairs=8, resolution=3.0 / 24, steps=4,
+                       shard_size=4)  # fmt: skip
+    with pytest.raises(DatasetError, match="changed since"):
+        build_dataset(spec, out, workers=1, progress=False)
+
+
+def test_a_checkpoint_of_one_mesh_body_refuses_another(tmp_path, box_obj):
+    from sv_planning.learn import CheckpointError
+    from sv_planning.learn.checkpoint import check_robot
+
+    bounds = ((-5,) * 3, (5,) * 3)
+    made = load_robot(box_obj, position_bounds=bounds)
+    meta = {"robot": {"name": made.name, "dof": made.dof, "lower": made.lower.tolist(),
+                      "upper": made.upper.tolist(), "spec": made.spec.to_dict(),
+                      "sha256": made.spec.sha256}}  # fmt: skip
+    check_robot(meta, made, "ckpt")
+    (tmp_path / "other").mkdir()
+    other = load_robot(
+        write_obj(tmp_path / "other" / "box.obj", CORNERS * 2), position_bounds=bounds
+    )
+    with pytest.raises(CheckpointError, match="changed since training"):
+        check_robot(meta, other, "ckpt")
+    wider = load_robot(box_obj, position_bounds=((-6,) * 3, (5,) * 3))
+    with pytest.raises(CheckpointError, match="other bounds"):
+        check_robot(meta, wider, "ckpt")
