@@ -15,7 +15,8 @@ numbers as they are), in one of two frames:
 The formats:
 
 * **Collada** (``.dae``) is read here (``xml.etree``): every ``<triangles>``,
-  ``<polylist>`` and ``<polygons>`` primitive (polygons as fans; ``<lines>`` ignored) of
+  ``<polylist>``, ``<polygons>``, ``<trifans>`` and ``<tristrips>`` primitive (polygons
+  as fans; ``<lines>`` give no triangles, only vertices of the centre) of
   every geometry the visual scene instantiates, through its nodes' ``<matrix>``,
   ``<translate>``, ``<rotate>`` and ``<scale>`` and ``<instance_node>`` references. Coal's
   ``MeshLoader`` is not used for Collada: it numbers the triangles of a node's second and
@@ -82,6 +83,9 @@ Z_UP_TO_Y_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
 
 #: ``read_mesh``'s frames: the file's up axis turned to +Z, or to +Y (Assimp, OMPL.app).
 UP_CHOICES = ("z", "y")
+
+#: The COLLADA primitives read: the first five give triangles, all give corners.
+PRIMITIVES = ("triangles", "polylist", "polygons", "trifans", "tristrips", "lines", "linestrips")
 
 #: Nested ``<instance_node>`` references followed at most this deep (a cycle is an error).
 MAX_NODE_DEPTH = 64
@@ -256,7 +260,7 @@ def _read_collada(path: Path) -> tuple[np.ndarray, np.ndarray]:
                 if gid not in geometries:
                     geometries[gid] = _geometry(ids.get(gid), gid, path)
                 v, t, c = geometries[gid]
-                if len(t):
+                if len(t) or len(c):
                     vertices.append(v @ transform[:3, :3].T + transform[:3, 3])
                     triangles.append(t + count)
                     corners.append(c + count)
@@ -330,9 +334,13 @@ def _geometry(element, gid, path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     corner is the row of all the primitive's input indices (position, normal, texture
     coordinate, ...), so a position shared by faces with other normals counts once a
     normal, as Assimp's importer with ``JoinIdenticalVertices`` counts the vertices of
-    each of its meshes (one a primitive). Distinct index rows, not distinct values:
-    measured on OMPL.app's meshes, this is the centre its paths place (comparing values
-    instead leaves 113 of spirelli's 172 path states in collision, index rows none).
+    each of its meshes (one a primitive). ``<lines>`` and ``<linestrips>`` give corners
+    but no triangles: Assimp keeps them as meshes of their own, whose vertices enter
+    OMPL.app's centre but not its collision checks. Distinct index rows, not distinct
+    values, and the lines counted: measured on OMPL.app's meshes, this is the centre its
+    paths place (every state of its ten paths with a world collision-free; comparing
+    values instead leaves 113 of spirelli's 172 states in collision, leaving out the lines
+    21 of alpha-1.1's 102 and 17 of Twistycooler's 105).
     """
     if element is None or _local(element.tag) != "geometry":
         raise RobotDescriptionError(
@@ -360,7 +368,7 @@ def _geometry(element, gid, path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     corners_of = []
     for primitive in mesh:
         kind = _local(primitive.tag)
-        if kind not in ("triangles", "polylist", "polygons", "trifans", "tristrips"):
+        if kind not in PRIMITIVES:
             continue
         inputs = _children(primitive, "input")
         if not inputs:
@@ -385,7 +393,10 @@ def _geometry(element, gid, path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
                 f"mesh {path}: geometry {gid!r} draws from two position arrays"
             )
         rows = []
-        if kind == "triangles":
+        if kind in ("lines", "linestrips"):  # no triangles, but vertices of the centre
+            for p in _children(primitive, "p"):
+                rows.append(_numbers(p.text, np.int64).reshape(-1, stride))
+        elif kind == "triangles":
             p = _numbers(getattr(_child(primitive, "p"), "text", ""), np.int64)
             rows.append(p.reshape(-1, stride))
             parts.append(rows[-1][:, offset].reshape(-1, 3))
@@ -404,10 +415,11 @@ def _geometry(element, gid, path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
                     parts.append(_fans(corners, np.array([len(corners)])))
         if rows:
             rows = np.vstack(rows)
-            corners_of.append(np.unique(np.vstack(rows), axis=0)[:, offset])
-    if positions is None or not parts:
+            corners_of.append(np.unique(rows, axis=0)[:, offset])
+    if positions is None or not corners_of:
         return empty
-    return sources[positions][:, :3], np.vstack(parts), np.concatenate(corners_of)
+    triangles = np.vstack(parts) if parts else np.zeros((0, 3), dtype=np.int64)
+    return sources[positions][:, :3], triangles, np.concatenate(corners_of)
 
 
 def _fans(corners: np.ndarray, counts: np.ndarray) -> np.ndarray:

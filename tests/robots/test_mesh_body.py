@@ -198,6 +198,23 @@ def test_centre_counts_a_corner_once_per_normal(tmp_path):
     np.testing.assert_allclose(mesh.vertices.mean(axis=0), vertices.mean(axis=0))
 
 
+def test_lines_are_vertices_of_the_centre_not_triangles(tmp_path):
+    # Assimp keeps <lines> as meshes of their own: OMPL.app's centre counts their vertices
+    tri = _geometry("t", [[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])
+    lines = (
+        '<geometry id="l"><mesh><source id="l-p"><float_array id="l-a" count="9">'
+        '0 0 0 4 4 4 8 8 8</float_array><technique_common><accessor source="#l-a" '
+        'count="3" stride="3"/></technique_common></source><vertices id="l-v"><input '
+        'semantic="POSITION" source="#l-p"/></vertices><lines count="2"><input '
+        'semantic="VERTEX" source="#l-v" offset="0"/><p>0 1 1 2</p></lines></mesh></geometry>'
+    )
+    scene = '<node><instance_geometry url="#t"/><instance_geometry url="#l"/></node>'
+    mesh = read_mesh(write_dae(tmp_path / "lines.dae", "Z_UP", tri + lines, scene))
+    assert len(mesh.triangles) == 1 and len(mesh.vertices) == 3
+    corners = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 0], [4, 4, 4], [8, 8, 8.0]])
+    np.testing.assert_allclose(mesh.centre, corners.mean(axis=0))
+
+
 @pytest.mark.parametrize(
     "name, text, match",
     [

@@ -29,13 +29,6 @@ pytestmark = pytest.mark.skipif(
 )
 FOLDER = Path(ROOT) if ROOT else Path()
 
-#: Paths some of whose shipped states collide under every convention tried (the file's
-#: Z-up frame, OMPL.app's Y-up, its turn the other way; the centre as the mean of distinct
-#: corners, of distinct positions, of all corners; other worlds of the same family), with
-#: the number of colliding states measured under this module's convention: at most these
-#: many may collide. Every other path is collision-free.
-KNOWN_COLLIDING = {"Twistycooler": 17, "alpha-1.1": 21, "alpha-1.2": 8}
-
 
 def _cfg(path):
     parser = configparser.ConfigParser(strict=False, allow_no_value=True, interpolation=None)
@@ -103,14 +96,20 @@ def _colliding_states(name, up):
 @pytest.mark.parametrize("name", _problems())
 def test_every_path_state_is_collision_free_in_omplapps_frame(name):
     colliding, count, robot, q = _colliding_states(name, "y")
-    assert colliding <= KNOWN_COLLIDING.get(name, 0), f"{colliding} of {count} states collide"
+    assert colliding == 0, f"{colliding} of {count} states collide"
     # the states lie in the .cfg's volume: the bounds are in the same frame
     robot.check_configurations(q)
 
 
 def test_the_files_z_up_frame_is_not_omplapps():
     # the same meshes and states in the file's Z-up frame: states collide or leave the
-    # world's bounding box (measured: 330 of the 1247 states of the ten paths collide,
-    # 49 of cubicles' 211; in OMPL.app's frame 46, all in KNOWN_COLLIDING's three paths)
+    # world (measured: 329 of the ten paths' 1247 states collide, 49 of cubicles' 211;
+    # Easy's states all lie outside its world's bounding box; in OMPL.app's frame none
+    # collides and all lie inside)
     colliding, count, _, _ = _colliding_states("cubicles", "z")
     assert colliding > 0.1 * count
+    states = np.loadtxt(FOLDER / "Easy.path", ndmin=2)[:, :3]
+    for up, share in (("y", 1.0), ("z", 0.0)):
+        world = read_mesh(FOLDER / "Easy_env.dae", up)
+        inside = np.all((states >= world.lower) & (states <= world.upper), axis=1)
+        assert inside.mean() == share, up
