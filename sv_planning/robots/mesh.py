@@ -164,8 +164,17 @@ def read_mesh(path: str | os.PathLike, up: str = "z") -> TriangleMesh:
     except RobotDescriptionError:
         raise
     except (OSError, ValueError, IndexError, KeyError, RuntimeError, ET.ParseError) as exc:
-        raise RobotDescriptionError(f"cannot read mesh {path}: {exc}") from exc
+        raise RobotDescriptionError(f"cannot read mesh {path}: {_reason(exc)}") from exc
     return _clean(vertices, triangles, corners, path)
+
+
+def _reason(exc: Exception) -> str:
+    """The exception's message; of Coal's loader, its ``message:`` lines only."""
+    text = str(exc)
+    if "message:" not in text:
+        return text
+    text = text.split("message:", 1)[1].split("Hint:", 1)[0]
+    return "; ".join(line.strip() for line in text.splitlines() if line.strip())
 
 
 def _clean(vertices, triangles, corners, path) -> TriangleMesh:
@@ -174,9 +183,11 @@ def _clean(vertices, triangles, corners, path) -> TriangleMesh:
     triangles = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
     if len(triangles) == 0:
         raise RobotDescriptionError(f"mesh {path} has no triangles")
-    if triangles.min() < 0 or triangles.max() >= len(vertices):
+    bad = triangles[(triangles < 0) | (triangles >= len(vertices))]
+    if len(bad):
         raise RobotDescriptionError(
-            f"mesh {path}: a triangle names vertex {int(triangles.max())} of {len(vertices)}"
+            f"mesh {path}: a triangle names vertex {int(bad[0])}; the mesh has vertices "
+            f"0 to {len(vertices) - 1}"
         )
     used = np.unique(triangles)
     if not np.isfinite(vertices[used]).all():

@@ -147,6 +147,17 @@ def test_collada_up_axis_is_turned_to_z_up_or_to_omplapps_y_up(tmp_path):
         assert any(np.allclose(v, y_up) for v in read_mesh(path, up="y").vertices), up
 
 
+def test_an_ascii_stl_reads(tmp_path):
+    path = tmp_path / "t.stl"
+    path.write_text(
+        "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 2 0 0\nvertex 0 1 0\n"
+        "endloop\nendfacet\nendsolid t\n"
+    )
+    mesh = read_mesh(path)
+    assert len(mesh.triangles) == 1
+    np.testing.assert_allclose(mesh.upper, [2, 1, 0])
+
+
 def test_obj_and_stl_keep_their_numbers_in_both_frames(tmp_path, box_obj):
     stl = write_stl(tmp_path / "box.stl")
     for path in (box_obj, stl):
@@ -229,6 +240,8 @@ def test_lines_are_vertices_of_the_centre_not_triangles(tmp_path):
         ("noscene.dae", '<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema"/>',
          "no <visual_scene>"),
         ("up.dae", None, "up_axis"),
+        ("junk.stl", "not a mesh\n", "cannot read mesh"),
+        ("empty.stl", "", "cannot read mesh"),
     ],
 )  # fmt: skip
 def test_bad_meshes_are_refused_naming_the_file(tmp_path, name, text, match):
