@@ -1,6 +1,7 @@
-"""Scenes of primitive obstacles, and planning problems (a scene with a start and a goal).
+"""Scenes of obstacles, and planning problems (a scene with a start and a goal).
 
-Shapes follow MoveIt's ``shape_msgs/SolidPrimitive``: a box is centred on its pose with side
+An obstacle is a primitive (box, sphere, cylinder) or a triangle mesh (:class:`Mesh`, the
+worlds of OMPL.app's problems). Primitives follow MoveIt's ``shape_msgs/SolidPrimitive``: a box is centred on its pose with side
 lengths ``(x, y, z)``; a sphere has a radius; a cylinder is centred on its pose with its axis
 along the pose's z axis, and MoveIt lists its dimensions as ``[height, radius]``. Poses are a
 position and a unit quaternion ``(x, y, z, w)`` in the robot's base frame.
@@ -164,9 +165,103 @@ class Cylinder(Obstacle):
 SHAPES: dict[str, type[Obstacle]] = {cls.kind: cls for cls in (Box, Sphere, Cylinder)}
 
 
+@dataclass(frozen=True, eq=False)
+class Mesh(Obstacle):
+    """A triangle mesh placed by its pose: an OMPL.app world (``*_env.dae``), or any mesh.
+
+    Attributes:
+        path: the file it was read from ("" for a mesh given as arrays).
+        vertices: (n, 3) float64 vertex positions in the mesh's own frame (the file's frame,
+            as :func:`~sv_planning.robots.mesh.read_mesh` reads it); read-only.
+        triangles: (m, 3) int32 vertex indices of each triangle; read-only.
+
+    Equality is identity (the arrays are not compared). :meth:`coal_shape` builds the Coal
+    BVH once and returns the same object after (Coal's collision queries leave it as it is).
+    """
+
+    kind: ClassVar[str] = "mesh"
+    path: str = ""
+    vertices: np.ndarray = field(default_factory=lambda: np.empty((0, 3)))
+    triangles: np.ndarray = field(default_factory=lambda: np.empty((0, 3), dtype=np.int32))
+
+    def __post_init__(self) -> None:
+        where = f"mesh {self.name!r}" + (f" ({self.path})" if self.path else "")
+        try:
+            vertices = np.array(self.vertices, dtype=np.float64)
+            triangles = np.array(self.triangles)
+        except (TypeError, ValueError) as exc:
+            raise SceneError(f"{where}: vertices and triangles must be numeric arrays") from exc
+        if vertices.ndim != 2 or vertices.shape[1] != 3 or not len(vertices):
+            raise SceneError(f"{where}: vertices must be a non-empty (n, 3) array, got shape "
+                             f"{vertices.shape}")  # fmt: skip
+        if not np.isfinite(vertices).all():
+            raise SceneError(f"{where}: vertices must be finite")
+        if triangles.ndim != 2 or triangles.shape[1] != 3 or not len(triangles):
+            raise SceneError(f"{where}: triangles must be a non-empty (m, 3) array of vertex "
+                             f"indices, got shape {triangles.shape}")  # fmt: skip
+        if not np.issubdtype(triangles.dtype, np.integer) and not (
+            np.issubdtype(triangles.dtype, np.floating) and (triangles == np.round(triangles)).all()
+        ):
+            raise SceneError(f"{where}: triangles must hold integer vertex indices")
+        triangles = triangles.astype(np.int64)
+        if triangles.min() < 0 or triangles.max() >= len(vertices):
+            raise SceneError(f"{where}: triangles index vertices 0..{len(vertices) - 1}, got "
+                             f"{triangles.min()}..{triangles.max()}")  # fmt: skip
+        triangles = triangles.astype(np.int32)
+        for arr in (vertices, triangles):
+            arr.flags.writeable = False
+        object.__setattr__(self, "path", str(self.path))
+        object.__setattr__(self, "vertices", vertices)
+        object.__setattr__(self, "triangles", triangles)
+        object.__setattr__(self, "_shape", None)
+
+    @classmethod
+    def from_file(cls, name: str, path, pose: Pose | None = None) -> Mesh:
+        """The mesh of a file (Collada ``.dae``, …) read by :func:`~sv_planning.robots.mesh.read_mesh`.
+
+        Raises:
+            SceneError: the file is missing or cannot be read as a mesh.
+        """
+        from pathlib import Path
+
+        from ..errors import SVPlanningError
+        from ..robots.mesh import read_mesh
+
+        if not Path(path).is_file():
+            raise SceneError(f"mesh {name!r}: file not found: {path}")
+        try:
+            vertices, triangles = read_mesh(path)
+        except SVPlanningError as exc:
+            raise SceneError(f"mesh {name!r}: {exc}") from exc
+        return cls(name, pose if pose is not None else Pose(), path=str(path),
+                   vertices=vertices, triangles=triangles)  # fmt: skip
+
+    def dimensions(self) -> list[float]:
+        """The side lengths of the box centred on the pose's origin that holds the mesh.
+
+        A mesh is no MoveIt primitive: this is a size for callers that bound a scene.
+        """
+        return (2 * np.abs(self.vertices).max(axis=0)).tolist()
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """The mesh's axis-aligned bounding box in its own frame: (lo (3,), hi (3,))."""
+        return self.vertices.min(axis=0), self.vertices.max(axis=0)
+
+    def coal_shape(self) -> coal.CollisionGeometry:
+        """``coal.BVHModelOBBRSS`` of the triangles, built on the first call."""
+        if self._shape is None:
+            bvh = coal.BVHModelOBBRSS()
+            bvh.beginModel(len(self.triangles), len(self.vertices))
+            bvh.addVertices(self.vertices)
+            bvh.addTriangles(self.triangles)
+            bvh.endModel()
+            object.__setattr__(self, "_shape", bvh)
+        return self._shape
+
+
 @dataclass(frozen=True)
 class Scene:
-    """A named set of primitive obstacles in the robot's base frame.
+    """A named set of obstacles (primitives, meshes) in the robot's base frame.
 
     Attributes:
         obstacles: the obstacles, with unique names.
@@ -183,7 +278,9 @@ class Scene:
         obstacles = tuple(self.obstacles)
         for ob in obstacles:
             if not isinstance(ob, Obstacle):
-                raise SceneError(f"scene obstacles must be Box, Sphere or Cylinder, got {ob!r}")
+                raise SceneError(
+                    f"scene obstacles must be Box, Sphere, Cylinder or Mesh, got {ob!r}"
+                )
         names = [ob.name for ob in obstacles]
         dupes = sorted({n for n in names if names.count(n) > 1})
         if dupes:

@@ -1,0 +1,373 @@
+"""OMPL.app's 3D rigid-body problems: ``.cfg`` problems in, ``.path`` solutions in and out.
+
+OMPL.app (the ``resources/3D`` folder of https://github.com/ompl/omplapp) describes a
+problem in an INI file: ``[problem]`` names the robot and world meshes (Collada files
+beside the ``.cfg``), the start and goal as a position (``start.x``, ``.y``, ``.z``) and
+a rotation as an angle in radians about an axis (``start.theta``, ``start.axis.x``, …),
+and the box the robot's position stays in (``volume.min.x`` … ``volume.max.z``);
+``[benchmark]`` gives ``time_limit`` (seconds) and ``run_count``. A ``.path`` file holds
+one state a line, ``x y z qx qy qz qw``.
+
+Conventions (OMPL.app's): meshes are read in the frame their file declares (no up-axis
+rotation); a state places the robot's reference point, the mean of its mesh's vertices, at
+``(x, y, z)`` and turns the mesh about it by the rotation. Our mesh body
+(:func:`~sv_planning.robots.load_robot` of a ``.dae``) is centred on the same point, with
+configuration ``(x, y, z, yaw, pitch, roll)`` and ``R = Rz(yaw) Ry(pitch) Rx(roll)``, angles
+within ±π.
+
+Reading a path, each rotation becomes one of the triples within the robot's bounds that
+give it (the two of each rotation, ``(y, p, r)`` and ``(y + π, π − p, r + π)``, and their
+shifts by 2π), chosen so that the sum of the squared steps between consecutive states is
+least (:func:`unwrap_angles`): consecutive states are then near in our coordinates, and
+the straight line between them is close to OMPL.app's interpolation, except where every
+triple of a rotation crosses a bound at ±π (then the line between the two states is a
+turn the other way round, which a path in our coordinates cannot avoid).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import SceneError
+from .scene import Mesh, PlanningProblem, Pose, Scene
+
+#: The default motion-checking step of an OMPL.app problem, as a fraction of the diagonal
+#: of its volume: states between which no point of the robot moves more than this (OMPL's
+#: default longest valid segment, 1 % of the space's extent, spent on displacement).
+WORKSPACE_FRACTION = 0.01
+
+
+class ProblemFileError(SceneError):
+    """An OMPL.app ``.cfg`` or ``.path`` file that is missing or malformed.
+
+    The message names the file, and the key and line where there is one.
+    """
+
+
+@dataclass(frozen=True, eq=False)
+class OmplAppProblem:
+    """An OMPL.app problem read by :func:`read_cfg`.
+
+    Attributes:
+        problem: the world mesh as a one-obstacle scene (no obstacle when the cfg names no
+            world), start and goal as ``(x, y, z, yaw, pitch, roll)``.
+        robot: the mesh body of the cfg's robot, its positions bounded by the volume.
+        name: the cfg's ``name`` (else the file's stem).
+        path: the cfg file.
+        robot_file, world_file: the meshes (``world_file`` None without a world).
+        volume: ``(lo (3,), hi (3,))``, the box the robot's reference point stays in.
+        time_limit: ``[benchmark] time_limit`` in seconds, None when absent.
+        run_count: ``[benchmark] run_count``, None when absent.
+    """
+
+    problem: PlanningProblem
+    robot: object
+    name: str
+    path: Path
+    robot_file: Path
+    world_file: Path | None
+    volume: tuple[np.ndarray, np.ndarray]
+    time_limit: float | None = None
+    run_count: int | None = None
+
+    def workspace_resolution(self) -> float:
+        """The default motion-checking step: :data:`WORKSPACE_FRACTION` of the volume's diagonal."""
+        lo, hi = self.volume
+        return WORKSPACE_FRACTION * float(np.linalg.norm(hi - lo))
+
+
+def _read_ini(path: Path) -> dict[str, dict[str, tuple[str, int]]]:
+    """``{section: {key: (value, line)}}`` of an INI file; keys before a section are refused."""
+    if not path.is_file():
+        raise ProblemFileError(f"problem file not found: {path}")
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ProblemFileError(f"{path}: cannot be read as text ({exc})") from exc
+    sections: dict[str, dict[str, tuple[str, int]]] = {}
+    current = None
+    for number, raw in enumerate(text.splitlines(), start=1):
+        line = raw.strip()
+        if not line or line[0] in "#;":
+            continue
+        if line.startswith("["):
+            if not line.endswith("]") or len(line) < 3:
+                raise ProblemFileError(f"{path}, line {number}: malformed section header {raw!r}")
+            current = sections.setdefault(line[1:-1].strip(), {})
+            continue
+        key, sep, value = line.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ProblemFileError(
+                f"{path}, line {number}: expected KEY = VALUE or [section], got {raw!r}"
+            )
+        if current is None:
+            raise ProblemFileError(f"{path}, line {number}: {key!r} comes before any [section]")
+        if key in current:
+            raise ProblemFileError(
+                f"{path}, line {number}: {key!r} given twice (first on line {current[key][1]})"
+            )
+        current[key] = (value.strip(), number)
+    return sections
+
+
+class _Section:
+    """The keys of one section, read with the file's name and each key's line in errors."""
+
+    def __init__(self, path: Path, name: str, entries: dict[str, tuple[str, int]] | None):
+        self.path, self.name, self.entries = path, name, entries or {}
+
+    def text(self, key: str, required: bool = True) -> str | None:
+        if key not in self.entries:
+            if required:
+                raise ProblemFileError(f"{self.path}: [{self.name}] has no {key!r}")
+            return None
+        return self.entries[key][0]
+
+    def number(self, key: str, required: bool = True) -> float | None:
+        value = self.text(key, required)
+        if value is None:
+            return None
+        try:
+            number = float(value)
+        except ValueError:
+            number = math.nan
+        if not math.isfinite(number):
+            raise ProblemFileError(
+                f"{self.path}, line {self.entries[key][1]}: [{self.name}] {key} must be a "
+                f"finite number, got {value!r}"
+            )
+        return number
+
+    def error(self, key: str, message: str) -> ProblemFileError:
+        return ProblemFileError(
+            f"{self.path}, line {self.entries[key][1]}: [{self.name}] {key}: {message}"
+        )
+
+
+def axis_angle_matrix(theta: float, axis) -> np.ndarray:
+    """The rotation by ``theta`` radians about ``axis`` (3,), normalised; identity for 0."""
+    axis = np.asarray(axis, dtype=np.float64)
+    norm = float(np.linalg.norm(axis))
+    if theta == 0.0:
+        return np.eye(3)
+    if norm < 1e-12:
+        raise ValueError(f"the axis {axis.tolist()} of a rotation by {theta} rad is zero")
+    return pin.AngleAxis(float(theta), axis / norm).toRotationMatrix()
+
+
+def matrix_to_ypr(rotation) -> np.ndarray:
+    """(yaw, pitch, roll) of ``R = Rz(yaw) Ry(pitch) Rx(roll)``, ``|pitch| ≤ π/2``."""
+    roll, pitch, yaw = pin.rpy.matrixToRpy(np.asarray(rotation, dtype=np.float64))
+    return np.array([yaw, pitch, roll])
+
+
+def ypr_to_quaternion(ypr) -> np.ndarray:
+    """The unit quaternion ``(x, y, z, w)`` of ``R = Rz(yaw) Ry(pitch) Rx(roll)``, ``w ≥ 0``."""
+    yaw, pitch, roll = (float(v) for v in ypr)
+    q = pin.Quaternion(pin.rpy.rpyToMatrix(roll, pitch, yaw))
+    out = np.array([q.x, q.y, q.z, q.w])
+    return -out if out[3] < 0 else out
+
+
+def _pose_section(section: _Section, which: str) -> np.ndarray:
+    """``(x, y, z, yaw, pitch, roll)`` of ``start`` or ``goal``."""
+    xyz = [section.number(f"{which}.{c}") for c in "xyz"]
+    theta = section.number(f"{which}.theta")
+    axis = [section.number(f"{which}.axis.{c}") for c in "xyz"]
+    try:
+        rotation = axis_angle_matrix(theta, axis)
+    except ValueError as exc:
+        raise section.error(f"{which}.axis.x", str(exc)) from exc
+    return np.concatenate([xyz, matrix_to_ypr(rotation)])
+
+
+def read_cfg(path: str | os.PathLike) -> OmplAppProblem:
+    """Read an OMPL.app ``.cfg`` problem: the world, the robot, start, goal, volume, limits.
+
+    The robot and world meshes are found beside the cfg (or at absolute paths). The robot
+    is the mesh body of :func:`~sv_planning.robots.load_robot` with positions bounded by the
+    volume; the world is one :class:`~sv_planning.planning.scene.Mesh` obstacle, ``world``.
+
+    Raises:
+        ProblemFileError: a missing or malformed cfg (the file, key and line named), a
+            missing mesh file, or a start or goal position outside the volume.
+    """
+    from ..errors import SVPlanningError
+    from ..robots import load_robot
+
+    path = Path(path)
+    sections = _read_ini(path)
+    if "problem" not in sections:
+        raise ProblemFileError(f"{path}: no [problem] section")
+    problem = _Section(path, "problem", sections["problem"])
+    bench = _Section(path, "benchmark", sections.get("benchmark"))
+    robot_file = path.parent / problem.text("robot")
+    if not robot_file.is_file():
+        raise problem.error("robot", f"the robot mesh {robot_file} is not there")
+    world_name = problem.text("world", required=False)
+    world_file = path.parent / world_name if world_name else None
+    if world_file is not None and not world_file.is_file():
+        raise problem.error("world", f"the world mesh {world_file} is not there")
+    lo = np.array([problem.number(f"volume.min.{c}") for c in "xyz"])
+    hi = np.array([problem.number(f"volume.max.{c}") for c in "xyz"])
+    for k, c in enumerate("xyz"):
+        if not lo[k] < hi[k]:
+            raise problem.error(f"volume.max.{c}", f"must exceed volume.min.{c} ({lo[k]:g}), "
+                                f"got {hi[k]:g}")  # fmt: skip
+    start, goal = _pose_section(problem, "start"), _pose_section(problem, "goal")
+    for which, q in (("start", start), ("goal", goal)):
+        for k, c in enumerate("xyz"):
+            if not lo[k] <= q[k] <= hi[k]:
+                raise problem.error(
+                    f"{which}.{c}", f"{q[k]:g} lies outside the volume [{lo[k]:g}, {hi[k]:g}]"
+                )
+    time_limit = bench.number("time_limit", required=False)
+    if time_limit is not None and time_limit <= 0:
+        raise bench.error("time_limit", f"must be a positive number of seconds, got {time_limit:g}")
+    run_count = bench.number("run_count", required=False)
+    if run_count is not None and (run_count < 1 or run_count != int(run_count)):
+        raise bench.error("run_count", f"must be a positive whole number, got {run_count:g}")
+    try:
+        robot = load_robot(robot_file, position_bounds=(lo, hi))
+        world = () if world_file is None else (Mesh.from_file("world", world_file, Pose()),)
+    except SVPlanningError as exc:
+        raise ProblemFileError(f"{path}: {exc}") from exc
+    name = problem.text("name", required=False) or path.stem
+    scene = Scene(world, name=name)
+    return OmplAppProblem(
+        problem=PlanningProblem(scene, start, goal, robot.name),
+        robot=robot,
+        name=name,
+        path=path,
+        robot_file=robot_file,
+        world_file=world_file,
+        volume=(lo, hi),
+        time_limit=time_limit,
+        run_count=None if run_count is None else int(run_count),
+    )
+
+
+def _candidates(ypr: np.ndarray) -> np.ndarray:
+    """Every (yaw, pitch, roll) within 3π of ``ypr``'s that gives the same rotation."""
+    y, p, r = ypr
+    bases = np.array([[y, p, r], [y + np.pi, np.pi - p, r + np.pi]])
+    shifts = 2 * np.pi * np.arange(-2, 3)
+    sy, sp, sr = np.meshgrid(shifts, shifts, shifts, indexing="ij")
+    shift = np.stack([sy.ravel(), sp.ravel(), sr.ravel()], axis=1)
+    return (bases[:, None, :] + shift[None]).reshape(-1, 3)
+
+
+def unwrap_angles(ypr, lower=None, upper=None) -> np.ndarray:
+    """Angles (n, 3) of consecutive rotations, each row replaced by an equivalent triple.
+
+    Among the (yaw, pitch, roll) within ``[lower, upper]`` (3,) (no bound where None) that
+    give each row's rotation, the sequence of least total squared step (summed over
+    consecutive rows, Euclidean in the angles) is chosen, by dynamic programming over
+    every row's candidates; ties go to the candidate nearest the row as given.
+
+    Raises:
+        ValueError: a rotation none of whose triples lies within the bounds.
+    """
+    ypr = np.atleast_2d(np.asarray(ypr, dtype=np.float64))
+    lower = np.full(3, -np.inf) if lower is None else np.asarray(lower, dtype=np.float64)
+    upper = np.full(3, np.inf) if upper is None else np.asarray(upper, dtype=np.float64)
+    tol = 1e-9
+    layers = []
+    for row in ypr:
+        cand = _candidates(row)
+        inside = ((cand >= lower - tol) & (cand <= upper + tol)).all(axis=1)
+        if not inside.any():
+            raise ValueError(f"no (yaw, pitch, roll) of {row.tolist()} lies within the bounds")
+        cand = np.clip(cand[inside], lower, upper)
+        order = np.argsort(np.linalg.norm(cand - row, axis=1), kind="stable")
+        layers.append(cand[order])
+    cost = np.zeros(len(layers[0]))
+    back = []
+    for prev, cur in zip(layers, layers[1:]):
+        step = ((cur[:, None, :] - prev[None, :, :]) ** 2).sum(axis=2) + cost[None, :]
+        choice = np.argmin(step, axis=1)
+        back.append(choice)
+        cost = step[np.arange(len(cur)), choice]
+    k = int(np.argmin(cost))
+    out = np.empty_like(ypr)
+    for i in range(len(layers) - 1, -1, -1):
+        out[i] = layers[i][k]
+        if i:
+            k = int(back[i - 1][k])
+    return out
+
+
+def _angle_bounds(robot) -> tuple[np.ndarray, np.ndarray]:
+    return np.asarray(robot.lower[3:6], dtype=np.float64), np.asarray(robot.upper[3:6])
+
+
+def read_path(path: str | os.PathLike, robot) -> np.ndarray:
+    """The states of an OMPL.app ``.path`` file as configurations (n, 6) of ``robot``.
+
+    One state a line, ``x y z qx qy qz qw`` (the quaternion normalised); blank lines are
+    skipped. Angles are unwrapped (:func:`unwrap_angles`) within the robot's bounds.
+
+    Raises:
+        ProblemFileError: a missing file, a line that is not 7 finite numbers or whose
+            quaternion is zero (the file and line named), or no state at all.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ProblemFileError(f"path file not found: {path}")
+    try:
+        lines = path.read_text().splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ProblemFileError(f"{path}: cannot be read as text ({exc})") from exc
+    positions, angles = [], []
+    for number, raw in enumerate(lines, start=1):
+        fields = raw.split()
+        if not fields:
+            continue
+        try:
+            values = [float(v) for v in fields]
+        except ValueError:
+            values = []
+        if len(values) != 7 or not all(math.isfinite(v) for v in values):
+            raise ProblemFileError(
+                f"{path}, line {number}: expected 7 finite numbers (x y z qx qy qz qw), "
+                f"got {raw.strip()!r}"
+            )
+        quat = np.array(values[3:])
+        if np.linalg.norm(quat) < 1e-9:
+            raise ProblemFileError(f"{path}, line {number}: the quaternion {values[3:]} is zero")
+        positions.append(values[:3])
+        angles.append(matrix_to_ypr(Pose((0, 0, 0), tuple(quat)).rotation()))
+    if not positions:
+        raise ProblemFileError(f"{path}: holds no state")
+    try:
+        ypr = unwrap_angles(np.array(angles), *_angle_bounds(robot))
+    except ValueError as exc:  # pragma: no cover - bounds narrower than ±π
+        raise ProblemFileError(f"{path}: {exc} of {robot.name}") from exc
+    return np.concatenate([np.array(positions), ypr], axis=1)
+
+
+def write_path(path: str | os.PathLike, robot, configurations) -> Path:
+    """Write configurations (n, 6) of ``robot`` as an OMPL.app ``.path`` file.
+
+    One line a state, ``x y z qx qy qz qw`` (``qw ≥ 0``); :func:`read_path` reads it back.
+
+    Raises:
+        ConfigurationError: configurations of the wrong shape or outside the robot's bounds.
+    """
+    q = robot.check_configurations(configurations, "configurations")
+    if q.shape[1] != 6:  # pragma: no cover - check_configurations knows the dof
+        raise ProblemFileError(f"{path}: a .path state has 6 coordinates, got {q.shape[1]}")
+    lines = []
+    for row in q:
+        quat = ypr_to_quaternion(row[3:])
+        lines.append(" ".join(repr(float(v)) for v in (*row[:3], *quat)))
+    path = Path(path)
+    path.write_text("\n".join(lines) + "\n")
+    return path
