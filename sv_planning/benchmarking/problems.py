@@ -22,7 +22,8 @@ def run_seed(problem: str, run: int) -> int:
     """The sampler seed of run ``run`` of every one of our planners on ``problem``.
 
     ``problem`` names it stably: ``SCENE-SEED`` for a generated problem (however many
-    problems the benchmark asks for), the file stem for a MotionBenchMaker one.
+    problems the benchmark asks for), the file stem for a MotionBenchMaker or an OMPL.app
+    one.
     """
     key = zlib.crc32(problem.encode())
     return int(np.random.SeedSequence([key, int(run)]).generate_state(1)[0])
@@ -33,12 +34,14 @@ class BenchmarkProblem:
     """One problem of a benchmark, read and checked before anything is planned.
 
     Attributes:
-        scene: the scene's name (a generated scene, or the MotionBenchMaker folder's).
+        scene: the scene's name (a generated scene, the MotionBenchMaker folder's, or the
+            OMPL.app cfg's ``name``).
         name: the problem's name in the log file and the database's experiments.
         seed: the generated problem's seed (the benchmark's seed for a file).
         key: its stable name for :func:`run_seed`.
         problem: the scene, start and goal.
-        source: where it came from: ``SCENE seed S`` or the scene file's path.
+        source: where it came from: ``SCENE seed S``, the scene file's or the cfg's path.
+        time_limit: an OMPL.app cfg's ``[benchmark] time_limit`` (None otherwise).
     """
 
     scene: str
@@ -47,6 +50,7 @@ class BenchmarkProblem:
     key: str
     problem: object
     source: str
+    time_limit: float | None = None
 
 
 @dataclass(frozen=True)
@@ -78,8 +82,10 @@ def read_problems(
     """Read and check every problem of ``scenes``; nothing is planned.
 
     An entry of ``scenes`` is a generated scene's name (``problems`` problems, seeds from
-    ``seed`` on) or a folder laid out as MotionBenchMaker does: ``sceneNNNN.yaml`` (MoveIt
-    PlanningScene) beside ``requestNNNN.yaml`` (MotionPlanRequest), one problem per pair.
+    ``seed`` on), a folder laid out as MotionBenchMaker does: ``sceneNNNN.yaml`` (MoveIt
+    PlanningScene) beside ``requestNNNN.yaml`` (MotionPlanRequest), one problem per pair,
+    or an OMPL.app problem file ``NAME.cfg`` (:func:`~sv_planning.planning.omplapp.read_cfg`:
+    its world mesh, start and goal; its robot must be ``robot``, the same mesh and volume).
     A problem is refused, with its file and the reason, when its scene or request cannot be
     read, its start or goal lies outside the joint limits by more than
     :data:`~sv_planning.robots.robot.CLAMP_TOLERANCE` (closer ones are moved onto the limit
@@ -103,6 +109,15 @@ def read_problems(
 
     for entry in scenes:
         folder = Path(entry)
+        if folder.suffix == ".cfg" and not folder.is_dir():
+            try:
+                item = _cfg_problem(robot, folder, seed)
+                check(item.problem)
+            except SVPlanningError as exc:
+                bad.append(SkippedProblem(str(folder), str(exc)))
+                continue
+            good.append(item)
+            continue
         if not folder.is_dir():
             if entry not in available_scenes(robot):
                 raise SceneError(
@@ -143,3 +158,33 @@ def read_problems(
             good.append(BenchmarkProblem(folder.name, f"{folder.name}{number}", seed,
                                          scene_file.stem, problem, str(scene_file)))  # fmt: skip
     return good, bad
+
+
+def same_robot(a, b) -> bool:
+    """Whether robots ``a`` and ``b`` are the same.
+
+    Equal content hashes; for robots built by hand, the same name, joints and bounds.
+    """
+    if a.spec is not None and b.spec is not None:
+        return a.spec == b.spec
+    return (
+        a.name == b.name
+        and tuple(a.joint_names) == tuple(b.joint_names)
+        and np.array_equal(a.lower, b.lower)
+        and np.array_equal(a.upper, b.upper)
+    )
+
+
+def _cfg_problem(robot, path: Path, seed: int) -> BenchmarkProblem:
+    """The OMPL.app problem ``path`` for ``robot`` (its robot must be ``robot``)."""
+    from ..planning.omplapp import read_cfg
+
+    cfg = read_cfg(path)
+    if not same_robot(cfg.robot, robot):
+        raise SceneError(
+            f"its robot ({cfg.robot_file.name}, positions in the volume {cfg.volume[0].tolist()} "
+            f"to {cfg.volume[1].tolist()}) is not the benchmark's {robot.name}"
+        )
+    problem = PlanningProblem(cfg.problem.scene, cfg.problem.start, cfg.problem.goal, robot.name)
+    return BenchmarkProblem(cfg.name, path.stem, seed, path.stem, problem, str(path),
+                            cfg.time_limit)  # fmt: skip

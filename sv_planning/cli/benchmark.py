@@ -19,12 +19,17 @@ from ._common import (
 def add_parser(sub) -> argparse.ArgumentParser:
     """Add ``benchmark`` and its options to the subparsers ``sub``."""
     p = sub.add_parser("benchmark", help="planners x metrics through ompl.tools.Benchmark")
-    add_robot_args(p)
+    add_robot_args(
+        p, required=False,
+        robot_help="built-in robot or a URDF path (required unless every scene is an OMPL.app "
+        ".cfg, whose robot is then the benchmark's)",
+    )  # fmt: skip
     p.add_argument(
         "--scenes",
         nargs="+",
         required=True,
-        help="generated scene names, or MotionBenchMaker folders (sceneNNNN + requestNNNN.yaml)",
+        help="generated scene names, MotionBenchMaker folders (sceneNNNN + requestNNNN.yaml), "
+        "or OMPL.app problems (NAME.cfg; one robot for all)",
     )
     p.add_argument(
         "--planners",
@@ -39,7 +44,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "embedding,euclidean with an embedding: --model's, or the robot's pretrained one when "
         "no --model; else prefilter,euclidean; sv,euclidean with --paper)",
     )
-    p.add_argument("--time", type=float, default=5.0, help="seconds per run")
+    p.add_argument(
+        "--time",
+        type=float,
+        default=None,
+        help="seconds per run (5; the time_limit of the OMPL.app .cfg scenes when they give one)",
+    )
     p.add_argument("--runs", type=int, default=10, help="runs per planner and problem")
     p.add_argument(
         "--problems",
@@ -113,9 +123,10 @@ def run(args) -> int:
     from ..benchmarking import plot, plot_success, run_benchmark, summary
     from ._common import resolve_configuration
 
+    robot = _cfg_defaults(args)
     resolve_configuration(args)
     run = run_benchmark(
-        robot_spec_of(args), settings_of(args), out=args.out, progress=not args.quiet,
+        robot, settings_of(args), out=args.out, progress=not args.quiet,
         skip_invalid=args.skip_invalid, allow_changed_robot=args.allow_changed_robot,
         scheduler=args.scheduler, workers=args.workers,
     )  # fmt: skip
@@ -144,6 +155,40 @@ def run(args) -> int:
     if args.json:
         print(json.dumps(_json(run, str(db), rows)))
     return 1 if run.failed else 0
+
+
+def _cfg_defaults(args):
+    """The benchmark's robot (a spec, or the cfgs' robot), and ``--time``'s default.
+
+    With OMPL.app ``.cfg`` scenes, ``--time`` defaults to their ``time_limit`` (refused when
+    they give different ones), and without ``--robot`` the robot is theirs (every scene must
+    then be a cfg); other scenes keep ``--robot`` required and 5 s.
+
+    Raises:
+        PlanningError: no ``--robot`` for scenes that are not all cfgs, or cfgs whose time
+            limits differ without ``--time``.
+        ProblemFileError: a cfg that cannot be read.
+    """
+    from ..errors import PlanningError
+    from ..planning.omplapp import read_cfg
+
+    cfgs = [s for s in args.scenes if s.endswith(".cfg") and not Path(s).is_dir()]
+    read = [read_cfg(s) for s in cfgs] if (cfgs and (args.robot is None or args.time is None)) \
+        else []  # fmt: skip
+    if args.time is None:
+        limits = {c.path.name: c.time_limit for c in read if c.time_limit is not None}
+        if len(set(limits.values())) > 1:
+            listed = ", ".join(f"{k}: {v:g} s" for k, v in limits.items())
+            raise PlanningError(f"the .cfg scenes give different time limits ({listed}): "
+                                "give --time")  # fmt: skip
+        args.time = next(iter(limits.values()), 5.0)
+    if args.robot is not None:
+        return robot_spec_of(args)
+    if not cfgs or len(cfgs) < len(args.scenes):
+        raise PlanningError("benchmark needs --robot unless every --scenes entry is an OMPL.app "
+                            ".cfg (whose robot is then the benchmark's)")  # fmt: skip
+    args.robot = read[0].robot.name
+    return read[0].robot
 
 
 def _report_failed(run, out: str) -> None:

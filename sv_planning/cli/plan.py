@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..robots import available_robots
 from ._common import (
     add_allow_changed_robot,
     add_motion_args,
@@ -21,13 +22,25 @@ from ._common import (
 def add_parser(sub) -> argparse.ArgumentParser:
     """Add ``plan`` and its options to the subparsers ``sub``."""
     p = sub.add_parser("plan", help="plan one problem with our OMPL planners")
-    add_robot_args(p)
-    p.add_argument(
+    add_robot_args(
+        p, required=False,
+        robot_help=f"built-in robot ({', '.join(available_robots())}) or a URDF path "
+        "(required unless --problem names the robot)",
+    )  # fmt: skip
+    where = p.add_mutually_exclusive_group(required=True)
+    where.add_argument(
         "--scene",
-        required=True,
         help="a MoveIt PlanningScene YAML file, or a built-in scene (arms: table, shelf, "
         "cage, box, bookshelf, box_pick, table_under_pick; lshape: room, window, windows, "
         "narrow)",
+    )
+    where.add_argument(
+        "--problem",
+        metavar="FILE.cfg",
+        help="an OMPL.app problem (.cfg): its robot and world meshes, start, goal and volume; "
+        "its time limit is the default --time, its metric Euclidean distance unless --metric "
+        "or --model, its motions checked every 1%% of the volume's diagonal unless "
+        "--workspace-resolution or --ompl-validator",
     )
     p.add_argument("--request", help="MoveIt MotionPlanRequest YAML (start and goal)")
     p.add_argument(
@@ -53,7 +66,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
         type=int,
         help="prefilter candidates per query (64; 30 when the embedding picks them)",
     )
-    p.add_argument("--time", type=float, default=5.0, help="time limit in seconds (5)")
+    p.add_argument(
+        "--time",
+        type=float,
+        default=None,
+        help="time limit in seconds (5; a --problem's time_limit)",
+    )
     p.add_argument(
         "--model",
         help="checkpoint folder (a pairwise network, or an embedding from train --recipe "
@@ -77,6 +95,13 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "path's swept volume (opens offline; needs the viz extra: pip install "
         "'sv-planning[viz]')",
     )
+    p.add_argument(
+        "--save-path",
+        metavar="FILE",
+        help="write the solution as an OMPL.app .path file (x y z qx qy qz qw a line), "
+        "interpolated at the motion validator's resolution; for a rigid body whose "
+        "coordinates are (x, y, z, yaw, pitch, roll)",
+    )
     add_output_args(p, "only OMPL's errors")
     p.set_defaults(func=run)
     return p
@@ -89,12 +114,19 @@ def run(args) -> int:
     from ..planning.factories import make_metric
     from ._common import resolve_configuration
 
+    cfg = _cfg_problem(args)
     resolve_configuration(args)
     _check_time(args.time)
+    _check_save_path(args)
     ou.RNG.setSeed(args.seed + 1)  # before any OMPL sampler exists; OMPL refuses 0
     ou.setLogLevel(ou.LOG_ERROR if args.quiet else ou.LOG_WARN)
-    robot = load(args)
-    problem = _problem(robot, args)
+    if cfg is not None:
+        robot = cfg.robot
+        problem = _Problem(cfg.problem.scene, cfg.problem.start, cfg.problem.goal)
+    else:
+        robot = load(args)
+        problem = _problem(robot, args)
+        _check_rigid_body(robot, args)
     _check_range(args)
     model = _model(robot, args)
     if args.html:
@@ -115,6 +147,9 @@ def run(args) -> int:
         if other.solved:
             label = path_label(args.compare)
             paths[label if label not in paths else f"{label} (compare)"] = other.waypoints
+    if args.save_path:
+        result["save_path"], result["save_path_states"] = _save_path(first, args.save_path)
+        print(f"path file    {result['save_path']} ({result['save_path_states']} states)")
     if args.html:
         result["html"] = _write_page(robot, problem, paths, args.html)
         print(f"page         {result['html']}")
@@ -177,6 +212,79 @@ def _check_time(seconds: float) -> None:
 
     if not (np.isfinite(seconds) and seconds > 0):
         raise PlanningError(f"--time must be a positive number of seconds, got {seconds:g}")
+
+
+#: The coordinates of a rigid body that ``--save-path`` writes as an OMPL.app ``.path``.
+RIGID_BODY = ("x", "y", "z", "yaw", "pitch", "roll")
+
+
+def _cfg_problem(args):
+    """The ``--problem`` cfg read, and the options it sets by default; None without one.
+
+    Without ``--problem``, ``--robot`` is required and ``--time`` defaults to 5 s. With one,
+    ``--robot`` and its options are refused (the cfg names the robot), ``--time`` defaults
+    to the cfg's time limit (else 5 s), the metric to Euclidean distance (no network is
+    trained for an OMPL.app robot) unless ``--metric`` or ``--model`` is given, and motion
+    checking to the problem's workspace resolution (1 % of its volume's diagonal) unless
+    ``--workspace-resolution`` or ``--ompl-validator`` is.
+    """
+    from ..errors import PlanningError
+    from ..planning.omplapp import read_cfg
+
+    if args.problem is None:
+        if args.robot is None:
+            raise PlanningError("plan needs --robot (or --problem FILE.cfg, which names one)")
+        if args.time is None:
+            args.time = 5.0
+        return None
+    given = [o for o, v in (("--robot", args.robot), ("--srdf", args.srdf),
+                            ("--package-dir", args.package_dirs),
+                            ("--lock-joint", args.locked_joints),
+                            ("--request", args.request)) if v]  # fmt: skip
+    if given:
+        raise PlanningError(f"--problem names its robot, start and goal: drop {', '.join(given)}")
+    cfg = read_cfg(args.problem)
+    if args.time is None:
+        args.time = cfg.time_limit if cfg.time_limit is not None else 5.0
+    if args.metric is None and args.model is None and not args.paper:
+        args.metric = "euclidean"
+    if args.workspace_resolution is None and not args.ompl_validator and not args.paper:
+        args.workspace_resolution = cfg.workspace_resolution()
+    args.robot = cfg.robot.name
+    args.scene = str(args.problem)
+    return cfg
+
+
+def _check_rigid_body(robot, args) -> None:
+    """``--save-path`` writes the coordinates of a rigid body: refuse any other robot."""
+    from ..errors import PlanningError
+
+    if args.save_path and tuple(robot.joint_names) != RIGID_BODY:
+        raise PlanningError(
+            f"--save-path writes OMPL.app's .path of a rigid body with coordinates "
+            f"{', '.join(RIGID_BODY)}; {robot.name} has {', '.join(robot.joint_names)}"
+        )
+
+
+def _check_save_path(args) -> None:
+    """A ``--save-path`` whose folder does not exist fails before the planning."""
+    from pathlib import Path
+
+    from ..errors import PlanningError
+
+    if args.save_path and not Path(args.save_path).resolve().parent.is_dir():
+        raise PlanningError(f"--save-path {args.save_path}: its folder does not exist")
+
+
+def _save_path(planned: _Planned, path: str) -> tuple[str, int]:
+    """Write the solution at the validator's resolution as a ``.path``; (file, states)."""
+    from ..errors import PlanningError
+    from ..planning.omplapp import write_path
+
+    if not planned.solved:
+        raise PlanningError(f"--save-path {path}: no path to write, the planner found none")
+    states = planned.setup.interpolated(planned.waypoints)
+    return str(write_path(path, planned.setup.robot, states)), int(len(states))
 
 
 def _problem(robot, args) -> _Problem:

@@ -1,10 +1,11 @@
 """Scenes of obstacles, and planning problems (a scene with a start and a goal).
 
 An obstacle is a primitive (box, sphere, cylinder) or a triangle mesh (:class:`Mesh`, the
-worlds of OMPL.app's problems). Primitives follow MoveIt's ``shape_msgs/SolidPrimitive``: a box is centred on its pose with side
-lengths ``(x, y, z)``; a sphere has a radius; a cylinder is centred on its pose with its axis
-along the pose's z axis, and MoveIt lists its dimensions as ``[height, radius]``. Poses are a
-position and a unit quaternion ``(x, y, z, w)`` in the robot's base frame.
+worlds of OMPL.app's problems). Primitives follow MoveIt's ``shape_msgs/SolidPrimitive``: a
+box is centred on its pose with side lengths ``(x, y, z)``; a sphere has a radius; a
+cylinder is centred on its pose with its axis along the pose's z axis, and MoveIt lists its
+dimensions as ``[height, radius]``. Poses are a position and a unit quaternion
+``(x, y, z, w)`` in the robot's base frame.
 """
 
 from __future__ import annotations
@@ -217,7 +218,7 @@ class Mesh(Obstacle):
 
     @classmethod
     def from_file(cls, name: str, path, pose: Pose | None = None) -> Mesh:
-        """The mesh of a file (Collada ``.dae``, …) read by :func:`~sv_planning.robots.mesh.read_mesh`.
+        """The mesh of a file (Collada ``.dae``, …), by :func:`~sv_planning.robots.mesh.read_mesh`.
 
         Raises:
             SceneError: the file is missing or cannot be read as a mesh.

@@ -109,6 +109,37 @@ class RobotSetup(og.SimpleSetup):
         """Validity of one configuration, as the planners see it."""
         return self.checker.is_valid(self.robot.check_configurations(q)[0])
 
+    def segment_count(self, q1, q2) -> int:
+        """The segments the installed motion validator checks ``q1 -> q2`` in.
+
+        The workspace validator's ``ceil(bound / δ)``, else OMPL's ``validSegmentCount``
+        (the C-space distance over the longest valid segment).
+        """
+        q1, q2 = np.asarray(q1, dtype=np.float64), np.asarray(q2, dtype=np.float64)
+        if self.motion_validator is not None:
+            return self.motion_validator.segment_count(q1, q2)
+        a, b = self.convert.to_state(q1), self.convert.to_state(q2)
+        return max(1, int(self.space.validSegmentCount(a, b)))
+
+    def interpolated(self, waypoints) -> np.ndarray:
+        """The states along ``waypoints`` (n, dof) at the motion validator's resolution.
+
+        Each motion between consecutive waypoints is cut into :meth:`segment_count`
+        equal segments; the states are returned in path order, every waypoint included
+        once, (m, dof). The motion validator checks exactly these states.
+        """
+        q = np.asarray(waypoints, dtype=np.float64).reshape(-1, self.robot.dof)
+        if len(q) < 2:
+            return q.copy()
+        parts = [q[:1]]
+        for a, b in zip(q[:-1], q[1:]):
+            n = self.segment_count(a, b)
+            t = np.arange(1, n + 1)[:, None] / n
+            part = a + t * (b - a)
+            part[-1] = b
+            parts.append(part)
+        return np.concatenate(parts)
+
 
 def robot_space(robot: Robot) -> ob.RealVectorStateSpace:
     """A ``RealVectorStateSpace(dof)`` with the robot's bounds and joint names."""
