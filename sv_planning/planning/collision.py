@@ -18,7 +18,11 @@ Two ways to answer, the second never valid where the first collides:
   its geometries cannot touch. A mesh is first tested as its convex hull (Coal's GJK on a
   ``Convex``, a few µs, where the mesh's BVH takes tens near an obstacle): the hull holds
   the mesh, so a hull apart (by :data:`HULL_MARGIN`) is a mesh apart, and only a hull that
-  touches goes on to the mesh itself.
+  touches goes on to the mesh itself. Against a mesh obstacle (a
+  :class:`~sv_planning.planning.scene.Mesh`, such as an OMPL.app world, one BVH the broad
+  phase bounds by its box) the robot's mesh goes to Coal's BVH-against-BVH test directly:
+  a hull against a world's triangles costs one GJK call a leaf, more than the two BVHs
+  (``python -m benchmarks.planning.omplapp_collision`` measures both).
 
 Why the margin, and no cached GJK guess: Pinocchio's collision requests let Coal's GJK
 start from the guess its last call on the same pair left (``enable_cached_gjk_guess``), so
@@ -93,6 +97,10 @@ def _no_cached_guess(data: pin.GeometryData, margin: float) -> None:
             request.security_margin = request.security_margin + margin
 
 
+#: How the narrow phase tests a pair (:meth:`CollisionChecker._hull_stage`): no hull in it,
+#: a robot mesh's hull first, or a robot mesh against a mesh obstacle directly.
+PLAIN, HULL, MESH = 0, 1, 2
+
 #: States per broad-phase call when a motion is checked: the first chunk is small (the
 #: first states checked are the likeliest to collide), then each chunk is four times the last.
 FIRST_CHUNK = 4
@@ -150,7 +158,14 @@ class CollisionChecker:
         self.narrow_pairs = 0
 
     def _hull_stage(self, robot: Robot) -> None:
-        """A copy of the geometry model with each mesh replaced by its hull, if any is."""
+        """A copy of the geometry model with each mesh replaced by its hull, if any is.
+
+        Per pair, :attr:`_stage` says how the narrow phase tests it: :data:`PLAIN` (no hull
+        stands in: the copy's geometries are the model's), :data:`HULL` (a hull first, the
+        meshes only where it touches), or :data:`MESH` (a robot mesh against a mesh obstacle,
+        such as an OMPL.app world: the two BVHs at once, which Coal answers faster than a
+        hull against the world's triangles, one GJK call a leaf).
+        """
         hulls = mesh_hulls(robot)
         if not hulls:
             return
@@ -159,10 +174,17 @@ class CollisionChecker:
             hm.geometryObjects[k].geometry = hull
         hd = pin.GeometryData(hm)
         _no_cached_guess(hd, HULL_MARGIN)
-        #: per pair: whether a hull stands in for one of its geometries
-        self._hulled = [
-            p.first in hulls or p.second in hulls for p in self.geometry_model.collisionPairs
-        ]
+        geoms = self.geometry_model.geometryObjects
+        stage = []
+        for p in self.geometry_model.collisionPairs:
+            if p.first not in hulls and p.second not in hulls:
+                stage.append(PLAIN)
+                continue
+            other = [g for g in (p.first, p.second) if g not in hulls]
+            bvh = other and isinstance(geoms[other[0]].geometry, coal.BVHModelBase)
+            stage.append(MESH if bvh else HULL)
+        #: per pair: how the narrow phase tests it (PLAIN, HULL or MESH)
+        self._stage = stage
         self._hull_model, self._hull_data = hm, hd
 
     def __repr__(self) -> str:
@@ -207,19 +229,24 @@ class CollisionChecker:
                     return False
             self.narrow_pairs += len(pairs)
             return True
-        hm, hd, hulled = self._hull_model, self._hull_data, self._hulled
-        pin.updateGeometryPlacements(self.robot.model, self._data, hm, hd, qp)
-        placed = False
+        hm, hd, stage = self._hull_model, self._hull_data, self._stage
+        model, data, update = self.robot.model, self._data, pin.updateGeometryPlacements
+        hulls_placed = meshes_placed = moved = False
         for k in pairs.tolist():
             self.narrow_pairs += 1
-            if not compute(hm, hd, k):
-                continue
-            if not hulled[k]:
-                return False
-            if not placed:  # the meshes' placements, from the kinematics just computed
-                pin.updateGeometryPlacements(self.robot.model, self._data, gm, gd)
-                placed = True
-            self.narrow_pairs += 1
+            how = stage[k]
+            if how != MESH:
+                if not hulls_placed:  # the kinematics at q, once, then the hulls' placements
+                    update(model, data, hm, hd, *(() if moved else (qp,)))
+                    hulls_placed = moved = True
+                if not compute(hm, hd, k):
+                    continue
+                if how == PLAIN:
+                    return False
+                self.narrow_pairs += 1
+            if not meshes_placed:
+                update(model, data, gm, gd, *(() if moved else (qp,)))
+                meshes_placed = moved = True
             if compute(gm, gd, k):
                 return False
         return True
