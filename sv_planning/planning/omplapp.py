@@ -8,12 +8,19 @@ and the box the robot's position stays in (``volume.min.x`` … ``volume.max.z``
 ``[benchmark]`` gives ``time_limit`` (seconds) and ``run_count``. A ``.path`` file holds
 one state a line, ``x y z qx qy qz qw``.
 
-Conventions (OMPL.app's): meshes are read in the frame their file declares (no up-axis
-rotation); a state places the robot's reference point, the mean of its mesh's vertices, at
-``(x, y, z)`` and turns the mesh about it by the rotation. Our mesh body
-(:func:`~sv_planning.robots.load_robot` of a ``.dae``) is centred on the same point, with
-configuration ``(x, y, z, yaw, pitch, roll)`` and ``R = Rz(yaw) Ry(pitch) Rx(roll)``, angles
-within ±π.
+Frames. OMPL.app reads its meshes through Assimp, which turns a Collada file's Z-up axes
+into Y-up ones, ``(x, y, z) -> (x, z, -y)``; its states, volumes and paths are numbers in
+that Y-up frame. :func:`~sv_planning.robots.mesh.read_mesh` reads a mesh in a Z-up frame
+(a ``Z_UP`` file's coordinates as written), and our scenes and configurations are in that
+frame: reading a cfg or a path turns OMPL.app's numbers into it, and writing a path turns
+them back (:data:`TO_OMPLAPP`; a state ``(p, R)`` there is ``(Mᵀ p, Mᵀ R M)`` here). The
+volume's box is a box in either frame. A state places the robot's reference point, the
+mean of its mesh's vertices, at the position and turns the mesh about it by the rotation;
+our mesh body (:func:`~sv_planning.robots.load_robot` of the mesh with ``position_bounds``)
+is centred on the same point, with configuration ``(x, y, z, yaw, pitch, roll)``,
+``R = Rz(yaw) Ry(pitch) Rx(roll)``, angles within ±π. Checked on every OMPL.app problem
+that ships a path: in these frames each of its states is collision-free
+(``tests/planning/test_omplapp.py``), in the file's frame as written they are not.
 
 Reading a path, each rotation becomes one of the triples within the robot's bounds that
 give it (the two of each rotation, ``(y, p, r)`` and ``(y + π, π − p, r + π)``, and their
@@ -36,6 +43,9 @@ import pinocchio as pin
 
 from ..errors import SceneError
 from .scene import Mesh, PlanningProblem, Pose, Scene
+
+#: ``M``: OMPL.app's (Assimp's Y-up) coordinates of a point from ours (Z-up): ``p_o = M p``.
+TO_OMPLAPP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
 
 #: The default motion-checking step of an OMPL.app problem, as a fraction of the diagonal
 #: of its volume: states between which no point of the robot moves more than this (OMPL's
@@ -61,7 +71,9 @@ class OmplAppProblem:
         name: the cfg's ``name`` (else the file's stem).
         path: the cfg file.
         robot_file, world_file: the meshes (``world_file`` None without a world).
-        volume: ``(lo (3,), hi (3,))``, the box the robot's reference point stays in.
+        volume: ``(lo (3,), hi (3,))``, the box the robot's reference point stays in, as
+            the cfg gives it (OMPL.app's frame; the robot's position bounds are this box in
+            ours, :func:`volume_box`).
         time_limit: ``[benchmark] time_limit`` in seconds, None when absent.
         run_count: ``[benchmark] run_count``, None when absent.
     """
@@ -176,8 +188,33 @@ def ypr_to_quaternion(ypr) -> np.ndarray:
     return -out if out[3] < 0 else out
 
 
+def from_omplapp(position, rotation) -> np.ndarray:
+    """Our ``(x, y, z, yaw, pitch, roll)`` of an OMPL.app state: position (3,), rotation (3, 3)."""
+    m = TO_OMPLAPP
+    position = m.T @ np.asarray(position, dtype=np.float64)
+    rotation = m.T @ np.asarray(rotation, dtype=np.float64) @ m
+    return np.concatenate([position, matrix_to_ypr(rotation)])
+
+
+def to_omplapp(q) -> tuple[np.ndarray, np.ndarray]:
+    """OMPL.app's position (3,) and quaternion ``(x, y, z, w)`` (``w ≥ 0``) of our ``q`` (6,)."""
+    m = TO_OMPLAPP
+    q = np.asarray(q, dtype=np.float64)
+    yaw, pitch, roll = q[3:6]
+    rotation = m @ pin.rpy.rpyToMatrix(float(roll), float(pitch), float(yaw)) @ m.T
+    quat = pin.Quaternion(rotation)
+    out = np.array([quat.x, quat.y, quat.z, quat.w])
+    return m @ q[:3], (-out if out[3] < 0 else out)
+
+
+def volume_box(lo, hi) -> tuple[np.ndarray, np.ndarray]:
+    """Our box ``(lower, upper)`` of OMPL.app's volume ``[lo, hi]`` (its frame)."""
+    corners = TO_OMPLAPP.T @ np.array([lo, hi], dtype=np.float64).T  # (3, 2)
+    return corners.min(axis=1), corners.max(axis=1)
+
+
 def _pose_section(section: _Section, which: str) -> np.ndarray:
-    """``(x, y, z, yaw, pitch, roll)`` of ``start`` or ``goal``."""
+    """Our ``(x, y, z, yaw, pitch, roll)`` of ``start`` or ``goal``."""
     xyz = [section.number(f"{which}.{c}") for c in "xyz"]
     theta = section.number(f"{which}.theta")
     axis = [section.number(f"{which}.axis.{c}") for c in "xyz"]
@@ -185,7 +222,7 @@ def _pose_section(section: _Section, which: str) -> np.ndarray:
         rotation = axis_angle_matrix(theta, axis)
     except ValueError as exc:
         raise section.error(f"{which}.axis.x", str(exc)) from exc
-    return np.concatenate([xyz, matrix_to_ypr(rotation)])
+    return from_omplapp(xyz, rotation)
 
 
 def read_cfg(path: str | os.PathLike) -> OmplAppProblem:
@@ -193,7 +230,8 @@ def read_cfg(path: str | os.PathLike) -> OmplAppProblem:
 
     The robot and world meshes are found beside the cfg (or at absolute paths). The robot
     is the mesh body of :func:`~sv_planning.robots.load_robot` with positions bounded by the
-    volume; the world is one :class:`~sv_planning.planning.scene.Mesh` obstacle, ``world``.
+    volume; the world is one :class:`~sv_planning.planning.scene.Mesh` obstacle, ``world``;
+    start and goal are turned into our frame (module docstring).
 
     Raises:
         ProblemFileError: a missing or malformed cfg (the file, key and line named), a
@@ -221,13 +259,14 @@ def read_cfg(path: str | os.PathLike) -> OmplAppProblem:
         if not lo[k] < hi[k]:
             raise problem.error(f"volume.max.{c}", f"must exceed volume.min.{c} ({lo[k]:g}), "
                                 f"got {hi[k]:g}")  # fmt: skip
-    start, goal = _pose_section(problem, "start"), _pose_section(problem, "goal")
-    for which, q in (("start", start), ("goal", goal)):
+    for which in ("start", "goal"):
         for k, c in enumerate("xyz"):
-            if not lo[k] <= q[k] <= hi[k]:
+            value = problem.number(f"{which}.{c}")
+            if not lo[k] <= value <= hi[k]:
                 raise problem.error(
-                    f"{which}.{c}", f"{q[k]:g} lies outside the volume [{lo[k]:g}, {hi[k]:g}]"
+                    f"{which}.{c}", f"{value:g} lies outside the volume [{lo[k]:g}, {hi[k]:g}]"
                 )
+    start, goal = _pose_section(problem, "start"), _pose_section(problem, "goal")
     time_limit = bench.number("time_limit", required=False)
     if time_limit is not None and time_limit <= 0:
         raise bench.error("time_limit", f"must be a positive number of seconds, got {time_limit:g}")
@@ -235,7 +274,7 @@ def read_cfg(path: str | os.PathLike) -> OmplAppProblem:
     if run_count is not None and (run_count < 1 or run_count != int(run_count)):
         raise bench.error("run_count", f"must be a positive whole number, got {run_count:g}")
     try:
-        robot = load_robot(robot_file, position_bounds=(lo, hi))
+        robot = load_robot(robot_file, position_bounds=volume_box(lo, hi))
         world = () if world_file is None else (Mesh.from_file("world", world_file, Pose()),)
     except SVPlanningError as exc:
         raise ProblemFileError(f"{path}: {exc}") from exc
@@ -311,8 +350,9 @@ def _angle_bounds(robot) -> tuple[np.ndarray, np.ndarray]:
 def read_path(path: str | os.PathLike, robot) -> np.ndarray:
     """The states of an OMPL.app ``.path`` file as configurations (n, 6) of ``robot``.
 
-    One state a line, ``x y z qx qy qz qw`` (the quaternion normalised); blank lines are
-    skipped. Angles are unwrapped (:func:`unwrap_angles`) within the robot's bounds.
+    One state a line, ``x y z qx qy qz qw`` in OMPL.app's frame (the quaternion
+    normalised); blank lines are skipped. Each state is turned into our frame (module
+    docstring) and the angles unwrapped (:func:`unwrap_angles`) within the robot's bounds.
 
     Raises:
         ProblemFileError: a missing file, a line that is not 7 finite numbers or whose
@@ -342,8 +382,9 @@ def read_path(path: str | os.PathLike, robot) -> np.ndarray:
         quat = np.array(values[3:])
         if np.linalg.norm(quat) < 1e-9:
             raise ProblemFileError(f"{path}, line {number}: the quaternion {values[3:]} is zero")
-        positions.append(values[:3])
-        angles.append(matrix_to_ypr(Pose((0, 0, 0), tuple(quat)).rotation()))
+        q = from_omplapp(values[:3], Pose((0, 0, 0), tuple(quat)).rotation())
+        positions.append(q[:3])
+        angles.append(q[3:])
     if not positions:
         raise ProblemFileError(f"{path}: holds no state")
     try:
@@ -356,7 +397,8 @@ def read_path(path: str | os.PathLike, robot) -> np.ndarray:
 def write_path(path: str | os.PathLike, robot, configurations) -> Path:
     """Write configurations (n, 6) of ``robot`` as an OMPL.app ``.path`` file.
 
-    One line a state, ``x y z qx qy qz qw`` (``qw ≥ 0``); :func:`read_path` reads it back.
+    One line a state, ``x y z qx qy qz qw`` in OMPL.app's frame (``qw ≥ 0``);
+    :func:`read_path` reads it back.
 
     Raises:
         ConfigurationError: configurations of the wrong shape or outside the robot's bounds.
@@ -366,8 +408,8 @@ def write_path(path: str | os.PathLike, robot, configurations) -> Path:
         raise ProblemFileError(f"{path}: a .path state has 6 coordinates, got {q.shape[1]}")
     lines = []
     for row in q:
-        quat = ypr_to_quaternion(row[3:])
-        lines.append(" ".join(repr(float(v)) for v in (*row[:3], *quat)))
+        position, quat = to_omplapp(row)
+        lines.append(" ".join(repr(float(v)) for v in (*position, *quat)))
     path = Path(path)
     path.write_text("\n".join(lines) + "\n")
     return path

@@ -231,7 +231,7 @@ class Mesh(Obstacle):
         if not Path(path).is_file():
             raise SceneError(f"mesh {name!r}: file not found: {path}")
         try:
-            vertices, triangles = read_mesh(path)
+            vertices, triangles = read_mesh(path)  # a TriangleMesh
         except SVPlanningError as exc:
             raise SceneError(f"mesh {name!r}: {exc}") from exc
         return cls(name, pose if pose is not None else Pose(), path=str(path),
