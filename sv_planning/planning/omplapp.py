@@ -8,13 +8,16 @@ and the box the robot's position stays in (``volume.min.x`` … ``volume.max.z``
 ``[benchmark]`` gives ``time_limit`` (seconds) and ``run_count``. A ``.path`` file holds
 one state a line, ``x y z qx qy qz qw``.
 
-Frames. OMPL.app reads its meshes through Assimp, which turns a Collada file's Z-up axes
-into Y-up ones, ``(x, y, z) -> (x, z, -y)``; its states, volumes and paths are numbers in
-that Y-up frame. :func:`~sv_planning.robots.mesh.read_mesh` reads a mesh in a Z-up frame
-(a ``Z_UP`` file's coordinates as written), and our scenes and configurations are in that
-frame: reading a cfg or a path turns OMPL.app's numbers into it, and writing a path turns
-them back (:data:`TO_OMPLAPP`; a state ``(p, R)`` there is ``(Mᵀ p, Mᵀ R M)`` here). The
-volume's box is a box in either frame. A state places the robot's reference point, the
+Frames. OMPL.app reads its meshes through Assimp, which turns a Collada file's axes into
+Y-up ones; its states, volumes and paths are numbers in that frame.
+:func:`~sv_planning.robots.mesh.read_mesh` reads a Collada mesh in a Z-up frame (a ``Z_UP``
+file's coordinates as written), ``Mᵀ`` of Assimp's with ``M`` = :data:`TO_OMPLAPP`,
+``(x, y, z) -> (x, z, -y)``; an OBJ or STL file both read as written (:func:`assimp_frame`:
+``M`` for Collada, else the identity). Our configurations are in the robot mesh's frame:
+reading a cfg or a path turns OMPL.app's numbers into it, and writing a path turns them
+back (a state ``(p, R)`` there is ``(Mᵀ p, Mᵀ R M)`` here), and the world mesh is placed
+by the rotation from its frame to the robot's (none when both are Collada). The volume's
+box is a box in either frame. A state places the robot's reference point, the
 mean of its mesh's vertices, at the position and turns the mesh about it by the rotation;
 our mesh body (:func:`~sv_planning.robots.load_robot` of the mesh with ``position_bounds``)
 is centred on the same point, with configuration ``(x, y, z, yaw, pitch, roll)``,
@@ -47,6 +50,25 @@ from .scene import Mesh, PlanningProblem, Pose, Scene
 #: ``M``: OMPL.app's (Assimp's Y-up) coordinates of a point from ours (Z-up): ``p_o = M p``.
 TO_OMPLAPP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
 
+#: The frame of an OMPL.app robot that is no mesh body (the L-shape): its numbers as they are.
+IDENTITY = np.eye(3)
+
+
+def assimp_frame(path) -> np.ndarray:
+    """``M`` with Assimp's (OMPL.app's) coordinates ``M v`` of a point ``v`` read by ``read_mesh``.
+
+    :data:`TO_OMPLAPP` for a Collada file (Assimp's Y-up against read_mesh's Z-up), the
+    identity for OBJ and STL (both read the numbers as written).
+    """
+    return TO_OMPLAPP if str(path).lower().endswith(".dae") else IDENTITY
+
+
+def robot_frame(robot) -> np.ndarray:
+    """:func:`assimp_frame` of the robot's mesh; the identity for a robot without one."""
+    mesh = getattr(getattr(robot, "spec", None), "mesh", None)
+    return assimp_frame(mesh) if mesh else IDENTITY
+
+
 #: The default motion-checking step of an OMPL.app problem, as a fraction of the diagonal
 #: of its volume: states between which no point of the robot moves more than this (OMPL's
 #: default longest valid segment, 1 % of the space's extent, spent on displacement).
@@ -74,6 +96,8 @@ class OmplAppProblem:
         volume: ``(lo (3,), hi (3,))``, the box the robot's reference point stays in, as
             the cfg gives it (OMPL.app's frame; the robot's position bounds are this box in
             ours, :func:`volume_box`).
+        frame: ``M`` of the robot's mesh (:func:`assimp_frame`): OMPL.app's numbers are
+            ``M`` of ours.
         time_limit: ``[benchmark] time_limit`` in seconds, None when absent.
         run_count: ``[benchmark] run_count``, None when absent.
     """
@@ -85,6 +109,7 @@ class OmplAppProblem:
     robot_file: Path
     world_file: Path | None
     volume: tuple[np.ndarray, np.ndarray]
+    frame: np.ndarray
     time_limit: float | None = None
     run_count: int | None = None
 
@@ -188,17 +213,20 @@ def ypr_to_quaternion(ypr) -> np.ndarray:
     return -out if out[3] < 0 else out
 
 
-def from_omplapp(position, rotation) -> np.ndarray:
-    """Our ``(x, y, z, yaw, pitch, roll)`` of an OMPL.app state: position (3,), rotation (3, 3)."""
-    m = TO_OMPLAPP
+def from_omplapp(position, rotation, frame=TO_OMPLAPP) -> np.ndarray:
+    """Our ``(x, y, z, yaw, pitch, roll)`` of an OMPL.app state: position (3,), rotation (3, 3).
+
+    ``frame``: ``M`` of the robot's mesh (:func:`assimp_frame`).
+    """
+    m = np.asarray(frame, dtype=np.float64)
     position = m.T @ np.asarray(position, dtype=np.float64)
     rotation = m.T @ np.asarray(rotation, dtype=np.float64) @ m
     return np.concatenate([position, matrix_to_ypr(rotation)])
 
 
-def to_omplapp(q) -> tuple[np.ndarray, np.ndarray]:
+def to_omplapp(q, frame=TO_OMPLAPP) -> tuple[np.ndarray, np.ndarray]:
     """OMPL.app's position (3,) and quaternion ``(x, y, z, w)`` (``w ≥ 0``) of our ``q`` (6,)."""
-    m = TO_OMPLAPP
+    m = np.asarray(frame, dtype=np.float64)
     q = np.asarray(q, dtype=np.float64)
     yaw, pitch, roll = q[3:6]
     rotation = m @ pin.rpy.rpyToMatrix(float(roll), float(pitch), float(yaw)) @ m.T
@@ -207,13 +235,13 @@ def to_omplapp(q) -> tuple[np.ndarray, np.ndarray]:
     return m @ q[:3], (-out if out[3] < 0 else out)
 
 
-def volume_box(lo, hi) -> tuple[np.ndarray, np.ndarray]:
+def volume_box(lo, hi, frame=TO_OMPLAPP) -> tuple[np.ndarray, np.ndarray]:
     """Our box ``(lower, upper)`` of OMPL.app's volume ``[lo, hi]`` (its frame)."""
-    corners = TO_OMPLAPP.T @ np.array([lo, hi], dtype=np.float64).T  # (3, 2)
+    corners = np.asarray(frame).T @ np.array([lo, hi], dtype=np.float64).T  # (3, 2)
     return corners.min(axis=1), corners.max(axis=1)
 
 
-def _pose_section(section: _Section, which: str) -> np.ndarray:
+def _pose_section(section: _Section, which: str, frame: np.ndarray) -> np.ndarray:
     """Our ``(x, y, z, yaw, pitch, roll)`` of ``start`` or ``goal``."""
     xyz = [section.number(f"{which}.{c}") for c in "xyz"]
     theta = section.number(f"{which}.theta")
@@ -222,7 +250,7 @@ def _pose_section(section: _Section, which: str) -> np.ndarray:
         rotation = axis_angle_matrix(theta, axis)
     except ValueError as exc:
         raise section.error(f"{which}.axis.x", str(exc)) from exc
-    return from_omplapp(xyz, rotation)
+    return from_omplapp(xyz, rotation, frame)
 
 
 def read_cfg(path: str | os.PathLike) -> OmplAppProblem:
@@ -266,7 +294,8 @@ def read_cfg(path: str | os.PathLike) -> OmplAppProblem:
                 raise problem.error(
                     f"{which}.{c}", f"{value:g} lies outside the volume [{lo[k]:g}, {hi[k]:g}]"
                 )
-    start, goal = _pose_section(problem, "start"), _pose_section(problem, "goal")
+    frame = assimp_frame(robot_file)
+    start, goal = _pose_section(problem, "start", frame), _pose_section(problem, "goal", frame)
     time_limit = bench.number("time_limit", required=False)
     if time_limit is not None and time_limit <= 0:
         raise bench.error("time_limit", f"must be a positive number of seconds, got {time_limit:g}")
@@ -274,8 +303,12 @@ def read_cfg(path: str | os.PathLike) -> OmplAppProblem:
     if run_count is not None and (run_count < 1 or run_count != int(run_count)):
         raise bench.error("run_count", f"must be a positive whole number, got {run_count:g}")
     try:
-        robot = load_robot(robot_file, position_bounds=volume_box(lo, hi))
-        world = () if world_file is None else (Mesh.from_file("world", world_file, Pose()),)
+        robot = load_robot(robot_file, position_bounds=volume_box(lo, hi, frame))
+        world = ()
+        if world_file is not None:  # the world's frame turned into the robot's
+            turn = pin.Quaternion(frame.T @ assimp_frame(world_file))
+            pose = Pose((0.0, 0.0, 0.0), (turn.x, turn.y, turn.z, turn.w))
+            world = (Mesh.from_file("world", world_file, pose),)
     except SVPlanningError as exc:
         raise ProblemFileError(f"{path}: {exc}") from exc
     name = problem.text("name", required=False) or path.stem
@@ -288,6 +321,7 @@ def read_cfg(path: str | os.PathLike) -> OmplAppProblem:
         robot_file=robot_file,
         world_file=world_file,
         volume=(lo, hi),
+        frame=frame,
         time_limit=time_limit,
         run_count=None if run_count is None else int(run_count),
     )
@@ -365,6 +399,7 @@ def read_path(path: str | os.PathLike, robot) -> np.ndarray:
         lines = path.read_text().splitlines()
     except (OSError, UnicodeDecodeError) as exc:
         raise ProblemFileError(f"{path}: cannot be read as text ({exc})") from exc
+    frame = robot_frame(robot)
     positions, angles = [], []
     for number, raw in enumerate(lines, start=1):
         fields = raw.split()
@@ -382,7 +417,7 @@ def read_path(path: str | os.PathLike, robot) -> np.ndarray:
         quat = np.array(values[3:])
         if np.linalg.norm(quat) < 1e-9:
             raise ProblemFileError(f"{path}, line {number}: the quaternion {values[3:]} is zero")
-        q = from_omplapp(values[:3], Pose((0, 0, 0), tuple(quat)).rotation())
+        q = from_omplapp(values[:3], Pose((0, 0, 0), tuple(quat)).rotation(), frame)
         positions.append(q[:3])
         angles.append(q[3:])
     if not positions:
@@ -406,10 +441,117 @@ def write_path(path: str | os.PathLike, robot, configurations) -> Path:
     q = robot.check_configurations(configurations, "configurations")
     if q.shape[1] != 6:  # pragma: no cover - check_configurations knows the dof
         raise ProblemFileError(f"{path}: a .path state has 6 coordinates, got {q.shape[1]}")
-    lines = []
+    lines, frame = [], robot_frame(robot)
     for row in q:
-        position, quat = to_omplapp(row)
+        position, quat = to_omplapp(row, frame)
         lines.append(" ".join(repr(float(v)) for v in (*position, *quat)))
     path = Path(path)
     path.write_text("\n".join(lines) + "\n")
     return path
+
+
+@dataclass(frozen=True)
+class PathCheck:
+    """What :func:`check_path` found on a path.
+
+    Attributes:
+        states: the path's states; ``motions``: its motions (``states - 1``).
+        invalid_states: the indices of the states in collision.
+        invalid_motions: the motions ``i -> i + 1`` whose straight line in our coordinates
+            collides at the motion validator's states (invalid ends included).
+        bound_crossings: the motions whose straight line is not OMPL.app's motion: its
+            rotation halfway differs from the geodesic's (slerp's) by more than
+            :data:`CROSSING_ANGLE`, as when every (yaw, pitch, roll) of the turn crosses a
+            bound at ±π; these are checked along OMPL.app's motion instead.
+        invalid_crossings: those of ``bound_crossings`` whose OMPL.app motion collides.
+        checked_states: the states checked along the motions.
+    """
+
+    states: int
+    motions: int
+    invalid_states: tuple[int, ...]
+    invalid_motions: tuple[int, ...]
+    bound_crossings: tuple[int, ...]
+    invalid_crossings: tuple[int, ...]
+    checked_states: int
+
+    @property
+    def valid(self) -> bool:
+        """Every state, and every motion along our line or, at a crossing, OMPL.app's, valid."""
+        straight = set(self.invalid_motions) - set(self.bound_crossings)
+        return not (self.invalid_states or straight or self.invalid_crossings)
+
+
+#: Radians by which a motion's rotation halfway may differ from the geodesic's before
+#: :func:`check_path` takes the straight line for another motion than OMPL.app's.
+CROSSING_ANGLE = 0.5
+
+
+def _rotation(ypr) -> np.ndarray:
+    yaw, pitch, roll = (float(v) for v in ypr)
+    return pin.rpy.rpyToMatrix(roll, pitch, yaw)
+
+
+def _geodesic_states(q1, q2, radius: float, resolution: float) -> np.ndarray:
+    """States along the geodesic ``q1 -> q2`` (slerp), no point moving more than ``resolution``.
+
+    A point at most ``radius`` from the reference point moves at most ``|Δp| + radius θ``
+    (θ the turn's angle); the motion is cut into that over ``resolution`` equal steps.
+    """
+    r1, r2 = _rotation(q1[3:]), _rotation(q2[3:])
+    turn = pin.log3(r1.T @ r2)
+    bound = float(np.linalg.norm(q2[:3] - q1[:3])) + radius * float(np.linalg.norm(turn))
+    n = max(1, int(np.ceil(bound / resolution)))
+    out = np.empty((n, 6))
+    for k in range(1, n + 1):
+        t = k / n
+        out[k - 1, :3] = q1[:3] + t * (q2[:3] - q1[:3])
+        out[k - 1, 3:] = matrix_to_ypr(r1 @ pin.exp3(t * turn))
+    return out
+
+
+def _radius(robot) -> float:
+    """The largest distance of a vertex of the body's meshes from its reference point."""
+    out = 0.0
+    for g in robot.collision_model.geometryObjects:
+        placement = g.placement
+        points = np.asarray(g.geometry.vertices()) @ np.asarray(placement.rotation).T
+        points = points + np.asarray(placement.translation)
+        out = max(out, float(np.linalg.norm(points, axis=1).max()))
+    return out
+
+
+def check_path(setup, configurations) -> PathCheck:
+    """Check every state of a path and every motion between consecutive states.
+
+    ``setup`` is a :class:`~sv_planning.planning.setup.RobotSetup` of a mesh body; a
+    motion is checked at its motion validator's states (:meth:`RobotSetup.interpolated`),
+    and a motion that crosses an angle bound (:class:`PathCheck`) along OMPL.app's
+    geodesic at the workspace validator's δ (else 1 % of the position bounds' diagonal),
+    each point of the robot moving at most δ between checked states.
+    """
+    robot, checker = setup.robot, setup.checker
+    q = robot.check_configurations(configurations, "path")
+    bad_states = tuple(int(i) for i in np.flatnonzero(~checker.valid(q)))
+    validator = setup.motion_validator
+    delta = validator.resolution if validator is not None else (
+        WORKSPACE_FRACTION * float(np.linalg.norm(robot.upper[:3] - robot.lower[:3])))  # fmt: skip
+    radius = _radius(robot)
+    bad, crossings, bad_crossings, checked = [], [], [], 0
+    for i in range(len(q) - 1):
+        a, b = q[i], q[i + 1]
+        states = setup.interpolated(np.stack([a, b]))[1:]
+        checked += len(states)
+        if checker.first_collision(states) >= 0:
+            bad.append(i)
+        half = _rotation((a[3:] + b[3:]) / 2)
+        r1, r2 = _rotation(a[3:]), _rotation(b[3:])
+        slerp = r1 @ pin.exp3(0.5 * pin.log3(r1.T @ r2))
+        if np.linalg.norm(pin.log3(half.T @ slerp)) > CROSSING_ANGLE:
+            crossings.append(i)
+            along = _geodesic_states(a, b, radius, delta)
+            checked += len(along)
+            if checker.first_collision(np.clip(along, robot.lower, robot.upper)) >= 0:
+                bad_crossings.append(i)
+    return PathCheck(len(q), max(0, len(q) - 1), bad_states, tuple(bad), tuple(crossings),
+                     tuple(bad_crossings), checked)  # fmt: skip
