@@ -24,13 +24,14 @@ from .metric import EuclideanDistance, Metric, SVDistance, path_sv
 from .motion import CSpaceMotionValidator, DisplacementBound, WorkspaceMotionValidator
 from .moveit import read_request, read_scene, write_request, write_scene
 from .objective import SVMotionCostObjective
+from .omplapp import OmplAppProblem, check_path, read_cfg, read_path, write_path
 from .planner import MetricPlanner, solution_path
 from .prefilter import PrefilterDistance, fit_weights, recall
 from .prm import PRM, PRMOptions
 from .recorder import PropertyRecorder
 from .rrt import RRT, RRTOptions
 from .rrt_connect import RRTConnect, RRTConnectOptions
-from .scene import Box, Cylinder, Obstacle, PlanningProblem, Pose, Scene, Sphere
+from .scene import Box, Cylinder, Mesh, Obstacle, PlanningProblem, Pose, Scene, Sphere
 from .setup import RobotSetup, RobotValidityChecker, make_setup
 from .space import SVStateSpace
 from .states import StateConverter
@@ -50,9 +51,11 @@ __all__ = [
     "EmbeddingIndex",
     "Cylinder",
     "EuclideanDistance",
+    "Mesh",
     "Metric",
     "MetricPlanner",
     "Obstacle",
+    "OmplAppProblem",
     "PRMOptions",
     "PlanningProblem",
     "Pose",
@@ -73,17 +76,21 @@ __all__ = [
     "Tree",
     "WorkspaceMotionValidator",
     "available_scenes",
+    "check_path",
     "fit_weights",
     "generate_problem",
     "generate_scene",
     "make_planner",
     "make_setup",
     "path_sv",
+    "read_cfg",
+    "read_path",
     "read_request",
     "read_scene",
     "recall",
     "register_metric",
     "solution_path",
+    "write_path",
     "write_request",
     "write_scene",
 ]
