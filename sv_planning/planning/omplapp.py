@@ -119,8 +119,16 @@ class OmplAppProblem:
         return WORKSPACE_FRACTION * float(np.linalg.norm(hi - lo))
 
 
+#: The sections :func:`read_cfg` reads: a key given twice in one of them is refused.
+READ_SECTIONS = ("problem", "benchmark")
+
+
 def _read_ini(path: Path) -> dict[str, dict[str, tuple[str, int]]]:
-    """``{section: {key: (value, line)}}`` of an INI file; keys before a section are refused."""
+    """``{section: {key: (value, line)}}`` of an INI file; keys before a section are refused.
+
+    A key repeated in a section of :data:`READ_SECTIONS` is refused; elsewhere the first
+    one is kept.
+    """
     if not path.is_file():
         raise ProblemFileError(f"problem file not found: {path}")
     try:
@@ -128,7 +136,7 @@ def _read_ini(path: Path) -> dict[str, dict[str, tuple[str, int]]]:
     except (OSError, UnicodeDecodeError) as exc:
         raise ProblemFileError(f"{path}: cannot be read as text ({exc})") from exc
     sections: dict[str, dict[str, tuple[str, int]]] = {}
-    current = None
+    current, name = None, ""
     for number, raw in enumerate(text.splitlines(), start=1):
         line = raw.strip()
         if not line or line[0] in "#;":
@@ -136,7 +144,8 @@ def _read_ini(path: Path) -> dict[str, dict[str, tuple[str, int]]]:
         if line.startswith("["):
             if not line.endswith("]") or len(line) < 3:
                 raise ProblemFileError(f"{path}, line {number}: malformed section header {raw!r}")
-            current = sections.setdefault(line[1:-1].strip(), {})
+            name = line[1:-1].strip()
+            current = sections.setdefault(name, {})
             continue
         key, sep, value = line.partition("=")
         key = key.strip()
@@ -147,9 +156,12 @@ def _read_ini(path: Path) -> dict[str, dict[str, tuple[str, int]]]:
         if current is None:
             raise ProblemFileError(f"{path}, line {number}: {key!r} comes before any [section]")
         if key in current:
-            raise ProblemFileError(
-                f"{path}, line {number}: {key!r} given twice (first on line {current[key][1]})"
-            )
+            if name in READ_SECTIONS:
+                raise ProblemFileError(
+                    f"{path}, line {number}: [{name}] {key!r} given twice (first on line "
+                    f"{current[key][1]})"
+                )
+            continue  # [planner] may name a planner twice (OMPL.app runs both)
         current[key] = (value.strip(), number)
     return sections
 

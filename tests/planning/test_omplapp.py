@@ -232,8 +232,10 @@ def test_read_cfg_refuses_a_malformed_file_naming_file_key_and_line(problem_dir,
 
 def test_read_cfg_refuses_repeated_keys_and_a_missing_file(problem_dir):
     cfg = problem_dir / "window.cfg"
+    cfg.write_text(cfg.read_text().replace("rrt=", "rrt=\nrrt=") + "\n")
+    assert read_cfg(cfg).time_limit == 7.5  # a planner named twice is OMPL.app's business
     cfg.write_text(cfg.read_text().replace("[benchmark]", "[benchmark]\ntime_limit=2"))
-    with pytest.raises(ProblemFileError, match=r"line \d+: 'time_limit' given twice"):
+    with pytest.raises(ProblemFileError, match=r"line \d+: \[benchmark\] 'time_limit' given twice"):
         read_cfg(cfg)
     with pytest.raises(ProblemFileError, match="problem file not found"):
         read_cfg(problem_dir / "nowhere.cfg")
