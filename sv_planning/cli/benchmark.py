@@ -176,7 +176,7 @@ def _cfg_defaults(args):
     read = [read_cfg(s) for s in cfgs] if (cfgs and (args.robot is None or args.time is None)) \
         else []  # fmt: skip
     if args.time is None:
-        limits = {c.path.name: c.time_limit for c in read if c.time_limit is not None}
+        limits = {str(c.path): c.time_limit for c in read if c.time_limit is not None}
         if len(set(limits.values())) > 1:
             listed = ", ".join(f"{k}: {v:g} s" for k, v in limits.items())
             raise PlanningError(f"the .cfg scenes give different time limits ({listed}): "

@@ -13,6 +13,7 @@ import json
 import math
 import os
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pinocchio as pin
@@ -348,3 +349,30 @@ def test_omplapp_paths_are_valid_under_our_checker(path):
     print(f"{path.stem}: {report}")
     assert not report.invalid_states, f"{path.stem}: states in collision {report.invalid_states}"
     assert report.valid, f"{path.stem}: {report}"
+
+
+def test_benchmark_takes_cfg_scenes_their_robot_and_time_limit(problem_dir, monkeypatch,
+                                                               capsys):  # fmt: skip
+    import sv_planning.benchmarking as bm
+
+    seen = {}
+
+    def fake_run_benchmark(robot, settings, **kwargs):
+        seen.update(robot=robot, settings=settings)
+        return SimpleNamespace(database=str(problem_dir / "none.db"), failed=[], skipped=[],
+                               resumed=[], workers=1)  # fmt: skip
+
+    monkeypatch.setattr(bm, "run_benchmark", fake_run_benchmark)
+    cfg = str(problem_dir / "window.cfg")
+    args = ["benchmark", "--scenes", cfg, "--planners", "rrtconnect", "--metrics", "euclidean",
+            "--runs", "1", "--out", str(problem_dir / "bench"), "--quiet"]  # fmt: skip
+    assert main(args) == 1  # nothing ran: the stand-in wrote no database
+    assert seen["robot"].name == "bar_robot" and seen["settings"].time_limit == 7.5
+    assert seen["settings"].scenes == (cfg,)
+    assert main(args + ["--time", "2"]) == 1 and seen["settings"].time_limit == 2.0
+    (problem_dir / "other").mkdir()
+    other = write_problem(problem_dir / "other", time_limit="9")
+    rc = main(["benchmark", "--scenes", cfg, str(other), "--out", str(problem_dir / "b2"),
+               "--quiet"])  # fmt: skip
+    assert rc == 2
+    assert "the .cfg scenes give different time limits" in capsys.readouterr().err
