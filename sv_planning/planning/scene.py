@@ -237,6 +237,13 @@ class Mesh(Obstacle):
         return cls(name, pose if pose is not None else Pose(), path=str(path),
                    vertices=vertices, triangles=triangles)  # fmt: skip
 
+    __eq__ = object.__eq__
+    __hash__ = object.__hash__
+
+    def __getstate__(self) -> dict:
+        """The fields without the Coal BVH (rebuilt on the first :meth:`coal_shape`)."""
+        return {**self.__dict__, "_shape": None}
+
     def dimensions(self) -> list[float]:
         """The side lengths of the box centred on the pose's origin that holds the mesh.
 

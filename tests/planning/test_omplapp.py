@@ -376,3 +376,15 @@ def test_benchmark_takes_cfg_scenes_their_robot_and_time_limit(problem_dir, monk
                "--quiet"])  # fmt: skip
     assert rc == 2
     assert "the .cfg scenes give different time limits" in capsys.readouterr().err
+
+
+def test_a_mesh_is_equal_only_to_itself_and_pickles_without_its_bvh(problem_dir):
+    import pickle
+
+    world = read_cfg(problem_dir / "window.cfg").problem.scene.obstacles[0]
+    world.coal_shape()
+    twin = Mesh(world.name, world.pose, vertices=world.vertices, triangles=world.triangles)
+    assert world == world and world != twin and len({world, twin}) == 2
+    back = pickle.loads(pickle.dumps(world))
+    np.testing.assert_array_equal(back.vertices, world.vertices)
+    assert back.coal_shape().num_tris == len(world.triangles)
