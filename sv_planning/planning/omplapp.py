@@ -9,21 +9,17 @@ and the box the robot's position stays in (``volume.min.x`` … ``volume.max.z``
 one state a line, ``x y z qx qy qz qw``.
 
 Frames. OMPL.app reads its meshes through Assimp, which turns a Collada file's axes into
-Y-up ones; its states, volumes and paths are numbers in that frame.
-:func:`~sv_planning.robots.mesh.read_mesh` reads a Collada mesh in a Z-up frame (a ``Z_UP``
-file's coordinates as written), ``Mᵀ`` of Assimp's with ``M`` = :data:`TO_OMPLAPP`,
-``(x, y, z) -> (x, z, -y)``; an OBJ or STL file both read as written (:func:`assimp_frame`:
-``M`` for Collada, else the identity). Our configurations are in the robot mesh's frame:
-reading a cfg or a path turns OMPL.app's numbers into it, and writing a path turns them
-back (a state ``(p, R)`` there is ``(Mᵀ p, Mᵀ R M)`` here), and the world mesh is placed
-by the rotation from its frame to the robot's (none when both are Collada). The volume's
-box is a box in either frame. A state places the robot's reference point, the
-mean of its mesh's vertices, at the position and turns the mesh about it by the rotation;
-our mesh body (:func:`~sv_planning.robots.load_robot` of the mesh with ``position_bounds``)
-is centred on the same point, with configuration ``(x, y, z, yaw, pitch, roll)``,
-``R = Rz(yaw) Ry(pitch) Rx(roll)``, angles within ±π. Checked on every OMPL.app problem
-that ships a path: in these frames each of its states is collision-free
-(``tests/planning/test_omplapp.py``), in the file's frame as written they are not.
+Y-up ones (``Z_UP``: ``(x, y, z) -> (x, z, -y)``); its states, volumes and paths are numbers
+in that frame. :func:`read_cfg` reads the robot and the world in that frame
+(:func:`~sv_planning.robots.mesh.read_mesh` with ``up="y"``; ``load_robot(mesh,
+mesh_up="y")``), so a cfg's and a path's numbers are our configurations as they are. A body
+read in the Z-up frame (``mesh_up="z"``, a mesh file's default) has its states turned by
+``M`` = :data:`TO_OMPLAPP` in and out of a path (a state ``(p, R)`` there is
+``(Mᵀ p, Mᵀ R M)`` here; :func:`robot_frame`). A state places the robot's reference point
+at the position and turns the mesh about it; the reference point is the mean of the
+mesh's corners as Assimp counts them (``TriangleMesh.centre``), on which our mesh body is
+centred, with configuration ``(x, y, z, yaw, pitch, roll)``,
+``R = Rz(yaw) Ry(pitch) Rx(roll)``, angles within ±π.
 
 Reading a path, each rotation becomes one of the triples within the robot's bounds that
 give it (the two of each rotation, ``(y, p, r)`` and ``(y + π, π − p, r + π)``, and their
@@ -50,23 +46,23 @@ from .scene import Mesh, PlanningProblem, Pose, Scene
 #: ``M``: OMPL.app's (Assimp's Y-up) coordinates of a point from ours (Z-up): ``p_o = M p``.
 TO_OMPLAPP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
 
-#: The frame of an OMPL.app robot that is no mesh body (the L-shape): its numbers as they are.
+#: The frame of a body whose numbers are OMPL.app's as they are.
 IDENTITY = np.eye(3)
 
 
-def assimp_frame(path) -> np.ndarray:
-    """``M`` with Assimp's (OMPL.app's) coordinates ``M v`` of a point ``v`` read by ``read_mesh``.
-
-    :data:`TO_OMPLAPP` for a Collada file (Assimp's Y-up against read_mesh's Z-up), the
-    identity for OBJ and STL (both read the numbers as written).
-    """
-    return TO_OMPLAPP if str(path).lower().endswith(".dae") else IDENTITY
-
-
 def robot_frame(robot) -> np.ndarray:
-    """:func:`assimp_frame` of the robot's mesh; the identity for a robot without one."""
-    mesh = getattr(getattr(robot, "spec", None), "mesh", None)
-    return assimp_frame(mesh) if mesh else IDENTITY
+    """``M`` with OMPL.app's coordinates ``M p`` of a point ``p`` in the robot's frame.
+
+    :data:`TO_OMPLAPP` for a Collada mesh body read Z-up (``mesh_up="z"``, Assimp turns
+    it to Y-up); the identity for one read in OMPL.app's frame (``mesh_up="y"``, as
+    :func:`read_cfg` reads), for OBJ and STL (both read as written) and for a robot that is
+    no mesh body (the L-shape: its numbers as they are).
+    """
+    spec = getattr(robot, "spec", None)
+    mesh = getattr(spec, "mesh", None)
+    if not mesh or not str(mesh).lower().endswith(".dae"):
+        return IDENTITY
+    return IDENTITY if getattr(spec, "mesh_up", "z") == "y" else TO_OMPLAPP
 
 
 #: The default motion-checking step of an OMPL.app problem, as a fraction of the diagonal
@@ -93,11 +89,10 @@ class OmplAppProblem:
         name: the cfg's ``name`` (else the file's stem).
         path: the cfg file.
         robot_file, world_file: the meshes (``world_file`` None without a world).
-        volume: ``(lo (3,), hi (3,))``, the box the robot's reference point stays in, as
-            the cfg gives it (OMPL.app's frame; the robot's position bounds are this box in
-            ours, :func:`volume_box`).
-        frame: ``M`` of the robot's mesh (:func:`assimp_frame`): OMPL.app's numbers are
-            ``M`` of ours.
+        volume: ``(lo (3,), hi (3,))``, the box the robot's reference point stays in (the
+            robot's position bounds).
+        frame: ``M`` of the robot (:func:`robot_frame`; the identity: the cfg's robot is
+            read in OMPL.app's frame).
         time_limit: ``[benchmark] time_limit`` in seconds, None when absent.
         run_count: ``[benchmark] run_count``, None when absent.
     """
@@ -228,7 +223,7 @@ def ypr_to_quaternion(ypr) -> np.ndarray:
 def from_omplapp(position, rotation, frame=TO_OMPLAPP) -> np.ndarray:
     """Our ``(x, y, z, yaw, pitch, roll)`` of an OMPL.app state: position (3,), rotation (3, 3).
 
-    ``frame``: ``M`` of the robot's mesh (:func:`assimp_frame`).
+    ``frame``: ``M`` of the robot (:func:`robot_frame`).
     """
     m = np.asarray(frame, dtype=np.float64)
     position = m.T @ np.asarray(position, dtype=np.float64)
@@ -245,12 +240,6 @@ def to_omplapp(q, frame=TO_OMPLAPP) -> tuple[np.ndarray, np.ndarray]:
     quat = pin.Quaternion(rotation)
     out = np.array([quat.x, quat.y, quat.z, quat.w])
     return m @ q[:3], (-out if out[3] < 0 else out)
-
-
-def volume_box(lo, hi, frame=TO_OMPLAPP) -> tuple[np.ndarray, np.ndarray]:
-    """Our box ``(lower, upper)`` of OMPL.app's volume ``[lo, hi]`` (its frame)."""
-    corners = np.asarray(frame).T @ np.array([lo, hi], dtype=np.float64).T  # (3, 2)
-    return corners.min(axis=1), corners.max(axis=1)
 
 
 def _pose_section(section: _Section, which: str, frame: np.ndarray) -> np.ndarray:
@@ -271,7 +260,7 @@ def read_cfg(path: str | os.PathLike) -> OmplAppProblem:
     The robot and world meshes are found beside the cfg (or at absolute paths). The robot
     is the mesh body of :func:`~sv_planning.robots.load_robot` with positions bounded by the
     volume; the world is one :class:`~sv_planning.planning.scene.Mesh` obstacle, ``world``;
-    start and goal are turned into our frame (module docstring).
+    the meshes are read in OMPL.app's frame, so start and goal are the cfg's numbers.
 
     Raises:
         ProblemFileError: a missing or malformed cfg (the file, key and line named), a
@@ -306,7 +295,7 @@ def read_cfg(path: str | os.PathLike) -> OmplAppProblem:
                 raise problem.error(
                     f"{which}.{c}", f"{value:g} lies outside the volume [{lo[k]:g}, {hi[k]:g}]"
                 )
-    frame = assimp_frame(robot_file)
+    frame = IDENTITY  # the meshes are read in OMPL.app's frame
     start, goal = _pose_section(problem, "start", frame), _pose_section(problem, "goal", frame)
     time_limit = bench.number("time_limit", required=False)
     if time_limit is not None and time_limit <= 0:
@@ -315,12 +304,8 @@ def read_cfg(path: str | os.PathLike) -> OmplAppProblem:
     if run_count is not None and (run_count < 1 or run_count != int(run_count)):
         raise bench.error("run_count", f"must be a positive whole number, got {run_count:g}")
     try:
-        robot = load_robot(robot_file, position_bounds=volume_box(lo, hi, frame))
-        world = ()
-        if world_file is not None:  # the world's frame turned into the robot's
-            turn = pin.Quaternion(frame.T @ assimp_frame(world_file))
-            pose = Pose((0.0, 0.0, 0.0), (turn.x, turn.y, turn.z, turn.w))
-            world = (Mesh.from_file("world", world_file, pose),)
+        robot = load_robot(robot_file, position_bounds=(lo, hi), mesh_up="y")
+        world = () if world_file is None else (Mesh.from_file("world", world_file, up="y"),)
     except SVPlanningError as exc:
         raise ProblemFileError(f"{path}: {exc}") from exc
     name = problem.text("name", required=False) or path.stem
@@ -397,8 +382,9 @@ def read_path(path: str | os.PathLike, robot) -> np.ndarray:
     """The states of an OMPL.app ``.path`` file as configurations (n, 6) of ``robot``.
 
     One state a line, ``x y z qx qy qz qw`` in OMPL.app's frame (the quaternion
-    normalised); blank lines are skipped. Each state is turned into our frame (module
-    docstring) and the angles unwrapped (:func:`unwrap_angles`) within the robot's bounds.
+    normalised); blank lines are skipped. Each state is turned into the robot's frame
+    (:func:`robot_frame`; as it is for a cfg's robot) and the angles unwrapped
+    (:func:`unwrap_angles`) within the robot's bounds.
 
     Raises:
         ProblemFileError: a missing file, a line that is not 7 finite numbers or whose

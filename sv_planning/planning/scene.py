@@ -217,8 +217,10 @@ class Mesh(Obstacle):
         object.__setattr__(self, "_shape", None)
 
     @classmethod
-    def from_file(cls, name: str, path, pose: Pose | None = None) -> Mesh:
+    def from_file(cls, name: str, path, pose: Pose | None = None, up: str = "z") -> Mesh:
         """The mesh of a file (Collada ``.dae``, …), by :func:`~sv_planning.robots.mesh.read_mesh`.
+
+        ``up`` is read_mesh's frame: ``"z"`` the file's up axis to +Z, ``"y"`` OMPL.app's.
 
         Raises:
             SceneError: the file is missing or cannot be read as a mesh.
@@ -231,11 +233,11 @@ class Mesh(Obstacle):
         if not Path(path).is_file():
             raise SceneError(f"mesh {name!r}: file not found: {path}")
         try:
-            vertices, triangles = read_mesh(path)  # a TriangleMesh
+            mesh = read_mesh(path, up)
         except SVPlanningError as exc:
             raise SceneError(f"mesh {name!r}: {exc}") from exc
         return cls(name, pose if pose is not None else Pose(), path=str(path),
-                   vertices=vertices, triangles=triangles)  # fmt: skip
+                   vertices=mesh.vertices, triangles=mesh.triangles)  # fmt: skip
 
     __eq__ = object.__eq__
     __hash__ = object.__hash__

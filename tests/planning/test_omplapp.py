@@ -3,7 +3,8 @@
 The CI tests write their own files: a bar-shaped body and a wall with a window it passes
 only turned along the passage, as Collada files (Z-up, as OMPL.app's are), a cfg and a
 path whose numbers are in OMPL.app's frame (Assimp's Y-up: ``(x, y, z) -> (x, z, -y)``),
-computed here without the module's conversions. With ``SV_PLANNING_OMPLAPP`` naming the
+computed here without the module's conversions: the problem is designed in the files'
+Z-up frame (``WAYPOINTS``), and a cfg's robot plans in OMPL.app's. With ``SV_PLANNING_OMPLAPP`` naming the
 ``resources/3D`` folder of ompl/omplapp, every problem that ships a ``.path`` is checked.
 """
 
@@ -19,6 +20,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from sv_planning import load_robot
 from sv_planning.benchmarking import read_problems
 from sv_planning.cli import main
 from sv_planning.errors import SceneError
@@ -34,11 +36,11 @@ from sv_planning.planning.omplapp import (
 
 #: OMPL.app's (Assimp's Y-up) coordinates of our (Z-up) point
 M = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
-#: our frame: the robot's position box, asymmetric so that a wrong turn of it shows
+#: the files' (Z-up) frame: the robot's position box, asymmetric so that a wrong turn shows
 LOWER, UPPER = np.array([-3.0, -2.0, -1.0]), np.array([3.0, 2.5, 1.5])
 #: the bar's half sides (along its x, y, z) and the window's half side in the wall x = 0
 BAR, WINDOW, WALL = (0.7, 0.15, 0.15), 0.6, 0.1
-#: a path in our coordinates: turn along the passage, through the window, turn back
+#: a path in the files' frame: turn along the passage, through the window, turn back
 WAYPOINTS = np.array(
     [
         [-2.0, 0.0, 0.0, math.pi / 2, 0.0, 0.0],
@@ -102,6 +104,14 @@ def _omplapp_state(q):
     return M @ q[:3], M @ _rotation(*q[3:]) @ M.T
 
 
+def _assert_states(q, expected_z):
+    """``q`` (OMPL.app's frame) places the body as ``expected_z`` (the files' frame) does."""
+    for row, z in zip(np.atleast_2d(q), np.atleast_2d(expected_z)):
+        position, rotation = _omplapp_state(z)
+        np.testing.assert_allclose(row[:3], position, atol=1e-9)
+        np.testing.assert_allclose(_rotation(*row[3:]), rotation, atol=1e-9)
+
+
 def _axis_angle(rotation):
     aa = pin.AngleAxis(rotation)
     return float(aa.angle), np.asarray(aa.axis)
@@ -154,13 +164,14 @@ def problem_dir(tmp_path):
     return tmp_path
 
 
-def test_read_cfg_reads_the_problem_in_our_frame(problem_dir):
+def test_read_cfg_reads_the_problem_in_omplapps_frame(problem_dir):
     cfg = read_cfg(problem_dir / "window.cfg")
     assert cfg.name == "window" and cfg.time_limit == 7.5 and cfg.run_count == 3
-    np.testing.assert_allclose(cfg.problem.start, WAYPOINTS[0], atol=1e-9)
-    np.testing.assert_allclose(cfg.problem.goal, WAYPOINTS[-1], atol=1e-9)
-    np.testing.assert_allclose(cfg.robot.lower[:3], LOWER)
-    np.testing.assert_allclose(cfg.robot.upper[:3], UPPER)
+    _assert_states(cfg.problem.start, WAYPOINTS[0])
+    _assert_states(cfg.problem.goal, WAYPOINTS[-1])
+    corners = M @ np.array([LOWER, UPPER]).T
+    np.testing.assert_allclose(cfg.robot.lower[:3], corners.min(axis=1))
+    np.testing.assert_allclose(cfg.robot.upper[:3], corners.max(axis=1))
     (world,) = cfg.problem.scene.obstacles
     assert isinstance(world, Mesh) and len(world.triangles) == 48
     checker = CollisionChecker(cfg.robot, cfg.problem.scene)
@@ -172,7 +183,8 @@ def test_a_path_through_the_window_is_valid_at_the_validators_resolution(problem
     cfg = read_cfg(problem_dir / "window.cfg")
     path = write_omplapp_path(problem_dir / "window.path", WAYPOINTS)
     q = read_path(path, cfg.robot)
-    np.testing.assert_allclose(q, WAYPOINTS, atol=1e-9)
+    _assert_states(q, WAYPOINTS)
+    assert np.abs(np.diff(q[:, 3:], axis=0)).max() <= math.pi / 2 + 1e-9  # no wrap
     ss = make_setup(cfg.robot, cfg.problem, workspace_resolution=cfg.workspace_resolution())
     dense = ss.interpolated(q)
     assert len(dense) > 20 and ss.checker.valid(dense).all()
@@ -182,24 +194,28 @@ def test_a_path_through_the_window_is_valid_at_the_validators_resolution(problem
     assert report.valid and report.states == 4 and report.motions == 3
     assert not report.invalid_states and not report.invalid_motions
     # the checker is not blind: the bar across the passage hits the wall
-    across = np.array([WAYPOINTS[0], WAYPOINTS[-1]])
+    across = np.array([q[0], q[-1]])
     assert not ss.motion_validator.motion_valid(*across)
     assert not check_path(ss, across).valid
 
 
 def test_write_path_writes_omplapp_numbers_and_reads_back(problem_dir):
     cfg = read_cfg(problem_dir / "window.cfg")
-    out = write_path(problem_dir / "out.path", cfg.robot, WAYPOINTS)
-    rows = np.loadtxt(out)
-    assert rows.shape == (4, 7)
-    for row, q in zip(rows, WAYPOINTS):
-        position, rotation = _omplapp_state(q)
-        np.testing.assert_allclose(row[:3], position, atol=1e-12)
-        np.testing.assert_allclose(np.linalg.norm(row[3:]), 1.0)
-        assert row[6] >= 0
-        np.testing.assert_allclose(pin.Quaternion(row[6], *row[3:6]).matrix(), rotation,
-                                   atol=1e-12)  # fmt: skip
-    np.testing.assert_allclose(read_path(out, cfg.robot), WAYPOINTS, atol=1e-9)
+    q = read_path(write_omplapp_path(problem_dir / "in.path", WAYPOINTS), cfg.robot)
+    z_up = load_robot(problem_dir / "bar_robot.dae", position_bounds=(LOWER, UPPER))
+    # a cfg's robot is in OMPL.app's frame; a Z-up body's states are turned in and out
+    for robot, configurations in ((cfg.robot, q), (z_up, WAYPOINTS)):
+        out = write_path(problem_dir / "out.path", robot, configurations)
+        rows = np.loadtxt(out)
+        assert rows.shape == (4, 7)
+        for row, z in zip(rows, WAYPOINTS):
+            position, rotation = _omplapp_state(z)
+            np.testing.assert_allclose(row[:3], position, atol=1e-12)
+            np.testing.assert_allclose(np.linalg.norm(row[3:]), 1.0)
+            assert row[6] >= 0
+            np.testing.assert_allclose(pin.Quaternion(row[6], *row[3:6]).matrix(), rotation,
+                                       atol=1e-12)  # fmt: skip
+        np.testing.assert_allclose(read_path(out, robot), configurations, atol=1e-9)
 
 
 def test_unwrapping_keeps_consecutive_states_near():
@@ -293,8 +309,8 @@ def test_plan_problem_plans_the_cfg_and_saves_the_path(problem_dir, capsys, by_c
     problem = read_cfg(cfg)
     q = read_path(saved, problem.robot)
     assert len(q) == result["save_path_states"] >= result["waypoints"]
-    np.testing.assert_allclose(q[0], WAYPOINTS[0], atol=1e-9)
-    np.testing.assert_allclose(q[-1], WAYPOINTS[-1], atol=1e-9)
+    _assert_states(q[0], WAYPOINTS[0])
+    _assert_states(q[-1], WAYPOINTS[-1])
     ss = make_setup(problem.robot, problem.problem,
                     workspace_resolution=problem.workspace_resolution())  # fmt: skip
     assert ss.checker.valid(q).all()
@@ -320,9 +336,7 @@ def test_read_problems_reads_a_cfg_for_its_robot(problem_dir):
     assert not bad and len(good) == 1
     item = good[0]
     assert item.scene == "window" and item.key == "window" and item.time_limit == 7.5
-    np.testing.assert_allclose(item.problem.start, WAYPOINTS[0], atol=1e-9)
-    from sv_planning import load_robot
-
+    np.testing.assert_allclose(item.problem.start, cfg.problem.start)
     good, bad = read_problems(load_robot("lshape"), [str(problem_dir / "window.cfg")])
     assert not good and "is not the benchmark's lshape" in bad[0].reason
 
