@@ -452,36 +452,39 @@ def write_path(path: str | os.PathLike, robot, configurations) -> Path:
 class PathCheck:
     """What :func:`check_path` found on a path.
 
+    A motion is checked twice: along the straight line in our coordinates (what our
+    planners and motion validators take) and along OMPL.app's motion, the geodesic (the
+    positions' line and the rotations' slerp), at the same resolution.
+
     Attributes:
         states: the path's states; ``motions``: its motions (``states - 1``).
         invalid_states: the indices of the states in collision.
         invalid_motions: the motions ``i -> i + 1`` whose straight line in our coordinates
-            collides at the motion validator's states (invalid ends included).
-        bound_crossings: the motions whose straight line is not OMPL.app's motion: its
-            rotation halfway differs from the geodesic's (slerp's) by more than
-            :data:`CROSSING_ANGLE`, as when every (yaw, pitch, roll) of the turn crosses a
-            bound at ±π; these are checked along OMPL.app's motion instead.
-        invalid_crossings: those of ``bound_crossings`` whose OMPL.app motion collides.
-        checked_states: the states checked along the motions.
+            collides at the motion validator's states.
+        invalid_geodesics: the motions whose geodesic collides, at states between which
+            no point of the robot moves more than the validator's δ.
+        bound_crossings: the motions whose straight line is far from the geodesic: its
+            rotation halfway differs from slerp's by more than :data:`CROSSING_ANGLE`, as
+            when every (yaw, pitch, roll) of the turn crosses a bound at ±π.
+        checked_states: the states checked along the motions, both ways.
     """
 
     states: int
     motions: int
     invalid_states: tuple[int, ...]
     invalid_motions: tuple[int, ...]
+    invalid_geodesics: tuple[int, ...]
     bound_crossings: tuple[int, ...]
-    invalid_crossings: tuple[int, ...]
     checked_states: int
 
     @property
     def valid(self) -> bool:
-        """Every state, and every motion along our line or, at a crossing, OMPL.app's, valid."""
-        straight = set(self.invalid_motions) - set(self.bound_crossings)
-        return not (self.invalid_states or straight or self.invalid_crossings)
+        """OMPL.app's path is valid: every state, and every motion along its geodesic."""
+        return not (self.invalid_states or self.invalid_geodesics)
 
 
 #: Radians by which a motion's rotation halfway may differ from the geodesic's before
-#: :func:`check_path` takes the straight line for another motion than OMPL.app's.
+#: :func:`check_path` counts its straight line as a bound crossing.
 CROSSING_ANGLE = 0.5
 
 
@@ -522,11 +525,11 @@ def _radius(robot) -> float:
 def check_path(setup, configurations) -> PathCheck:
     """Check every state of a path and every motion between consecutive states.
 
-    ``setup`` is a :class:`~sv_planning.planning.setup.RobotSetup` of a mesh body; a
-    motion is checked at its motion validator's states (:meth:`RobotSetup.interpolated`),
-    and a motion that crosses an angle bound (:class:`PathCheck`) along OMPL.app's
-    geodesic at the workspace validator's δ (else 1 % of the position bounds' diagonal),
-    each point of the robot moving at most δ between checked states.
+    ``setup`` is a :class:`~sv_planning.planning.setup.RobotSetup` of a mesh body. Each
+    motion is checked along the straight line in our coordinates at the motion
+    validator's states (:meth:`RobotSetup.interpolated`) and along OMPL.app's geodesic at
+    the workspace validator's δ (else 1 % of the position bounds' diagonal), each point of
+    the robot moving at most δ between checked states (:class:`PathCheck`).
     """
     robot, checker = setup.robot, setup.checker
     q = robot.check_configurations(configurations, "path")
@@ -535,21 +538,19 @@ def check_path(setup, configurations) -> PathCheck:
     delta = validator.resolution if validator is not None else (
         WORKSPACE_FRACTION * float(np.linalg.norm(robot.upper[:3] - robot.lower[:3])))  # fmt: skip
     radius = _radius(robot)
-    bad, crossings, bad_crossings, checked = [], [], [], 0
+    bad, bad_geodesic, crossings, checked = [], [], [], 0
     for i in range(len(q) - 1):
         a, b = q[i], q[i + 1]
         states = setup.interpolated(np.stack([a, b]))[1:]
-        checked += len(states)
+        along = np.clip(_geodesic_states(a, b, radius, delta), robot.lower, robot.upper)
+        checked += len(states) + len(along)
         if checker.first_collision(states) >= 0:
             bad.append(i)
-        half = _rotation((a[3:] + b[3:]) / 2)
+        if checker.first_collision(along) >= 0:
+            bad_geodesic.append(i)
         r1, r2 = _rotation(a[3:]), _rotation(b[3:])
         slerp = r1 @ pin.exp3(0.5 * pin.log3(r1.T @ r2))
-        if np.linalg.norm(pin.log3(half.T @ slerp)) > CROSSING_ANGLE:
+        if np.linalg.norm(pin.log3(_rotation((a[3:] + b[3:]) / 2).T @ slerp)) > CROSSING_ANGLE:
             crossings.append(i)
-            along = _geodesic_states(a, b, radius, delta)
-            checked += len(along)
-            if checker.first_collision(np.clip(along, robot.lower, robot.upper)) >= 0:
-                bad_crossings.append(i)
-    return PathCheck(len(q), max(0, len(q) - 1), bad_states, tuple(bad), tuple(crossings),
-                     tuple(bad_crossings), checked)  # fmt: skip
+    return PathCheck(len(q), max(0, len(q) - 1), bad_states, tuple(bad), tuple(bad_geodesic),
+                     tuple(crossings), checked)  # fmt: skip
