@@ -33,7 +33,6 @@ from typing import TYPE_CHECKING
 from .._dask import TASK_RETRIES, failure_reason, package_versions
 from .._warn import warn
 from ..errors import PlanningError
-from ..planning.factories import load_model
 from . import task
 from .problems import BenchmarkProblem
 
@@ -59,15 +58,15 @@ def _cores() -> int:
         return os.cpu_count() or 1
 
 
-def _loaded(spec: RobotSpec, model_name: str, allow_changed_robot: bool):
+def _loaded(spec: RobotSpec, settings, allow_changed_robot: bool):
     """This worker's robot and SV′ network, made once and reused while they are the same."""
     from ..robots import load_robot
 
-    key = (spec, model_name, allow_changed_robot)
+    key = (spec, settings.model, settings.metrics, allow_changed_robot)
     if _LOADED.get("key") != key:
         _LOADED.clear()
         robot = load_robot(spec)  # refuses files whose content hash differs from the client's
-        model = load_model(robot, model_name, allow_changed_robot)
+        model = task.network(robot, settings, allow_changed_robot)
         _LOADED.update(key=key, robot=robot, model=model)
     return _LOADED["robot"], _LOADED["model"]
 
@@ -90,7 +89,7 @@ def _problem_task(
             "and OMPL on the client and every worker"
         )
     with _ONE_AT_A_TIME:  # a worker of several threads still runs one problem at a time
-        robot, model = _loaded(spec, settings.model, allow_changed_robot)
+        robot, model = _loaded(spec, settings, allow_changed_robot)
         ou.setLogLevel(ou.LOG_ERROR)
         if not _SEEDED:  # OMPL's RNG takes a seed only before its first use in a process
             ou.RNG.setSeed(settings.seed + 1)

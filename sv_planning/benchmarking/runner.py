@@ -19,12 +19,12 @@ import numpy as np
 
 from .._dask import connect, local_cluster
 from ..errors import PlanningError
-from ..planning.factories import load_model
 from ..robots import Robot, RobotSpec, load_robot
 from .cluster import run_on_cluster
 from .problems import BenchmarkProblem, FailedProblem, SkippedProblem, read_problems
 from .serial import run_serially
 from .settings import BenchmarkSettings
+from .task import network
 
 if TYPE_CHECKING:
     from distributed import Client
@@ -111,7 +111,7 @@ def run_benchmark(
         raise PlanningError(f"settings must be a BenchmarkSettings, got {type(settings).__name__}")
     _check_backend(scheduler, workers)
     robot = robot if isinstance(robot, Robot) else load_robot(robot)
-    model = load_model(robot, settings.model, allow_changed_robot)
+    model = network(robot, settings, allow_changed_robot)
     todo, refused = read_problems(robot, list(settings.scenes), settings.seed, settings.problems)
     if refused and not skip_invalid:
         lines = "\n".join(f"  {r.source}: {r.reason}" for r in refused)

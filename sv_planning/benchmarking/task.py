@@ -14,12 +14,42 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..planning.factories import TREE_PLANNERS, make_metric, tree_range, validator_name
+from ..planning.factories import (
+    TREE_PLANNERS,
+    load_model,
+    make_metric,
+    tree_range,
+    validator_name,
+)
 from ..planning.recorder import PropertyRecorder
 from .problems import BenchmarkProblem, run_seed
 
 if TYPE_CHECKING:
     from .settings import BenchmarkSettings
+
+
+#: The metrics that cannot run without the settings' pairwise SV′ network.
+NEED_A_NETWORK = ("sv", "prefilter", "prefilter-embedding")
+
+
+def network(robot, settings: BenchmarkSettings, allow_changed_robot: bool = False):
+    """The settings' SV′ network for ``robot``; None where there is none and nothing needs it.
+
+    A body from a mesh benchmarked with Euclidean or SE(3) distance, or with an embedding
+    of its own, ships no pairwise network: its runs then record no path SV′.
+
+    Raises:
+        CheckpointError: no such network while a metric of :data:`NEED_A_NETWORK` (or an
+            embedding named by ``settings.model``) needs it, or one made for another robot.
+    """
+    from ..learn import CheckpointError
+
+    try:
+        return load_model(robot, settings.model, allow_changed_robot)
+    except CheckpointError:
+        if any(m in NEED_A_NETWORK for m in settings.metrics) or Path(settings.model).is_dir():
+            raise
+        return None
 
 
 @contextmanager
@@ -94,7 +124,7 @@ def _benchmark_problem_now(item, log, robot, model, settings, progress, workers)
     def add_path_sv(planner, run, hook=hook):
         recorded = hook["recorder"].runs.get(planner.getName())
         solution = getattr(planner, "last_solution", None)
-        if recorded and solution is not None and not solution[1]:
+        if recorded and solution is not None and not solution[1] and model is not None:
             recorded[-1]["path sv REAL"] = f"{path_sv(model, solution[0]):.6f}"
 
     hook["recorder"] = recorder = PropertyRecorder(bench, then=add_path_sv)

@@ -402,3 +402,30 @@ def test_a_mesh_is_equal_only_to_itself_and_pickles_without_its_bvh(problem_dir)
     back = pickle.loads(pickle.dumps(world))
     np.testing.assert_array_equal(back.vertices, world.vertices)
     assert back.coal_shape().num_tris == len(world.triangles)
+
+
+def test_benchmark_of_a_cfg_runs_without_a_network_and_with_kpiece(problem_dir, capsys,
+                                                                   by_count):  # fmt: skip
+    """A body from a mesh ships no SV′ network: Euclidean and SE(3) distance still run, beside
+    OMPL's KPIECE1 and RRT-Connect, and the runs record no path SV′; a metric that needs a
+    network is refused, naming it."""
+    import json
+    import sqlite3
+
+    cfg = str(problem_dir / "window.cfg")
+    out = problem_dir / "bench"
+    args = ["benchmark", "--scenes", cfg, "--planners", "rrtconnect", "--metrics",
+            "euclidean,se3", "--references", "kpiece1,rrtconnect", "--runs", "2", "--time",
+            "1", "--out", str(out), "--quiet", "--json"]  # fmt: skip
+    assert main(args) == 0
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    planners = {r["planner"] for r in result["summary"]}
+    assert planners == {"RRTConnect[euclidean]", "RRTConnect[se3]", "KPIECE1", "RRTConnect"}
+    ours = [r for r in result["summary"] if "[" in r["planner"]]
+    assert all(r["runs"] == 2 and r["solved"] == 2 for r in ours)
+    assert all("path_sv" not in r for r in result["summary"])
+    with sqlite3.connect(out / "bar_robot.db") as db:
+        assert db.execute("select count(*) from runs").fetchone()[0] == 8
+    rc = main(["benchmark", "--scenes", cfg, "--planners", "rrt", "--metrics", "sv",
+               "--out", str(problem_dir / "b3"), "--quiet"])  # fmt: skip
+    assert rc == 2 and "fast1" in capsys.readouterr().err
