@@ -1,5 +1,12 @@
 """Swept-volume labels on a voxel grid."""
 
+from .decompose import Decomposition, DecompositionError
 from .labeler import LABELER_VERSION, SweepStats, SweptVolumeLabeler
 
-__all__ = ["LABELER_VERSION", "SweepStats", "SweptVolumeLabeler"]
+__all__ = [
+    "LABELER_VERSION",
+    "Decomposition",
+    "DecompositionError",
+    "SweepStats",
+    "SweptVolumeLabeler",
+]

@@ -8,7 +8,9 @@ configurations ``c_n = (1 - n/N) c1 + (n/N) c2``, n = 0..N, and
 
 This is the conservative occupancy of the paper's octree labeler (its leaves at depth
 Δ). The occupancy test is exact for boxes, spheres, capsules and convex meshes, and
-conservative within Δ/250 for cylinders (see :mod:`.shapes`).
+conservative within Δ/250 for cylinders (see :mod:`.shapes`). A non-convex mesh is
+labeled as its convex hull, or with ``decompose=True`` as convex parts (CoACD, cached)
+that hold every one of its triangles (see :mod:`.decompose`).
 
 Cost: each pose costs one interval per grid column that the shape's shadow covers, so a
 label costs O(N · A / Δ²) for a robot of projected area A, plus O(Δ⁻³) bits of the
@@ -31,6 +33,7 @@ from .._native import kernel
 from ..errors import LabelerSettingsError
 from ..robots.kinematics import compose
 from ..robots.robot import Robot
+from .decompose import Decomposition
 from .shapes import Parts, pack_robot, part_mounts
 
 #: The column rasteriser (_voxel.c), in the best build for this CPU.
@@ -63,11 +66,19 @@ class SweptVolumeLabeler:
             counts as the C kernel, bit for bit.
         batch_memory: the torch backend's scratch budget in bytes, which bounds its peak
             memory to about this much (default: 8 GiB on a GPU, 512 MiB on the CPU).
+        decompose: None (the default) labels every mesh as its convex hull; True, a
+            :class:`~sv_planning.sweep.decompose.Decomposition` or its ``to_dict()``
+            splits each non-convex mesh into convex parts (CoACD, needs the ``mesh``
+            extra; cached by the mesh's content), every cube its surface touches still
+            labeled. Convex meshes and primitives are labeled as without it. Kept as
+            ``self.decomposition`` (a ``Decomposition`` or None), a dataset's setting.
 
     Raises:
         LabelerSettingsError: a non-positive or non-finite resolution, steps < 1, or a
             device that cannot be used (torch missing, no CUDA, not a CPU or CUDA device),
-            or a batch_memory below 1 MiB.
+            or a batch_memory below 1 MiB, or bad ``decompose`` settings.
+        DecompositionError: ``decompose`` asked for and CoACD not installed (or another
+            version than the settings name).
 
     Example:
         >>> labeler = SweptVolumeLabeler(load_robot("lshape"))
@@ -82,6 +93,7 @@ class SweptVolumeLabeler:
         steps: int = 100,
         device=None,
         batch_memory: int | None = None,
+        decompose=None,
     ):
         if not isinstance(robot, Robot):
             raise LabelerSettingsError(f"robot must be a Robot (see load_robot), got {robot!r}")
@@ -98,7 +110,8 @@ class SweptVolumeLabeler:
         self.robot = robot
         self.resolution = resolution
         self.steps = int(steps)
-        self.parts: Parts = pack_robot(robot, resolution)
+        self.decomposition: Decomposition | None = Decomposition.of(decompose)
+        self.parts: Parts = pack_robot(robot, resolution, self.decomposition)
         self._radius = _part_radii(self.parts)
         per_motion = (self.steps + 1) * (12 * len(self.parts) + robot.dof) * 8
         if per_motion > memory_budget() // 4:
@@ -123,6 +136,8 @@ class SweptVolumeLabeler:
 
     def __repr__(self) -> str:
         device = "" if self.device is None else f", device={str(self.device)!r}"
+        if self.decomposition is not None:
+            device += f", decompose={self.decomposition!r}"
         return (
             f"SweptVolumeLabeler({self.robot.name!r}, resolution={self.resolution}, "
             f"steps={self.steps}{device})"

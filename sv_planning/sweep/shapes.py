@@ -11,7 +11,8 @@ Coal shape          parts
 ``Capsule``         a cylinder and two spheres: the union is exactly the capsule
 ``Cylinder``        a circumscribed prism, sides chosen from Δ (below)
 ``Convex``          its vertices' convex hull (exact for a convex shape)
-``BVHModel`` mesh   its vertices' convex hull
+``BVHModel`` mesh   its vertices' convex hull; with a :class:`~.decompose.Decomposition`,
+                    a non-convex mesh's convex parts (CoACD), which hold every triangle
 ==================  ===========================================================
 
 Two of these are approximations, both conservative (the part contains the shape):
@@ -22,12 +23,15 @@ Two of these are approximations, both conservative (the part contains the shape)
   the prism changes well under 1 % of the cubes (tested against Coal's exact test);
 * a mesh is replaced by its convex hull. The Panda's collision meshes are convex (hull
   and mesh volumes agree to 0.05 %), so for them this is exact; for a non-convex mesh
-  :func:`pack_robot` reports the hull's excess volume in ``Parts.hull_excess``.
+  :func:`pack_robot` reports the hull's excess volume in ``Parts.hull_excess``. With
+  ``decompose`` (:mod:`.decompose`), a mesh whose hull adds more than ``min_excess`` is
+  split into convex parts instead, each holding a share of the mesh's triangles, so that
+  every cube the surface touches is still labeled (``Parts.decomposed`` counts its parts).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import coal
 import numpy as np
@@ -36,6 +40,7 @@ from scipy.spatial import ConvexHull
 from .._warn import warn
 from ..errors import RobotDescriptionError
 from ..robots.kinematics import compose
+from .decompose import Decomposition, decompose_mesh
 
 KIND_POLYTOPE = 0
 KIND_SPHERE = 1
@@ -140,9 +145,17 @@ def _offset(translation=(0.0, 0.0, 0.0)) -> np.ndarray:
 
 
 def shape_parts(
-    index: int, shape, resolution: float, name: str = "shape"
+    index: int,
+    shape,
+    resolution: float,
+    name: str = "shape",
+    decompose: Decomposition | None = None,
 ) -> tuple[list[Part], float]:
-    """Parts for one Coal shape, and the relative volume a convex hull adds to a mesh."""
+    """Parts for one Coal shape, and the relative volume a convex hull adds to a mesh.
+
+    With ``decompose``, a mesh whose hull adds more than ``decompose.min_excess`` becomes
+    its convex parts (:func:`.decompose.decompose_mesh`), every triangle inside one.
+    """
     if isinstance(shape, coal.Sphere):
         return [Part(index, _offset(), KIND_SPHERE, radius=float(shape.radius))], 0.0
     if isinstance(shape, coal.Box):
@@ -166,8 +179,15 @@ def shape_parts(
         points = np.array(shape.vertices(), dtype=np.float64).reshape(-1, 3)
         poly = polytope_from_points(points, f"mesh of {name}")
         mesh_volume = _mesh_volume(shape, points)
-        excess = poly.volume / mesh_volume - 1.0 if mesh_volume > 0 else 0.0
-        return [Part(index, _offset(), KIND_POLYTOPE, polytope=poly)], max(excess, 0.0)
+        excess = max(poly.volume / mesh_volume - 1.0 if mesh_volume > 0 else 0.0, 0.0)
+        if decompose is not None and excess > decompose.min_excess:
+            cover = decompose_mesh(shape, decompose)
+            return [
+                Part(index, _offset(), KIND_POLYTOPE,
+                     polytope=polytope_from_points(p, f"part {k} of mesh {name}"))
+                for k, p in enumerate(cover.parts)
+            ], excess  # fmt: skip
+        return [Part(index, _offset(), KIND_POLYTOPE, polytope=poly)], excess
     raise RobotDescriptionError(
         f"collision geometry {name!r} is a {type(shape).__name__}; supported: Box, Sphere, "
         "Cylinder, Capsule, Convex and meshes"
@@ -194,12 +214,15 @@ class Parts:
     offsets: np.ndarray  # (P, 3, 4)
     buffers: tuple  # (kind, radius, vert_off, verts, face_off, faces, edge_off, edges)
     hull_excess: dict  # geometry name -> relative volume the convex hull adds
+    decomposed: dict = field(default_factory=dict)  # geometry name -> its convex parts
 
     def __len__(self) -> int:
         return len(self.parts)
 
 
-def pack_parts(parts: list[Part], hull_excess: dict | None = None) -> Parts:
+def pack_parts(
+    parts: list[Part], hull_excess: dict | None = None, decomposed: dict | None = None
+) -> Parts:
     """Pack parts into contiguous arrays (offsets into vertex, face and edge lists)."""
     kind = np.array([p.kind for p in parts], dtype=np.int32)
     radius = np.array([p.radius for p in parts], dtype=np.float64)
@@ -232,26 +255,34 @@ def pack_parts(parts: list[Part], hull_excess: dict | None = None) -> Parts:
         offsets=np.array([p.offset for p in parts]).reshape(-1, 3, 4),
         buffers=buffers,
         hull_excess=hull_excess or {},
+        decomposed=decomposed or {},
     )
 
 
-def pack_robot(robot, resolution: float) -> Parts:
-    """Parts for every collision geometry of ``robot`` on a grid of cube side ``resolution``."""
+def pack_robot(robot, resolution: float, decompose: Decomposition | None = None) -> Parts:
+    """Parts for every collision geometry of ``robot`` on a grid of cube side ``resolution``.
+
+    With ``decompose``, non-convex meshes are split into convex parts (see :func:`shape_parts`).
+    """
     parts: list[Part] = []
     excess = {}
+    decomposed = {}
     for i, obj in enumerate(robot.collision_model.geometryObjects):
-        ps, ex = shape_parts(i, obj.geometry, resolution, obj.name)
+        ps, ex = shape_parts(i, obj.geometry, resolution, obj.name, decompose)
         parts += ps
         if ex > 0:
             excess[obj.name] = ex
-        if ex > HULL_WARNING:
+        if decompose is not None and ex > decompose.min_excess:
+            decomposed[obj.name] = len(ps)
+        elif ex > HULL_WARNING:
             warn(
                 f"mesh {obj.name!r} is not convex: its convex hull, which the labeler uses, "
-                f"is {100 * ex:.1f} % larger; split it into convex parts for exact labels"
+                f"is {100 * ex:.1f} % larger; label with decompose=True (--decompose) to "
+                "split it into convex parts"
             )
     if not parts:
         raise RobotDescriptionError(f"robot {robot.name!r} has no collision geometry")
-    return pack_parts(parts, excess)
+    return pack_parts(parts, excess, decomposed)
 
 
 def part_mounts(robot, parts: Parts) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
