@@ -21,8 +21,11 @@ version. Entries are ``.npz`` files written atomically and read with
 ``allow_pickle=False``; an entry that does not read back as a valid decomposition of that
 key is refused (with a warning) and computed again.
 
-Only a mesh whose convex hull adds more than ``min_excess`` (1 %) to its volume is split:
-a convex mesh (the Panda's) keeps its hull, and its labels do not change.
+Only a mesh that is not convex is split: one with a vertex or a triangle's centroid more
+than ``min_depth`` (0.2 % of its bounding box's diagonal) inside its hull
+(:func:`concavity`). This does not rely on the mesh's volume, which an open or
+inconsistently oriented mesh (most of OMPL.app's robots) does not have; the Panda's convex
+meshes measure at most 0.07 % and keep their hull, so their labels do not change.
 """
 
 from __future__ import annotations
@@ -63,8 +66,8 @@ class Decomposition:
         resolution: CoACD's sampling resolution for the concavity (its default, 2000).
         mcts_nodes, mcts_iterations, mcts_max_depth: CoACD's tree search (its defaults).
         seed: CoACD's random seed: with the rest, the parts are a function of the mesh.
-        min_excess: split only meshes whose convex hull adds more than this share to the
-            mesh's volume (0.01, the labeler's warning level); others keep their hull.
+        min_depth: split only meshes whose :func:`concavity` exceeds this share of their
+            bounding box's diagonal (0.002); others keep their hull.
         library: the decomposer and its version; another version's parts may differ, so
             a decomposition asked with one version is refused by another.
     """
@@ -77,7 +80,7 @@ class Decomposition:
     mcts_iterations: int = 150
     mcts_max_depth: int = 3
     seed: int = 0
-    min_excess: float = 0.01
+    min_depth: float = 0.002
     library: str = f"coacd=={COACD_VERSION}"
 
     def __post_init__(self) -> None:
@@ -99,9 +102,9 @@ class Decomposition:
             )
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
             raise LabelerSettingsError(f"decomposition seed must be an integer, got {self.seed!r}")
-        if not (isinstance(self.min_excess, (int, float)) and self.min_excess >= 0):
+        if not (isinstance(self.min_depth, (int, float)) and self.min_depth >= 0):
             raise LabelerSettingsError(
-                f"decomposition min_excess must be a number >= 0, got {self.min_excess!r}"
+                f"decomposition min_depth must be a number >= 0, got {self.min_depth!r}"
             )
         if not (isinstance(self.library, str) and self.library.startswith("coacd==")):
             raise LabelerSettingsError(
@@ -114,8 +117,11 @@ class Decomposition:
 
     @classmethod
     def of(cls, value) -> Decomposition | None:
-        """The decomposition ``value`` asks for: None/False (none), True (the defaults),
-        a :class:`Decomposition`, or its ``to_dict()`` data."""
+        """The decomposition ``value`` asks for.
+
+        None or False (none), True (the defaults), a :class:`Decomposition`, or its
+        ``to_dict()`` data.
+        """
         if value is None or value is False:
             return None
         if value is True:
@@ -146,6 +152,26 @@ def mesh_arrays(mesh) -> tuple[np.ndarray, np.ndarray]:
         dtype=np.int64,
     ).reshape(-1, 3)
     return vertices, triangles
+
+
+def concavity(vertices: np.ndarray, triangles: np.ndarray) -> float:
+    """How deep (relative to the bounding box's diagonal) the mesh goes inside its hull.
+
+    The largest distance below the hull's surface of a vertex or a triangle's centroid:
+    0 for a convex mesh.
+    """
+    vertices = np.asarray(vertices, dtype=np.float64)
+    points = np.vstack([vertices, vertices[triangles].mean(axis=1)]) if len(triangles) else vertices
+    try:
+        eq = ConvexHull(vertices).equations
+    except Exception:  # flat: no inside
+        return 0.0
+    height = np.full(len(points), -np.inf)  # the largest facet plane value: -depth inside
+    for lo in range(0, len(eq), 256):
+        e = eq[lo : lo + 256]
+        height = np.maximum(height, (points @ e[:, :3].T + e[:, 3]).max(axis=1))
+    diagonal = float(np.linalg.norm(np.ptp(vertices, axis=0)))
+    return max(float(-height.min()), 0.0) / diagonal if diagonal > 0 else 0.0
 
 
 def mesh_key(vertices: np.ndarray, triangles: np.ndarray, settings: Decomposition) -> str:
@@ -194,7 +220,8 @@ def run_coacd(vertices: np.ndarray, triangles: np.ndarray, settings: Decompositi
     # vertices so that CoACD sees the mesh's connectivity (a closed mesh is then manifold)
     welded, inverse = np.unique(np.asarray(vertices, np.float64), axis=0, return_inverse=True)
     tris = inverse.reshape(-1)[np.asarray(triangles, np.int64)]
-    tris = tris[(tris[:, 0] != tris[:, 1]) & (tris[:, 1] != tris[:, 2]) & (tris[:, 0] != tris[:, 2])]
+    a, b, c = tris.T
+    tris = tris[(a != b) & (b != c) & (a != c)]
     mesh = coacd.Mesh(welded, tris.astype(np.int32))
     parts = coacd.run_coacd(
         mesh,
@@ -341,7 +368,12 @@ def cover_surface(parts: list, vertices: np.ndarray, triangles: np.ndarray) -> C
     )
 
 
-def decompose_mesh(mesh, settings: Decomposition) -> Cover:
-    """A Coal mesh's convex parts (cached CoACD, then :func:`cover_surface`)."""
+def decompose_mesh(mesh, settings: Decomposition) -> Cover | None:
+    """A Coal mesh's convex parts (cached CoACD, then :func:`cover_surface`).
+
+    None for a mesh whose :func:`concavity` is at most ``settings.min_depth``: its hull.
+    """
     vertices, triangles = mesh_arrays(mesh)
+    if concavity(vertices, triangles) <= settings.min_depth:
+        return None
     return cover_surface(coacd_parts(vertices, triangles, settings), vertices, triangles)

@@ -24,8 +24,8 @@ Two of these are approximations, both conservative (the part contains the shape)
 * a mesh is replaced by its convex hull. The Panda's collision meshes are convex (hull
   and mesh volumes agree to 0.05 %), so for them this is exact; for a non-convex mesh
   :func:`pack_robot` reports the hull's excess volume in ``Parts.hull_excess``. With
-  ``decompose`` (:mod:`.decompose`), a mesh whose hull adds more than ``min_excess`` is
-  split into convex parts instead, each holding a share of the mesh's triangles, so that
+  ``decompose`` (:mod:`.decompose`), a mesh that is not convex is split into convex
+  parts instead, each holding a share of the mesh's triangles, so that
   every cube the surface touches is still labeled (``Parts.decomposed`` counts its parts).
 """
 
@@ -153,41 +153,47 @@ def shape_parts(
 ) -> tuple[list[Part], float]:
     """Parts for one Coal shape, and the relative volume a convex hull adds to a mesh.
 
-    With ``decompose``, a mesh whose hull adds more than ``decompose.min_excess`` becomes
-    its convex parts (:func:`.decompose.decompose_mesh`), every triangle inside one.
+    With ``decompose``, a mesh that is not convex (``decompose.min_depth``) becomes its
+    convex parts (:func:`.decompose.decompose_mesh`), every triangle inside one.
     """
+    parts, excess, _ = _shape_parts(index, shape, resolution, name, decompose)
+    return parts, excess
+
+
+def _shape_parts(index, shape, resolution, name, decompose):
+    """:func:`shape_parts`, and whether the mesh was split."""
     if isinstance(shape, coal.Sphere):
-        return [Part(index, _offset(), KIND_SPHERE, radius=float(shape.radius))], 0.0
+        return [Part(index, _offset(), KIND_SPHERE, radius=float(shape.radius))], 0.0, False
     if isinstance(shape, coal.Box):
-        return [Part(index, _offset(), KIND_POLYTOPE, polytope=box_polytope(shape.halfSide))], 0.0
+        box = box_polytope(shape.halfSide)
+        return [Part(index, _offset(), KIND_POLYTOPE, polytope=box)], 0.0, False
     if isinstance(shape, coal.Capsule):
         r, hl = float(shape.radius), float(shape.halfLength)
         prism = cylinder_polytope(r, hl, prism_sides(r, resolution))
         parts = [Part(index, _offset(), KIND_POLYTOPE, polytope=prism)]
         parts += [Part(index, _offset((0, 0, z)), KIND_SPHERE, radius=r) for z in (-hl, hl)]
-        return parts, 0.0
+        return parts, 0.0, False
     if isinstance(shape, coal.Cylinder):
         r = float(shape.radius)
         poly = cylinder_polytope(r, float(shape.halfLength), prism_sides(r, resolution))
-        return [Part(index, _offset(), KIND_POLYTOPE, polytope=poly)], 0.0
+        return [Part(index, _offset(), KIND_POLYTOPE, polytope=poly)], 0.0, False
     if isinstance(shape, coal.ConvexBase):
         points = np.array(shape.points(), dtype=np.float64).reshape(-1, 3)
-        return [
-            Part(index, _offset(), KIND_POLYTOPE, polytope=polytope_from_points(points, name))
-        ], 0.0
+        poly = polytope_from_points(points, name)
+        return [Part(index, _offset(), KIND_POLYTOPE, polytope=poly)], 0.0, False
     if isinstance(shape, coal.BVHModelBase):
         points = np.array(shape.vertices(), dtype=np.float64).reshape(-1, 3)
         poly = polytope_from_points(points, f"mesh of {name}")
         mesh_volume = _mesh_volume(shape, points)
         excess = max(poly.volume / mesh_volume - 1.0 if mesh_volume > 0 else 0.0, 0.0)
-        if decompose is not None and excess > decompose.min_excess:
-            cover = decompose_mesh(shape, decompose)
+        cover = None if decompose is None else decompose_mesh(shape, decompose)
+        if cover is not None:
             return [
                 Part(index, _offset(), KIND_POLYTOPE,
                      polytope=polytope_from_points(p, f"part {k} of mesh {name}"))
                 for k, p in enumerate(cover.parts)
-            ], excess  # fmt: skip
-        return [Part(index, _offset(), KIND_POLYTOPE, polytope=poly)], excess
+            ], excess, True  # fmt: skip
+        return [Part(index, _offset(), KIND_POLYTOPE, polytope=poly)], excess, False
     raise RobotDescriptionError(
         f"collision geometry {name!r} is a {type(shape).__name__}; supported: Box, Sphere, "
         "Cylinder, Capsule, Convex and meshes"
@@ -268,11 +274,11 @@ def pack_robot(robot, resolution: float, decompose: Decomposition | None = None)
     excess = {}
     decomposed = {}
     for i, obj in enumerate(robot.collision_model.geometryObjects):
-        ps, ex = shape_parts(i, obj.geometry, resolution, obj.name, decompose)
+        ps, ex, split = _shape_parts(i, obj.geometry, resolution, obj.name, decompose)
         parts += ps
         if ex > 0:
             excess[obj.name] = ex
-        if decompose is not None and ex > decompose.min_excess:
+        if split:
             decomposed[obj.name] = len(ps)
         elif ex > HULL_WARNING:
             warn(

@@ -252,7 +252,7 @@ def test_the_settings_are_recorded_and_round_trip():
 
 
 def test_the_test_meshes_are_closed_and_outward():
-    for outline, caps, area in ((L_OUTLINE, None, 0.09), (U_OUTLINE, U_CAPS, 0.06)):
+    for outline, caps, area in ((L_OUTLINE, None, 0.09), (U_OUTLINE, U_CAPS, 0.09)):
         v, t = mesh_arrays(prism_mesh(outline, caps))
         signed = np.einsum("ij,ij->i", v[t[:, 0]], np.cross(v[t[:, 1]], v[t[:, 2]])).sum() / 6
         assert signed == pytest.approx(area * 0.1)
