@@ -65,6 +65,11 @@ class Decomposition:
         preprocess_resolution: CoACD's manifold remeshing resolution (its default, 50).
         resolution: CoACD's sampling resolution for the concavity (its default, 2000).
         mcts_nodes, mcts_iterations, mcts_max_depth: CoACD's tree search (its defaults).
+        max_part_vertices: CoACD decimates each part's hull to at most this many vertices
+            (0: no decimation). The kernel's cost per pose grows with a part's facets, and
+            CoACD's undecimated parts of a remeshed curved surface have hundreds (labels
+            up to 13 times slower than the hull's); :func:`cover_surface` gives the
+            surface back whatever the decimation took.
         seed: CoACD's random seed: with the rest, the parts are a function of the mesh.
         min_depth: split only meshes whose :func:`concavity` exceeds this share of their
             bounding box's diagonal (0.002); others keep their hull.
@@ -79,6 +84,7 @@ class Decomposition:
     mcts_nodes: int = 20
     mcts_iterations: int = 150
     mcts_max_depth: int = 3
+    max_part_vertices: int = 32
     seed: int = 0
     min_depth: float = 0.002
     library: str = f"coacd=={COACD_VERSION}"
@@ -95,6 +101,12 @@ class Decomposition:
                 raise LabelerSettingsError(
                     f"decomposition {name} must be an integer >= 1, got {value!r}"
                 )
+        mpv = self.max_part_vertices
+        integer = isinstance(mpv, (int, np.integer)) and not isinstance(mpv, bool)
+        if not integer or mpv < 0 or 0 < mpv < 4:
+            raise LabelerSettingsError(
+                f"decomposition max_part_vertices must be 0 (no decimation) or >= 4, got {mpv!r}"
+            )
         mch = self.max_convex_hull
         if isinstance(mch, bool) or not isinstance(mch, (int, np.integer)) or mch == 0 or mch < -1:
             raise LabelerSettingsError(
@@ -233,6 +245,8 @@ def run_coacd(vertices: np.ndarray, triangles: np.ndarray, settings: Decompositi
         mcts_nodes=int(settings.mcts_nodes),
         mcts_iterations=int(settings.mcts_iterations),
         mcts_max_depth=int(settings.mcts_max_depth),
+        decimate=settings.max_part_vertices > 0,
+        max_ch_vertex=int(settings.max_part_vertices or 256),
         seed=int(settings.seed),
     )
     return [np.asarray(v, dtype=np.float64).reshape(-1, 3) for v, _ in parts]
