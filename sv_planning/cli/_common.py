@@ -10,9 +10,28 @@ from ..robots import RobotSpec, available_robots, load_robot, robot_spec
 
 
 def add_label_settings(p: argparse.ArgumentParser) -> None:
-    """``--resolution`` and ``--steps``: the labeler's grid and interpolation."""
+    """``--resolution``, ``--steps``, ``--decompose``: grid, interpolation, non-convex meshes."""
     p.add_argument("--resolution", type=float, default=0.025, help="cube side Δ in metres (0.025)")
     p.add_argument("--steps", type=int, default=100, help="interpolation steps N (100)")
+    p.add_argument(
+        "--decompose",
+        type=float,
+        nargs="?",
+        const=0.05,
+        default=None,
+        metavar="THRESHOLD",
+        help="label each non-convex mesh as convex parts (CoACD, at this concavity threshold, "
+        "0.05 if omitted; needs sv-planning[mesh]) instead of its convex hull",
+    )
+
+
+def decomposition_of(args):
+    """The labeler's ``decompose`` for ``--decompose``: None, or the settings it names."""
+    if args.decompose is None:
+        return None
+    from ..sweep import Decomposition
+
+    return Decomposition(threshold=args.decompose)
 
 
 def add_robot_args(

@@ -6,7 +6,13 @@ import argparse
 import json
 import time
 
-from ._common import add_label_settings, add_output_args, add_robot_args, robot_spec_of
+from ._common import (
+    add_label_settings,
+    add_output_args,
+    add_robot_args,
+    decomposition_of,
+    robot_spec_of,
+)
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -64,6 +70,7 @@ def run(args) -> int:
         local_scale=args.local_scale,
         shard_size=args.shard_size,
         group_size=args.group_size,
+        decompose=decomposition_of(args),
     )
     start = time.perf_counter()
     manifest = build_dataset(

@@ -9,7 +9,7 @@ import time
 import numpy as np
 
 from ..sweep import SweptVolumeLabeler
-from ._common import add_json_arg, add_label_settings, add_robot_args, load
+from ._common import add_json_arg, add_label_settings, add_robot_args, decomposition_of, load
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -38,7 +38,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
 def run(args) -> int:
     """Run ``sv-planning sweep`` with the parsed ``args``; returns the exit status."""
     robot = load(args)
-    labeler = SweptVolumeLabeler(robot, resolution=args.resolution, steps=args.steps)
+    labeler = SweptVolumeLabeler(
+        robot, resolution=args.resolution, steps=args.steps, decompose=decomposition_of(args)
+    )
     q1, q2 = np.array(args.q1, dtype=float), np.array(args.q2, dtype=float)
     if args.png:
         from ..viz import find_chromium
@@ -55,12 +57,16 @@ def run(args) -> int:
         "q2": list(map(float, args.q2)),
         "resolution": labeler.resolution,
         "steps": labeler.steps,
+        "decompose": None if labeler.decomposition is None else labeler.decomposition.to_dict(),
         "cells": cells,
         "sv": volume,
         "seconds": elapsed,
     }
     print(f"robot       {robot.name} ({robot.dof} DOF)")
     print(f"grid        Δ = {labeler.resolution} m, N = {labeler.steps}")
+    if labeler.parts.decomposed:
+        split = ", ".join(f"{k} {v}" for k, v in labeler.parts.decomposed.items())
+        print(f"parts       non-convex meshes as convex parts: {split}")
     print(f"cells       {cells}")
     print(f"swept volume {volume:.6f} m³")
     print(f"time        {elapsed * 1e3:.2f} ms")

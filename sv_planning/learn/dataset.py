@@ -41,7 +41,7 @@ import numpy as np
 from .._warn import warn
 from ..errors import SVPlanningError
 from ..robots import Robot, RobotSpec, load_robot, robot_spec
-from ..sweep import LABELER_VERSION, SweptVolumeLabeler
+from ..sweep import LABELER_VERSION, Decomposition, SweptVolumeLabeler
 
 if TYPE_CHECKING:
     from distributed import Client
@@ -77,6 +77,11 @@ class DatasetSpec:
         group_size: rows per query: each group of this many consecutive rows shares its
             c1 (a query with its candidates, for neighbour-ranking metrics); 1 for
             independent pairs.
+        decompose: the labeler's ``decompose``: None (meshes as their convex hulls), or a
+            :class:`~sv_planning.sweep.Decomposition` (True or its dict are taken as
+            one) splitting non-convex meshes into convex parts. Recorded as its settings,
+            so a folder labeled with other settings, or without, is refused; a manifest
+            from before this field reads as None.
     """
 
     robot: RobotSpec
@@ -88,9 +93,11 @@ class DatasetSpec:
     local_scale: float = 0.1
     shard_size: int = 1000
     group_size: int = 1
+    decompose: Decomposition | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "robot", robot_spec(self.robot))
+        object.__setattr__(self, "decompose", Decomposition.of(self.decompose))
         if not isinstance(self.pairs, (int, np.integer)) or self.pairs < 1:
             raise DatasetError(f"pairs must be a positive integer, got {self.pairs!r}")
         if not isinstance(self.shard_size, (int, np.integer)) or self.shard_size < 1:
@@ -186,9 +193,11 @@ def shard_name(k: int) -> str:
 _WORKER: dict = {}
 
 
-def _worker_init(robot: RobotSpec, resolution: float, steps: int) -> None:
+def _worker_init(robot: RobotSpec, resolution: float, steps: int, decompose=None) -> None:
     robot = load_robot(robot)
-    _WORKER["labeler"] = SweptVolumeLabeler(robot, resolution=resolution, steps=steps)
+    _WORKER["labeler"] = SweptVolumeLabeler(
+        robot, resolution=resolution, steps=steps, decompose=decompose
+    )
 
 
 def label_shard(spec: DatasetSpec, k: int, labeler: SweptVolumeLabeler | None = None) -> dict:
@@ -218,10 +227,13 @@ _THREAD = threading.local()
 
 def _labeler_for(spec: DatasetSpec) -> SweptVolumeLabeler:
     """This thread's labeler for ``spec``'s robot and grid, made once and reused."""
-    key = (spec.robot, spec.resolution, spec.steps)
+    key = (spec.robot, spec.resolution, spec.steps, spec.decompose)
     if getattr(_THREAD, "key", None) != key:
         _THREAD.labeler = SweptVolumeLabeler(
-            load_robot(spec.robot), resolution=spec.resolution, steps=spec.steps
+            load_robot(spec.robot),
+            resolution=spec.resolution,
+            steps=spec.steps,
+            decompose=spec.decompose,
         )
         _THREAD.key = key
     return _THREAD.labeler
@@ -448,18 +460,26 @@ def _label_locally(
     workers = workers or os.cpu_count() or 1
     if device is not None or workers == 1 or len(todo) <= 1:
         labeler = SweptVolumeLabeler(
-            robot, resolution=spec.resolution, steps=spec.steps, device=device
+            robot,
+            resolution=spec.resolution,
+            steps=spec.steps,
+            device=device,
+            decompose=spec.decompose,
         )
         for k in todo:
             yield k, label_shard(spec, k, labeler)
     else:
         import multiprocessing as mp
 
+        if spec.decompose is not None:  # decompose once here: the workers read the cache
+            SweptVolumeLabeler(
+                robot, resolution=spec.resolution, steps=spec.steps, decompose=spec.decompose
+            )
         ctx = mp.get_context("spawn")
         with ctx.Pool(
             min(workers, len(todo)),
             initializer=_worker_init,
-            initargs=(spec.robot, spec.resolution, spec.steps),
+            initargs=(spec.robot, spec.resolution, spec.steps, spec.decompose),
         ) as pool:
             yield from pool.imap_unordered(_label_shard_job, [(spec, k) for k in todo])
 

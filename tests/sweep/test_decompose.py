@@ -261,3 +261,96 @@ def test_the_test_meshes_are_closed_and_outward():
         edges = np.sort(np.vstack([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1)
         _, count = np.unique(edges, axis=0, return_counts=True)
         assert (count == 2).all()
+
+
+# ---- a URDF link, datasets and the command line ---------------------------------------------
+
+
+def write_stl(path, mesh):
+    """A binary STL of a Coal mesh."""
+    v, t = mesh_arrays(mesh)
+    tri = v[t].astype("<f4")
+    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]).astype("<f4")
+    rec = np.zeros(len(t), dtype=[("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")])
+    rec["n"], rec["v"] = normal, tri
+    path.write_bytes(b"\0" * 80 + np.uint32(len(t)).tobytes() + rec.tobytes())
+
+
+@pytest.fixture
+def l_arm(tmp_path):
+    """A one-joint URDF arm whose link is the L prism's STL."""
+    write_stl(tmp_path / "l.stl", prism_mesh(L_OUTLINE))
+    geometry = '<geometry><mesh filename="l.stl"/></geometry>'
+    (tmp_path / "arm.urdf").write_text(f"""<?xml version="1.0"?>
+<robot name="larm">
+  <link name="base"/>
+  <link name="l"><collision>{geometry}</collision></link>
+  <joint name="j" type="revolute"><parent link="base"/><child link="l"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+</robot>
+""")
+    return tmp_path / "arm.urdf"
+
+
+def test_a_urdf_link_is_split_and_its_surface_labeled(l_arm, rng):
+    robot = sv.load_robot(str(l_arm), package_dirs=[str(l_arm.parent)])
+    with pytest.warns(UserWarning, match="not convex"):
+        hull = sv.SweptVolumeLabeler(robot, resolution=0.02, steps=4)
+    lab = sv.SweptVolumeLabeler(robot, resolution=0.02, steps=4, decompose=FAST)
+    ((name, parts),) = lab.parts.decomposed.items()
+    assert parts >= 2
+    for q in rng.uniform(-3, 3, (3, 1)):
+        cells = set(map(tuple, lab.cells(q)))
+        assert surface_cubes(lab, q) <= cells
+        assert len(cells) < len(hull.cells(q))
+
+
+def test_datasets_record_the_decomposition_and_refuse_other_settings(l_arm, tmp_path):
+    from sv_planning.learn.dataset import DatasetError, DatasetSpec, build_dataset, load_dataset
+
+    urdf = str(l_arm)
+    spec = DatasetSpec(robot=urdf, pairs=4, shard_size=2, resolution=0.05, steps=4,
+                       decompose=FAST.to_dict())  # fmt: skip
+    assert spec.decompose == FAST
+    assert DatasetSpec(**json.loads(json.dumps(spec.to_dict()))) == spec
+    build_dataset(spec, tmp_path / "split", workers=1, progress=False)
+    data = load_dataset(tmp_path / "split")
+    assert data.spec.decompose == FAST
+    lab = sv.SweptVolumeLabeler(sv.load_robot(urdf), resolution=0.05, steps=4, decompose=FAST)
+    assert np.array_equal(data.sv, lab.volumes(data.q1, data.q2))
+    with pytest.raises(DatasetError, match="other settings \\(decompose: \\{"):
+        build_dataset(DatasetSpec(robot=urdf, pairs=4, shard_size=2, resolution=0.05, steps=4),
+                      tmp_path / "split", workers=1, progress=False)  # fmt: skip
+    # a manifest from before the field: labeled as hulls, resumed as hulls, refused split
+    with pytest.warns(UserWarning, match="not convex"):
+        build_dataset(replace_decompose(spec, None), tmp_path / "hull", workers=1, progress=False)
+    manifest = json.loads((tmp_path / "hull" / "manifest.json").read_text())
+    del manifest["spec"]["decompose"]
+    (tmp_path / "hull" / "manifest.json").write_text(json.dumps(manifest))
+    assert load_dataset(tmp_path / "hull").spec.decompose is None
+    with pytest.warns(UserWarning, match="not convex"):
+        build_dataset(replace_decompose(spec, None), tmp_path / "hull", workers=1, progress=False)
+    with pytest.raises(DatasetError, match="other settings \\(decompose: None there"):
+        build_dataset(spec, tmp_path / "hull", workers=1, progress=False)
+
+
+def replace_decompose(spec, value):
+    from dataclasses import replace
+
+    return replace(spec, decompose=value)
+
+
+def test_the_command_line_takes_decompose(l_arm, capsys):
+    from sv_planning.cli import main
+
+    args = ["sweep", "--robot", str(l_arm), "--q1", "0", "--q2", "1", "--resolution", "0.05",
+            "--steps", "4", "--json"]  # fmt: skip
+    with pytest.warns(UserWarning, match="not convex"):
+        assert main(args) == 0
+    hull = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert hull["decompose"] is None
+    assert main([*args, "--decompose", "0.05"]) == 0
+    out = capsys.readouterr().out
+    split = json.loads(out.strip().splitlines()[-1])
+    assert split["decompose"] == Decomposition().to_dict()
+    assert "as convex parts: l_0" in out and split["cells"] < hull["cells"]
