@@ -1,6 +1,7 @@
 """Non-convex meshes labeled as convex parts: every surface cube labeled, cached, recorded."""
 
 import builtins
+import importlib.util
 import json
 
 import coal
@@ -13,7 +14,10 @@ from sv_planning.robots.lshape import rigid_body
 from sv_planning.sweep import Decomposition, DecompositionError
 from sv_planning.sweep.decompose import cache_dir, cover_surface, mesh_arrays, mesh_key
 
-pytest.importorskip("coacd")
+#: tests that run CoACD (the dev extra installs it); the rest hold without it
+needs_coacd = pytest.mark.skipif(
+    importlib.util.find_spec("coacd") is None, reason="CoACD not installed (sv-planning[mesh])"
+)
 
 # small and fast: CoACD's coarsest settings still split an L and a U
 FAST = Decomposition(preprocess_resolution=20, resolution=500, mcts_nodes=10,
@@ -99,6 +103,7 @@ def surface_cubes(labeler, q):
     return out
 
 
+@needs_coacd
 @pytest.mark.parametrize("outline, caps", [(L_OUTLINE, None), (U_OUTLINE, U_CAPS)], ids=["L", "U"])
 def test_every_cube_the_surface_touches_is_labeled(outline, caps, rng):
     robot = body(prism_mesh(outline, caps))
@@ -149,6 +154,7 @@ def test_convex_meshes_and_primitives_are_labeled_as_without_it(panda, rng):
     assert not list(cache_dir().glob("*")) if cache_dir().exists() else True  # CoACD never ran
 
 
+@needs_coacd
 def test_the_decomposition_is_cached_by_content_and_settings(cache, monkeypatch):
     from sv_planning.sweep import decompose
 
@@ -172,6 +178,7 @@ def test_the_decomposition_is_cached_by_content_and_settings(cache, monkeypatch)
     assert not list(cache_dir().glob(".*"))
 
 
+@needs_coacd
 @pytest.mark.parametrize(
     "damage",
     [
@@ -238,6 +245,7 @@ def test_bad_settings_are_refused(value, match, lshape):
         sv.SweptVolumeLabeler(lshape, decompose=value)
 
 
+@needs_coacd
 def test_another_coacd_version_is_refused():
     robot = body(prism_mesh(L_OUTLINE))
     with pytest.raises(DecompositionError, match="coacd==0.0.1.*is installed"):
@@ -292,6 +300,7 @@ def l_arm(tmp_path):
     return tmp_path / "arm.urdf"
 
 
+@needs_coacd
 def test_a_urdf_link_is_split_and_its_surface_labeled(l_arm, rng):
     robot = sv.load_robot(str(l_arm), package_dirs=[str(l_arm.parent)])
     with pytest.warns(UserWarning, match="not convex"):
@@ -305,6 +314,7 @@ def test_a_urdf_link_is_split_and_its_surface_labeled(l_arm, rng):
         assert len(cells) < len(hull.cells(q))
 
 
+@needs_coacd
 def test_datasets_record_the_decomposition_and_refuse_other_settings(l_arm, tmp_path):
     from sv_planning.learn.dataset import DatasetError, DatasetSpec, build_dataset, load_dataset
 
@@ -340,6 +350,7 @@ def replace_decompose(spec, value):
     return replace(spec, decompose=value)
 
 
+@needs_coacd
 def test_the_command_line_takes_decompose(l_arm, capsys):
     from sv_planning.cli import main
 
