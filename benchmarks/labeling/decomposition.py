@@ -1,13 +1,13 @@
 """Non-convex meshes as convex parts (CoACD) against their hull: parts, time, cubes, speed.
 
     python -m benchmarks.labeling.decomposition --omplapp DIR --urdf FILE [--package-dir D]
-        [--cells 40] [--poses 3] [--pairs 20] [--json]
+        [--mesh FILE ...] [--cells 40] [--poses 3] [--pairs 20] [--json]
 
-For each OMPL.app robot (``DIR/*_robot.dae``) and each mesh of each URDF's collision model
-(one row per distinct mesh), the mesh is a free rigid body labeled at ``--poses`` random
-poses on a grid of Δ = (the mesh's longest side) / ``--cells``, once as its convex hull and
-once as the convex parts of ``decompose=True`` (fresh cache: the time is CoACD's and the
-surface cover's). Columns:
+For each OMPL.app robot (``DIR/*_robot.dae``), each mesh file of ``--mesh`` and each mesh
+of each URDF's collision model (one row per distinct mesh), the mesh is a free rigid body
+labeled at ``--poses`` random poses on a grid of Δ = (the mesh's longest side) /
+``--cells``, once as its convex hull and once as the convex parts of ``decompose=True``
+(fresh cache: the time is CoACD's and the surface cover's). Columns:
 
 * parts, and how many triangles lay in no CoACD part (CoACD remeshes) and were given to
   the nearest part; the farthest such triangle's distance outside, in Δ;
@@ -181,6 +181,8 @@ def main():
     parser.add_argument("--omplapp", help="OMPL.app's resources/3D folder")
     parser.add_argument("--urdf", action="append", default=[], help="a URDF (repeatable)")
     parser.add_argument("--package-dir", action="append", default=[])
+    parser.add_argument("--mesh", action="append", default=[], help="a mesh file (repeatable)")
+    parser.add_argument("--no-arm", action="store_true", help="no whole-arm row for a URDF")
     parser.add_argument("--cells", type=int, default=40, help="cubes along a mesh's longest side")
     parser.add_argument("--poses", type=int, default=3)
     parser.add_argument("--pairs", type=int, default=20)
@@ -197,6 +199,7 @@ def main():
         if args.quick:
             paths = [p for p in paths if Path(p).stem in ("Abstract_robot", "cubicles_robot")]
         meshes += [(Path(p).stem, coal.MeshLoader().load(p)) for p in paths]
+    meshes += [(Path(p).stem, coal.MeshLoader().load(p)) for p in args.mesh]
     for urdf in args.urdf:
         robot = sv.load_robot(urdf, package_dirs=args.package_dir)
         seen = {}
@@ -211,7 +214,7 @@ def main():
     for name, mesh in meshes:
         rows.append(mesh_row(name, mesh, args, rng))
         print(_line(rows[-1]), flush=True)
-    arms = [arm_row(u, args.package_dir, args, rng) for u in args.urdf]
+    arms = [] if args.no_arm else [arm_row(u, args.package_dir, args, rng) for u in args.urdf]
     print()
     print("| mesh | triangles | parts | CoACD s | triangles in no CoACD part | surface cubes "
           "labeled | beyond the solid: hull | parts | label ms: hull | parts |")
