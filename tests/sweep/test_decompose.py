@@ -3,6 +3,7 @@
 import builtins
 import importlib.util
 import json
+import warnings
 
 import coal
 import numpy as np
@@ -305,7 +306,9 @@ def test_a_urdf_link_is_split_and_its_surface_labeled(l_arm, rng):
     robot = sv.load_robot(str(l_arm), package_dirs=[str(l_arm.parent)])
     with pytest.warns(UserWarning, match="not convex"):
         hull = sv.SweptVolumeLabeler(robot, resolution=0.02, steps=4)
-    lab = sv.SweptVolumeLabeler(robot, resolution=0.02, steps=4, decompose=FAST)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # split, the mesh is no longer reported as a hull
+        lab = sv.SweptVolumeLabeler(robot, resolution=0.02, steps=4, decompose=FAST)
     ((name, parts),) = lab.parts.decomposed.items()
     assert parts >= 2
     for q in rng.uniform(-3, 3, (3, 1)):
