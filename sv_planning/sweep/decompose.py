@@ -38,7 +38,7 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial import ConvexHull
+from scipy.spatial import ConvexHull, HalfspaceIntersection
 
 from .._warn import warn
 from ..errors import LabelerSettingsError, SVPlanningError
@@ -337,6 +337,11 @@ def cover_surface(parts: list, vertices: np.ndarray, triangles: np.ndarray) -> C
     part becomes the hull of its own points and its triangles' vertices. Flat or empty
     parts are dropped first (their triangles go elsewhere); with none left, the mesh's own
     vertices make one part, its hull.
+
+    Then each part is clipped to the mesh's hull (CoACD's remeshing can stand outside
+    it): the vertices of the intersection, with the part's triangles' vertices added
+    exactly. So the parts never label a cube that the hull does not, and still hold every
+    triangle.
     """
     vertices = np.asarray(vertices, dtype=np.float64)
     triangles = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
@@ -369,17 +374,56 @@ def cover_surface(parts: list, vertices: np.ndarray, triangles: np.ndarray) -> C
     missed = gap > 1e-9 * scale
     out = []
     grown = 0
+    try:
+        whole = ConvexHull(vertices[used]).equations
+    except Exception:  # a flat mesh: nothing to clip to
+        whole = None
     for k, p in enumerate(kept):
-        mine = triangles[best == k]
+        mine = vertices[np.unique(triangles[best == k])]
         if missed[best == k].any():
             grown += 1
-        out.append(np.vstack([p, vertices[np.unique(mine)]]) if len(mine) else p)
+        part = np.vstack([p, mine]) if len(mine) else p
+        if whole is not None:
+            part = _clip(part, whole, mine)
+        out.append(part)
     return Cover(
         parts=out,
         missed=int(missed.sum()),
         grown=grown,
         worst=float(max(gap.max(), 0.0)),
     )
+
+
+def _clip(points: np.ndarray, planes: np.ndarray, keep: np.ndarray) -> np.ndarray:
+    """The vertices of hull(points) ∩ {planes}, and ``keep`` (points inside both) exactly.
+
+    ``points`` themselves where the intersection has no interior to start from.
+    """
+    from scipy.optimize import linprog
+
+    try:
+        own = ConvexHull(points).equations
+    except Exception:
+        return points
+    if (points @ planes[:, :3].T + planes[:, 3] <= 0).all():
+        return points  # inside the hull already
+    eq = np.vstack([own, planes])  # n·x + c <= 0, unit n
+    # the centre of the largest ball inside both: an interior point for the intersection
+    res = linprog(
+        np.r_[0.0, 0.0, 0.0, -1.0],
+        A_ub=np.hstack([eq[:, :3], np.ones((len(eq), 1))]),
+        b_ub=-eq[:, 3],
+        bounds=[(None, None)] * 3 + [(0, None)],
+        method="highs",
+    )
+    scale = float(np.ptp(points, axis=0).max())
+    if not res.success or res.x[3] <= 1e-9 * scale:
+        return points
+    try:
+        corners = HalfspaceIntersection(eq, res.x[:3]).intersections
+    except Exception:  # qhull's precision: keep the unclipped part, which is safe
+        return points
+    return np.vstack([corners, keep]) if len(keep) else corners
 
 
 def decompose_mesh(mesh, settings: Decomposition) -> Cover | None:

@@ -120,6 +120,7 @@ def test_every_cube_the_surface_touches_is_labeled(outline, caps, rng):
         reference = surface_cubes(lab, q)
         assert reference and reference <= cells
         hull_cells = set(map(tuple, hull.cells(q)))
+        assert cells <= hull_cells  # the parts are clipped to the hull
         fewer += len(hull_cells) - len(cells)
     assert fewer > 0
 
