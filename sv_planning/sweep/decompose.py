@@ -12,7 +12,8 @@ lies in none, the part it stands least outside of) and makes each part the hull 
 part together with the vertices of its triangles. A triangle is the hull of its vertices,
 so every triangle lies in a part, and every cube a triangle touches is labeled whatever
 CoACD returned: the guarantee holds by construction, and it is re-established every time
-a decomposition is used, cached or not.
+a decomposition is used, cached or not. Each part is then clipped to the mesh's hull, the
+triangles' vertices kept exactly, so the parts label no cube that the hull does not.
 
 **Cached by content.** CoACD takes seconds to a minute per mesh, so its output is stored
 under ``$XDG_CACHE_HOME/sv-planning/decompositions/`` (``~/.cache`` by default), named by
