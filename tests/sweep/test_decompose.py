@@ -369,3 +369,14 @@ def test_the_command_line_takes_decompose(l_arm, capsys):
     split = json.loads(out.strip().splitlines()[-1])
     assert split["decompose"] == Decomposition().to_dict()
     assert "as convex parts: l_0" in out and split["cells"] < hull["cells"]
+
+
+@needs_coacd
+def test_the_torch_backend_labels_the_parts_as_the_c_kernel(rng):
+    pytest.importorskip("torch")
+    robot = body(prism_mesh(U_OUTLINE, U_CAPS))
+    c = sv.SweptVolumeLabeler(robot, resolution=0.03, steps=6, decompose=FAST)
+    t = sv.SweptVolumeLabeler(robot, resolution=0.03, steps=6, decompose=FAST, device="cpu")
+    q1, q2 = robot.sample_uniform(6, rng), robot.sample_uniform(6, rng)
+    q1[:, :3] = q2[:, :3] = 0.1
+    assert np.array_equal(c.counts(q1, q2), t.counts(q1, q2))
