@@ -232,7 +232,7 @@ def main():
 def _line(r: dict) -> str:
     if not r["split"]:
         return (f"| {r['name']} | {r['triangles']} | convex (concavity {r['concavity']:.4f}): "
-                "hull | | | yes | | | | |")  # fmt: skip
+                "its hull, unchanged | | | | | | | |")  # fmt: skip
     return (
         f"| {r['name']} | {r['triangles']} | {r['parts']} | {r['seconds']:.1f} | "
         f"{r['missed_triangles']} (≤ {r['worst_outside']:.2f} Δ) | "
