@@ -10,6 +10,7 @@ from ._common import (
     add_label_settings,
     add_output_args,
     add_robot_args,
+    decomposition_of,
     label_resolution,
     robot_spec_of,
 )
@@ -71,6 +72,7 @@ def run(args) -> int:
         local_scale=args.local_scale,
         shard_size=args.shard_size,
         group_size=args.group_size,
+        decompose=decomposition_of(args),
     )
     start = time.perf_counter()
     manifest = build_dataset(

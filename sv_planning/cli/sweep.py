@@ -13,6 +13,7 @@ from ._common import (
     add_json_arg,
     add_label_settings,
     add_robot_args,
+    decomposition_of,
     label_resolution,
     load,
     units_of,
@@ -45,7 +46,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
 def run(args) -> int:
     """Run ``sv-planning sweep`` with the parsed ``args``; returns the exit status."""
     robot = load(args)
-    labeler = SweptVolumeLabeler(robot, resolution=label_resolution(args, robot), steps=args.steps)
+    labeler = SweptVolumeLabeler(
+        robot,
+        resolution=label_resolution(args, robot),
+        steps=args.steps,
+        decompose=decomposition_of(args),
+    )
     length, volume_unit = units_of(robot)
     q1, q2 = np.array(args.q1, dtype=float), np.array(args.q2, dtype=float)
     if args.png:
@@ -64,12 +70,16 @@ def run(args) -> int:
         "resolution": labeler.resolution,
         "units": length,
         "steps": labeler.steps,
+        "decompose": None if labeler.decomposition is None else labeler.decomposition.to_dict(),
         "cells": cells,
         "sv": volume,
         "seconds": elapsed,
     }
     print(f"robot       {robot.name} ({robot.dof} DOF)")
     print(f"grid        Δ = {labeler.resolution:g} {length}, N = {labeler.steps}")
+    if labeler.parts.decomposed:
+        split = ", ".join(f"{k} {v}" for k, v in labeler.parts.decomposed.items())
+        print(f"parts       non-convex meshes as convex parts: {split}")
     print(f"cells       {cells}")
     shown = f"{volume:.6f}" if volume_unit == "m³" else f"{volume:.6g}"
     print(f"swept volume {shown} {volume_unit}")
