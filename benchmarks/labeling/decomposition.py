@@ -106,7 +106,8 @@ def mesh_row(name, mesh, args, rng) -> dict:
         "name": name,
         "triangles": len(triangles),
         "concavity": concavity(vertices, triangles),
-        "hull_excess_volume": hull.parts.hull_excess.get(name),
+        # None for an open mesh, which encloses no volume to compare the hull with
+        "hull_excess_volume": _finite_or_none(hull.parts.hull_excess.get(name)),
         "resolution": d,
         "split": cover is not None,
     }
@@ -239,6 +240,10 @@ def _line(r: dict) -> str:
         f"{'yes' if r['surface_labeled'] else 'NO'} | {100 * r['hull_beyond']:.0f} % | "
         f"{100 * r['parts_beyond']:.0f} % | {r['hull_ms']:.2f} | {r['parts_ms']:.2f} |"
     )
+
+
+def _finite_or_none(value):
+    return None if value is None or value != value else value
 
 
 if __name__ == "__main__":

@@ -185,7 +185,10 @@ def _shape_parts(index, shape, resolution, name, decompose):
         points = np.array(shape.vertices(), dtype=np.float64).reshape(-1, 3)
         poly = polytope_from_points(points, f"mesh of {name}")
         mesh_volume = _mesh_volume(shape, points)
-        excess = max(poly.volume / mesh_volume - 1.0 if mesh_volume > 0 else 0.0, 0.0)
+        # an open mesh encloses no volume to compare with: its excess is unknown (nan)
+        excess = (
+            max(poly.volume / mesh_volume - 1.0, 0.0) if mesh_volume > 0 else float("nan")
+        )
         cover = None if decompose is None else decompose_mesh(shape, decompose)
         if cover is not None:
             return [
@@ -201,11 +204,24 @@ def _shape_parts(index, shape, resolution, name, decompose):
 
 
 def _mesh_volume(mesh, points: np.ndarray) -> float:
+    """The volume a closed mesh encloses; 0 for an open one.
+
+    A mesh is open where an edge is not shared by exactly two triangles; its divergence sum
+    is then no volume (OMPL.app's meshes are open).
+    """
     tris = np.array(
         [[t[0], t[1], t[2]] for t in (mesh.tri_indices(i) for i in range(mesh.num_tris))],
         dtype=np.int64,
     )
     if tris.size == 0:
+        return 0.0
+    # positions, not indices: a mesh may repeat a vertex where its triangles meet
+    _, ids = np.unique(np.round(points, 9), axis=0, return_inverse=True)
+    corners = ids.reshape(-1)[tris]
+    sides = [corners[:, [0, 1]], corners[:, [1, 2]], corners[:, [2, 0]]]
+    edges = np.sort(np.concatenate(sides), axis=1)
+    _, uses = np.unique(edges, axis=0, return_counts=True)
+    if not np.all(uses == 2):
         return 0.0
     a, b, c = points[tris[:, 0]], points[tris[:, 1]], points[tris[:, 2]]
     return abs(float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum()) / 6.0)
@@ -276,7 +292,7 @@ def pack_robot(robot, resolution: float, decompose: Decomposition | None = None)
     for i, obj in enumerate(robot.collision_model.geometryObjects):
         ps, ex, split = _shape_parts(i, obj.geometry, resolution, obj.name, decompose)
         parts += ps
-        if ex > 0:
+        if ex != 0:
             excess[obj.name] = ex
         if split:
             decomposed[obj.name] = len(ps)
@@ -285,6 +301,12 @@ def pack_robot(robot, resolution: float, decompose: Decomposition | None = None)
                 f"mesh {obj.name!r} is not convex: its convex hull, which the labeler uses, "
                 f"is {100 * ex:.1f} % larger; label with decompose=True (--decompose) to "
                 "split it into convex parts"
+            )
+        elif np.isnan(ex):
+            warn(
+                f"mesh {obj.name!r} is open (not every edge joins two triangles), so how much "
+                "its convex hull, which the labeler uses, adds is unknown; label with "
+                "decompose=True (--decompose) to split it into convex parts"
             )
     if not parts:
         raise RobotDescriptionError(f"robot {robot.name!r} has no collision geometry")
