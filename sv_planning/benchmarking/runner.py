@@ -45,6 +45,8 @@ class BenchmarkRun:
             runs them again.
         workers: how many problems ran at a time: 1 in this process, else the cluster's
             worker processes when the problems were submitted.
+        network: whether the settings' SV′ network was loaded (a robot that ships none
+            runs metrics that need none, and its runs record no path SV′).
     """
 
     database: Path
@@ -53,6 +55,7 @@ class BenchmarkRun:
     skipped: list[SkippedProblem] = field(default_factory=list)
     failed: list[FailedProblem] = field(default_factory=list)
     workers: int = 1
+    network: bool = True
 
 
 def run_benchmark(
@@ -128,6 +131,7 @@ def run_benchmark(
         elif (workers or 1) > 1:
             client = stack.enter_context(local_cluster(int(workers), "benchmarking", PlanningError))
         folder = _Folder(Path(out), robot, settings, refused)
+        folder.result.network = model is not None
         return folder.run(todo, model, client, allow_changed_robot, progress)
 
 

@@ -70,9 +70,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
     add_motion_args(p, "RRT and RRT-Connect (ours and OMPL's)")
     p.add_argument(
         "--references",
-        default="prm,rrtconnect",
+        default=None,
         help="OMPL's C++ planners run beside ours with OMPL's own distance, of prm, "
-        "rrtconnect, kpiece1 (default: prm,rrtconnect)",
+        "rrtconnect, kpiece1 (default: prm,rrtconnect; with OMPL.app .cfg scenes "
+        "prm,rrtconnect,kpiece1)",
     )
     p.add_argument(
         "--no-reference",
@@ -180,8 +181,8 @@ def _cfg_defaults(args):
     from ..planning.omplapp import read_cfg
 
     cfgs = [s for s in args.scenes if s.endswith(".cfg") and not Path(s).is_dir()]
-    read = [read_cfg(s) for s in cfgs] if (cfgs and (args.robot is None or args.time is None)) \
-        else []  # fmt: skip
+    read = [read_cfg(s) for s in cfgs]
+    _omplapp_configuration(args, read if len(cfgs) == len(args.scenes) else [])
     if args.time is None:
         limits = {str(c.path): c.time_limit for c in read if c.time_limit is not None}
         if len(set(limits.values())) > 1:
@@ -196,6 +197,25 @@ def _cfg_defaults(args):
                             ".cfg (whose robot is then the benchmark's)")  # fmt: skip
     args.robot = read[0].robot.name
     return read[0].robot
+
+
+def _omplapp_configuration(args, cfgs) -> None:
+    """The defaults OMPL.app's problems take where the options are not given.
+
+    Motions checked every 1 % of the volume's diagonal (the cfg's
+    ``workspace_resolution()``: the recommended 7 cm would be a hundredth of a body length in
+    units of about a hundred), SE(3) and Euclidean distance (no network ships for their
+    robots), and KPIECE1 beside OMPL's PRM and RRT-Connect, as OMPL.app benchmarks them.
+    """
+    if args.references is None:
+        args.references = "prm,rrtconnect,kpiece1" if cfgs else "prm,rrtconnect"
+    if not cfgs:
+        return
+    args.length_unit = "units"
+    if args.workspace_resolution is None and not args.ompl_validator and not args.paper:
+        args.workspace_resolution = cfgs[0].workspace_resolution()
+    if args.metrics is None and args.model is None and not args.paper:
+        args.metrics = "se3,euclidean"
 
 
 def _report_failed(run, out: str) -> None:
@@ -233,11 +253,13 @@ def _header(name: str, run, args) -> str:
         f"\n{name}: {args.problems} problem(s) per scene from seed {args.seed}, "
         f"{args.runs} runs per planner and problem, {args.time} s each; motions checked "
         + (
-            f"every {args.workspace_resolution:g} m of displacement; "
+            f"every {args.workspace_resolution:g} {getattr(args, 'length_unit', 'm')} of "
+            "displacement; "
             if args.workspace_resolution
             else "at C-space steps; "
         )
-        + f"tree planners' range {tree_range(args.range)[0]}; SV′ network {args.model}; "
+        + f"tree planners' range {tree_range(args.range)[0]}; "
+        + (f"SV′ network {args.model}; " if run.network else "no SV′ network; ")
         + (
             "embedding: pretrained; "
             if "embedding" in args.metrics.split(",") and not is_embedding_checkpoint(args.model)

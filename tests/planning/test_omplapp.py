@@ -429,3 +429,26 @@ def test_benchmark_of_a_cfg_runs_without_a_network_and_with_kpiece(problem_dir, 
     rc = main(["benchmark", "--scenes", cfg, "--planners", "rrt", "--metrics", "sv",
                "--out", str(problem_dir / "b3"), "--quiet"])  # fmt: skip
     assert rc == 2 and "fast1" in capsys.readouterr().err
+
+
+def test_benchmark_of_cfgs_defaults_to_se3_euclidean_kpiece_and_the_cfgs_resolution(
+    problem_dir, capsys, by_count
+):
+    import json
+
+    from sv_planning.planning import read_cfg
+
+    cfg = str(problem_dir / "window.cfg")
+    out = problem_dir / "bench-defaults"
+    args = ["benchmark", "--scenes", cfg, "--planners", "rrt", "--runs", "1",
+            "--out", str(out), "--json"]  # fmt: skip
+    assert main(args) == 0
+    printed = capsys.readouterr().out
+    result = json.loads(printed.strip().splitlines()[-1])
+    assert {r["planner"] for r in result["summary"]} == {
+        "RRT[se3]", "RRT[euclidean]", "PRM", "RRTConnect", "KPIECE1"
+    }
+    delta = read_cfg(cfg).workspace_resolution()
+    assert f"every {delta:g} units of displacement" in printed and "no SV′ network" in printed
+    recorded = json.loads((out / "benchmark.json").read_text())
+    assert recorded["workspace_resolution"] == pytest.approx(delta)
