@@ -78,8 +78,8 @@ def run(args) -> int:
             f"of {r['runs']:<3} {ratio:>9}{mark:2} {r['both_solved']:>12}"
         )
     print(
-        "✓: SV′ solved at least as many runs with fewer collision checks (the README's goal). "
-        "A few problems only: docs/results.md pools 60-180 per cell."
+        "✓: SV′ solved at least as many runs with fewer collision checks (the goal of "
+        "docs/results.md). A few problems only: docs/results.md pools 60-180 per cell."
     )
     print(
         f"\n{'robot':7} {'planner':18} {'metric':10} {'solved':>7} {'median s':>9} "
