@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from ._common import add_allow_changed_robot, add_json_arg
+from ._common import add_allow_changed_robot, add_json_arg, units_of
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -51,6 +51,7 @@ def run(args) -> int:
             )
         datasets[name or path.rstrip("/").split("/")[-1]] = ds
     results = evaluate(model, datasets)
+    _, volume = units_of(model.robot_spec)
     print(f"{model} on held-out data")
     for name, m in results.items():
         if "recall@10" in m:
@@ -61,7 +62,8 @@ def run(args) -> int:
             )
         else:
             print(
-                f"  {name:14} MAE {m['mae']:.5f} m³  MRE {100 * m['mre']:.2f} %  R² {m['r2']:.4f}"
+                f"  {name:14} MAE {m['mae']:.5f} {volume}  MRE {100 * m['mre']:.2f} %"
+                f"  R² {m['r2']:.4f}"
                 f"  Spearman {m['spearman']:.4f} (Euclidean {m['spearman_euclidean']:.4f})"
                 f"  n = {m['rows']}"
             )
